@@ -1,0 +1,80 @@
+"""The pinhole camera: eye h, a look-at point, an up vector, a vertical field of view.
+
+The ray through a pixel is eq. (3), p(t) = h + v t.  Its direction v is linear
+in the pixel coordinates, v = dir00 + x ddx + y ddy (x right, y up, in pixels of
+the whole image, pixel centres at +0.5), which is how the shader gets it and
+what makes the footprint of a pixel on the plane exact (``app.trace_math``).
+"""
+
+import json
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from pyrr import Matrix44, vector
+
+from app.errors import UserError
+
+
+@dataclass(frozen=True)
+class Camera:
+    eye: tuple
+    look_at: tuple
+    up: tuple = (0.0, 0.0, 1.0)
+    fov: float = 45.0          # vertical, degrees
+
+    def validate(self):
+        eye, target = np.array(self.eye, float), np.array(self.look_at, float)
+        if not np.all(np.isfinite(np.concatenate([eye, target, self.up]))):
+            raise UserError("camera: eye, look-at and up must be finite")
+        if eye[2] <= 0:
+            raise UserError(f"camera: the eye must be above the plane z = 0, got z = {eye[2]:g}")
+        if not 0.1 <= self.fov <= 179:
+            raise UserError(f"camera: the field of view must be between 0.1 and 179 degrees, got {self.fov:g}")
+        f = target - eye
+        if np.linalg.norm(f) == 0:
+            raise UserError("camera: the look-at point equals the eye")
+        if np.linalg.norm(np.cross(f / np.linalg.norm(f), np.array(self.up, float))) < 1e-6:
+            raise UserError("camera: the up vector is parallel to the viewing direction (try --up 0,1,0)")
+        return self
+
+    def basis(self):
+        """Unit forward, right and up vectors, from pyrr's look-at view matrix."""
+        view = np.array(Matrix44.look_at(np.array(self.eye, float), np.array(self.look_at, float),
+                                         np.array(self.up, float), dtype=np.float64))
+        right, up, back = view[:3, 0], view[:3, 1], view[:3, 2]
+        return -back, vector.normalise(right), vector.normalise(up)
+
+    def rays(self, width, height):
+        """dir00, ddx, ddy: ray directions at pixel corner (0, 0) and their steps per pixel."""
+        forward, right, up = self.basis()
+        half = math.tan(math.radians(self.fov) / 2)
+        aspect = width / height
+        dir00 = forward - half * aspect * right - half * up
+        return dir00, (2 * half * aspect / width) * right, (2 * half / height) * up
+
+    def to_json(self):
+        return json.dumps({"format": "aerotrace-camera/1", **{k: list(v) if isinstance(v, tuple) else v
+                                                             for k, v in asdict(self).items()}}, indent=2)
+
+    @classmethod
+    def from_json(cls, text, source="<camera>"):
+        try:
+            doc = json.loads(text)
+            if doc.get("format") != "aerotrace-camera/1":
+                raise ValueError('"format" must be "aerotrace-camera/1"')
+            return cls(eye=tuple(map(float, doc["eye"])), look_at=tuple(map(float, doc["look_at"])),
+                       up=tuple(map(float, doc.get("up", (0, 0, 1)))), fov=float(doc.get("fov", 45.0))).validate()
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise UserError(f"{source}: not a camera file: {exc}") from None
+
+
+def framing(lo, hi, fov=45.0, elevation=55.0, aspect=16 / 9):
+    """A view from the south that shows the whole box [lo, hi] of the plane."""
+    centre = (np.asarray(lo, float) + np.asarray(hi, float)) / 2
+    radius = max(float(np.linalg.norm(np.asarray(hi, float) - lo)) / 2, 1.0)
+    half = math.radians(fov) / 2
+    distance = 1.15 * radius / math.sin(min(half, math.atan(math.tan(half) * aspect)))
+    el = math.radians(elevation)
+    eye = (centre[0], centre[1] - distance * math.cos(el), distance * math.sin(el))
+    return Camera(eye=eye, look_at=(centre[0], centre[1], 0.0), fov=fov)

@@ -1,0 +1,87 @@
+"""OpenGL contexts: headless EGL (default) or OSMesa, and nothing else knows which.
+
+glcontext 3.x has no OSMesa backend, so OSMesa is loaded with ctypes and handed
+to moderngl as a function loader (any object with ``load_opengl_function``).
+"""
+
+import ctypes
+import ctypes.util
+
+import moderngl
+
+from app.errors import UserError
+
+BACKENDS = ("egl", "osmesa")
+GL_VERSION = 330
+
+# OSMesa constants (GL/osmesa.h).
+_OSMESA_FORMAT = 0x22
+_OSMESA_RGBA = 0x1908
+_OSMESA_DEPTH_BITS = 0x30
+_OSMESA_STENCIL_BITS = 0x31
+_OSMESA_PROFILE = 0x33
+_OSMESA_CORE_PROFILE = 0x34
+_OSMESA_CONTEXT_MAJOR_VERSION = 0x36
+_OSMESA_CONTEXT_MINOR_VERSION = 0x37
+_GL_UNSIGNED_BYTE = 0x1401
+
+
+def create(backend="egl"):
+    """A moderngl context of at least GL 3.3 core on the named backend."""
+    if backend == "egl":
+        try:
+            return moderngl.create_context(standalone=True, backend="egl", require=GL_VERSION)
+        except Exception as exc:  # glcontext reports a missing libEGL or driver in many ways
+            raise UserError(f"cannot create an EGL context ({exc}); install Mesa's EGL "
+                            f"(Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) or use --backend osmesa") from None
+    if backend == "osmesa":
+        loader = OSMesaLoader()
+        return moderngl.create_context(standalone=True, require=GL_VERSION, context=loader)
+    raise UserError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+
+
+class OSMesaLoader:
+    """An OSMesa core-profile context made current on a 1x1 buffer (the renderer
+    draws into its own framebuffers), exposing GL entry points to moderngl."""
+
+    def __init__(self):
+        name = ctypes.util.find_library("OSMesa") or "libOSMesa.so.8"
+        try:
+            self._lib = lib = ctypes.CDLL(name)
+        except OSError:
+            raise UserError("cannot load libOSMesa; install it (Debian: libosmesa6) or use --backend egl") from None
+        lib.OSMesaCreateContextAttribs.restype = ctypes.c_void_p
+        lib.OSMesaCreateContextAttribs.argtypes = [ctypes.POINTER(ctypes.c_int), ctypes.c_void_p]
+        lib.OSMesaMakeCurrent.restype = ctypes.c_int
+        lib.OSMesaMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_int]
+        lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
+        lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
+        lib.OSMesaDestroyContext.argtypes = [ctypes.c_void_p]
+        attrs = (ctypes.c_int * 13)(
+            _OSMESA_FORMAT, _OSMESA_RGBA, _OSMESA_DEPTH_BITS, 0, _OSMESA_STENCIL_BITS, 0,
+            _OSMESA_PROFILE, _OSMESA_CORE_PROFILE,
+            _OSMESA_CONTEXT_MAJOR_VERSION, 3, _OSMESA_CONTEXT_MINOR_VERSION, 3, 0)
+        self._ctx = lib.OSMesaCreateContextAttribs(attrs, None)
+        if not self._ctx:
+            raise UserError("OSMesa could not create a GL 3.3 core context")
+        self._buffer = (ctypes.c_ubyte * 4)()
+        if not lib.OSMesaMakeCurrent(self._ctx, self._buffer, _GL_UNSIGNED_BYTE, 1, 1):
+            raise UserError("OSMesa could not make its context current")
+
+    def load_opengl_function(self, name):
+        return self._lib.OSMesaGetProcAddress(name.encode()) or 0
+
+    def __enter__(self):
+        self._lib.OSMesaMakeCurrent(self._ctx, self._buffer, _GL_UNSIGNED_BYTE, 1, 1)
+
+    def __exit__(self, *exc):
+        pass
+
+    def release(self):
+        if self._ctx:
+            self._lib.OSMesaDestroyContext(self._ctx)
+            self._ctx = None
+
+
+def renderer_name(ctx):
+    return ctx.info.get("GL_RENDERER", "unknown")

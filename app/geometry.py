@@ -1,0 +1,243 @@
+"""The method's equations on numpy arrays (method.md, equations (2)-(25)).
+
+Every function broadcasts over leading axes: points and vectors are arrays of
+shape (..., 2) on the plane z = 0.  Two families live here:
+
+* the literal steps, (2) to (24) one by one, used by ``app.reference`` as the
+  oracle;
+* the closed form of the curve offset (method.md, "Closed form"), which the
+  shader uses and the tests hold against the literal root choice.
+
+A segment is ``pv = {{p1, v1}, {p2, v2}}`` (1): end points and unit normals.
+"""
+
+import numpy as np
+
+# A normal this close to perpendicular to the chord makes the reference circle's
+# centre run off to infinity (11)-(12): that circle is the chord itself.
+STRAIGHT_EPS = 1e-12
+
+
+def dot(a, b):
+    return np.sum(a * b, axis=-1)
+
+
+def perp(v):
+    """Rotate by +90 degrees: the left normal of a direction."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def norm(v):
+    return np.sqrt(dot(v, v))
+
+
+def chord_frame(p1, p2):
+    """Unit chord direction u, its left normal n, and chord length L."""
+    d = p2 - p1
+    length = norm(d)
+    u = d / length[..., None]
+    return u, perp(u), length
+
+
+# ---------------------------------------------------------------- literal steps
+
+def region_planes(r, p1, p2):
+    """(2): f1(r) = (r - p1).(p2 - p1), f2(r) = (r - p2).(p2 - p1)."""
+    d = p2 - p1
+    return dot(r - p1, d), dot(r - p2, d)
+
+
+def interpolation_region(p0, p1, p2):
+    """(6)-(9): pr1, true where p0 lies strictly inside the slab of the segment."""
+    p12 = (p1 + p2) / 2                                   # (6)
+    fe1, fe2 = (np.sign(f) for f in region_planes(p12, p1, p2))   # (7)
+    f01, f02 = (np.sign(f) for f in region_planes(p0, p1, p2))    # (8)
+    return (f01 == fe1) & (f02 == fe2)                    # (9)
+
+
+def end_disks(p0, p1, p2, w):
+    """(10): pr2, true where p0 is closer than w to an end point."""
+    return (norm(p1 - p0) < w) | (norm(p2 - p0) < w)
+
+
+def reference_circles(p1, p2, v1, v2):
+    """(11)-(13): centres o1, o2 and radii R1, R2 of the two reference circles.
+
+    The centre of circle k is where the normal line p_k + v_k t_k (11) meets the
+    perpendicular bisector plane f12 (12):  t_k = (p12 - p_k).(p2 - p1) / v_k.(p2 - p1).
+    A normal perpendicular to the chord gives t_k = inf: that circle is the
+    chord (centre at infinity), reported with R = inf.
+    """
+    d = p2 - p1
+    p12 = (p1 + p2) / 2
+    out = []
+    for p, v in ((p1, v1), (p2, v2)):
+        vd = dot(v, d)
+        straight = np.abs(vd) <= STRAIGHT_EPS * dot(d, d)
+        t = np.where(straight, np.inf, dot(p12 - p, d) / np.where(straight, 1.0, vd))
+        o = np.where(straight[..., None], np.inf, p + v * np.where(straight, 0.0, t)[..., None])
+        radius = np.where(straight, np.inf, norm(p - np.where(straight[..., None], 0.0, o)))   # (13)
+        out.append((o, radius))
+    (o1, r1), (o2, r2) = out
+    return o1, r1, o2, r2
+
+
+def guide_line(p0, p1, p2):
+    """(15)-(17): the foot point p(t) of p0 on the chord, its parameter t, and the
+    guide direction p0 - p(t) (the chord's normal where p0 lies on the chord)."""
+    d = p2 - p1
+    t = dot(p0 - p1, d) / dot(d, d)                       # (15) with (16)
+    foot = p1 + d * t[..., None]                          # (16)
+    g = p0 - foot                                         # (17): p(tau) = foot + g tau
+    on_chord = norm(g) <= 1e-12 * norm(d)
+    g = np.where(on_chord[..., None], perp(d), g)
+    return t, foot, g
+
+
+def circle_roots(foot, g, o, radius):
+    """(18): both roots tau of |foot + g tau - o| = R, as points on the guide line."""
+    q = foot - o
+    a = dot(g, g)
+    b = 2 * dot(g, q)
+    c = dot(q, q) - radius * radius
+    root = np.sqrt(np.maximum(b * b - 4 * a * c, 0.0))
+    tau_a = (-b - root) / (2 * a)
+    tau_b = (-b + root) / (2 * a)
+    return foot + g * tau_a[..., None], foot + g * tau_b[..., None]
+
+
+def guide_offsets(p0, p1, p2, v1, v2):
+    """(15)-(22): the offsets s1, s2 from the foot point to each reference circle
+    along the guide line, with the paper's root choice (19)-(21); also returns t
+    and the foot point.  A straight circle (R = inf) contributes s = 0."""
+    t, foot, g = guide_line(p0, p1, p2)
+    o1, r1, o2, r2 = reference_circles(p1, p2, v1, v2)
+    p12 = (p1 + p2) / 2
+    # (19): vo1 = o1 - p12.  Only its direction along the bisector matters for the
+    # signs (21); where circle 1 is straight, circle 2's centre (or n) gives it.
+    fin1 = np.isfinite(r1)[..., None]
+    fin2 = np.isfinite(r2)[..., None]
+    vo1 = np.where(fin1, np.where(fin1, o1, 0.0) - p12,
+                   np.where(fin2, np.where(fin2, o2, 0.0) - p12, perp(p2 - p1)))
+
+    def pl(r):                                            # (20)
+        return dot(r - p12, vo1)
+
+    offsets = []
+    for o, radius, fin in ((o1, r1, fin1), (o2, r2, fin2)):
+        o_safe = np.where(fin, o, 0.0)
+        r_safe = np.where(fin[..., 0], radius, 1.0)
+        root_a, root_b = circle_roots(foot, g, o_safe, r_safe)       # (18)
+        so = np.sign(pl(o_safe))                                       # (21)
+        keep_a = (np.sign(pl(root_a)) == -so)[..., None]
+        chosen = np.where(keep_a, root_a, root_b)
+        offsets.append(np.where(fin, chosen - foot, 0.0))             # (22)
+    return offsets[0], offsets[1], t, foot
+
+
+def curve_point_literal(p0, p1, p2, v1, v2):
+    """(23): r(t) = p(t) + s1 (1 - t) + s2 t, for the t of p0's guide line."""
+    s1, s2, t, foot = guide_offsets(p0, p1, p2, v1, v2)
+    return foot + s1 * (1 - t)[..., None] + s2 * t[..., None]
+
+
+def guide_distance(p0, p1, p2, v1, v2):
+    """(24): w' = |r(t) - p0|, the paper's distance measured along the guide line."""
+    return norm(curve_point_literal(p0, p1, p2, v1, v2) - p0)
+
+
+def paper_predicate(p0, p1, p2, v1, v2, w):
+    """(25): cp = pr1 and (pr2 or pr3), with pr3 = (w' < w)."""
+    pr1 = interpolation_region(p0, p1, p2)
+    pr2 = end_disks(p0, p1, p2, w)
+    pr3 = guide_distance(p0, p1, p2, v1, v2) < w
+    return pr1 & (pr2 | pr3)
+
+
+# ---------------------------------------------------------------- closed form
+
+def circle_curvatures(p1, p2, v1, v2):
+    """Signed curvatures c1, c2 of the reference circles (11)-(14), and the half chord h.
+
+    In the chord frame (u, n) write v_k = (a_k, b_k).  Solving (11) with (12)
+    puts the centre of circle k at signed distance d_1 = h b_1 / a_1 and
+    d_2 = -h b_2 / a_2 along n (p2 looks back along the chord), with
+    R_k = h / |a_k|.  c_k = sign(d_k) / R_k is finite for every normal the loader
+    accepts, 0 for a straight circle, and c_k > 0 bulges the arc towards -n.
+    """
+    u, n, length = chord_frame(p1, p2)
+    h = length / 2
+    c = [side * dot(v, u) * np.where(dot(v, n) < 0, -1.0, 1.0) / h for side, v in ((1.0, v1), (-1.0, v2))]
+    return c[0], c[1], h
+
+
+def arc_offset(c, h, x):
+    """Offset along n of the minor arc of a circle of signed curvature c through
+    (+-h, 0), at chord coordinate x: method.md's closed form
+    (x^2 - h^2) / (d + sign(d) sqrt(d^2 + h^2 - x^2)) multiplied through by c = sign(d)/R."""
+    q_end = np.sqrt(np.maximum(1 - c * c * h * h, 0.0))
+    q_x = np.sqrt(np.maximum(1 - c * c * x * x, 0.0))
+    return c * (x * x - h * h) / (q_end + q_x)
+
+
+def arc_slope(c, x):
+    """d/dx of arc_offset: the circle's slope, c x / sqrt(1 - c^2 x^2)."""
+    return c * x / np.sqrt(np.maximum(1 - c * c * x * x, 1e-300))
+
+
+def arc_bend(c, x):
+    """d^2/dx^2 of arc_offset: c / (1 - c^2 x^2)^(3/2)."""
+    return c / np.maximum(1 - c * c * x * x, 1e-300) ** 1.5
+
+
+def curve_offset(c1, c2, h, x):
+    """(23) in closed form: offset Y(x) = (1 - t) y1(x) + t y2(x), t = x / 2h + 1/2."""
+    t = x / (2 * h) + 0.5
+    return (1 - t) * arc_offset(c1, h, x) + t * arc_offset(c2, h, x)
+
+
+def curve_slope(c1, c2, h, x):
+    t = x / (2 * h) + 0.5
+    y1, y2 = arc_offset(c1, h, x), arc_offset(c2, h, x)
+    return (1 - t) * arc_slope(c1, x) + t * arc_slope(c2, x) + (y2 - y1) / (2 * h)
+
+
+def curve_points(p1, p2, v1, v2, t):
+    """Points r(t) of the interpolating curve for parameters t (broadcast)."""
+    u, n, length = chord_frame(p1, p2)
+    c1, c2, h = circle_curvatures(p1, p2, v1, v2)
+    x = (t - 0.5) * 2 * h
+    y = curve_offset(c1, c2, h, x)
+    return p1 + u * (t * length)[..., None] + n * y[..., None]
+
+
+def bulge(c1, c2, h):
+    """Largest |Y(x)| over the chord: Y is a convex blend of the two arcs, each of
+    which is farthest from the chord at its middle (its sagitta)."""
+    return np.maximum(np.abs(arc_offset(c1, h, 0.0)), np.abs(arc_offset(c2, h, 0.0)))
+
+
+def true_distance(p0, p1, p2, v1, v2, samples=65, refine=40):
+    """Euclidean distance from p0 to the curve piece t in [0, 1], and the closest t.
+
+    Dense sampling of r(t) and golden-section refinement around the best sample:
+    slow and independent of the shader's Newton iteration, which is the point.
+    """
+    ts = np.linspace(0.0, 1.0, samples)
+    pts = curve_points(p1[..., None, :], p2[..., None, :], v1[..., None, :], v2[..., None, :], ts)
+    dist2 = np.sum((pts - p0[..., None, :]) ** 2, axis=-1)
+    best = np.argmin(dist2, axis=-1)
+    lo = ts[np.maximum(best - 1, 0)]
+    hi = ts[np.minimum(best + 1, samples - 1)]
+
+    def dist_at(t):
+        return norm(curve_points(p1, p2, v1, v2, t) - p0)
+
+    ratio = (np.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    for _ in range(refine):
+        x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
+        left = dist_at(x1) < dist_at(x2)
+        a, b = np.where(left, a, x1), np.where(left, x2, b)
+    t_best = (a + b) / 2
+    return dist_at(t_best), t_best

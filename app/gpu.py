@@ -1,0 +1,191 @@
+"""GPU side: the scene packed into textures, the trace program, and rendering a
+camera into an image (tiled past the framebuffer limit, supersampled on demand).
+
+``pack_scene`` is the one place that knows the texture layouts; they are
+documented again, with the same names, at the top of shaders/trace.frag.
+"""
+
+import re
+from dataclasses import dataclass
+from importlib import resources
+
+import moderngl
+import numpy as np
+
+from app.errors import UserError
+
+MODES = {"smooth": 0, "paper": 1}
+WRAP_WIDTH = 4096          # texels per row of the row-wrapped arrays
+DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
+GRID_COLOR = (1.0, 1.0, 1.0, 0.6)
+
+
+def shader_source(name):
+    """A shader from the installed package, with ``#include "file"`` lines resolved."""
+    text = resources.files("app.shaders").joinpath(name).read_text(encoding="utf-8")
+    return re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
+
+
+@dataclass(frozen=True)
+class PackedScene:
+    """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
+
+    cells: np.ndarray      # (rows, width, 2) uint32
+    indices: np.ndarray    # (rows, width) uint32
+    segments: np.ndarray   # (rows, width, 4) uint32
+    styles: np.ndarray     # (rows, width, 4) float32
+    grid_shape: tuple
+    cell_size: float
+    origin: np.ndarray
+    aa_margin: float
+
+    @property
+    def nbytes(self):
+        return sum(a.nbytes for a in (self.cells, self.indices, self.segments, self.styles))
+
+
+def wrap_rows(items, max_size, width=WRAP_WIDTH):
+    """(n, c) array -> (rows, width, c) zero-padded, so item k sits at (k % width, k // width)."""
+    items = np.asarray(items)
+    n = max(len(items), 1)
+    width = min(n, width, max_size)
+    if -(-n // width) > max_size:
+        width = max_size
+    rows = -(-n // width)
+    if rows > max_size:
+        raise UserError(f"{len(items)} items do not fit a {max_size}x{max_size} texture")
+    out = np.zeros((rows * width,) + items.shape[1:], dtype=items.dtype)
+    out[:len(items)] = items
+    return out.reshape((rows, width) + items.shape[1:])
+
+
+def pack_scene(table, grid, max_size=16384):
+    """Segment table + domain grid -> the four textures' contents."""
+    nx, ny = grid.shape
+    mid = (table.p1 + table.p2) / 2
+    anchor = np.clip(grid.cell_of(mid), 0, [nx - 1, ny - 1])
+    corner = grid.origin + anchor * grid.cell_size
+    geometry = np.concatenate([table.p1 - corner, table.p2 - corner], axis=1).astype(np.float32)
+    angles = np.stack([np.arctan2(table.v1[:, 1], table.v1[:, 0]),
+                       np.arctan2(table.v2[:, 1], table.v2[:, 0])], axis=1).astype(np.float32)
+    attrs = np.zeros((len(table), 4), dtype=np.uint32)
+    attrs[:, :2] = angles.view(np.uint32)
+    attrs[:, 2] = (table.polyline.astype(np.uint32) << 2) | table.flags
+    attrs[:, 3] = (anchor[:, 1] * nx + anchor[:, 0]).astype(np.uint32)
+    segments = np.empty((2 * len(table), 4), dtype=np.uint32)
+    segments[0::2] = geometry.view(np.uint32)
+    segments[1::2] = attrs
+    styles = np.zeros((2 * len(table.color), 4), dtype=np.float32)
+    styles[0::2] = table.color
+    styles[1::2, 0] = table.half_width
+    styles[1::2, 1] = table.cap
+    return PackedScene(
+        cells=wrap_rows(np.stack([grid.offset, grid.count], axis=1), max_size),
+        indices=wrap_rows(grid.index, max_size),
+        segments=wrap_rows(segments, max_size),
+        styles=wrap_rows(styles, max_size),
+        grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin)
+
+
+@dataclass
+class Frame:
+    """A rendered image: linear RGB (h, w, 3) float32, top row first, and the
+    number of segments tested for each pixel (averaged over its samples)."""
+
+    rgb: np.ndarray
+    tested: np.ndarray
+
+
+class Renderer:
+    """Owns the program and textures for one scene on one context."""
+
+    def __init__(self, ctx, table, grid, tile=DEFAULT_TILE):
+        self.ctx = ctx
+        self.table = table
+        max_size = ctx.info["GL_MAX_TEXTURE_SIZE"]
+        self.scene = pack_scene(table, grid, max_size)
+        viewport = ctx.info.get("GL_MAX_VIEWPORT_DIMS", (max_size, max_size))
+        self.tile = int(min(tile, max_size, *viewport))
+        self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
+                                   fragment_shader=shader_source("trace.frag"))
+        self.vao = ctx.vertex_array(self.program, [])
+        s = self.scene
+        self.textures = [
+            self._texture(s.cells, 2, "u4"), self._texture(s.indices[..., None], 1, "u4"),
+            self._texture(s.segments, 4, "u4"), self._texture(s.styles, 4, "f4")]
+        for unit, name in enumerate(("cells", "indices", "segments", "styles")):
+            self._set(name, unit)
+        self._set("grid_shape", s.grid_shape)
+        self._set("cell_size", s.cell_size)
+        self._set("aa_margin", s.aa_margin)
+        self._set("background", tuple(table.background))
+        self._set("sky", tuple(table.sky))
+        self._set("grid_color", GRID_COLOR)
+        self._fbo = None
+
+    def _texture(self, data, components, dtype):
+        rows, width = data.shape[:2]
+        tex = self.ctx.texture((width, rows), components, np.ascontiguousarray(data).tobytes(), dtype=dtype)
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return tex
+
+    def _set(self, name, value):
+        if name in self.program:   # the compiler may drop an unused uniform
+            self.program[name].value = value
+
+    def _framebuffer(self, width, height):
+        if self._fbo is None or self._fbo.size != (width, height):
+            if self._fbo is not None:
+                self._fbo.release()
+            self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((width, height), 4, dtype="f4")])
+        return self._fbo
+
+    def set_camera(self, camera, width, height):
+        """Uniforms of a camera for a whole image of width x height pixels."""
+        dir00, ddx, ddy = camera.rays(width, height)
+        s = self.scene
+        eye = np.asarray(camera.eye, dtype=np.float64)
+        eye_cell = np.floor((eye[:2] - s.origin) / s.cell_size)
+        local = eye[:2] - (s.origin + eye_cell * s.cell_size)
+        self._set("eye_cell", tuple(int(c) for c in eye_cell))
+        self._set("eye_local", (float(local[0]), float(local[1]), float(eye[2])))
+        self._set("dir00", tuple(dir00))
+        self._set("ddx", tuple(ddx))
+        self._set("ddy", tuple(ddy))
+
+    def render(self, camera, size, mode="smooth", samples=1, show_grid=False):
+        """Render a (width, height) image; samples N traces N x N rays per pixel
+        and averages them in linear light."""
+        width, height = size
+        n = int(samples)
+        self.set_camera(camera.validate(), width * n, height * n)
+        self._set("mode", MODES[mode])
+        self._set("show_grid", bool(show_grid))
+        for unit, tex in enumerate(self.textures):
+            tex.use(unit)
+        rgb = np.empty((height, width, 3), dtype=np.float32)
+        tested = np.empty((height, width), dtype=np.float32)
+        step = max(self.tile // n, 1)          # output pixels per tile side
+        for y0 in range(0, height, step):
+            for x0 in range(0, width, step):
+                tw, th = min(step, width - x0), min(step, height - y0)
+                block = self._pass(x0 * n, y0 * n, tw * n, th * n)
+                block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
+                # GL rows run bottom-up; the image's top row is the last.
+                rows = slice(height - y0 - th, height - y0)
+                rgb[rows, x0:x0 + tw] = block[::-1, :, :3]
+                tested[rows, x0:x0 + tw] = block[::-1, :, 3]
+        return Frame(rgb=rgb, tested=tested)
+
+    def _pass(self, x0, y0, width, height):
+        fbo = self._framebuffer(width, height)
+        fbo.use()
+        self.ctx.viewport = (0, 0, width, height)
+        self._set("tile_origin", (float(x0), float(y0)))
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        return np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32).reshape(height, width, 4)
+
+    def release(self):
+        for obj in self.textures + [self.vao, self.program] + ([self._fbo] if self._fbo else []):
+            obj.release()
+

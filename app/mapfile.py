@@ -1,0 +1,158 @@
+"""Map files, format ``aerotrace-map/1``: JSON in metres on the plane z = 0.
+
+Reading checks the file's structure (keys, types, colours, widths); the
+geometric checks on points and normals belong to ``app.polylines``.  Every
+fault raises ``MapError`` naming the file, polyline and vertex.
+"""
+
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from app.color import parse_hex
+from app.errors import MapError
+
+FORMAT = "aerotrace-map/1"
+CAPS = ("round", "butt", "square")
+DEFAULT_BACKGROUND = "#303030"
+DEFAULT_SKY = "#9cc3e6"
+DEFAULT_COLOR = "#f2c200"
+DEFAULT_WIDTH = 0.15
+_MAP_KEYS = {"format", "name", "background", "sky", "polylines"}
+_POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle"}
+
+
+@dataclass(frozen=True)
+class Polyline:
+    """One painted line as the map file gives it (normals still optional)."""
+
+    points: np.ndarray          # (n, 2) float64, metres
+    normals: np.ndarray | None  # (n, 2) float64 or None: derived by app.polylines
+    closed: bool
+    width: float                # full painted width, metres (the paper's w is half)
+    color: tuple                # sRGB (r, g, b, a) in [0, 1]
+    cap: str                    # one of CAPS, for the ends of open polylines
+    corner_angle: float | None  # degrees; None: the loader's option
+
+
+@dataclass(frozen=True)
+class Map:
+    name: str
+    background: tuple
+    sky: tuple
+    polylines: tuple
+    source: str
+
+
+def bundled(name):
+    """Path of a map shipped in the package's data folder."""
+    return Path(str(resources.files("app.data").joinpath(name)))
+
+
+def default_map_path():
+    return bundled("demo.json")
+
+
+def load(path):
+    """Read and structurally validate a map file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MapError(path, "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MapError(path, f"cannot read: {exc}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MapError(path, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+    return from_dict(doc, source=str(path))
+
+
+def from_dict(doc, source="<map>"):
+    """Validate a decoded map document and build a ``Map``."""
+    if not isinstance(doc, dict):
+        raise MapError(source, "the top level must be a JSON object")
+    if doc.get("format") != FORMAT:
+        raise MapError(source, f'"format" must be "{FORMAT}", got {doc.get("format")!r}')
+    _no_unknown_keys(doc, _MAP_KEYS, source)
+    name = doc.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise MapError(source, '"name" must be a string')
+    background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
+    sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
+    items = doc.get("polylines")
+    if not isinstance(items, list) or not items:
+        raise MapError(source, '"polylines" must be a non-empty list')
+    polylines = tuple(_polyline(item, source, i) for i, item in enumerate(items))
+    return Map(name=name, background=background, sky=sky, polylines=polylines, source=source)
+
+
+def _no_unknown_keys(obj, allowed, source, polyline=None):
+    unknown = sorted(set(obj) - allowed)
+    if unknown:
+        raise MapError(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})", polyline)
+
+
+def _color(value, source, what, polyline=None):
+    rgba = parse_hex(value)
+    if rgba is None:
+        raise MapError(source, f'"{what}" must be a colour "#rrggbb" or "#rrggbbaa", got {value!r}', polyline)
+    return rgba
+
+
+def _number(value, source, what, polyline):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise MapError(source, f'"{what}" must be a finite number, got {value!r}', polyline)
+    return float(value)
+
+
+def _points(value, source, what, polyline):
+    """A list of [x, y] pairs of finite numbers -> (n, 2) float64."""
+    if not isinstance(value, list):
+        raise MapError(source, f'"{what}" must be a list of [x, y] pairs', polyline)
+    for vertex, pair in enumerate(value):
+        if (not isinstance(pair, list) or len(pair) != 2
+                or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in pair)):
+            raise MapError(source, f'"{what}" entry must be a pair of numbers [x, y], got {pair!r}', polyline, vertex)
+        if not all(math.isfinite(c) for c in pair):
+            raise MapError(source, f'"{what}" entry is not finite (NaN or infinity): {pair!r}', polyline, vertex)
+    return np.array(value, dtype=np.float64).reshape(-1, 2)
+
+
+def _polyline(item, source, index):
+    if not isinstance(item, dict):
+        raise MapError(source, "must be a JSON object", index)
+    _no_unknown_keys(item, _POLYLINE_KEYS, source, index)
+    if "points" not in item:
+        raise MapError(source, 'missing "points"', index)
+    points = _points(item["points"], source, "points", index)
+    closed = item.get("closed", False)
+    if not isinstance(closed, bool):
+        raise MapError(source, '"closed" must be true or false', index)
+    needed = 3 if closed else 2
+    if len(points) < needed:
+        raise MapError(source, f"a{' closed' if closed else 'n open'} polyline needs at least {needed} points, got {len(points)}", index)
+    normals = None
+    if item.get("normals") is not None:
+        normals = _points(item["normals"], source, "normals", index)
+        if len(normals) != len(points):
+            raise MapError(source, f'"normals" has {len(normals)} entries for {len(points)} points', index)
+    width = _number(item.get("width", DEFAULT_WIDTH), source, "width", index)
+    if width <= 0:
+        raise MapError(source, f'"width" must be positive, got {width}', index)
+    cap = item.get("cap", "round")
+    if cap not in CAPS:
+        raise MapError(source, f'"cap" must be one of {", ".join(CAPS)}, got {cap!r}', index)
+    corner = item.get("corner_angle")
+    if corner is not None:
+        corner = _number(corner, source, "corner_angle", index)
+        if not 0 <= corner <= 180:
+            raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', index)
+    color = _color(item.get("color", DEFAULT_COLOR), source, "color", index)
+    return Polyline(points=points, normals=normals, closed=closed, width=width,
+                    color=color, cap=cap, corner_angle=corner)

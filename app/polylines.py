@@ -1,0 +1,99 @@
+"""Polylines with normals: the geometric checks, and normals where the map has none.
+
+Output per polyline: its segments as end points and end normals (1), ready for
+``app.segments``.  At a corner the two segments meeting there carry different
+normals at the shared point, so the curve is not smoothed through it.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import MapError
+from app.geometry import dot, norm, perp
+
+# Turns sharper than this (degrees) are corners: stand boxes and threshold bars
+# (90 degrees) stay sharp, digitized curves (a few tens of degrees per vertex) are smoothed.
+DEFAULT_CORNER_ANGLE = 50.0
+MIN_SEGMENT = 1e-6       # metres: shorter counts as a repeated point
+UNIT_TOLERANCE = 1e-3    # | |v| - 1 | allowed for a given normal
+
+
+@dataclass(frozen=True)
+class Strand:
+    """The segments of one polyline: p1[j] -> p2[j] with normals v1[j], v2[j]."""
+
+    p1: np.ndarray
+    p2: np.ndarray
+    v1: np.ndarray
+    v2: np.ndarray
+    open_ends: bool   # True: the first p1 and last p2 are ends of an open polyline
+
+
+def prepare(map_, corner_angle=DEFAULT_CORNER_ANGLE):
+    """Validate every polyline of a map and give each its normals."""
+    return [strand(pl, map_.source, i, corner_angle) for i, pl in enumerate(map_.polylines)]
+
+
+def strand(pl, source, index, corner_angle=DEFAULT_CORNER_ANGLE):
+    points, normals = pl.points, pl.normals
+    if pl.closed and len(points) > 3 and norm(points[-1] - points[0]) <= MIN_SEGMENT:
+        # A closed ring may repeat its first point at the end; that is no segment.
+        points = points[:-1]
+        normals = None if normals is None else normals[:-1]
+    ends = np.roll(points, -1, axis=0) if pl.closed else points[1:]
+    starts = points if pl.closed else points[:-1]
+    lengths = norm(ends - starts)
+    for j in np.flatnonzero(lengths <= MIN_SEGMENT):
+        nxt = (j + 1) % len(points)
+        raise MapError(source, f"repeats vertex {j} (zero-length segment {j}->{nxt})", index, int(nxt))
+    seg_normals = perp((ends - starts) / lengths[:, None])
+    if normals is None:
+        angle = pl.corner_angle if pl.corner_angle is not None else corner_angle
+        v1, v2 = derived_normals(seg_normals, pl.closed, angle)
+    else:
+        v1, v2 = given_normals(normals, seg_normals, pl.closed, source, index)
+    return Strand(p1=starts, p2=ends, v1=v1, v2=v2, open_ends=not pl.closed)
+
+
+def derived_normals(seg_normals, closed, corner_angle):
+    """method.md, Note on input: the bisector of the adjacent segment normals at
+    inner vertices, the segment normal at open ends and at corners."""
+    v1 = seg_normals.copy()
+    v2 = seg_normals.copy()
+    incoming = seg_normals if closed else seg_normals[:-1]        # segment ending at the vertex
+    outgoing = np.roll(seg_normals, -1, axis=0) if closed else seg_normals[1:]
+    turn = np.degrees(np.arccos(np.clip(dot(incoming, outgoing), -1.0, 1.0)))
+    smooth = (turn <= corner_angle) & (turn < 179.0)
+    bisector = incoming + outgoing
+    bisector /= np.maximum(norm(bisector), 1e-300)[:, None]
+    k = np.flatnonzero(smooth)
+    v2[k] = bisector[k]                       # end of segment k
+    nxt = (k + 1) % len(seg_normals)
+    v1[nxt] = bisector[k]                     # start of the segment after it
+    return v1, v2
+
+
+def given_normals(normals, seg_normals, closed, source, index):
+    """Check the map's own normals: unit length, and on the same side of every
+    adjacent chord as the first (else the tangent turns 90 degrees or more away
+    from the chord and the curve runs backwards)."""
+    length = norm(normals)
+    for j in np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE):
+        raise MapError(source, f"normal {normals[j].tolist()} has length {length[j]:.6g}, must be a unit vector", index, int(j))
+    n = len(seg_normals)
+    v1 = normals[:n]
+    v2 = np.roll(normals, -1, axis=0)[:n] if closed else normals[1:]
+    side = np.sign(dot(v1[0], seg_normals[0])) or 1.0
+    for which, v, offset in (("start", v1, 0), ("end", v2, 1)):
+        bad = np.flatnonzero(side * dot(v, seg_normals) <= 1e-9)
+        if len(bad):
+            j = int(bad[0])
+            vertex = (j + offset) % len(normals)
+            raise MapError(
+                source,
+                f"the normal turns the curve's tangent 90 degrees or more away from "
+                f"segment {j}->{(j + 1) % len(normals)} (at its {which}); "
+                f"normals must stay on one side of the polyline",
+                index, vertex)
+    return v1.copy(), v2.copy()

@@ -1,0 +1,1 @@
+"""Bundled maps: the default map and the paper's figures."""
