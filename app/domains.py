@@ -9,7 +9,7 @@ draw order), for cell c = j * nx + i.
 method.md, Note on step 1: a cell lists every segment whose *curve band* can
 touch it, not only those whose chord crosses it.  The band of a segment lies
 within ``reach`` of its chord: the curve's bulge off the chord, plus the
-half-width (times sqrt 2 for square caps), plus the anti-aliasing margin.
+half-width plus the anti-aliasing margin (times sqrt 2 for square caps).
 """
 
 from dataclasses import dataclass
@@ -17,11 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from app import geometry
+from app.segments import CAPS
+
+CAP_SQUARE = CAPS["square"]
 
 # Metres beyond the band that the smooth mode's anti-aliasing may reach: the
 # shader clamps a pixel's footprint to twice this, so no fringe crosses into a
 # cell that does not list its segment.
 DEFAULT_AA_MARGIN = 0.5
+# Colour and opacity of the domain borders when they are drawn (Fig. 1, grid view).
+GRID_COLOR = (1.0, 1.0, 1.0, 0.6)
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,9 @@ class DomainGrid:
 def reach(table, aa_margin=DEFAULT_AA_MARGIN):
     """Distance from each chord within which its band (and its fringe) lies."""
     c1, c2, h = geometry.circle_curvatures(table.p1, table.p2, table.v1, table.v2)
-    cap_factor = np.where(table.cap[table.polyline] == 2, np.sqrt(2.0), 1.0)
-    return geometry.bulge(c1, c2, h) + table.w * cap_factor + aa_margin
+    # A square cap's corner lies sqrt(2) (w + margin) from the end point.
+    cap_factor = np.where(table.cap[table.polyline] == CAP_SQUARE, np.sqrt(2.0), 1.0)
+    return geometry.bulge(c1, c2, h) + (table.w + aa_margin) * cap_factor
 
 
 def auto_cell_size(table, reach_):

@@ -12,12 +12,13 @@ from importlib import resources
 import moderngl
 import numpy as np
 
+from app.domains import GRID_COLOR
 from app.errors import UserError
+from app.image import Frame
 
 MODES = {"smooth": 0, "paper": 1}
 WRAP_WIDTH = 4096          # texels per row of the row-wrapped arrays
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
-GRID_COLOR = (1.0, 1.0, 1.0, 0.6)
 
 
 def shader_source(name):
@@ -85,15 +86,6 @@ def pack_scene(table, grid, max_size=16384):
         segments=wrap_rows(segments, max_size),
         styles=wrap_rows(styles, max_size),
         grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin)
-
-
-@dataclass
-class Frame:
-    """A rendered image: linear RGB (h, w, 3) float32, top row first, and the
-    number of segments tested for each pixel (averaged over its samples)."""
-
-    rgb: np.ndarray
-    tested: np.ndarray
 
 
 class Renderer:

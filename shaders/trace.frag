@@ -118,7 +118,7 @@ float smooth_coverage(Segment s, vec2 p0, float w, int cap, vec2 jx, vec2 jy) {
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = reference_circles(f.u, f.n, f.h, s.v1, s.v2);
-    float reach = bulge(c, f.h) + w * SQRT2 + aa_margin;
+    float reach = bulge(c, f.h) + (w + aa_margin) * (cap == 2 ? SQRT2 : 1.0);   // as app.domains.reach
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return 0.0;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
@@ -192,7 +192,7 @@ void main() {
     vec3 v = dir00 + pixel.x * ddx + pixel.y * ddy;          // the ray (3) through this pixel
     float t0 = plane_hit(eye_local.z, v);                     // (4)-(5)
     // Part of the pixel below the horizon (smooth) or all or nothing (paper).
-    float spread = abs(ddx.z) + abs(ddy.z);
+    float spread = max(abs(ddx.z) + abs(ddy.z), 1e-12);
     float ground = mode == 1 ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
     vec3 colour = background;
     int tested = 0;

@@ -1,0 +1,176 @@
+"""The oracle: the whole pipeline in float64 numpy, equation by equation.
+
+Same inputs and same output as ``app.gpu.Renderer.render``; vectorised over
+(pixel, candidate segment) pairs, but each step is the paper's: paper mode
+evaluates (2)-(25) literally (reference circles by their centres, both roots
+of (18), the sign rule (19)-(21)); smooth mode measures the true distance to
+the curve by dense sampling and refinement instead of the shader's Newton
+iteration.  Slow, and meant for small images.
+"""
+
+import numpy as np
+
+from app import geometry
+from app.image import Frame
+from app.domains import GRID_COLOR
+from app.segments import CAPS, END_IS_END, START_IS_END
+
+CHUNK = 100_000   # pairs per vectorised block
+
+
+def hit_points(camera, width, height):
+    """(3)-(5) for every pixel centre of a width x height image (rows bottom-up):
+    rays v, hit parameter t0 (nan where the ray does not go down), hit points p0,
+    and the pixel's footprint steps jx, jy on the plane."""
+    dir00, ddx, ddy = camera.rays(width, height)
+    gx, gy = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    v = dir00 + gx[..., None] * ddx + gy[..., None] * ddy          # (3)
+    h = np.asarray(camera.eye, dtype=np.float64)
+    down = v[..., 2] < 0
+    t0 = np.where(down, -h[2] / np.where(down, v[..., 2], -1.0), np.nan)   # (4)
+    p0 = h + v * t0[..., None]                                       # (5)
+
+    def step(dv):   # d p0 / d pixel, as the shader's hit_step
+        return t0[..., None] * (dv[:2] - v[..., :2] * (dv[2] / v[..., 2:3]))
+
+    return v, t0, p0[..., :2], step(ddx), step(ddy)
+
+
+def band_coverage(dist, w, fw):
+    """Box filter of the band [-w, w] by a footprint of width fw at distance dist."""
+    return np.clip(np.minimum(dist + fw / 2, w) - np.maximum(dist - fw / 2, -w), 0.0, fw) / fw
+
+
+def footprint(jx, jy, g):
+    return np.abs(geometry.dot(jx, g)) + np.abs(geometry.dot(jy, g))
+
+
+def paper_coverage(p0, p1, p2, v1, v2, w):
+    """(25), literally: 1 where cp = pr1 and (pr2 or pr3)."""
+    return geometry.paper_predicate(p0, p1, p2, v1, v2, w).astype(np.float64)
+
+
+def smooth_coverage(p0, p1, p2, v1, v2, w, cap, flags, jx, jy, aa_margin):
+    """True distance to the curve piece (round ends), cut at free butt or
+    square ends, box-filtered over the footprint (clamped to 2 aa_margin)."""
+    dist, t_near = geometry.true_distance(p0, p1, p2, v1, v2)
+    near = geometry.curve_points(p1, p2, v1, v2, t_near)
+    u, n, _ = geometry.chord_frame(p1, p2)
+    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
+    slope_near = geometry.curve_slope(c1, c2, h, (t_near - 0.5) * 2 * h)
+    curve_normal = n - u * slope_near[:, None]
+    across = np.where((dist > 1e-7)[:, None], (p0 - near) / np.maximum(dist, 1e-300)[:, None], curve_normal)
+    clip = np.ones(len(p0))
+    limit_fw = 2 * aa_margin
+    for side, end, flag in ((-1.0, p1, START_IS_END), (1.0, p2, END_IS_END)):
+        free = ((flags & flag) != 0) & (cap != CAPS["round"])
+        if not free.any():
+            continue
+        slope = geometry.curve_slope(c1, c2, h, side * h)
+        out_dir = side * (u + n * slope[:, None])
+        out_dir /= geometry.norm(out_dir)[:, None]
+        square = free & (cap == CAPS["square"])
+        a = p0 - end
+        along = np.clip(geometry.dot(a, out_dir), 0.0, w)
+        d_ext = geometry.norm(a - out_dir * along[:, None])
+        use_ext = square & (d_ext < dist)
+        dist = np.where(use_ext, d_ext, dist)
+        across = np.where(use_ext[:, None], geometry.perp(out_dir), across)
+        fw_t = np.clip(footprint(jx, jy, out_dir), 1e-6, limit_fw)
+        limit = np.where(square, w, 0.0)
+        cut = np.clip(0.5 - (geometry.dot(a, out_dir) - limit) / fw_t, 0.0, 1.0)
+        clip = np.where(free, clip * cut, clip)
+    fw = np.clip(footprint(jx, jy, across), 1e-6, limit_fw)
+    return band_coverage(dist, w, fw) * clip
+
+
+def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):
+    """Reference image for the same arguments as the GPU renderer."""
+    width, height = size
+    n = int(samples)
+    fw_, fh_ = width * n, height * n
+    v, t0, p0, jx, jy = hit_points(camera.validate(), fw_, fh_)
+    v, t0, p0, jx, jy = (a.reshape(fw_ * fh_, -1) for a in (v, t0, p0, jx, jy))
+    t0 = t0[:, 0]
+
+    # list1: the domain of each hit point; pixels off the grid see the background.
+    cell = grid.cell_of(np.where(np.isfinite(p0), p0, 0.0))
+    nx, ny = grid.shape
+    on_grid = np.isfinite(t0) & (cell[:, 0] >= 0) & (cell[:, 0] < nx) & (cell[:, 1] >= 0) & (cell[:, 1] < ny)
+    c = np.where(on_grid, cell[:, 1] * nx + cell[:, 0], 0)
+    count = np.where(on_grid, grid.count[c], 0).astype(np.int64)
+
+    # list2: one (pixel, segment) pair per candidate, in segment order per pixel.
+    pix = np.repeat(np.arange(len(count)), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    seg = grid.index[np.repeat(grid.offset[c].astype(np.int64), count) + np.arange(len(pix)) - first].astype(np.int64)
+
+    cov = np.empty(len(pix))
+    for lo in range(0, len(pix), CHUNK):
+        sl = slice(lo, lo + CHUNK)
+        cov[sl] = _coverage(table, grid, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
+
+    colour = np.repeat(table.background[None, :], len(count), axis=0)
+    _composite(colour, pix, table.polyline[seg], cov, table.color)
+    if show_grid:
+        _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy)
+
+    _, ddx, ddy = camera.rays(fw_, fh_)
+    spread = max(abs(ddx[2]) + abs(ddy[2]), 1e-12)
+    vz = v[:, 2]
+    ground = (vz < 0).astype(np.float64) if mode == "paper" else np.clip(0.5 - vz / spread, 0.0, 1.0)
+    rgb = table.sky + (colour - table.sky) * ground[:, None]
+
+    rgb = rgb.reshape(fh_, fw_, 3)[::-1].reshape(height, n, width, n, 3).mean(axis=(1, 3))
+    tested = count.reshape(fh_, fw_)[::-1].reshape(height, n, width, n).mean(axis=(1, 3))
+    return Frame(rgb=rgb.astype(np.float32), tested=tested.astype(np.float32))
+
+
+def _coverage(table, grid, mode, p0, seg, jx, jy):
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
+    pl = table.polyline[seg]
+    w = table.half_width[pl]
+    if mode == "paper":
+        return paper_coverage(p0, p1, p2, v1, v2, w)
+    cap = table.cap[pl]
+    # The shader's cheap rejection, conservative: beyond reach the coverage is 0.
+    u, n, length = geometry.chord_frame(p1, p2)
+    q = p0 - (p1 + p2) / 2
+    along = np.maximum(np.abs(geometry.dot(q, u)) - length / 2, 0.0)
+    chord_dist = np.hypot(along, geometry.dot(q, n))
+    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
+    factor = np.where(cap == CAPS["square"], np.sqrt(2.0), 1.0)
+    near = chord_dist <= geometry.bulge(c1, c2, h) + (w + grid.aa_margin) * factor
+    out = np.zeros(len(seg))
+    if near.any():
+        k = np.flatnonzero(near)
+        out[k] = smooth_coverage(p0[k], p1[k], p2[k], v1[k], v2[k], w[k], cap[k],
+                                 table.flags[seg[k]], jx[k], jy[k], grid.aa_margin)
+    return out
+
+
+def _composite(colour, pix, polyline, cov, paint):
+    """Per pixel, each polyline's coverage is its largest over its segments;
+    polylines are laid in draw order over the background."""
+    if len(pix) == 0:
+        return
+    starts = np.flatnonzero(np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])])
+    g_pix, g_pl = pix[starts], polyline[starts]
+    g_cov = np.maximum.reduceat(cov, starts)
+    pix_start = np.r_[True, g_pix[1:] != g_pix[:-1]]
+    first_of_pix = np.maximum.accumulate(np.where(pix_start, np.arange(len(g_pix)), 0))
+    rank = np.arange(len(g_pix)) - first_of_pix
+    for r in range(rank.max() + 1):
+        k = np.flatnonzero(rank == r)
+        a = (g_cov[k] * paint[g_pl[k], 3])[:, None]
+        colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + paint[g_pl[k], :3] * a
+
+
+def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):
+    local = p0 - (grid.origin + cell * grid.cell_size)
+    border = np.minimum(local, grid.cell_size - local)
+    fx = np.abs(jx[:, 0]) + np.abs(jy[:, 0])
+    fy = np.abs(jx[:, 1]) + np.abs(jy[:, 1])
+    line = np.maximum(band_coverage(border[:, 0], 0.75 * fx, fx), band_coverage(border[:, 1], 0.75 * fy, fy))
+    a = np.where(on_grid, GRID_COLOR[3] * line, 0.0)[:, None]
+    colour[:] = colour * (1 - a) + np.asarray(GRID_COLOR[:3]) * a
