@@ -53,6 +53,16 @@ class Camera:
         dir00 = forward - half * aspect * right - half * up
         return dir00, (2 * half * aspect / width) * right, (2 * half / height) * up
 
+    def project(self, points, width, height):
+        """Pixel positions (x right, y down, image of width x height) of points on the plane."""
+        forward, right, up = self.basis()
+        half = math.tan(math.radians(self.fov) / 2)
+        q = np.c_[np.asarray(points, float), np.zeros(len(points))] - np.asarray(self.eye, float)
+        depth = q @ forward
+        x = (q @ right) / (depth * half * width / height)
+        y = (q @ up) / (depth * half)
+        return np.stack([(x + 1) * width / 2, (1 - y) * height / 2], axis=-1)
+
     def to_json(self):
         return json.dumps({"format": "aerotrace-camera/1", **{k: list(v) if isinstance(v, tuple) else v
                                                              for k, v in asdict(self).items()}}, indent=2)
@@ -69,12 +79,16 @@ class Camera:
             raise UserError(f"{source}: not a camera file: {exc}") from None
 
 
-def framing(lo, hi, fov=45.0, elevation=55.0, aspect=16 / 9):
-    """A view from the south that shows the whole box [lo, hi] of the plane."""
-    centre = (np.asarray(lo, float) + np.asarray(hi, float)) / 2
-    radius = max(float(np.linalg.norm(np.asarray(hi, float) - lo)) / 2, 1.0)
-    half = math.radians(fov) / 2
-    distance = 1.15 * radius / math.sin(min(half, math.atan(math.tan(half) * aspect)))
+def framing(lo, hi, fov=45.0, elevation=50.0, aspect=16 / 9):
+    """A view from the south, looking down at `elevation` degrees, at a distance
+    where the box [lo, hi] of the plane fills most of the picture."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    centre = (lo + hi) / 2
+    half_x, half_y = np.maximum((hi - lo) / 2, 1.0)
+    tan_v = math.tan(math.radians(fov) / 2)
     el = math.radians(elevation)
+    # Across, the box's width against the horizontal field; in depth, its
+    # foreshortened length against the vertical field (plus its near half).
+    distance = 1.1 * max(half_x / (tan_v * aspect), half_y * math.sin(el) / tan_v + half_y * math.cos(el))
     eye = (centre[0], centre[1] - distance * math.cos(el), distance * math.sin(el))
     return Camera(eye=eye, look_at=(centre[0], centre[1], 0.0), fov=fov)

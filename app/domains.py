@@ -77,15 +77,22 @@ def auto_cell_size(table, reach_):
     return size
 
 
-def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN):
+def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     """Vectorised build: each segment's chord, widened by its reach, is swept
     row by row over the cells; each (cell, segment) pair is then kept only if
-    the cell square really lies within reach of the chord."""
+    the cell square really lies within reach of the chord.
+
+    bounds=(lo, hi) fixes the grid's extent (the paper's Fig. 1 grid);
+    by default it covers every band."""
     r = reach(table, aa_margin)
     size = float(cell_size) if cell_size else auto_cell_size(table, r)
-    lo, hi = table.bounds()
-    origin = lo - r.max()
-    nx, ny = (int(v) for v in np.maximum(np.ceil((hi + r.max() - origin) / size), 1))
+    if bounds is None:
+        lo, hi = table.bounds()
+        lo, hi = lo - r.max(), hi + r.max()
+    else:
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+    origin = lo
+    nx, ny = (int(v) for v in np.maximum(np.ceil((hi - origin) / size - 1e-9), 1))
 
     p1 = (table.p1 - origin) / size     # in cell units
     p2 = (table.p2 - origin) / size

@@ -1,0 +1,163 @@
+"""The ``aerotrace`` command: render a map to PNG, or the paper's figures.
+
+Every fault in what the user gave ends with one line on stderr and exit
+status 2; nothing existing is overwritten unless --force says so.
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from app import camera as camera_mod
+from app import context, figures, gpu, image, polylines, scene
+from app.errors import UserError
+
+MAX_SAMPLES = 16
+
+
+def _vector(text):
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z numbers, got {text!r}") from None
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z, got {text!r}")
+    return values
+
+
+def _size(text):
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
+    if not (1 <= w <= 65536 and 1 <= h <= 65536):
+        raise argparse.ArgumentTypeError(f"width and height must be 1 to 65536, got {text!r}")
+    return w, h
+
+
+def _samples(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= n <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"samples must be 1 to {MAX_SAMPLES}, got {n}")
+    return n
+
+
+def _positive(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+    return value
+
+
+def _add_render_options(p):
+    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="image size in pixels (default 1280x720)")
+    p.add_argument("--mode", choices=gpu.MODES, default="smooth",
+                   help="smooth: anti-aliased, round joins, true distance (default); paper: the binary predicates (25)")
+    p.add_argument("--samples", type=_samples, default=1, metavar="N", help=f"N x N rays per pixel, 1 to {MAX_SAMPLES} (default 1)")
+    p.add_argument("--backend", choices=context.BACKENDS, default="egl", help="headless OpenGL: egl (default) or osmesa")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+
+def parser():
+    top = argparse.ArgumentParser(prog="aerotrace", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    r = sub.add_parser("render", help="render a map to a PNG file",
+                       description="Render a map (default: the bundled demo map) to a PNG file.")
+    r.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON); default: the bundled map")
+    r.add_argument("--out", required=True, help="PNG file to write")
+    r.add_argument("--camera", help="camera JSON file (aerotrace-camera/1); --eye etc. override it")
+    r.add_argument("--eye", type=_vector, metavar="X,Y,Z", help="eye position, metres (z > 0)")
+    r.add_argument("--look-at", type=_vector, metavar="X,Y,Z", help="point looked at")
+    r.add_argument("--up", type=_vector, metavar="X,Y,Z", help="up direction (default 0,0,1)")
+    r.add_argument("--fov", type=_positive, metavar="DEG", help="vertical field of view, degrees (default 45)")
+    _add_render_options(r)
+    r.add_argument("--grid", action="store_true", help="draw the domain grid over the image")
+    r.add_argument("--cell-size", type=_positive, metavar="M", help="domain size in metres (default: chosen from the map)")
+    r.add_argument("--corner-angle", type=float, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
+                   help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
+
+    f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
+                       description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
+    f.add_argument("--out", required=True, help="folder to write into (created if missing)")
+    _add_render_options(f)
+    f.set_defaults(size=(900, 900))
+    return top
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    try:
+        if args.command == "render":
+            return render(args)
+        return write_figures(args)
+    except UserError as exc:
+        print(f"aerotrace: {exc}", file=sys.stderr)
+        return exc.exit_status
+
+
+def _check_output(path, force):
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise UserError(f"{path}: the output must be a .png file")
+    if path.exists() and not force:
+        raise UserError(f"{path} exists; pass --force to overwrite it")
+    if not path.parent.is_dir():
+        raise UserError(f"{path.parent}: no such folder")
+    return path
+
+
+def _camera(args, sc):
+    if args.camera:
+        try:
+            base = camera_mod.Camera.from_json(Path(args.camera).read_text(encoding="utf-8"), args.camera)
+        except OSError as exc:
+            raise UserError(f"{args.camera}: cannot read: {exc.strerror}") from None
+    else:
+        lo, hi = sc.table.bounds()
+        base = camera_mod.framing(lo, hi, aspect=args.size[0] / args.size[1])
+    return camera_mod.Camera(eye=args.eye or base.eye, look_at=args.look_at or base.look_at,
+                             up=args.up or base.up, fov=args.fov or base.fov).validate()
+
+
+def render(args):
+    out = _check_output(args.out, args.force)
+    sc = scene.load(args.map, corner_angle=args.corner_angle, cell_size=args.cell_size)
+    cam = _camera(args, sc)
+    ctx = context.create(args.backend)
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    start = time.perf_counter()
+    frame = renderer.render(cam, args.size, mode=args.mode, samples=args.samples, show_grid=args.grid)
+    seconds = time.perf_counter() - start
+    image.save_png(out, frame.srgb8())
+    w, h = args.size
+    print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
+          f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {frame.tested.mean():.2f} tested per pixel, "
+          f"{seconds:.2f} s on {context.renderer_name(ctx)}")
+    return 0
+
+
+def write_figures(args):
+    folder = Path(args.out)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"{folder} exists and is not a folder")
+    names = [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in gpu.MODES]
+    taken = [n for n in names if (folder / n).exists()]
+    if taken and not args.force:
+        raise UserError(f"{folder / taken[0]} exists; pass --force to overwrite")
+    folder.mkdir(parents=True, exist_ok=True)
+    ctx = context.create(args.backend)
+    for path in figures.write_all(ctx, folder, args.size, args.samples):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

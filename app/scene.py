@@ -1,0 +1,27 @@
+"""A scene: the pipeline's CPU steps run once, map file -> segment table -> domain grid."""
+
+import time
+from dataclasses import dataclass
+
+from app import domains, mapfile, polylines, segments
+
+
+@dataclass(frozen=True)
+class Scene:
+    map: mapfile.Map
+    table: segments.SegmentTable
+    grid: domains.DomainGrid
+    grid_seconds: float     # time to build the domain grid
+
+
+def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,
+             aa_margin=domains.DEFAULT_AA_MARGIN, bounds=None):
+    table = segments.build(map_, corner_angle)
+    start = time.perf_counter()
+    grid = domains.build(table, cell_size=cell_size, aa_margin=aa_margin, bounds=bounds)
+    return Scene(map=map_, table=table, grid=grid, grid_seconds=time.perf_counter() - start)
+
+
+def load(path=None, **options):
+    """Load a map file (the bundled default map when path is None)."""
+    return from_map(mapfile.load(path if path is not None else mapfile.default_map_path()), **options)
