@@ -84,26 +84,33 @@ def smooth_coverage(p0, p1, p2, v1, v2, w, cap, flags, jx, jy, aa_margin):
     return band_coverage(dist, w, fw) * clip
 
 
-def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):
-    """Reference image for the same arguments as the GPU renderer."""
-    width, height = size
-    n = int(samples)
-    fw_, fh_ = width * n, height * n
-    v, t0, p0, jx, jy = hit_points(camera.validate(), fw_, fh_)
-    v, t0, p0, jx, jy = (a.reshape(fw_ * fh_, -1) for a in (v, t0, p0, jx, jy))
-    t0 = t0[:, 0]
-
-    # list1: the domain of each hit point; pixels off the grid see the background.
+def candidate_pairs(grid, t0, p0):
+    """list1 then list2 for every pixel: the domain of each hit point and one
+    (pixel, segment) pair per segment it lists, in segment order per pixel.
+    Pixels whose hit point is off the grid have no pairs."""
     cell = grid.cell_of(np.where(np.isfinite(p0), p0, 0.0))
     nx, ny = grid.shape
     on_grid = np.isfinite(t0) & (cell[:, 0] >= 0) & (cell[:, 0] < nx) & (cell[:, 1] >= 0) & (cell[:, 1] < ny)
     c = np.where(on_grid, cell[:, 1] * nx + cell[:, 0], 0)
     count = np.where(on_grid, grid.count[c], 0).astype(np.int64)
-
-    # list2: one (pixel, segment) pair per candidate, in segment order per pixel.
     pix = np.repeat(np.arange(len(count)), count)
     first = np.repeat(np.cumsum(count) - count, count)
     seg = grid.index[np.repeat(grid.offset[c].astype(np.int64), count) + np.arange(len(pix)) - first].astype(np.int64)
+    return pix, seg, count, cell, on_grid
+
+
+def _flat_hits(camera, width, height):
+    v, t0, p0, jx, jy = hit_points(camera.validate(), width, height)
+    return v.reshape(-1, 3), t0.reshape(-1), p0.reshape(-1, 2), jx.reshape(-1, 2), jy.reshape(-1, 2)
+
+
+def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):
+    """Reference image for the same arguments as the GPU renderer."""
+    width, height = size
+    n = int(samples)
+    fw_, fh_ = width * n, height * n
+    v, t0, p0, jx, jy = _flat_hits(camera, fw_, fh_)
+    pix, seg, count, cell, on_grid = candidate_pairs(grid, t0, p0)
 
     cov = np.empty(len(pix))
     for lo in range(0, len(pix), CHUNK):
@@ -124,6 +131,30 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     rgb = rgb.reshape(fh_, fw_, 3)[::-1].reshape(height, n, width, n, 3).mean(axis=(1, 3))
     tested = count.reshape(fh_, fw_)[::-1].reshape(height, n, width, n).mean(axis=(1, 3))
     return Frame(rgb=rgb.astype(np.float32), tested=tested.astype(np.float32))
+
+
+def paper_edge_margin(table, grid, camera, size):
+    """For each pixel (top row first), the smallest distance in metres from its
+    hit point to any edge of a paper-mode predicate of its candidates: the
+    planes (2), the end circles (10) and the band w' = w (24).  A float32
+    shader may decide such a pixel the other way."""
+    width, height = size
+    _, t0, p0, _, _ = _flat_hits(camera, width, height)
+    pix, seg, count, _, _ = candidate_pairs(grid, t0, p0)
+    margin = np.full(len(count), np.inf)
+    q = p0[pix]
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
+    w = table.w[seg]
+    length = geometry.norm(p2 - p1)
+    f1, f2 = geometry.region_planes(q, p1, p2)
+    edges = [np.abs(f1) / length, np.abs(f2) / length,
+             np.abs(geometry.norm(q - p1) - w), np.abs(geometry.norm(q - p2) - w)]
+    inside = geometry.interpolation_region(q, p1, p2)
+    band = np.full(len(seg), np.inf)
+    band[inside] = np.abs(geometry.guide_distance(q[inside], p1[inside], p2[inside], v1[inside], v2[inside]) - w[inside])
+    edges.append(band)
+    np.minimum.at(margin, pix, np.min(edges, axis=0))
+    return margin.reshape(height, width)[::-1]
 
 
 def _coverage(table, grid, mode, p0, seg, jx, jy):

@@ -1,0 +1,31 @@
+"""Shared fixtures: one headless GL context per backend, golden-image options."""
+
+from pathlib import Path
+
+import pytest
+
+from app import context
+
+TESTS = Path(__file__).parent
+OUT = TESTS / "out"          # actual and diff images of failed golden comparisons
+SHARED_DATA = TESTS.parent.parent / "shared" / "data"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--regen-golden", action="store_true",
+                     help="rewrite the golden images under tests/golden from the current renderer")
+
+
+@pytest.fixture(scope="session")
+def regen_golden(request):
+    return request.config.getoption("--regen-golden")
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    return context.create("egl")
+
+
+@pytest.fixture(scope="session")
+def osmesa_ctx():
+    return context.create("osmesa")

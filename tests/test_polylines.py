@@ -1,0 +1,62 @@
+"""Normals from polylines, and the geometric faults the loader rejects."""
+
+import numpy as np
+import pytest
+
+from app import mapfile, polylines
+from app.errors import MapError
+
+
+def line(points, **kw):
+    return mapfile.from_dict({"format": "aerotrace-map/1", "polylines": [{"points": points, **kw}]}, "m.json")
+
+
+def test_open_polyline_bisector_and_straight_ends():
+    m = line([[0, 0], [10, 0], [20, 10]])
+    s = polylines.strand(m.polylines[0], m.source, 0)
+    assert np.allclose(s.v1[0], [0, 1])                      # open end: the segment normal
+    assert np.allclose(s.v2[-1], [-np.sqrt(0.5), np.sqrt(0.5)])
+    bis = np.array([-np.sin(np.pi / 8), np.cos(np.pi / 8)])  # 45 degree turn: the bisector
+    assert np.allclose(s.v2[0], bis) and np.allclose(s.v1[1], bis)
+    assert s.open_ends
+
+
+def test_corner_keeps_each_side_its_own_normal():
+    m = line([[0, 0], [10, 0], [10, 10]])                    # 90 degrees, beyond the default
+    s = polylines.strand(m.polylines[0], m.source, 0)
+    assert np.allclose(s.v2[0], [0, 1]) and np.allclose(s.v1[1], [-1, 0])
+    smooth = polylines.strand(m.polylines[0], m.source, 0, corner_angle=120)
+    assert np.allclose(smooth.v2[0], smooth.v1[1])
+
+
+def test_per_polyline_corner_angle_overrides_the_option():
+    m = line([[0, 0], [10, 0], [10, 10]], corner_angle=100)
+    s = polylines.strand(m.polylines[0], m.source, 0, corner_angle=10)
+    assert np.allclose(s.v2[0], s.v1[1])
+
+
+def test_closed_ring_wraps_and_may_repeat_its_first_point():
+    m = line([[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]], closed=True, corner_angle=180)
+    s = polylines.strand(m.polylines[0], m.source, 0)
+    assert len(s.p1) == 4 and not s.open_ends
+    assert np.allclose(s.v1[0], s.v2[-1])                    # smooth through vertex 0
+
+
+def test_given_normals_pass_through():
+    m = line([[0, 0], [10, 0]], normals=[[0.6, 0.8], [-0.6, 0.8]])
+    s = polylines.strand(m.polylines[0], m.source, 0)
+    assert np.allclose(s.v1, [[0.6, 0.8]]) and np.allclose(s.v2, [[-0.6, 0.8]])
+
+
+@pytest.mark.parametrize("kw, vertex, words", [
+    ({"points": [[0, 0], [1, 0], [1, 0], [2, 0]]}, 2, "repeats vertex 1"),
+    ({"points": [[0, 0], [1, 0]], "normals": [[0, 1], [0, 0.5]]}, 1, "must be a unit vector"),
+    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [0, 1], [1, 0]]}, 2, "90 degrees or more"),
+    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [0, -1], [0, 1]]}, 1, "90 degrees or more"),
+])
+def test_geometric_faults_name_polyline_and_vertex(kw, vertex, words):
+    m = line(**kw)
+    with pytest.raises(MapError) as err:
+        polylines.prepare(m)
+    assert err.value.polyline == 0 and err.value.vertex == vertex
+    assert words in str(err.value) and "m.json" in str(err.value)

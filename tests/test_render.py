@@ -1,0 +1,133 @@
+"""The GLSL shader against the numpy reference, pixel by pixel, and the
+renderer's own invariants (tiles, supersampling, backends)."""
+
+import numpy as np
+import pytest
+
+from app import gpu, mapfile, reference, scene
+from app.camera import Camera
+
+MIXED = {"format": "aerotrace-map/1", "background": "#303030", "sky": "#9cc3e6", "polylines": [
+    {"points": [[0, 0], [10, 2], [20, 0], [30, 5]], "width": 0.5, "color": "#f2c200", "cap": "square"},
+    {"points": [[-2, -2], [10, -2], [10, 10], [-2, 10]], "closed": True, "width": 0.3, "color": "#ffffff",
+     "corner_angle": 0},
+    {"points": [[4, 0], [6, 3.4641], [2, 3.4641]], "closed": True, "width": 0.2, "color": "#ff0000",
+     "corner_angle": 180},
+    {"points": [[0, 12], [8, 14], [16, 12]], "width": 0.6, "color": "#00ff0080", "cap": "butt"},
+    {"points": [[22, 8], [24, 9]], "normals": [[0.5, 0.8660254037844386], [-0.5, 0.8660254037844386]],
+     "width": 0.1, "color": "#ff00ff"},
+]}
+
+CAMERAS = {
+    "overhead": Camera(eye=(12, 5, 30), look_at=(12, 5, 0), up=(0, 1, 0)),
+    "oblique": Camera(eye=(12, -15, 20), look_at=(12, 4, 0)),
+    "low": Camera(eye=(5, -3, 1.5), look_at=(8, 6, 0), fov=60),
+    "grazing": Camera(eye=(-20, 4, 0.8), look_at=(30, 6, 0), fov=50),
+}
+SIZE = (160, 96)
+EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
+SMOOTH_MAX = 2e-3    # linear RGB: the shader's Newton closest point against sampling
+SMOOTH_MEAN = 1e-5
+
+
+@pytest.fixture(scope="module")
+def mixed():
+    return scene.from_map(mapfile.from_dict(MIXED, "mixed"), cell_size=3.0)
+
+
+@pytest.fixture(scope="module")
+def renderer(ctx, mixed):
+    return gpu.Renderer(ctx, mixed.table, mixed.grid)
+
+
+@pytest.mark.parametrize("view", CAMERAS)
+def test_paper_mode_agrees_pixel_for_pixel(renderer, mixed, view):
+    cam = CAMERAS[view]
+    got = renderer.render(cam, SIZE, mode="paper")
+    want = reference.render(mixed.table, mixed.grid, cam, SIZE, mode="paper")
+    margin = reference.paper_edge_margin(mixed.table, mixed.grid, cam, SIZE)
+    differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
+    painted = (np.abs(want.rgb - mixed.table.background).max(axis=-1) > 1e-3) & \
+              (np.abs(want.rgb - mixed.table.sky).max(axis=-1) > 1e-3)
+    assert painted.sum() > 50   # lines are in view
+    assert not (differs & (margin >= EDGE)).any()
+    assert np.array_equal(got.tested, want.tested)
+
+
+@pytest.mark.parametrize("view", CAMERAS)
+def test_smooth_mode_agrees_within_tolerance(renderer, mixed, view):
+    cam = CAMERAS[view]
+    got = renderer.render(cam, SIZE, mode="smooth")
+    want = reference.render(mixed.table, mixed.grid, cam, SIZE, mode="smooth")
+    diff = np.abs(got.rgb - want.rgb)
+    assert diff.max() <= SMOOTH_MAX
+    assert diff.mean() <= SMOOTH_MEAN
+
+
+def test_smooth_mode_is_antialiased_and_paper_mode_is_binary(renderer, mixed):
+    cam = CAMERAS["oblique"]
+    paper = renderer.render(cam, SIZE, mode="paper").rgb
+    smooth = renderer.render(cam, SIZE, mode="smooth").rgb
+    palette = {tuple(np.round(c, 4)) for c in paper.reshape(-1, 3)}
+    assert len(palette) <= 8                # background, sky and the line colours (and blends of the alpha line)
+    assert len({tuple(np.round(c, 4)) for c in smooth.reshape(-1, 3)}) > 100
+
+
+def test_smooth_mode_has_no_notch_at_a_bend(renderer, mixed):
+    """The outer corner of the square (10, -2): round join in smooth mode, notch in paper mode."""
+    cam = Camera(eye=(10, -2, 4), look_at=(10, -2, 0), up=(0, 1, 0), fov=10)
+    # The pixel at the outer diagonal, 0.1 m from the corner (inside the 0.15 m half-width).
+    size = (101, 101)
+    px = cam.project(np.array([[10.07, -2.07]]), *size)[0].astype(int)
+    smooth = renderer.render(cam, size, mode="smooth").rgb[px[1], px[0]]
+    paper = renderer.render(cam, size, mode="paper").rgb[px[1], px[0]]
+    white = mixed.table.color[1, :3]
+    assert np.allclose(smooth, white, atol=0.02)
+    assert np.allclose(paper, mixed.table.background, atol=1e-6)
+
+
+def test_tiles_and_supersampling_equal_the_whole_image(ctx, mixed, renderer):
+    cam = CAMERAS["oblique"]
+    whole = renderer.render(cam, SIZE, samples=2)
+    tiled = gpu.Renderer(ctx, mixed.table, mixed.grid, tile=50).render(cam, SIZE, samples=2)
+    assert np.abs(whole.rgb - tiled.rgb).max() < 1e-6
+    big = renderer.render(cam, (SIZE[0] * 2, SIZE[1] * 2))
+    down = big.rgb.reshape(SIZE[1], 2, SIZE[0], 2, 3).mean(axis=(1, 3))
+    assert np.abs(whole.rgb - down).max() < 1e-6
+
+
+def test_supersampled_reference_agrees(renderer, mixed):
+    cam = CAMERAS["low"]
+    got = renderer.render(cam, (64, 40), samples=3)
+    want = reference.render(mixed.table, mixed.grid, cam, (64, 40), samples=3)
+    assert np.abs(got.rgb - want.rgb).max() <= SMOOTH_MAX
+
+
+def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, mixed):
+    cam = CAMERAS["oblique"]
+    for mode in gpu.MODES:
+        a = gpu.Renderer(ctx, mixed.table, mixed.grid).render(cam, SIZE, mode=mode)
+        b = gpu.Renderer(osmesa_ctx, mixed.table, mixed.grid).render(cam, SIZE, mode=mode)
+        assert np.abs(a.srgb8().astype(int) - b.srgb8().astype(int)).max() <= 1
+
+
+def test_far_from_the_origin_stays_exact(ctx):
+    """The same map shifted 300 km away renders the same picture (cell-relative coordinates)."""
+    shift = np.array([300_000.0, -200_000.0])
+    moved = {**MIXED, "polylines": [{**p, "points": (np.array(p["points"]) + shift).tolist()} for p in MIXED["polylines"]]}
+    cam = CAMERAS["low"]
+    far_cam = Camera(eye=tuple(np.r_[np.array(cam.eye[:2]) + shift, cam.eye[2]]),
+                     look_at=tuple(np.r_[np.array(cam.look_at[:2]) + shift, 0.0]), fov=cam.fov)
+    near = scene.from_map(mapfile.from_dict(MIXED, "near"), cell_size=3.0)
+    far = scene.from_map(mapfile.from_dict(moved, "far"), cell_size=3.0)
+    a = gpu.Renderer(ctx, near.table, near.grid).render(cam, SIZE).rgb
+    b = gpu.Renderer(ctx, far.table, far.grid).render(far_cam, SIZE).rgb
+    assert np.abs(a - b).max() < 0.02
+
+
+def test_sky_above_the_horizon_and_background_off_the_grid(renderer, mixed):
+    cam = Camera(eye=(-500, -500, 10), look_at=(-1000, -1000, 10))   # looking away, level
+    frame = renderer.render(cam, (40, 30), mode="paper")
+    assert np.allclose(frame.rgb[:10], mixed.table.sky, atol=1e-6)
+    assert np.allclose(frame.rgb[-10:], mixed.table.background, atol=1e-6)
+    assert frame.tested.max() == 0
