@@ -22,7 +22,7 @@ CAMERAS = {
     "overhead": Camera(eye=(12, 5, 30), look_at=(12, 5, 0), up=(0, 1, 0)),
     "oblique": Camera(eye=(12, -15, 20), look_at=(12, 4, 0)),
     "low": Camera(eye=(5, -3, 1.5), look_at=(8, 6, 0), fov=60),
-    "grazing": Camera(eye=(-20, 4, 0.8), look_at=(30, 6, 0), fov=50),
+    "grazing": Camera(eye=(-5, 4, 0.7), look_at=(10, 5, 0), fov=75),
 }
 SIZE = (160, 96)
 EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
