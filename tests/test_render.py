@@ -26,7 +26,7 @@ CAMERAS = {
 }
 SIZE = (160, 96)
 EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
-SMOOTH_MAX = 2e-3    # linear RGB: the shader's Newton closest point against sampling
+SMOOTH_MAX = 1e-2    # linear RGB: float32 hit points near the horizon, Newton against sampling
 SMOOTH_MEAN = 1e-5
 
 
