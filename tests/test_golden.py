@@ -1,0 +1,92 @@
+"""Golden images: renders compared with tests/golden/*.png within tolerances.
+
+``pytest --regen-golden`` rewrites them; a failure writes the actual image and
+a diff picture (differences in red, amplified) to tests/out/.
+"""
+
+import numpy as np
+import pytest
+
+from app import camera, figures, gpu, image, scene
+from app.camera import Camera
+from conftest import OUT, TESTS
+
+GOLDEN = TESTS / "golden"
+LEVEL = 3              # 8-bit levels a pixel may differ by without counting
+MAX_FRACTION = 0.001   # share of pixels allowed to differ by more
+MAX_MEAN = 0.25        # mean absolute difference, 8-bit levels
+
+
+def check_golden(name, pixels, regen):
+    path = GOLDEN / f"{name}.png"
+    if regen or not path.exists():
+        GOLDEN.mkdir(exist_ok=True)
+        image.save_png(path, pixels)
+        if not regen:
+            pytest.fail(f"{path} did not exist and was written; check it and commit it")
+        return
+    want = image.load_png(path)
+    assert want.shape == pixels.shape, f"{name}: size {pixels.shape} against golden {want.shape}"
+    diff = image.difference(pixels, want)
+    fraction = float((diff > LEVEL).mean())
+    mean = float(diff.mean())
+    if fraction > MAX_FRACTION or mean > MAX_MEAN:
+        OUT.mkdir(exist_ok=True)
+        image.save_png(OUT / f"{name}.actual.png", pixels)
+        image.save_png(OUT / f"{name}.diff.png", image.diff_picture(pixels, want))
+        pytest.fail(f"{name}: {fraction:.2%} of pixels differ by more than {LEVEL} levels, mean {mean:.3f}; "
+                    f"see {OUT / name}.actual.png and .diff.png")
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return scene.load()
+
+
+def demo_views(sc, size):
+    lo, hi = sc.table.bounds()
+    return {
+        "default": camera.framing(lo, hi, aspect=size[0] / size[1]),
+        "apron": Camera(eye=(520, -200, 40), look_at=(560, -300, 0)),
+        "taxi": Camera(eye=(478, -60, 3.0), look_at=(480, -140, 0), fov=60),
+    }
+
+
+@pytest.mark.parametrize("mode", gpu.MODES)
+@pytest.mark.parametrize("view", ["default", "apron", "taxi"])
+def test_demo_map(ctx, demo, regen_golden, view, mode):
+    size = (480, 270)
+    cam = demo_views(demo, size)[view]
+    frame = gpu.Renderer(ctx, demo.table, demo.grid).render(cam, size, mode=mode)
+    check_golden(f"demo_{view}_{mode}", frame.srgb8(), regen_golden)
+
+
+def test_osmesa_matches_the_egl_golden(osmesa_ctx, demo, regen_golden):
+    if regen_golden:
+        pytest.skip("the EGL test writes this golden image")
+    size = (480, 270)
+    cam = demo_views(demo, size)["apron"]
+    frame = gpu.Renderer(osmesa_ctx, demo.table, demo.grid).render(cam, size, mode="smooth")
+    check_golden("demo_apron_smooth", frame.srgb8(), False)
+
+
+def test_figures(ctx, tmp_path, regen_golden):
+    written = list(figures.write_all(ctx, tmp_path, (300, 300)))
+    assert sorted(p.name for p in written) == sorted(f"{f}_{m}.png" for f in figures.FIGURES for m in gpu.MODES)
+    for path in written:
+        check_golden(path.stem, image.load_png(path), regen_golden)
+
+
+def test_the_check_fails_on_a_wrong_image(tmp_path, monkeypatch):
+    """The comparison itself: a changed picture fails and leaves its diff behind."""
+    import test_golden as me
+    monkeypatch.setattr(me, "GOLDEN", tmp_path)
+    monkeypatch.setattr(me, "OUT", tmp_path / "out")
+    base = np.zeros((20, 20, 3), np.uint8)
+    image.save_png(tmp_path / "x.png", base)
+    check_golden("x", base, False)
+    changed = base.copy()
+    changed[5:10, 5:10] = 200
+    with pytest.raises(pytest.fail.Exception):
+        check_golden("x", changed, False)
+    assert (tmp_path / "out" / "x.diff.png").exists()
