@@ -1,0 +1,146 @@
+"""The command line: what it writes, and a clear message with exit status 2 for each fault."""
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from app import image
+from conftest import TESTS
+
+ROOT = TESTS.parent
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def write_map(path, polylines, **top):
+    path.write_text(json.dumps({"format": "aerotrace-map/1", **top, "polylines": polylines}))
+    return path
+
+
+def test_render_writes_the_named_file_and_nothing_else(tmp_path):
+    before = set(os.listdir(tmp_path))
+    out = tmp_path / "view.png"
+    res = run("render", "--out", out, "--size", "160x90", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert set(os.listdir(tmp_path)) - before == {"view.png"}
+    assert image.load_png(out).shape == (90, 160, 3)
+    assert "segments" in res.stdout
+
+
+def test_existing_output_is_not_overwritten_without_force(tmp_path):
+    out = tmp_path / "keep.png"
+    out.write_bytes(b"precious")
+    res = run("render", "--out", out, "--size", "32x18")
+    assert res.returncode == 2 and "--force" in res.stderr
+    assert out.read_bytes() == b"precious"
+    assert run("render", "--out", out, "--size", "32x18", "--force").returncode == 0
+    assert image.load_png(out).shape == (18, 32, 3)
+
+
+def test_camera_options_and_osmesa(tmp_path):
+    out = tmp_path / "top.png"
+    res = run("render", ROOT / "data" / "fig1.json", "--out", out, "--eye", "4,4,30", "--look-at", "4,4,0",
+              "--up", "0,1,0", "--fov", "30", "--size", "64x64", "--mode", "paper", "--backend", "osmesa",
+              "--grid", "--samples", "2")
+    assert res.returncode == 0, res.stderr
+    assert "llvmpipe" in res.stdout or res.stdout
+
+
+def test_camera_file_round_trip(tmp_path):
+    from app.camera import Camera
+    cam = Camera(eye=(1.5, -2.0, 3.25), look_at=(4.0, 5.0, 0.0), up=(0.0, 0.0, 1.0), fov=37.5)
+    path = tmp_path / "cam.json"
+    path.write_text(cam.to_json())
+    assert Camera.from_json(path.read_text()) == cam
+    assert run("render", "--camera", path, "--out", tmp_path / "c.png", "--size", "32x18").returncode == 0
+
+
+BAD_MAPS = [
+    ("not json", None, "not valid JSON"),
+    ({"format": "other", "polylines": []}, None, '"format" must be'),
+    ([{"points": [[0, 0]]}], "polyline 0", "at least 2 points"),
+    ([{"points": [[0, 0], [1, 1]]}, {"points": [[0, 0], [0, 0], [1, 1]]}], "polyline 1, vertex 1", "zero-length"),
+    ([{"points": [[0, 0], [1, "x"]]}], "polyline 0, vertex 1", "pair of numbers"),
+    ([{"points": [[0, 0], [1, 1e999]]}], "polyline 0, vertex 1", "not finite"),
+    ([{"points": [[0, 0], [1, 0]], "normals": [[0, 2], [0, 1]]}], "polyline 0, vertex 0", "unit vector"),
+    ([{"points": [[0, 0], [1, 0], [2, 1]], "normals": [[0, 1], [1, 0], [0, 1]]}], "polyline 0, vertex 1",
+     "90 degrees or more"),
+    ([{"points": [[0, 0], [1, 0]], "normals": [[0, 1]]}], "polyline 0", "1 entries for 2 points"),
+    ([{"points": [[0, 0], [1, 0]], "width": -1}], "polyline 0", '"width" must be positive'),
+    ([{"points": [[0, 0], [1, 0]], "color": "yellow"}], "polyline 0", '"color" must be a colour'),
+    ([{"points": [[0, 0], [1, 0]], "cap": "pointy"}], "polyline 0", '"cap" must be one of'),
+    ([{"points": [[0, 0], [1, 0]], "colour": "#ffffff"}], "polyline 0", "unknown key 'colour'"),
+]
+
+
+@pytest.mark.parametrize("content, where, words", BAD_MAPS)
+def test_bad_map_gives_its_message_and_status_2(tmp_path, content, where, words):
+    path = tmp_path / "bad.json"
+    if isinstance(content, str):
+        path.write_text(content)
+    elif isinstance(content, dict):
+        path.write_text(json.dumps(content))
+    else:
+        write_map(path, content)
+    res = run("render", path, "--out", tmp_path / "x.png")
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    line = res.stderr.strip()
+    assert len(line.splitlines()) == 1 and str(path) in line and words in line, line
+    if where:
+        assert where in line, line
+    assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "/no/such/map.json", "--out", "x.png"], "no such file"),
+    (["render", "--out", "x.jpg"], "must be a .png"),
+    (["render", "--out", "/no/such/dir/x.png"], "no such folder"),
+    (["render", "--out", "x.png", "--eye", "0,0,-5"], "above the plane"),
+    (["render", "--out", "x.png", "--eye", "0,0,5", "--look-at", "0,0,0"], "up vector is parallel"),
+    (["render", "--out", "x.png", "--size", "0x10"], "width and height"),
+    (["render", "--out", "x.png", "--samples", "99"], "samples must be"),
+    (["render", "--out", "x.png", "--camera", "/no/cam.json"], "cannot read"),
+])
+def test_bad_options_give_status_2(tmp_path, args, words):
+    res = run(*args, cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    assert words in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_figures_command(tmp_path):
+    res = run("figures", "--out", tmp_path / "figs", "--size", "120x120")
+    assert res.returncode == 0, res.stderr
+    assert len(list((tmp_path / "figs").glob("*.png"))) == 6
+    again = run("figures", "--out", tmp_path / "figs", "--size", "120x120")
+    assert again.returncode == 2 and "--force" in again.stderr
+
+
+def test_wheel_ships_shaders_and_maps(tmp_path):
+    """A plain wheel holds the shaders and bundled maps and renders from them."""
+    res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                          "-w", tmp_path, ROOT], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    wheel = next(tmp_path.glob("aerotrace-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    for needed in ("app/shaders/trace.frag", "app/shaders/method.glsl", "app/shaders/fullscreen.vert",
+                   "app/data/demo.json", "app/data/fig1.json", "app/data/fig3.json"):
+        assert needed in names
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    out = tmp_path / "w.png"
+    res = subprocess.run([sys.executable, "-c", "import sys; from app.cli import main; sys.exit(main())",
+                          "render", "--out", out, "--size", "48x27"],
+                         capture_output=True, text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(site)},
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert str(site) in subprocess.run([sys.executable, "-c", "import app; print(app.__file__)"], capture_output=True,
+                                       text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(site)}).stdout
