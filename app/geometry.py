@@ -202,6 +202,26 @@ def curve_slope(c1, c2, h, x):
     return (1 - t) * arc_slope(c1, x) + t * arc_slope(c2, x) + (y2 - y1) / (2 * h)
 
 
+# 5-point Gauss-Legendre nodes and weights on [-1, 1].
+_GL_X = np.array([-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831, 0.9061798459386640])
+_GL_W = np.array([0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665,
+                  0.2369268850561891])
+
+
+def arc_length(c1, c2, h, x):
+    """Length of the curve from its start (chord coordinate -h) to x, by 5-point
+    Gauss-Legendre quadrature of sqrt(1 + Y'^2).  This rule *defines* the arc
+    length for dashes (segment tables accumulate it, the shader repeats it), so
+    dashes run continuously through vertices."""
+    c1, c2, h, x = (np.asarray(a, dtype=np.float64) for a in (c1, c2, h, x))
+    mid, half = (x - h) / 2, (x + h) / 2
+    total = 0.0
+    for xi, wi in zip(_GL_X, _GL_W):
+        slope = curve_slope(c1, c2, h, mid + half * xi)
+        total = total + wi * np.sqrt(1 + slope * slope)
+    return total * half
+
+
 def curve_points(p1, p2, v1, v2, t):
     """Points r(t) of the interpolating curve for parameters t (broadcast)."""
     u, n, length = chord_frame(p1, p2)

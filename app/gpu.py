@@ -19,6 +19,7 @@ from app.image import Frame
 MODES = {"smooth": 0, "paper": 1}
 WRAP_WIDTH = 4096          # texels per row of the row-wrapped arrays
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
+STYLE_TEXELS = 5           # per polyline, see shaders/trace.frag
 
 
 def shader_source(name):
@@ -67,19 +68,23 @@ def pack_scene(table, grid, max_size=16384):
     anchor = np.clip(grid.cell_of(mid), 0, [nx - 1, ny - 1])
     corner = grid.origin + anchor * grid.cell_size
     geometry = np.concatenate([table.p1 - corner, table.p2 - corner], axis=1).astype(np.float32)
-    angles = np.stack([np.arctan2(table.v1[:, 1], table.v1[:, 0]),
-                       np.arctan2(table.v2[:, 1], table.v2[:, 0])], axis=1).astype(np.float32)
     attrs = np.zeros((len(table), 4), dtype=np.uint32)
-    attrs[:, :2] = angles.view(np.uint32)
-    attrs[:, 2] = (table.polyline.astype(np.uint32) << 2) | table.flags
-    attrs[:, 3] = (anchor[:, 1] * nx + anchor[:, 0]).astype(np.uint32)
+    alpha = table.alpha.astype(np.int32) & 0xFFFF
+    attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
+    attrs[:, 1] = (table.polyline.astype(np.uint32) << 2) | table.flags
+    attrs[:, 2] = (anchor[:, 1] * nx + anchor[:, 0]).astype(np.uint32)
+    attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
     segments = np.empty((2 * len(table), 4), dtype=np.uint32)
     segments[0::2] = geometry.view(np.uint32)
     segments[1::2] = attrs
-    styles = np.zeros((2 * len(table.color), 4), dtype=np.float32)
-    styles[0::2] = table.color
-    styles[1::2, 0] = table.half_width
-    styles[1::2, 1] = table.cap
+    styles = np.zeros((len(table.color), STYLE_TEXELS, 4), dtype=np.float32)
+    styles[:, 0] = table.color
+    styles[:, 1] = table.border
+    styles[:, 2] = table.rings
+    styles[:, 3] = table.dash
+    styles[:, 4, 0] = table.dash_phase
+    styles[:, 4, 1] = table.cap
+    styles = styles.reshape(-1, 4)
     return PackedScene(
         cells=wrap_rows(np.stack([grid.offset, grid.count], axis=1), max_size),
         indices=wrap_rows(grid.index, max_size),

@@ -23,7 +23,9 @@ DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
 _MAP_KEYS = {"format", "name", "background", "sky", "polylines"}
-_POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle"}
+_POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle",
+                  "dash", "dash_phase", "double", "border", "order"}
+_BORDER_KEYS = {"width", "color"}
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,12 @@ class Polyline:
     color: tuple                # sRGB (r, g, b, a) in [0, 1]
     cap: str                    # one of CAPS, for the ends of open polylines
     corner_angle: float | None  # degrees; None: the loader's option
+    dash: tuple = ()            # on, off[, on, off] lengths in metres along the curve; () solid
+    dash_phase: float = 0.0     # metres of the pattern already used at the first vertex
+    double: float = 0.0         # gap between two parallel lines of `width` each; 0: one line
+    border_width: float = 0.0   # border on both sides of each line, metres
+    border_color: tuple = (0.0, 0.0, 0.0, 1.0)
+    order: int = 0              # draw order: lower first, ties in file order
 
 
 @dataclass(frozen=True)
@@ -154,5 +162,31 @@ def _polyline(item, source, index):
         if not 0 <= corner <= 180:
             raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', index)
     color = _color(item.get("color", DEFAULT_COLOR), source, "color", index)
+    dash = item.get("dash", [])
+    if (not isinstance(dash, list) or len(dash) not in (0, 2, 4)
+            or any(isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or d <= 0
+                   for d in dash)):
+        raise MapError(source, f'"dash" must be a list of 2 or 4 positive lengths (on, off[, on, off]), got {dash!r}', index)
+    phase = _number(item.get("dash_phase", 0.0), source, "dash_phase", index)
+    gap = _number(item.get("double", 0.0), source, "double", index)
+    if gap < 0:
+        raise MapError(source, f'"double" (the gap between the two lines) must not be negative, got {gap}', index)
+    border_width, border_color = 0.0, (0.0, 0.0, 0.0, 1.0)
+    if item.get("border") is not None:
+        border = item["border"]
+        if not isinstance(border, dict):
+            raise MapError(source, '"border" must be an object {"width": m, "color": "#rrggbb"}', index)
+        _no_unknown_keys(border, _BORDER_KEYS, source, index)
+        border_width = _number(border.get("width", 0.0), source, "border.width", index)
+        if border_width <= 0:
+            raise MapError(source, f'"border.width" must be positive, got {border_width}', index)
+        border_color = _color(border.get("color", "#000000"), source, "border.color", index)
+        if gap and border_width > gap / 2:
+            raise MapError(source, f'"border.width" {border_width} must not exceed half the double line\'s gap {gap}', index)
+    order = item.get("order", 0)
+    if isinstance(order, bool) or not isinstance(order, int):
+        raise MapError(source, f'"order" must be a whole number, got {order!r}', index)
     return Polyline(points=points, normals=normals, closed=closed, width=width,
-                    color=color, cap=cap, corner_angle=corner)
+                    color=color, cap=cap, corner_angle=corner, dash=tuple(float(d) for d in dash),
+                    dash_phase=phase, double=gap, border_width=border_width, border_color=border_color,
+                    order=order)

@@ -45,22 +45,75 @@ def footprint(jx, jy, g):
     return np.abs(geometry.dot(jx, g)) + np.abs(geometry.dot(jy, g))
 
 
-def paper_coverage(p0, p1, p2, v1, v2, w):
-    """(25), literally: 1 where cp = pr1 and (pr2 or pr3)."""
-    return geometry.paper_predicate(p0, p1, p2, v1, v2, w).astype(np.float64)
+def ring_coverage(dist, r0, r1, fw):
+    """Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0)."""
+    return band_coverage(dist, r1, fw) - np.where(r0 > 0, band_coverage(dist, r0, fw), 0.0)
 
 
-def smooth_coverage(p0, p1, p2, v1, v2, w, cap, flags, jx, jy, aa_margin):
-    """True distance to the curve piece (round ends), cut at free butt or
-    square ends, box-filtered over the footprint (clamped to 2 aa_margin)."""
+def dash_on_measure(s, dash):
+    """Measure of the pattern's "on" part in [0, s]; dash is (..., 4): on, off, on, off."""
+    period = dash.sum(axis=-1)
+    turns = np.floor(s / period)
+    m = s - turns * period
+    return (turns * (dash[..., 0] + dash[..., 2]) + np.clip(m, 0.0, dash[..., 0])
+            + np.clip(m - dash[..., 0] - dash[..., 1], 0.0, dash[..., 2]))
+
+
+def dash_coverage(s, dash, fw):
+    """Box filter of the dash pattern over a footprint of length fw along the curve."""
+    return (dash_on_measure(s + fw / 2, dash) - dash_on_measure(s - fw / 2, dash)) / fw
+
+
+def dash_on(s, dash):
+    """Paper mode: whether arc length s falls on a dash."""
+    m = np.mod(s, dash.sum(axis=-1))
+    return (m < dash[..., 0]) | ((m >= dash[..., 0] + dash[..., 1]) & (m < dash[..., :3].sum(axis=-1)))
+
+
+def arc_position(table, seg, x):
+    """Arc length along the polyline at chord coordinate x of segment seg, plus the dash phase."""
+    c1, c2, h = geometry.circle_curvatures(table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg])
+    return table.s0[seg] + geometry.arc_length(c1, c2, h, x) + table.dash_phase[table.polyline[seg]]
+
+
+def paper_hit(table, seg, p0):
+    """(25), literally.  For a plain line of half-width w, cp = pr1 and
+    (|p0 - p1| < w or |p0 - p2| < w or w' < w) = pr1 and min(...) < w, so a
+    segment reports that minimum inside its region (9) and inf outside; rings
+    then test it against their radii.  Returns (dist, footprint, factor), the
+    factor 0 where a dashed line's foot point falls off a dash."""
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
+    pl = table.polyline[seg]
+    pr1 = geometry.interpolation_region(p0, p1, p2)                      # (2), (6)-(9)
+    w_guide = geometry.guide_distance(p0, p1, p2, v1, v2)                # (15)-(24)
+    dist = np.minimum(np.minimum(geometry.norm(p1 - p0), geometry.norm(p2 - p0)), w_guide)   # (10), pr3
+    dist = np.where(pr1, dist, np.inf)
+    factor = np.ones(len(seg))
+    dashed = np.flatnonzero((table.dash[pl, 0] > 0) & pr1)
+    if len(dashed):
+        u, _, _ = geometry.chord_frame(p1[dashed], p2[dashed])
+        x = geometry.dot(p0[dashed] - (p1[dashed] + p2[dashed]) / 2, u)   # the foot point (15)-(16)
+        factor[dashed] = dash_on(arc_position(table, seg[dashed], x), table.dash[pl[dashed]])
+    return np.stack([dist, np.ones(len(seg)), factor], axis=1)
+
+
+def smooth_hit(table, seg, p0, jx, jy, aa_margin):
+    """True distance to the curve piece (round ends) and the footprint across
+    it (clamped to 2 aa_margin); butt or square free ends and dashes (box
+    filtered along the curve) go into the factor.  Returns (dist, fw, factor)."""
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
+    pl = table.polyline[seg]
+    w, cap, flags = table.w[seg], table.cap[pl], table.flags[seg]
     dist, t_near = geometry.true_distance(p0, p1, p2, v1, v2)
     near = geometry.curve_points(p1, p2, v1, v2, t_near)
     u, n, _ = geometry.chord_frame(p1, p2)
     c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    slope_near = geometry.curve_slope(c1, c2, h, (t_near - 0.5) * 2 * h)
-    curve_normal = n - u * slope_near[:, None]
-    across = np.where((dist > 1e-7)[:, None], (p0 - near) / np.maximum(dist, 1e-300)[:, None], curve_normal)
-    clip = np.ones(len(p0))
+    x_near = (t_near - 0.5) * 2 * h
+    tangent = u + n * geometry.curve_slope(c1, c2, h, x_near)[:, None]
+    tangent /= geometry.norm(tangent)[:, None]
+    across = np.where((dist > 1e-7)[:, None], (p0 - near) / np.maximum(dist, 1e-300)[:, None],
+                      geometry.perp(tangent))
+    factor = np.ones(len(p0))
     limit_fw = 2 * aa_margin
     for side, end, flag in ((-1.0, p1, START_IS_END), (1.0, p2, END_IS_END)):
         free = ((flags & flag) != 0) & (cap != CAPS["round"])
@@ -79,9 +132,14 @@ def smooth_coverage(p0, p1, p2, v1, v2, w, cap, flags, jx, jy, aa_margin):
         fw_t = np.clip(footprint(jx, jy, out_dir), 1e-6, limit_fw)
         limit = np.where(square, w, 0.0)
         cut = np.clip(0.5 - (geometry.dot(a, out_dir) - limit) / fw_t, 0.0, 1.0)
-        clip = np.where(free, clip * cut, clip)
+        factor = np.where(free, factor * cut, factor)
     fw = np.clip(footprint(jx, jy, across), 1e-6, limit_fw)
-    return band_coverage(dist, w, fw) * clip
+    dashed = np.flatnonzero(table.dash[pl, 0] > 0)
+    if len(dashed):
+        fw_s = np.maximum(footprint(jx[dashed], jy[dashed], tangent[dashed]), 1e-6)
+        factor[dashed] *= dash_coverage(arc_position(table, seg[dashed], x_near[dashed]),
+                                        table.dash[pl[dashed]], fw_s)
+    return np.stack([dist, fw, factor], axis=1)
 
 
 def candidate_pairs(grid, t0, p0):
@@ -112,13 +170,13 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     v, t0, p0, jx, jy = _flat_hits(camera, fw_, fh_)
     pix, seg, count, cell, on_grid = candidate_pairs(grid, t0, p0)
 
-    cov = np.empty(len(pix))
+    hits = np.empty((len(pix), 3))
     for lo in range(0, len(pix), CHUNK):
         sl = slice(lo, lo + CHUNK)
-        cov[sl] = _coverage(table, grid, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
+        hits[sl] = _hits(table, grid, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
 
     colour = np.repeat(table.background[None, :], len(count), axis=0)
-    _composite(colour, pix, table.polyline[seg], cov, table.color)
+    _composite(colour, pix, table.polyline[seg], hits, table, mode)
     if show_grid:
         _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy)
 
@@ -136,65 +194,88 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
 def paper_edge_margin(table, grid, camera, size):
     """For each pixel (top row first), the smallest distance in metres from its
     hit point to any edge of a paper-mode predicate of its candidates: the
-    planes (2), the end circles (10) and the band w' = w (24).  A float32
-    shader may decide such a pixel the other way."""
+    planes (2), the end circles (10) and the band edges of (24) at every ring
+    radius, and the ends of dashes.  A float32 shader may decide such a pixel
+    the other way."""
     width, height = size
     _, t0, p0, _, _ = _flat_hits(camera, width, height)
     pix, seg, count, _, _ = candidate_pairs(grid, t0, p0)
     margin = np.full(len(count), np.inf)
     q = p0[pix]
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
-    w = table.w[seg]
+    pl = table.polyline[seg]
     length = geometry.norm(p2 - p1)
     f1, f2 = geometry.region_planes(q, p1, p2)
-    edges = [np.abs(f1) / length, np.abs(f2) / length,
-             np.abs(geometry.norm(q - p1) - w), np.abs(geometry.norm(q - p2) - w)]
+    edges = [np.abs(f1) / length, np.abs(f2) / length]
     inside = geometry.interpolation_region(q, p1, p2)
-    band = np.full(len(seg), np.inf)
-    band[inside] = np.abs(geometry.guide_distance(q[inside], p1[inside], p2[inside], v1[inside], v2[inside]) - w[inside])
-    edges.append(band)
+    w_guide = np.full(len(seg), np.inf)
+    w_guide[inside] = geometry.guide_distance(q[inside], p1[inside], p2[inside], v1[inside], v2[inside])
+    d1, d2 = geometry.norm(q - p1), geometry.norm(q - p2)
+    for r in table.rings[pl].T:
+        edges += [np.where(r > 0, np.abs(d - r), np.inf) for d in (d1, d2, w_guide)]
+    dashed = np.flatnonzero((table.dash[pl, 0] > 0) & inside)
+    if len(dashed):
+        u, _, _ = geometry.chord_frame(p1[dashed], p2[dashed])
+        x = geometry.dot(q[dashed] - (p1[dashed] + p2[dashed]) / 2, u)
+        pattern = table.dash[pl[dashed]]
+        m = np.mod(arc_position(table, seg[dashed], x), pattern.sum(axis=1))
+        ends = np.cumsum(pattern, axis=1)
+        to_end = np.min(np.abs(m[:, None] - np.c_[np.zeros(len(m)), ends]), axis=1)
+        dash_edge = np.full(len(seg), np.inf)
+        dash_edge[dashed] = to_end
+        edges.append(dash_edge)
     np.minimum.at(margin, pix, np.min(edges, axis=0))
     return margin.reshape(height, width)[::-1]
 
 
-def _coverage(table, grid, mode, p0, seg, jx, jy):
-    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
-    pl = table.polyline[seg]
-    w = table.half_width[pl]
+def _hits(table, grid, mode, p0, seg, jx, jy):
+    """(dist, fw, factor) of each (pixel, segment) pair; dist inf where the
+    segment cannot colour the pixel."""
     if mode == "paper":
-        return paper_coverage(p0, p1, p2, v1, v2, w)
-    cap = table.cap[pl]
+        return paper_hit(table, seg, p0)
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     # The shader's cheap rejection, conservative: beyond reach the coverage is 0.
     u, n, length = geometry.chord_frame(p1, p2)
     q = p0 - (p1 + p2) / 2
     along = np.maximum(np.abs(geometry.dot(q, u)) - length / 2, 0.0)
     chord_dist = np.hypot(along, geometry.dot(q, n))
     c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    factor = np.where(cap == CAPS["square"], np.sqrt(2.0), 1.0)
-    near = chord_dist <= geometry.bulge(c1, c2, h) + (w + grid.aa_margin) * factor
-    out = np.zeros(len(seg))
+    factor = np.where(table.cap[table.polyline[seg]] == CAPS["square"], np.sqrt(2.0), 1.0)
+    near = chord_dist <= geometry.bulge(c1, c2, h) + (table.w[seg] + grid.aa_margin) * factor
+    out = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
     if near.any():
         k = np.flatnonzero(near)
-        out[k] = smooth_coverage(p0[k], p1[k], p2[k], v1[k], v2[k], w[k], cap[k],
-                                 table.flags[seg[k]], jx[k], jy[k], grid.aa_margin)
+        out[k] = smooth_hit(table, seg[k], p0[k], jx[k], jy[k], grid.aa_margin)
     return out
 
 
-def _composite(colour, pix, polyline, cov, paint):
-    """Per pixel, each polyline's coverage is its largest over its segments;
-    polylines are laid in draw order over the background."""
+def _composite(colour, pix, polyline, hits, table, mode):
+    """Per pixel, each polyline takes its segment nearest the pixel (the first
+    of equals, as the shader); polylines are laid in draw order, border then
+    line, with their rings' coverage at that distance."""
     if len(pix) == 0:
         return
     starts = np.flatnonzero(np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])])
+    group = np.cumsum(np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])]) - 1
+    order = np.lexsort((np.arange(len(pix)), hits[:, 0], group))
+    first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
     g_pix, g_pl = pix[starts], polyline[starts]
-    g_cov = np.maximum.reduceat(cov, starts)
+    dist, fw, factor = hits[first].T
+    rings = table.rings[g_pl]
+    if mode == "paper":
+        cover = [((dist >= rings[:, a]) & (dist < rings[:, b])).astype(np.float64) for a, b in ((2, 3), (0, 1))]
+    else:
+        finite = np.where(np.isfinite(dist), dist, 1e30)
+        cover = [ring_coverage(finite, rings[:, a], rings[:, b], fw) for a, b in ((2, 3), (0, 1))]
+    cover = np.stack(cover, axis=1) * factor[:, None]
     pix_start = np.r_[True, g_pix[1:] != g_pix[:-1]]
     first_of_pix = np.maximum.accumulate(np.where(pix_start, np.arange(len(g_pix)), 0))
     rank = np.arange(len(g_pix)) - first_of_pix
     for r in range(rank.max() + 1):
         k = np.flatnonzero(rank == r)
-        a = (g_cov[k] * paint[g_pl[k], 3])[:, None]
-        colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + paint[g_pl[k], :3] * a
+        for layer, paint in ((0, table.border), (1, table.color)):
+            a = (cover[k, layer] * paint[g_pl[k], 3])[:, None]
+            colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + paint[g_pl[k], :3] * a
 
 
 def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):

@@ -1,43 +1,60 @@
 """The segment table: every polyline flattened into one set of arrays.
 
 Segment k is ``{{p1[k], v1[k]}, {p2[k], v2[k]}}`` (method.md (1)) of polyline
-``polyline[k]``; the segments of a polyline are consecutive, in the map's order,
-which is the draw order.  Styles live once per polyline.
+``polyline[k]``.  Polylines are numbered in draw order (their ``order``, then
+file order) and their segments are consecutive, so segment order is draw
+order.  Styles live once per polyline.
+
+Normals are stored as the angle alpha_k between v_k and the chord's normal,
+quantised to 16 bits over (-90, 90) degrees; the table holds the quantised
+normals, so the shader and the reference see exactly the same curve.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from app import polylines
+from app import geometry, polylines
 from app.color import srgb_to_linear
 
 START_IS_END = 1   # flags: p1 is the free end of an open polyline
 END_IS_END = 2     #        p2 is the free end of an open polyline
 CAPS = {"round": 0, "butt": 1, "square": 2}
+ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
 
 
 @dataclass(frozen=True)
 class SegmentTable:
     p1: np.ndarray          # (N, 2) float64, map metres
     p2: np.ndarray
-    v1: np.ndarray          # (N, 2) unit normals at p1, p2
+    v1: np.ndarray          # (N, 2) unit normals at p1, p2 (on the chord normal's side)
     v2: np.ndarray
-    polyline: np.ndarray    # (N,) int32
+    alpha: np.ndarray       # (N, 2) int16: the normals' angles from the chord normal, quantised
+    s0: np.ndarray          # (N,) arc length along the polyline at p1 (geometry.arc_length)
+    polyline: np.ndarray    # (N,) int32, in draw order
     flags: np.ndarray       # (N,) uint8, START_IS_END | END_IS_END
-    color: np.ndarray       # (P, 4) linear RGB and alpha, per polyline
-    half_width: np.ndarray  # (P,) the paper's w, metres
+    color: np.ndarray       # (P, 4) linear RGB and alpha of the line, per polyline
+    border: np.ndarray      # (P, 4) linear RGB and alpha of its border (alpha 0: none)
+    rings: np.ndarray       # (P, 4) |distance| bands from the centre curve: line [r0, r1), border [b0, b1)
+    dash: np.ndarray        # (P, 4) on, off, on, off metres; all 0: solid
+    dash_phase: np.ndarray  # (P,)
     cap: np.ndarray         # (P,) int8, CAPS values
     background: np.ndarray  # (3,) linear RGB of the plane
     sky: np.ndarray         # (3,) linear RGB above the horizon
+    source_index: np.ndarray  # (P,) the polyline's index in the map file
     name: str = ""
 
     def __len__(self):
         return len(self.p1)
 
     @property
+    def half_width(self):
+        """Outer radius of each polyline's painted band (the paper's w for a plain line)."""
+        return np.maximum(self.rings[:, 1], self.rings[:, 3])
+
+    @property
     def w(self):
-        """Half-width of each segment's band."""
+        """Outer radius of each segment's band."""
         return self.half_width[self.polyline]
 
     def bounds(self):
@@ -51,9 +68,38 @@ def linear_rgba(rgba):
     return np.concatenate([srgb_to_linear(rgba[..., :3]), rgba[..., 3:]], axis=-1)
 
 
+def quantise_normals(p1, p2, v1, v2):
+    """alpha_k = angle from the chord normal n to v_k (v_k flipped onto n's side),
+    in 1/ANGLE_STEPS of 90 degrees; and the normals those angles give back."""
+    u, n, _ = geometry.chord_frame(p1, p2)
+    out_alpha, out_v = [], []
+    for v in (v1, v2):
+        side = np.where(geometry.dot(v, n) < 0, -1.0, 1.0)[:, None]
+        v = v * side
+        alpha = np.arctan2(geometry.dot(v, u), geometry.dot(v, n))
+        q = np.clip(np.round(alpha / (np.pi / 2) * ANGLE_STEPS), -ANGLE_STEPS, ANGLE_STEPS).astype(np.int16)
+        a = q.astype(np.float64) * (np.pi / 2) / ANGLE_STEPS
+        out_alpha.append(q)
+        out_v.append(n * np.cos(a)[:, None] + u * np.sin(a)[:, None])
+    return np.stack(out_alpha, axis=1), out_v[0], out_v[1]
+
+
+def rings_of(pl):
+    """The |distance| bands of a polyline's line and border (see SegmentTable.rings)."""
+    if pl.double:
+        r0, r1 = pl.double / 2, pl.double / 2 + pl.width
+    else:
+        r0, r1 = 0.0, pl.width / 2
+    b = pl.border_width
+    return (r0, r1, max(r0 - b, 0.0) if b else 0.0, r1 + b if b else 0.0)
+
+
 def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
     """Map -> segment table (validating and deriving normals on the way)."""
     strands = polylines.prepare(map_, corner_angle)
+    draw = sorted(range(len(strands)), key=lambda i: (map_.polylines[i].order, i))
+    strands = [strands[i] for i in draw]
+    pls = [map_.polylines[i] for i in draw]
     counts = [len(s.p1) for s in strands]
     flags = []
     for s in strands:
@@ -62,18 +108,30 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
             f[0] |= START_IS_END
             f[-1] |= END_IS_END
         flags.append(f)
-    pls = map_.polylines
+    p1 = np.concatenate([s.p1 for s in strands])
+    p2 = np.concatenate([s.p2 for s in strands])
+    alpha, v1, v2 = quantise_normals(p1, p2, np.concatenate([s.v1 for s in strands]),
+                                     np.concatenate([s.v2 for s in strands]))
+    polyline = np.repeat(np.arange(len(strands), dtype=np.int32), counts)
+    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
+    length = geometry.arc_length(c1, c2, h, h)
+    first = np.cumsum(counts) - counts
+    s0 = np.cumsum(length) - length
+    s0 -= np.repeat(s0[first], counts)
+    dash = np.zeros((len(pls), 4))
+    for i, pl in enumerate(pls):
+        dash[i, :len(pl.dash)] = pl.dash
     return SegmentTable(
-        p1=np.concatenate([s.p1 for s in strands]),
-        p2=np.concatenate([s.p2 for s in strands]),
-        v1=np.concatenate([s.v1 for s in strands]),
-        v2=np.concatenate([s.v2 for s in strands]),
-        polyline=np.repeat(np.arange(len(strands), dtype=np.int32), counts),
+        p1=p1, p2=p2, v1=v1, v2=v2, alpha=alpha, s0=s0, polyline=polyline,
         flags=np.concatenate(flags),
         color=linear_rgba([pl.color for pl in pls]),
-        half_width=np.array([pl.width / 2 for pl in pls], dtype=np.float64),
+        border=linear_rgba([pl.border_color if pl.border_width else (0, 0, 0, 0) for pl in pls]),
+        rings=np.array([rings_of(pl) for pl in pls], dtype=np.float64),
+        dash=dash,
+        dash_phase=np.array([pl.dash_phase for pl in pls], dtype=np.float64),
         cap=np.array([CAPS[pl.cap] for pl in pls], dtype=np.int8),
         background=linear_rgba(map_.background)[:3],
         sky=linear_rgba(map_.sky)[:3],
+        source_index=np.array(draw, dtype=np.int64),
         name=map_.name,
     )

@@ -30,12 +30,11 @@ bool end_disks(vec2 p0, vec2 p1, vec2 p2, float w) {
 
 // ---------------------------------------------------------------- Step 4
 // (11)-(14): the reference circles as signed curvatures c1, c2 (see
-// app.geometry.circle_curvatures): with the normal v_k = (a_k, b_k) in the
-// chord frame (u, n), c_1 = a_1 sign(b_1) / h and c_2 = -a_2 sign(b_2) / h.
-vec2 reference_circles(vec2 u, vec2 n, float h, vec2 v1, vec2 v2) {
-    float c1 = dot(v1, u) * (dot(v1, n) < 0.0 ? -1.0 : 1.0);
-    float c2 = -dot(v2, u) * (dot(v2, n) < 0.0 ? -1.0 : 1.0);
-    return vec2(c1, c2) / h;
+// app.geometry.circle_curvatures).  With the normal v_k at angle alpha_k from
+// the chord's normal n (v_k = cos(alpha_k) n + sin(alpha_k) u), solving (11)
+// with (12) gives c_1 = sin(alpha_1) / h and c_2 = -sin(alpha_2) / h.
+vec2 reference_circles(vec2 alpha, float h) {
+    return vec2(sin(alpha.x), -sin(alpha.y)) / h;
 }
 
 // Offset along n of the minor arc of curvature c through (+-h, 0), at chord
@@ -66,6 +65,19 @@ vec3 curve_offset(vec2 c, float h, float x) {
                 mix(arc_bend(c.x, x), arc_bend(c.y, x), t) + (s2 - s1) / h);
 }
 
+// Arc length of the curve from x = -h to x: 5-point Gauss-Legendre of
+// sqrt(1 + Y'^2), the rule app.geometry.arc_length defines dashes by.
+float arc_length(vec2 c, float h, float x) {
+    const float gx[5] = float[5](-0.9061798459, -0.5384693101, 0.0, 0.5384693101, 0.9061798459);
+    const float gw[5] = float[5](0.2369268851, 0.4786286705, 0.5688888889, 0.4786286705, 0.2369268851);
+    float mid = 0.5 * (x - h), half_len = 0.5 * (x + h), total = 0.0;
+    for (int i = 0; i < 5; ++i) {
+        float slope = curve_offset(c, h, mid + half_len * gx[i]).y;
+        total += gw[i] * sqrt(1.0 + slope * slope);
+    }
+    return total * half_len;
+}
+
 // Largest |Y| over the chord: each arc's sagitta bounds the blend.
 float bulge(vec2 c, float h) {
     return max(abs(arc_offset(c.x, h, 0.0)), abs(arc_offset(c.y, h, 0.0)));
@@ -89,6 +101,25 @@ vec2 closest_on_curve(vec2 c, float h, vec2 q) {
 // the band, that the band [-w, w] covers at distance dist (a box filter).
 float band_coverage(float dist, float w, float fw) {
     return clamp(min(dist + 0.5 * fw, w) - max(dist - 0.5 * fw, -w), 0.0, fw) / fw;
+}
+
+// Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0).
+float ring_coverage(float dist, vec2 ring, float fw) {
+    return band_coverage(dist, ring.y, fw) - (ring.x > 0.0 ? band_coverage(dist, ring.x, fw) : 0.0);
+}
+
+// Measure of the dash pattern's "on" part in [0, s] (pattern: on, off, on, off).
+float dash_on_measure(float s, vec4 dash) {
+    float period = dash.x + dash.y + dash.z + dash.w;
+    float m = s - floor(s / period) * period;
+    return floor(s / period) * (dash.x + dash.z) + clamp(m, 0.0, dash.x)
+           + clamp(m - dash.x - dash.y, 0.0, dash.z);
+}
+
+// Fraction of a footprint of length fw along the curve, centred at arc length
+// s, that falls on dashes: the exact box filter of the pattern.
+float dash_coverage(float s, vec4 dash, float fw) {
+    return (dash_on_measure(s + 0.5 * fw, dash) - dash_on_measure(s - 0.5 * fw, dash)) / fw;
 }
 
 // Width of the pixel's footprint (steps jx, jy) measured along direction g.

@@ -10,12 +10,16 @@
 //   segments RGBA32UI two texels per segment k:
 //            2k     float bits of p1.x, p1.y, p2.x, p2.y, metres from the
 //                   lower-left corner of the segment's anchor cell
-//            2k+1   float bits of the normal angles at p1 and p2 (radians),
-//                   polyline << 2 | free-end flags (1: p1, 2: p2),
-//                   anchor cell number c
-//   styles   RGBA32F  two texels per polyline p:
-//            2p     linear RGB colour, alpha
-//            2p+1   half-width w (metres), cap (0 round, 1 butt, 2 square), 0, 0
+//            2k+1   the normals' angles alpha1 | alpha2 << 16 (int16, from
+//                   the chord normal, 32767 = 90 degrees), polyline << 2 |
+//                   free-end flags (1: p1, 2: p2), anchor cell number c,
+//                   float bits of the arc length at p1
+//   styles   RGBA32F  five texels per polyline p (in draw order):
+//            5p     line colour, linear RGB and alpha
+//            5p+1   border colour, linear RGB and alpha (0: no border)
+//            5p+2   rings: the line is r0 <= |d| < r1, the border b0 <= |d| < b1
+//            5p+3   dash pattern on, off, on, off (metres; all 0: solid)
+//            5p+4   dash phase, cap (0 round, 1 butt, 2 square), 0, 0
 // Coordinates reach the shader relative to a cell corner (the eye's, the
 // anchor's), never as raw map coordinates, so float32 keeps them exact far
 // from the map's origin.
@@ -51,7 +55,9 @@ ivec2 texel(int k, int width) {
 }
 
 struct Segment {
-    vec2 p1, p2, v1, v2;
+    vec2 p1, p2;
+    vec2 alpha;      // normal angles from the chord normal, radians
+    float s0;        // arc length along the polyline at p1
     int polyline;
     int flags;
 };
@@ -60,17 +66,38 @@ Segment load_segment(int k, ivec2 cell) {
     int width = textureSize(segments, 0).x;
     uvec4 a = texelFetch(segments, texel(2 * k, width), 0);
     uvec4 b = texelFetch(segments, texel(2 * k + 1, width), 0);
-    int anchor = int(b.w);
+    int anchor = int(b.z);
     vec2 shift = vec2(ivec2(anchor % grid_shape.x, anchor / grid_shape.x) - cell) * cell_size;
-    float t1 = uintBitsToFloat(b.x), t2 = uintBitsToFloat(b.y);
     Segment s;
     s.p1 = uintBitsToFloat(a.xy) + shift;
     s.p2 = uintBitsToFloat(a.zw) + shift;
-    s.v1 = vec2(cos(t1), sin(t1));
-    s.v2 = vec2(cos(t2), sin(t2));
-    s.polyline = int(b.z >> 2u);
-    s.flags = int(b.z & 3u);
+    // Sign-extend the two int16 angles.
+    s.alpha = vec2(float((int(b.x) << 16) >> 16), float(int(b.x) >> 16)) * (1.57079632679 / 32767.0);
+    s.polyline = int(b.y >> 2u);
+    s.flags = int(b.y & 3u);
+    s.s0 = uintBitsToFloat(b.w);
     return s;
+}
+
+struct Style {
+    vec4 line, border;
+    vec4 rings;
+    vec4 dash;
+    float phase;
+    int cap;
+};
+
+Style load_style(int p) {
+    int width = textureSize(styles, 0).x;
+    Style st;
+    st.line = texelFetch(styles, texel(5 * p, width), 0);
+    st.border = texelFetch(styles, texel(5 * p + 1, width), 0);
+    st.rings = texelFetch(styles, texel(5 * p + 2, width), 0);
+    st.dash = texelFetch(styles, texel(5 * p + 3, width), 0);
+    vec4 rest = texelFetch(styles, texel(5 * p + 4, width), 0);
+    st.phase = rest.x;
+    st.cap = int(rest.y);
+    return st;
 }
 
 // The chord frame of a segment: origin p12 (6), axes u (along) and n (left).
@@ -94,15 +121,36 @@ vec2 to_chord(Chord f, vec2 v) {
     return vec2(dot(v, f.u), dot(v, f.n));
 }
 
-// Paper mode, (25): cp = pr1 and (pr2 or pr3), binary.
-float paper_coverage(Segment s, vec2 p0, float w) {
-    if (!interpolation_region(p0, s.p1, s.p2)) return 0.0;   // pr1 (9)
-    if (end_disks(p0, s.p1, s.p2, w)) return 1.0;             // pr2 (10)
+// What one segment says about the pixel: the distance that decides its
+// coverage, the footprint across the line there, and the factor of its caps
+// and dashes.  A polyline takes the segment nearest the pixel, so rings
+// (double lines) and dashes stay continuous through its vertices.
+struct Hit {
+    float dist;
+    float fw;
+    float factor;
+};
+
+const float FAR = 1e30;
+
+// Paper mode, (25): cp = pr1 and (pr2 or pr3).  For a plain line of half-width
+// w that is pr1 and min(|p0 - p1|, |p0 - p2|, w') < w, so the segment's
+// distance is that minimum inside its interpolation region and FAR outside;
+// a dashed line is cut where the foot point's arc length is off.
+Hit paper_hit(Segment s, vec2 p0, Style st) {
+    Hit hit = Hit(FAR, 1.0, 1.0);
+    if (!interpolation_region(p0, s.p1, s.p2)) return hit;   // pr1 (2), (6)-(9)
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);                        // foot point at x = q.x (15)-(16)
-    vec2 c = reference_circles(f.u, f.n, f.h, s.v1, s.v2);
+    vec2 c = reference_circles(s.alpha, f.h);
     float w_guide = abs(q.y - curve_offset(c, f.h, q.x).x);  // (24), along the guide line (17)
-    return w_guide < w ? 1.0 : 0.0;                          // pr3
+    hit.dist = min(min(length(p0 - s.p1), length(p0 - s.p2)), w_guide);   // pr2 (10), pr3
+    if (st.dash.x > 0.0) {
+        float period = dot(st.dash, vec4(1.0));
+        float m = mod(s.s0 + arc_length(c, f.h, q.x) + st.phase, period);
+        hit.factor = float(m < st.dash.x || (m >= st.dash.x + st.dash.y && m < period - st.dash.w));
+    }
+    return hit;
 }
 
 // Distance from q to the segment from a to b (chord frame).
@@ -111,30 +159,32 @@ float to_piece(vec2 q, vec2 a, vec2 b) {
     return length(q - a - d * clamp(dot(q - a, d) / dot(d, d), 0.0, 1.0));
 }
 
-// Smooth mode: true distance to the curve piece (its ends round, so joins have
-// no notch), box-filtered over the pixel's footprint; butt and square caps
-// cut free ends at, or w beyond, the end point.
-float smooth_coverage(Segment s, vec2 p0, float w, int cap, vec2 jx, vec2 jy) {
+// Smooth mode: the true distance to the curve piece (its ends round, so joins
+// have no notch) and the footprint across it; butt and square caps cut free
+// ends at the end point or the outer radius beyond it, and dashes are box
+// filtered along the curve, both into the factor.
+Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
+    Hit hit = Hit(FAR, 1.0, 1.0);
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
-    vec2 c = reference_circles(f.u, f.n, f.h, s.v1, s.v2);
-    float reach = bulge(c, f.h) + (w + aa_margin) * (cap == 2 ? SQRT2 : 1.0);   // as app.domains.reach
-    if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return 0.0;
+    vec2 c = reference_circles(s.alpha, f.h);
+    float w = max(st.rings.y, st.rings.w);                   // outer radius
+    float reach = bulge(c, f.h) + (w + aa_margin) * (st.cap == 2 ? SQRT2 : 1.0);   // as app.domains.reach
+    if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
     vec2 near = closest_on_curve(c, f.h, q);
     float dist = length(q - near);
-    vec2 across = dist > 1e-7 ? (q - near) / dist
-                              : normalize(vec2(-curve_offset(c, f.h, near.x).y, 1.0));
-    float clip = 1.0;
-    if (cap != 0) {
+    vec2 tangent = normalize(vec2(1.0, curve_offset(c, f.h, near.x).y));
+    vec2 across = dist > 1e-7 ? (q - near) / dist : vec2(-tangent.y, tangent.x);
+    if (st.cap != 0) {
         for (int e = 0; e < 2; ++e) {
             if ((s.flags & (1 << e)) == 0) continue;
             float side = e == 0 ? -1.0 : 1.0;
             vec2 end = vec2(side * f.h, 0.0);
             vec2 out_dir = side * normalize(vec2(1.0, curve_offset(c, f.h, end.x).y));
-            float limit = cap == 2 ? w : 0.0;
-            if (cap == 2) {
+            float limit = st.cap == 2 ? w : 0.0;
+            if (st.cap == 2) {
                 float d_ext = to_piece(q, end, end + w * out_dir);
                 if (d_ext < dist) {
                     dist = d_ext;
@@ -142,42 +192,56 @@ float smooth_coverage(Segment s, vec2 p0, float w, int cap, vec2 jx, vec2 jy) {
                 }
             }
             float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * aa_margin);
-            clip *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
+            hit.factor *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
         }
     }
-    float fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * aa_margin);
-    return band_coverage(dist, w, fw) * clip;
+    hit.dist = dist;
+    hit.fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * aa_margin);
+    if (st.dash.x > 0.0) {
+        float fw_s = max(footprint(jxc, jyc, tangent), 1e-6);
+        hit.factor *= dash_coverage(s.s0 + arc_length(c, f.h, near.x) + st.phase, st.dash, fw_s);
+    }
+    return hit;
 }
 
-// Draw-order compositing: each polyline's coverage is the largest over its
-// segments in this cell (their union), laid over what is below it.
+// Lay a polyline over what is below it: its border, then its line, each with
+// the coverage of its ring at the nearest segment's distance.
+vec3 lay(vec3 colour, Style st, Hit hit) {
+    vec2 cover;
+    if (mode == 1) {
+        cover = vec2(hit.dist >= st.rings.z && hit.dist < st.rings.w,
+                     hit.dist >= st.rings.x && hit.dist < st.rings.y);
+    } else {
+        cover = vec2(ring_coverage(hit.dist, st.rings.zw, hit.fw), ring_coverage(hit.dist, st.rings.xy, hit.fw));
+    }
+    cover *= hit.factor;
+    colour = mix(colour, st.border.rgb, cover.x * st.border.a);
+    return mix(colour, st.line.rgb, cover.y * st.line.a);
+}
+
+// Draw-order compositing over the cell's list (ascending = draw order).
 vec3 shade_domain(ivec2 cell, vec2 p0, vec2 jx, vec2 jy, out int tested) {
     uvec2 list = texelFetch(cells, texel(cell.y * grid_shape.x + cell.x, textureSize(cells, 0).x), 0).xy;
     int index_width = textureSize(indices, 0).x;
-    int style_width = textureSize(styles, 0).x;
     vec3 colour = background;
     int current = -1;
-    float cover = 0.0;
-    vec4 paint = vec4(0.0);
-    float w = 0.0;
-    int cap = 0;
+    Hit best = Hit(FAR, 1.0, 0.0);
+    Style st;
+    st.line = st.border = st.rings = vec4(0.0);
     for (int m = 0; m < int(list.y); ++m) {
         int k = int(texelFetch(indices, texel(int(list.x) + m, index_width), 0).x);
         Segment s = load_segment(k, cell);
         if (s.polyline != current) {
-            colour = mix(colour, paint.rgb, cover * paint.a);
+            colour = lay(colour, st, best);
             current = s.polyline;
-            cover = 0.0;
-            paint = texelFetch(styles, texel(2 * current, style_width), 0);
-            vec4 st = texelFetch(styles, texel(2 * current + 1, style_width), 0);
-            w = st.x;
-            cap = int(st.y);
+            best = Hit(FAR, 1.0, 0.0);
+            st = load_style(current);
         }
-        float cov = mode == 1 ? paper_coverage(s, p0, w) : smooth_coverage(s, p0, w, cap, jx, jy);
-        cover = max(cover, cov);
+        Hit hit = mode == 1 ? paper_hit(s, p0, st) : smooth_hit(s, p0, st, jx, jy);
+        if (hit.dist < best.dist) best = hit;
     }
     tested = int(list.y);
-    return mix(colour, paint.rgb, cover * paint.a);
+    return lay(colour, st, best);
 }
 
 // Domain borders drawn about 1.5 pixels wide (Fig. 1, and the viewer's grid view).

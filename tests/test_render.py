@@ -18,6 +18,17 @@ MIXED = {"format": "aerotrace-map/1", "background": "#303030", "sky": "#9cc3e6",
      "width": 0.1, "color": "#ff00ff"},
 ]}
 
+STYLED = {"format": "aerotrace-map/1", "background": "#2a2a2a", "polylines": [
+    {"points": [[0, 0], [6, 1], [11, 4], [14, 9], [15, 15]], "width": 0.4, "dash": [1.5, 1.0], "dash_phase": 0.4,
+     "cap": "butt", "color": "#ffffff"},
+    {"points": [[-4, 2], [-2, 8], [3, 12], [9, 13]], "width": 0.25, "double": 0.3, "color": "#f2c200"},
+    {"points": [[-3, -3], [8, -3], [14, 2]], "width": 0.5, "border": {"width": 0.2, "color": "#000000"},
+     "color": "#f2c200", "cap": "square"},
+    {"points": [[18, -2], [19, 6], [17, 14]], "width": 0.2, "double": 0.4, "dash": [2, 1, 0.5, 1],
+     "border": {"width": 0.1, "color": "#101010"}, "color": "#ffffff"},
+    {"points": [[-5, 5], [20, 5]], "width": 1.2, "color": "#4060ff", "order": -1},
+]}
+
 CAMERAS = {
     "overhead": Camera(eye=(12, 5, 30), look_at=(12, 5, 0), up=(0, 1, 0)),
     "oblique": Camera(eye=(12, -15, 20), look_at=(12, 4, 0)),
@@ -40,25 +51,35 @@ def renderer(ctx, mixed):
     return gpu.Renderer(ctx, mixed.table, mixed.grid)
 
 
+@pytest.fixture(scope="module", params=["mixed", "styled"])
+def both(request, ctx):
+    """Each test map with its renderer."""
+    doc = MIXED if request.param == "mixed" else STYLED
+    sc = scene.from_map(mapfile.from_dict(doc, request.param), cell_size=3.0)
+    return sc, gpu.Renderer(ctx, sc.table, sc.grid)
+
+
 @pytest.mark.parametrize("view", CAMERAS)
-def test_paper_mode_agrees_pixel_for_pixel(renderer, mixed, view):
+def test_paper_mode_agrees_pixel_for_pixel(both, view):
+    sc, renderer = both
     cam = CAMERAS[view]
     got = renderer.render(cam, SIZE, mode="paper")
-    want = reference.render(mixed.table, mixed.grid, cam, SIZE, mode="paper")
-    margin = reference.paper_edge_margin(mixed.table, mixed.grid, cam, SIZE)
+    want = reference.render(sc.table, sc.grid, cam, SIZE, mode="paper")
+    margin = reference.paper_edge_margin(sc.table, sc.grid, cam, SIZE)
     differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
-    painted = (np.abs(want.rgb - mixed.table.background).max(axis=-1) > 1e-3) & \
-              (np.abs(want.rgb - mixed.table.sky).max(axis=-1) > 1e-3)
+    painted = (np.abs(want.rgb - sc.table.background).max(axis=-1) > 1e-3) & \
+              (np.abs(want.rgb - sc.table.sky).max(axis=-1) > 1e-3)
     assert painted.sum() > 50   # lines are in view
     assert not (differs & (margin >= EDGE)).any()
     assert np.array_equal(got.tested, want.tested)
 
 
 @pytest.mark.parametrize("view", CAMERAS)
-def test_smooth_mode_agrees_within_tolerance(renderer, mixed, view):
+def test_smooth_mode_agrees_within_tolerance(both, view):
+    sc, renderer = both
     cam = CAMERAS[view]
     got = renderer.render(cam, SIZE, mode="smooth")
-    want = reference.render(mixed.table, mixed.grid, cam, SIZE, mode="smooth")
+    want = reference.render(sc.table, sc.grid, cam, SIZE, mode="smooth")
     diff = np.abs(got.rgb - want.rgb)
     assert diff.max() <= SMOOTH_MAX
     assert diff.mean() <= SMOOTH_MEAN
