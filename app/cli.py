@@ -12,6 +12,7 @@ from pathlib import Path
 from app import camera as camera_mod
 from app import context, figures, gpu, image, polylines, scene
 from app.errors import UserError
+from app.maps import aerodrome
 
 MAX_SAMPLES = 16
 
@@ -84,6 +85,13 @@ def parser():
     r.add_argument("--corner-angle", type=float, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
 
+    g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map",
+                       description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
+    g.add_argument("--seed", type=int, default=1, help="varies entry positions and stands (default 1)")
+    g.add_argument("--spacing", type=_positive, default=0.5, metavar="M", help="vertex spacing of lines (default 0.5)")
+    g.add_argument("--out", required=True, help="map file to write (.json)")
+    g.add_argument("--force", action="store_true", help="overwrite an existing file")
+
     f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
                        description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
     f.add_argument("--out", required=True, help="folder to write into (created if missing)")
@@ -95,18 +103,16 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        if args.command == "render":
-            return render(args)
-        return write_figures(args)
+        return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome}[args.command](args)
     except UserError as exc:
         print(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
 
 
-def _check_output(path, force):
+def _check_output(path, force, suffix=".png"):
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise UserError(f"{path}: the output must be a .png file")
+    if path.suffix.lower() != suffix:
+        raise UserError(f"{path}: the output must be a {suffix} file")
     if path.exists() and not force:
         raise UserError(f"{path} exists; pass --force to overwrite it")
     if not path.parent.is_dir():
@@ -120,6 +126,8 @@ def _camera(args, sc):
             base = camera_mod.Camera.from_json(Path(args.camera).read_text(encoding="utf-8"), args.camera)
         except OSError as exc:
             raise UserError(f"{args.camera}: cannot read: {exc.strerror}") from None
+    elif sc.map.camera:
+        base = camera_mod.Camera(**sc.map.camera)
     else:
         lo, hi = sc.table.bounds()
         base = camera_mod.framing(lo, hi, aspect=args.size[0] / args.size[1])
@@ -141,6 +149,14 @@ def render(args):
     print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
           f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {frame.tested.mean():.2f} tested per pixel, "
           f"{seconds:.2f} s on {context.renderer_name(ctx)}")
+    return 0
+
+
+def generate_aerodrome(args):
+    out = _check_output(args.out, args.force, ".json")
+    doc = aerodrome.write(out, seed=args.seed, spacing=args.spacing)
+    points = sum(len(p["points"]) for p in doc["polylines"])
+    print(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices")
     return 0
 
 

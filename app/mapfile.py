@@ -22,7 +22,8 @@ DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
-_MAP_KEYS = {"format", "name", "background", "sky", "polylines"}
+_MAP_KEYS = {"format", "name", "background", "sky", "camera", "polylines"}
+_CAMERA_KEYS = {"eye", "look_at", "up", "fov"}
 _POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle",
                   "dash", "dash_phase", "double", "border", "order"}
 _BORDER_KEYS = {"width", "color"}
@@ -54,6 +55,7 @@ class Map:
     sky: tuple
     polylines: tuple
     source: str
+    camera: dict | None = None  # the map's own default view: eye, look_at, up, fov
 
 
 def bundled(name):
@@ -62,7 +64,7 @@ def bundled(name):
 
 
 def default_map_path():
-    return bundled("demo.json")
+    return bundled("aerodrome.json")
 
 
 def load(path):
@@ -97,7 +99,31 @@ def from_dict(doc, source="<map>"):
     if not isinstance(items, list) or not items:
         raise MapError(source, '"polylines" must be a non-empty list')
     polylines = tuple(_polyline(item, source, i) for i, item in enumerate(items))
-    return Map(name=name, background=background, sky=sky, polylines=polylines, source=source)
+    return Map(name=name, background=background, sky=sky, polylines=polylines, source=source,
+               camera=_camera(doc.get("camera"), source))
+
+
+def _camera(value, source):
+    """The optional default view: {"eye": [x, y, z], "look_at": [x, y, z], "up": [...], "fov": deg}."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise MapError(source, '"camera" must be an object with "eye" and "look_at"')
+    _no_unknown_keys(value, _CAMERA_KEYS, source)
+    out = {}
+    for key in ("eye", "look_at", "up"):
+        if key not in value:
+            if key == "up":
+                continue
+            raise MapError(source, f'"camera" needs "{key}"')
+        v = value[key]
+        if (not isinstance(v, list) or len(v) != 3
+                or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) for c in v)):
+            raise MapError(source, f'"camera.{key}" must be three finite numbers, got {v!r}')
+        out[key] = tuple(float(c) for c in v)
+    if "fov" in value:
+        out["fov"] = _number(value["fov"], source, "camera.fov", None)
+    return out
 
 
 def _no_unknown_keys(obj, allowed, source, polyline=None):

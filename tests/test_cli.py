@@ -144,3 +144,14 @@ def test_wheel_ships_shaders_and_maps(tmp_path):
     assert res.returncode == 0, res.stderr
     assert str(site) in subprocess.run([sys.executable, "-c", "import app; print(app.__file__)"], capture_output=True,
                                        text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(site)}).stdout
+
+
+def test_generate_aerodrome(tmp_path):
+    out = tmp_path / "a.json"
+    res = run("generate-aerodrome", "--seed", 3, "--spacing", 2, "--out", out)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "aerotrace-map/1" and "seed 3" in doc["name"]
+    assert run("generate-aerodrome", "--out", out).returncode == 2          # exists
+    assert run("generate-aerodrome", "--out", tmp_path / "a.png").returncode == 2
+    assert run("render", out, "--out", tmp_path / "a.png", "--size", "64x36").returncode == 0

@@ -7,7 +7,7 @@ a diff picture (differences in red, amplified) to tests/out/.
 import numpy as np
 import pytest
 
-from app import camera, figures, gpu, image, scene
+from app import camera, figures, gpu, image, mapfile, scene
 from app.camera import Camera
 from conftest import OUT, TESTS
 
@@ -40,7 +40,23 @@ def check_golden(name, pixels, regen):
 
 @pytest.fixture(scope="module")
 def demo():
+    return scene.load(mapfile.bundled("demo.json"))
+
+
+@pytest.fixture(scope="module")
+def aerodrome():
     return scene.load()
+
+
+@pytest.mark.parametrize("mode", gpu.MODES)
+@pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
+def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
+    from app.figures import top_down
+    cams = {"approach": Camera(**aerodrome.map.camera),
+            "threshold": top_down((-1805, 1470), (-1705, 1530)),
+            "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
+    frame = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(cams[view], (480, 270), mode=mode)
+    check_golden(f"aerodrome_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
 def demo_views(sc, size):

@@ -1,0 +1,1 @@
+"""Map sources beside the map file: the aerodrome generator and the importers."""
