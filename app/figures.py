@@ -39,6 +39,8 @@ def _with_polylines(map_, under=(), over=()):
 
 
 def _line(points, width, color, closed=True, normals=None):
+    if normals is not None:
+        normals = np.stack([normals, normals], axis=1)     # (arriving, leaving), the same at every vertex
     return mapfile.Polyline(points=np.asarray(points, float), normals=normals, closed=closed, width=width,
                             color=parse_hex(color), cap="round", corner_angle=None)
 

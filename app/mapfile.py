@@ -34,7 +34,7 @@ class Polyline:
     """One painted line as the map file gives it (normals still optional)."""
 
     points: np.ndarray          # (n, 2) float64, metres
-    normals: np.ndarray | None  # (n, 2) float64 or None: derived by app.polylines
+    normals: np.ndarray | None  # (n, 2, 2) float64 (arriving, leaving) or None: derived by app.polylines
     closed: bool
     width: float                # full painted width, metres (the paper's w is half)
     color: tuple                # sRGB (r, g, b, a) in [0, 1]
@@ -150,12 +150,34 @@ def _points(value, source, what, polyline):
     if not isinstance(value, list):
         raise MapError(source, f'"{what}" must be a list of [x, y] pairs', polyline)
     for vertex, pair in enumerate(value):
-        if (not isinstance(pair, list) or len(pair) != 2
-                or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in pair)):
+        if not _is_pair(pair):
             raise MapError(source, f'"{what}" entry must be a pair of numbers [x, y], got {pair!r}', polyline, vertex)
         if not all(math.isfinite(c) for c in pair):
             raise MapError(source, f'"{what}" entry is not finite (NaN or infinity): {pair!r}', polyline, vertex)
     return np.array(value, dtype=np.float64).reshape(-1, 2)
+
+
+def _normals(value, source, polyline):
+    """Per vertex [nx, ny], or [[nx, ny], [nx, ny]] at a corner: the normal of
+    the segment arriving and of the segment leaving.  -> (n, 2, 2) (in, out)."""
+    if not isinstance(value, list):
+        raise MapError(source, '"normals" must be a list with one entry per point', polyline)
+    out = np.empty((len(value), 2, 2))
+    for vertex, entry in enumerate(value):
+        corner = isinstance(entry, list) and len(entry) == 2 and all(isinstance(e, list) for e in entry)
+        for k, v in enumerate(entry if corner else [entry, entry]):
+            if not _is_pair(v):
+                raise MapError(source, f'"normals" entry must be [nx, ny] or [[nx, ny], [nx, ny]] (arriving, '
+                                       f'leaving), got {entry!r}', polyline, vertex)
+            if not all(math.isfinite(c) for c in v):
+                raise MapError(source, f'"normals" entry is not finite (NaN or infinity): {entry!r}', polyline, vertex)
+            out[vertex, k] = v
+    return out
+
+
+def _is_pair(v):
+    return (isinstance(v, list) and len(v) == 2
+            and not any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in v))
 
 
 def _polyline(item, source, index):
@@ -173,7 +195,7 @@ def _polyline(item, source, index):
         raise MapError(source, f"a{' closed' if closed else 'n open'} polyline needs at least {needed} points, got {len(points)}", index)
     normals = None
     if item.get("normals") is not None:
-        normals = _points(item["normals"], source, "normals", index)
+        normals = _normals(item["normals"], source, index)
         if len(normals) != len(points):
             raise MapError(source, f'"normals" has {len(normals)} entries for {len(points)} points', index)
     width = _number(item.get("width", DEFAULT_WIDTH), source, "width", index)

@@ -75,15 +75,17 @@ def derived_normals(seg_normals, closed, corner_angle):
 
 
 def given_normals(normals, seg_normals, closed, source, index):
-    """Check the map's own normals: unit length, and on the same side of every
-    adjacent chord as the first (else the tangent turns 90 degrees or more away
-    from the chord and the curve runs backwards)."""
+    """Check the map's own normals ((n, 2, 2): arriving, leaving at each vertex):
+    unit length, and on the same side of every adjacent chord as the first
+    (else the tangent turns 90 degrees or more away from the chord and the
+    curve runs backwards)."""
     length = norm(normals)
-    for j in np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE):
-        raise MapError(source, f"normal {normals[j].tolist()} has length {length[j]:.6g}, must be a unit vector", index, int(j))
+    for j, k in zip(*np.nonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)):
+        raise MapError(source, f"normal {normals[j, k].tolist()} has length {length[j, k]:.6g}, must be a unit vector",
+                       index, int(j))
     n = len(seg_normals)
-    v1 = normals[:n]
-    v2 = np.roll(normals, -1, axis=0)[:n] if closed else normals[1:]
+    v1 = normals[:n, 1]
+    v2 = np.roll(normals[:, 0], -1, axis=0)[:n] if closed else normals[1:, 0]
     side = np.sign(dot(v1[0], seg_normals[0])) or 1.0
     for which, v, offset in (("start", v1, 0), ("end", v2, 1)):
         bad = np.flatnonzero(side * dot(v, seg_normals) <= 1e-9)

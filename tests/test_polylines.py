@@ -60,3 +60,16 @@ def test_geometric_faults_name_polyline_and_vertex(kw, vertex, words):
         polylines.prepare(m)
     assert err.value.polyline == 0 and err.value.vertex == vertex
     assert words in str(err.value) and "m.json" in str(err.value)
+
+
+def test_corner_normals_as_arriving_and_leaving_pairs():
+    m = line([[0, 0], [10, 0], [10, 10]], normals=[[0, 1], [[0, 1], [-1, 0]], [-1, 0]])
+    s = polylines.strand(m.polylines[0], m.source, 0)
+    assert np.allclose(s.v2[0], [0, 1]) and np.allclose(s.v1[1], [-1, 0])
+
+
+def test_corner_normal_pairs_are_checked_on_their_own_side():
+    m = line([[0, 0], [10, 0], [10, 10]], normals=[[0, 1], [[0, 1], [1, 0]], [-1, 0]])
+    with pytest.raises(MapError) as err:
+        polylines.prepare(m)
+    assert err.value.vertex == 1 and "90 degrees or more" in str(err.value)
