@@ -92,3 +92,23 @@ def framing(lo, hi, fov=45.0, elevation=50.0, aspect=16 / 9):
     distance = 1.1 * max(half_x / (tan_v * aspect), half_y * math.sin(el) / tan_v + half_y * math.cos(el))
     eye = (centre[0], centre[1] - distance * math.cos(el), distance * math.sin(el))
     return Camera(eye=eye, look_at=(centre[0], centre[1], 0.0), fov=fov)
+
+
+def approach(threshold, other_end, distance=350.0, glide=3.0, crossing=15.0, aim=250.0, fov=40.0):
+    """On the glide path (3 degrees, 15 m over the threshold: the ILS reference
+    datum height of Annex 10) `distance` metres before a threshold, looking
+    `aim` metres down the runway."""
+    t = np.asarray(threshold, float)
+    d = np.asarray(other_end, float) - t
+    d /= np.linalg.norm(d)
+    height = crossing + distance * math.tan(math.radians(glide))
+    eye = t - d * distance
+    target = t + d * aim
+    return Camera(eye=(float(eye[0]), float(eye[1]), round(height, 2)),
+                  look_at=(float(target[0]), float(target[1]), 0.0), fov=fov)
+
+
+def as_map_entry(cam):
+    """The map file's "camera" entry for a camera."""
+    return {"eye": [round(v, 3) for v in cam.eye], "look_at": [round(v, 3) for v in cam.look_at],
+            "up": list(cam.up), "fov": cam.fov}

@@ -69,6 +69,11 @@ def default_map_path():
 
 def load(path):
     """Read and structurally validate a map file."""
+    return from_dict(read_json(path), source=str(path))
+
+
+def read_json(path):
+    """A JSON document, with file faults as MapError."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -80,7 +85,7 @@ def load(path):
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise MapError(path, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
-    return from_dict(doc, source=str(path))
+    return doc
 
 
 def from_dict(doc, source="<map>"):
@@ -229,8 +234,6 @@ def _polyline(item, source, index):
         if border_width <= 0:
             raise MapError(source, f'"border.width" must be positive, got {border_width}', index)
         border_color = _color(border.get("color", "#000000"), source, "border.color", index)
-        if gap and border_width > gap / 2:
-            raise MapError(source, f'"border.width" {border_width} must not exceed half the double line\'s gap {gap}', index)
     order = item.get("order", 0)
     if isinstance(order, bool) or not isinstance(order, int):
         raise MapError(source, f'"order" must be a whole number, got {order!r}', index)

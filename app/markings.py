@@ -90,7 +90,10 @@ def _threshold_end(f, width, designator, kind, out):
         a = THRESHOLD_START + THRESHOLD_LENGTH
     a += DESIGNATOR_GAP
     number, letter = designator[:2], designator[2:]
-    for text in ([letter] if letter else []) + [number]:
+    texts = ([letter] if letter else []) + [number]
+    if not all(ch in strokes.GLYPHS for ch in designator):
+        texts = []              # not a runway number (e.g. a water lane's letters): no designator
+    for text in texts:
         for pts, closed in strokes.text_strokes(text, f.at(a), f.r, f.d, DESIGNATOR_HEIGHT):
             out.append(polyline(pts, width=1.0, closed=closed, color=WHITE, cap="round",
                                 corner_angle=strokes.CORNER_ANGLE))
@@ -114,20 +117,27 @@ def _threshold_end(f, width, designator, kind, out):
 
 
 def runway(end1, end2, width, designators, kind="precision", spacing=1.0):
-    """All markings of a runway from its two threshold points and width."""
-    if kind not in CLASSES:
-        raise ValueError(f"unknown runway marking class {kind!r}")
+    """All markings of a runway from its two threshold points and width.
+    kind is a marking class, or one per end (None: that end is unmarked)."""
+    kinds = (kind, kind) if isinstance(kind, str) or kind is None else tuple(kind)
+    for k in kinds:
+        if k is not None and k not in CLASSES:
+            raise ValueError(f"unknown runway marking class {k!r}")
+    marked = [k for k in kinds if k is not None]
+    if not marked:
+        return []
+    best = min(marked, key=CLASSES.index)
     out = []
     f1, f2 = RunwayFrame(end1, end2), RunwayFrame(end2, end1)
-    a1 = _threshold_end(f1, width, designators[0], kind, out)
-    a2 = _threshold_end(f2, width, designators[1], kind, out)
+    a1 = _threshold_end(f1, width, designators[0], kinds[0], out) if kinds[0] else DESIGNATOR_GAP
+    a2 = _threshold_end(f2, width, designators[1], kinds[1], out) if kinds[1] else DESIGNATOR_GAP
     length = f1.length - a1 - a2
     if length > CENTRE_STRIPE:
         n = max(1, int(np.ceil(length / spacing)))
         pts = [f1.at(a1 + length * k / n) for k in range(n + 1)]
-        out.append(polyline(pts, width=CENTRE_WIDTH[kind], color=WHITE, cap="butt",
+        out.append(polyline(pts, width=CENTRE_WIDTH[best], color=WHITE, cap="butt",
                             dash=[CENTRE_STRIPE, CENTRE_GAP]))
-    if kind != "visual":
+    if best != "visual":
         side_w = SIDE_STRIPE if width >= 30 else SIDE_STRIPE / 2
         n = max(1, int(np.ceil(f1.length / spacing)))
         for side in (-1, 1):

@@ -109,7 +109,6 @@ def test_draw_order_before_file_order(ctx):
     ({"double": -0.1}, "must not be negative"),
     ({"border": {"width": 0}}, '"border.width" must be positive'),
     ({"border": {"width": 0.1, "colour": "#000000"}}, "unknown key 'colour'"),
-    ({"double": 0.1, "border": {"width": 0.2}}, "must not exceed half"),
     ({"order": 1.5}, '"order" must be a whole number'),
 ])
 def test_style_faults(bad, words):

@@ -16,7 +16,7 @@ import json
 
 import numpy as np
 
-from app import markings
+from app import camera, markings
 from app.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
 from app.maps.paths import Path, bar, path_line, polyline
 
@@ -141,17 +141,8 @@ def generate(seed=1, spacing=0.5):
         # Stands face the middle of the apron.
         stands += _stands(y_lane, sign, lane_x0 + 60.0 + float(rng.uniform(0, 20)), lane_x1 - 60.0, spacing, out)
     return {"format": FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
-            "background": "#3b3e40", "sky": "#9cc3e6", "camera": approach_camera(north),
+            "background": "#3b3e40", "sky": "#9cc3e6", "camera": camera.as_map_entry(camera.approach((north["x"][0], north["y"]), (north["x"][1], north["y"]))),
             "polylines": out}
-
-
-def approach_camera(rw, distance=350.0, glide=3.0, crossing=15.0):
-    """On the glide path (3 degrees, 15 m over the threshold: Annex 10 ILS
-    reference datum) `distance` metres before the first threshold, looking
-    at the aiming point."""
-    x0, y = rw["x"][0], rw["y"]
-    height = crossing + distance * float(np.tan(np.radians(glide)))
-    return {"eye": [x0 - distance, y, round(height, 2)], "look_at": [x0 + 250.0, y, 0.0], "fov": 40.0}
 
 
 def write(path, seed=1, spacing=0.5):

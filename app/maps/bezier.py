@@ -1,0 +1,111 @@
+"""Cubic Bezier curves flattened for spherical interpolation.
+
+Each curve is split adaptively (breadth first, all curves at once) into pieces
+whose end points and end normals come from the Bezier itself, until the
+interpolating curve of every piece stays within a tolerance of the Bezier
+(checked both ways on samples) and its end tangents stay within 90 degrees of
+its chord.  The same splitting with plain chords tells how many straight
+segments the tolerance would need instead.
+"""
+
+import numpy as np
+
+from app import geometry
+
+SAMPLES = 12          # interior samples per piece for the deviation check
+MAX_DEPTH = 20
+
+
+def evaluate(ctrl, t):
+    """Points of cubic curves ctrl (..., 4, 2) at parameters t (...)."""
+    t = np.asarray(t, float)[..., None]
+    s = 1 - t
+    return (s ** 3 * ctrl[..., 0, :] + 3 * s * s * t * ctrl[..., 1, :]
+            + 3 * s * t * t * ctrl[..., 2, :] + t ** 3 * ctrl[..., 3, :])
+
+
+def tangent(ctrl, t, eps=1e-9):
+    """Unit tangents; where the derivative vanishes (a handle on its node) the
+    limit direction, towards the next distinct control point."""
+    t = np.asarray(t, float)[..., None]
+    s = 1 - t
+    d = 3 * s * s * (ctrl[..., 1, :] - ctrl[..., 0, :]) + 6 * s * t * (ctrl[..., 2, :] - ctrl[..., 1, :]) \
+        + 3 * t * t * (ctrl[..., 3, :] - ctrl[..., 2, :])
+    length = geometry.norm(d)
+    # Limit directions at the two ends, skipping coincident control points.
+    start = np.where((geometry.norm(ctrl[..., 1, :] - ctrl[..., 0, :]) > eps)[..., None],
+                     ctrl[..., 1, :] - ctrl[..., 0, :],
+                     np.where((geometry.norm(ctrl[..., 2, :] - ctrl[..., 0, :]) > eps)[..., None],
+                              ctrl[..., 2, :] - ctrl[..., 0, :], ctrl[..., 3, :] - ctrl[..., 0, :]))
+    end = np.where((geometry.norm(ctrl[..., 3, :] - ctrl[..., 2, :]) > eps)[..., None],
+                   ctrl[..., 3, :] - ctrl[..., 2, :],
+                   np.where((geometry.norm(ctrl[..., 3, :] - ctrl[..., 1, :]) > eps)[..., None],
+                            ctrl[..., 3, :] - ctrl[..., 1, :], ctrl[..., 3, :] - ctrl[..., 0, :]))
+    limit = np.where(t < 0.5, start, end)
+    d = np.where((length > eps * np.maximum(geometry.norm(ctrl[..., 3, :] - ctrl[..., 0, :]), 1.0))[..., None], d, limit)
+    return d / geometry.norm(d)[..., None]
+
+
+def _deviation(ctrl, a, b, interpolate):
+    """Largest distance between the Bezier on [a, b] and its replacement:
+    the interpolating curve (interpolate=True) or the chord."""
+    ts = a[:, None] + (b - a)[:, None] * np.linspace(0, 1, SAMPLES + 2)[None, 1:-1]
+    on_bezier = evaluate(ctrl[:, None], ts)                                     # (n, S, 2)
+    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
+    if not interpolate:
+        d = p2 - p1
+        u = np.clip(geometry.dot(on_bezier - p1[:, None], d[:, None]) / np.maximum(geometry.dot(d, d), 1e-300)[:, None],
+                    0, 1)
+        return geometry.norm(p1[:, None] + d[:, None] * u[..., None] - on_bezier).max(axis=1)
+    v1, v2 = geometry.perp(tangent(ctrl, a)), geometry.perp(tangent(ctrl, b))
+    rep = lambda x: np.repeat(x, SAMPLES, axis=0)
+    there, _ = geometry.true_distance(on_bezier.reshape(-1, 2), rep(p1), rep(p2), rep(v1), rep(v2),
+                                      samples=17, refine=18)
+    # Back: points of the interpolating curve against a dense polyline of the Bezier piece.
+    curve = geometry.curve_points(p1[:, None], p2[:, None], v1[:, None], v2[:, None],
+                                  np.linspace(0, 1, SAMPLES + 2)[None, 1:-1])
+    dense = evaluate(ctrl[:, None], a[:, None] + (b - a)[:, None] * np.linspace(0, 1, 65)[None])
+    back = _to_polyline(curve, dense)
+    return np.maximum(there.reshape(-1, SAMPLES).max(axis=1), back.max(axis=1))
+
+
+def _to_polyline(points, vertices):
+    """Distance from points (n, S, 2) to the polylines through vertices (n, V, 2)."""
+    a, b = vertices[:, None, :-1], vertices[:, None, 1:]
+    q = points[:, :, None]
+    d = b - a
+    u = np.clip(geometry.dot(q - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0, 1)
+    return geometry.norm(a + d * u[..., None] - q).min(axis=2)
+
+
+def _valid(ctrl, a, b):
+    """The piece's end tangents lie within 90 degrees of its chord (a margin kept)."""
+    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
+    d = p2 - p1
+    length = geometry.norm(d)
+    u = d / np.maximum(length, 1e-300)[:, None]
+    return (length > 1e-6) & (geometry.dot(tangent(ctrl, a), u) > 0.05) & (geometry.dot(tangent(ctrl, b), u) > 0.05)
+
+
+def split(ctrl, tolerance, interpolate=True):
+    """Parameters of the piece ends for each curve: a list of arrays [0, ..., 1]."""
+    ctrl = np.asarray(ctrl, float).reshape(-1, 4, 2)
+    owner = np.arange(len(ctrl))
+    a, b = np.zeros(len(ctrl)), np.ones(len(ctrl))
+    done = [[] for _ in range(len(ctrl))]
+    for depth in range(MAX_DEPTH + 1):
+        if not len(owner):
+            break
+        ok = np.ones(len(owner), bool) if depth == MAX_DEPTH else (
+            _valid(ctrl[owner], a, b) if interpolate else np.ones(len(owner), bool))
+        good = ok.copy()
+        if depth < MAX_DEPTH and ok.any():
+            k = np.flatnonzero(ok)
+            good[k] = _deviation(ctrl[owner[k]], a[k], b[k], interpolate) <= tolerance
+        for i in np.flatnonzero(good):
+            done[owner[i]].append((a[i], b[i]))
+        bad = ~good
+        mid = (a[bad] + b[bad]) / 2
+        owner = np.concatenate([owner[bad], owner[bad]])
+        a, b = np.concatenate([a[bad], mid]), np.concatenate([mid, b[bad]])
+    return [np.array(sorted({x for piece in pieces for x in piece})) for pieces in done]

@@ -1,0 +1,184 @@
+"""OpenStreetMap -> aerotrace map: Overpass JSON with inline geometry
+(``out geom``) and GeoJSON (properties are the OSM tags).
+
+Tags read (OSM wiki, Key:aeroway): ``taxiway`` and ``taxilane`` ways become
+yellow centre lines; ``runway`` ways get the markings of app.markings from
+their end nodes, ``width`` and ``ref`` (designators "09L/27R"); a
+``holding_position`` node on a taxiway gets a pattern A holding position
+across it (pattern B rails where ``holding_position:type=ILS``), its dashed
+lines towards the nearest runway; ``parking_position`` ways become stand
+lead-in lines.  Polygons (aprons, runway areas) are left for filled areas.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app import camera, geometry, markings
+from app.errors import MapError
+from app.maps.paths import polyline
+from app.maps.projection import LocalProjection
+
+FORMAT = "aerotrace-map/1"
+DEFAULT_TAXIWAY_WIDTH = 23.0     # when a taxiway has no width tag (code E, Annex 14 3.9.3)
+NEAR_TAXIWAY = 2.0               # metres: a holding position this close to a taxiway lies on it
+ILS_RAIL, ILS_GAP = 0.3, 1.2     # pattern B (Annex 14 Figure 5-6): two 0.3 m lines 1.2 m apart
+
+
+def recognises(doc):
+    return isinstance(doc.get("elements"), list) or doc.get("type") == "FeatureCollection"
+
+
+@dataclass
+class Report:
+    taxiways: int = 0
+    runways: int = 0
+    holding_positions: int = 0
+    holding_skipped: int = 0      # not on a mapped taxiway
+    stands: int = 0
+    polygons_left: int = 0
+    seconds: float = 0.0
+    tags: dict = field(default_factory=dict)
+
+
+def _elements(doc, source):
+    """(lines, points): lines as (tags, [(lat, lon)...], closed), points as (tags, lat, lon)."""
+    lines, points = [], []
+    if isinstance(doc.get("elements"), list):
+        for e in doc["elements"]:
+            tags = e.get("tags", {})
+            if e.get("type") == "way" and e.get("geometry"):
+                coords = [(g["lat"], g["lon"]) for g in e["geometry"] if g]
+                closed = len(e.get("nodes", [])) > 2 and e["nodes"][0] == e["nodes"][-1]
+                lines.append((tags, coords, closed))
+            elif e.get("type") == "node" and "lat" in e:
+                points.append((tags, e["lat"], e["lon"]))
+        return lines, points
+    for k, feature in enumerate(doc.get("features", [])):
+        geom, tags = feature.get("geometry") or {}, feature.get("properties") or {}
+        kind, coords = geom.get("type"), geom.get("coordinates")
+        try:
+            if kind == "Point":
+                points.append((tags, float(coords[1]), float(coords[0])))
+            elif kind in ("LineString", "MultiLineString"):
+                for part in ([coords] if kind == "LineString" else coords):
+                    lines.append((tags, [(float(c[1]), float(c[0])) for c in part], False))
+            elif kind in ("Polygon", "MultiPolygon"):
+                for ring in (coords if kind == "Polygon" else [r for poly in coords for r in poly]):
+                    lines.append((tags, [(float(c[1]), float(c[0])) for c in ring], True))
+        except (TypeError, IndexError, ValueError):
+            raise MapError(source, f"GeoJSON feature {k}: malformed {kind} coordinates") from None
+    return lines, points
+
+
+def _clean(xy):
+    """Drop repeated vertices (OSM ways often repeat a node)."""
+    keep = np.r_[True, geometry.norm(np.diff(xy, axis=0)) > 1e-3]
+    return xy[keep]
+
+
+def to_map(doc, source="<osm>"):
+    start = time.perf_counter()
+    lines, points = _elements(doc, source)
+    coords = [c for _, cs, _ in lines for c in cs] + [(lat, lon) for _, lat, lon in points]
+    if not coords:
+        raise MapError(source, "no OpenStreetMap ways or nodes in this file")
+    lat, lon = np.array(coords).T
+    project = LocalProjection((lat.min() + lat.max()) / 2, (lon.min() + lon.max()) / 2)
+    report = Report()
+    out, taxi_lines, runways = [], [], []
+    for tags, cs, closed in lines:
+        aeroway = tags.get("aeroway")
+        report.tags[aeroway] = report.tags.get(aeroway, 0) + 1
+        xy = _clean(project(*np.array(cs).T)) if len(cs) else np.zeros((0, 2))
+        if len(xy) < 2:
+            continue
+        if closed and aeroway in ("runway", "taxiway", "apron", "taxilane"):
+            report.polygons_left += 1
+            continue
+        if aeroway in ("taxiway", "taxilane"):
+            out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW))
+            taxi_lines.append((xy, _width(tags, DEFAULT_TAXIWAY_WIDTH)))
+            report.taxiways += 1
+        elif aeroway == "runway":
+            runways.append((xy, tags))
+        elif aeroway == "parking_position":
+            out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW, cap="butt"))
+            report.stands += 1
+    runway_lines = []
+    for xy, tags in runways:
+        width = _width(tags, None)
+        ends = (xy[0], xy[-1])
+        runway_lines.append(ends)
+        report.runways += 1
+        refs = str(tags.get("ref", "")).replace(" ", "").split("/")
+        designators = (refs + ["", ""])[:2] if len(refs) == 2 else ("", "")
+        if width:
+            kind = "precision" if width >= 45 else "non-precision"
+            out.extend(markings.runway(ends[0], ends[1], width, designators, kind))
+        else:   # no width: the centre line alone
+            out.append(polyline(xy, width=markings.CENTRE_WIDTH["non-precision"], color=markings.WHITE, cap="butt",
+                                dash=[markings.CENTRE_STRIPE, markings.CENTRE_GAP]))
+    for tags, lat_, lon_ in points:
+        if tags.get("aeroway") != "holding_position":
+            continue
+        p = project(lat_, lon_)
+        placed = _holding(p, tags, taxi_lines, runway_lines)
+        if placed is None:
+            report.holding_skipped += 1
+        else:
+            out.extend(placed)
+            report.holding_positions += 1
+    if not out:
+        raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
+    report.seconds = time.perf_counter() - start
+    result = {"format": FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
+              "background": "#3b3e40", "sky": "#9cc3e6", "polylines": out}
+    if runway_lines:
+        a, b = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0])))
+        result["camera"] = camera.as_map_entry(camera.approach(a, b))
+    return result, report
+
+
+def _width(tags, default):
+    try:
+        value = float(str(tags.get("width", "")).replace("m", "").strip())
+        return value if value > 0 else default
+    except ValueError:
+        return default
+
+
+def _holding(p, tags, taxi_lines, runway_lines):
+    """The holding position lines across the taxiway through p, or None."""
+    best = None
+    for xy, width in taxi_lines:
+        a, b = xy[:-1], xy[1:]
+        d = b - a
+        u = np.clip(geometry.dot(p - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0, 1)
+        dist = geometry.norm(a + d * u[:, None] - p)
+        k = int(np.argmin(dist))
+        if dist[k] <= NEAR_TAXIWAY and (best is None or dist[k] < best[0]):
+            best = (dist[k], d[k] / np.linalg.norm(d[k]), width)
+    if best is None:
+        return None
+    _, along, width = best
+    towards = along
+    if runway_lines:
+        nearest = min(runway_lines, key=lambda e: _to_segment(p, *e))
+        closest = _closest(p, *nearest)
+        towards = along if np.dot(closest - p, along) >= 0 else -along
+    if tags.get("holding_position:type") == "ILS":
+        across = np.array([-towards[1], towards[0]]) * (width / 2)
+        return [polyline([p - across, p + across], width=ILS_RAIL, double=ILS_GAP, color=markings.YELLOW,
+                         cap="butt")]
+    return markings.holding_position(p, towards, width)
+
+
+def _closest(p, a, b):
+    d = b - a
+    return a + d * np.clip(np.dot(p - a, d) / max(np.dot(d, d), 1e-300), 0, 1)
+
+
+def _to_segment(p, a, b):
+    return float(np.linalg.norm(_closest(p, a, b) - p))

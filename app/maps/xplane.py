@@ -1,0 +1,353 @@
+"""X-Plane apt.dat (format 850 / 1000) -> aerotrace map.
+
+Rows read (X-Plane apt.dat 1000 specification): 1/16/17 airport header,
+100 land runway, 110 pavement with its rings (kept, for filled areas), 120
+painted linear feature, 130 boundary (skipped), 111-116 nodes, 15 and 1300
+ramp starts, 1302 metadata (datum_lat / datum_lon).  The file is latin-1 text; coordinates are WGS84
+degrees, latitude first.
+
+Node rows: 111 plain, 112 bezier, 113 / 114 plain / bezier closing a loop,
+115 / 116 plain / bezier ending the chain.  A bezier node's control point is
+its outgoing handle; the incoming handle is its mirror through the node.
+The trailing numbers are a painted line type (< 100) and a lighting type
+(>= 100), both for the piece that leaves the node.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app import camera, geometry, mapfile, markings, polylines
+from app.errors import MapError
+from app.maps import bezier
+from app.maps.paths import polyline
+from app.maps.projection import LocalProjection
+
+FORMAT = "aerotrace-map/1"
+TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
+NODE_ROWS = {111, 112, 113, 114, 115, 116}
+BEZIER_ROWS = {112, 114, 116}
+RUNWAY_MARKINGS = {0: None, 1: "visual", 2: "non-precision", 3: "precision", 4: "non-precision", 5: "precision"}
+
+Y, W, K = markings.YELLOW, markings.WHITE, "#000000"
+_BROKEN = [0.9, 0.9]       # X-Plane's broken taxiway lines
+_WIDE = [3.0, 3.0]         # "widely separated" broken lines
+# Line type -> the lines drawn for it: (offset to the left of the node order, style).
+LINE_STYLES = {
+    1: [(0.0, dict(color=Y))],                                                   # solid yellow
+    2: [(0.0, dict(color=Y, dash=_BROKEN))],                                     # broken yellow
+    3: [(0.0, dict(color=Y, double=0.15))],                                      # double solid yellow
+    4: [(-0.3, dict(color=Y, double=0.15)), (0.3, dict(color=Y, double=0.15, dash=_BROKEN))],  # runway hold
+    5: [(-0.15, dict(color=Y)), (0.15, dict(color=Y, dash=_BROKEN))],            # other hold position
+    6: [(0.0, dict(color=Y, double=1.2))],                                       # ILS hold (ladder rails)
+    7: [(0.0, dict(color=Y)), (0.0, dict(color=Y, double=0.6, dash=_BROKEN))],   # ILS critical area
+    8: [(0.0, dict(color=Y, dash=_WIDE))],                                       # widely broken yellow
+    9: [(0.0, dict(color=Y, double=0.15, dash=_WIDE))],                          # widely broken double
+    20: [(0.0, dict(color=W))],                                                  # solid white
+    21: [(0.0, dict(color=W, width=0.6, dash=[0.6, 0.6]))],                      # white chequerboard
+    22: [(0.0, dict(color=W, dash=_BROKEN))],                                    # broken white
+}
+BORDER = {"width": 0.1, "color": K}     # types 51-59: 1-9 with a black border
+
+
+@dataclass
+class Node:
+    row: int
+    lat: float
+    lon: float
+    ctrl: tuple | None      # (lat, lon) of the outgoing handle
+    line: int | None
+    light: int | None
+
+
+@dataclass
+class Chain:
+    nodes: list
+    closed: bool
+
+
+@dataclass
+class Airport:
+    icao: str
+    name: str
+    source: str
+    datum: tuple | None = None
+    runways: list = field(default_factory=list)     # dicts: width, ends [(designator, lat, lon, marking)]
+    pavements: list = field(default_factory=list)   # dicts: surface, name, rings [Chain]
+    features: list = field(default_factory=list)    # dicts: name, chains [Chain]
+    ramps: list = field(default_factory=list)       # dicts: lat, lon, heading, name
+
+
+def read_lines(path):
+    try:
+        with open(path, encoding="latin-1") as f:
+            return f.read().splitlines()
+    except FileNotFoundError:
+        raise MapError(path, "no such file") from None
+    except OSError as exc:
+        raise MapError(path, f"cannot read: {exc.strerror}") from None
+
+
+def parse(lines, source, icao=None):
+    """The airport with this ICAO code (the first one when None)."""
+    airport, chains_into, chain = None, None, None
+    for number, raw in enumerate(lines, start=1):
+        fields = raw.split()
+        if not fields or not fields[0].isdigit():
+            continue
+        row = int(fields[0])
+        try:
+            if row in (1, 16, 17):
+                if airport is not None:
+                    break
+                if icao is None or fields[4].upper() == icao.upper():
+                    airport = Airport(icao=fields[4], name=" ".join(fields[5:]), source=str(source))
+                continue
+            if airport is None:
+                continue
+            if row == 99:
+                break
+            if row == 100:
+                width = float(fields[1])
+                ends = [(fields[8 + 9 * k], float(fields[9 + 9 * k]), float(fields[10 + 9 * k]),
+                         int(fields[13 + 9 * k])) for k in (0, 1)]
+                airport.runways.append({"width": width, "ends": ends})
+            elif row == 110:
+                airport.pavements.append({"surface": int(fields[1]), "name": " ".join(fields[4:]), "rings": []})
+                chains_into, chain = airport.pavements[-1]["rings"], None
+            elif row == 130:
+                chains_into, chain = [], None      # airport boundary: its nodes are read and left out
+            elif row == 120:
+                airport.features.append({"name": " ".join(fields[1:]), "chains": []})
+                chains_into, chain = airport.features[-1]["chains"], None
+            elif row in NODE_ROWS:
+                if chains_into is None:
+                    raise ValueError("a node row outside a pavement (110), linear feature (120) or boundary (130)")
+                node = _node(row, fields)
+                if chain is None:
+                    chain = Chain(nodes=[], closed=False)
+                    chains_into.append(chain)
+                chain.nodes.append(node)
+                if row in (113, 114, 115, 116):
+                    chain.closed = row in (113, 114)
+                    chain = None
+            else:
+                chains_into, chain = None, None      # any other row ends the pavement or feature
+                if row in (15, 1300):
+                    name = fields[4:] if row == 15 else fields[6:]
+                    airport.ramps.append({"lat": float(fields[1]), "lon": float(fields[2]),
+                                          "heading": float(fields[3]), "name": " ".join(name)})
+                elif row == 1302 and len(fields) >= 3 and fields[1] in ("datum_lat", "datum_lon"):
+                    lat, lon = airport.datum or (None, None)
+                    value = float(fields[2])
+                    airport.datum = (value, lon) if fields[1] == "datum_lat" else (lat, value)
+        except (IndexError, ValueError) as exc:
+            raise MapError(source, f"line {number}: row {row}: {exc if str(exc) else 'malformed'}: {raw.strip()!r}") \
+                from None
+    if airport is None:
+        raise MapError(source, f"no airport {icao!r} in this file" if icao else "no airport in this file")
+    return airport
+
+
+def _node(row, fields):
+    lat, lon = float(fields[1]), float(fields[2])
+    rest = 3
+    ctrl = None
+    if row in BEZIER_ROWS:
+        ctrl = (float(fields[3]), float(fields[4]))
+        rest = 5
+    line = light = None
+    for value in fields[rest:]:
+        code = int(value)
+        if code >= 100:
+            light = code
+        elif code > 0:
+            line = code
+    return Node(row, lat, lon, ctrl, line, light)
+
+
+@dataclass
+class Report:
+    features: int = 0
+    pieces: int = 0            # node-to-node pieces drawn
+    bezier_pieces: int = 0
+    segments: int = 0          # interpolated segments written
+    chords: int = 0            # straight chords the same tolerance needs
+    runways: int = 0
+    pavements: int = 0
+    ramps: int = 0
+    unknown_types: dict = field(default_factory=dict)
+    repaired: int = 0          # lines whose data normals failed the checks (derived instead)
+    seconds: float = 0.0
+
+
+def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
+    """Project, flatten and style an airport: (map document, report)."""
+    start = time.perf_counter()
+    report = Report(runways=len(airport.runways), pavements=len(airport.pavements), ramps=len(airport.ramps))
+    project = LocalProjection(*_datum(airport))
+    out = []
+    runway_ends = []
+    for rw in airport.runways:
+        (d1, la1, lo1, m1), (d2, la2, lo2, m2) = rw["ends"]
+        e1, e2 = project([la1, la2], [lo1, lo2])
+        runway_ends.append((float(np.linalg.norm(e2 - e1)), e1, e2))
+        out.extend(markings.runway(e1, e2, rw["width"], (d1, d2),
+                                   (RUNWAY_MARKINGS.get(m1), RUNWAY_MARKINGS.get(m2)), spacing))
+    runs = [run for feature in airport.features for chain in feature["chains"] for run in _runs(chain)]
+    report.features = sum(1 for f in airport.features if any(n.line for c in f["chains"] for n in c.nodes))
+    lines = _flatten(runs, project, tolerance, report)
+    for (line_type, chain_closed), (points, normals) in zip(((r[0], r[2]) for r in runs), lines):
+        base = line_type - 50 if line_type > 50 else line_type
+        if base not in LINE_STYLES:
+            report.unknown_types[line_type] = report.unknown_types.get(line_type, 0) + 1
+            base = 1
+        if len(points) < 2:
+            continue
+        for offset, style in LINE_STYLES[base]:
+            style = {"width": 0.15, **style}
+            if line_type > 50:
+                style["border"] = BORDER
+            out.append(_checked(_styled(points, normals, offset, chain_closed, style), airport.source, report))
+    report.seconds = time.perf_counter() - start
+    doc = {"format": FORMAT, "name": f"{airport.icao} {airport.name}", "background": "#3b3e40", "sky": "#9cc3e6",
+           "polylines": out}
+    if runway_ends:
+        _, e1, e2 = max(runway_ends, key=lambda r: r[0])
+        doc["camera"] = camera.as_map_entry(camera.approach(e1, e2))
+    return doc, report
+
+
+def _datum(airport):
+    if airport.datum and None not in airport.datum:
+        return airport.datum
+    lats = [e[1] for rw in airport.runways for e in rw["ends"]]
+    lons = [e[2] for rw in airport.runways for e in rw["ends"]]
+    if not lats:
+        nodes = [n for f in airport.features for c in f["chains"] for n in c.nodes]
+        if not nodes:
+            raise MapError(airport.source, f"airport {airport.icao} has no runways and no painted lines")
+        lats, lons = [n.lat for n in nodes], [n.lon for n in nodes]
+    return (min(lats) + max(lats)) / 2, (min(lons) + max(lons)) / 2
+
+
+def _runs(chain):
+    """Split a chain into runs of pieces painted with one line type:
+    [(line type, [nodes...], closed)], each run's nodes from its first piece's
+    start to its last piece's end."""
+    nodes = chain.nodes
+    n = len(nodes)
+    pieces = n if chain.closed else n - 1
+    types = [nodes[k].line for k in range(pieces)]
+    if pieces <= 0:
+        return []
+    if chain.closed and all(t == types[0] for t in types) and types[0]:
+        return [(types[0], nodes + [nodes[0]], True)]
+    runs, k = [], 0
+    if chain.closed:      # start the walk where the type changes, so no run wraps
+        k = next(i for i in range(pieces) if types[i] != types[i - 1])
+    order = [(k + i) % pieces for i in range(pieces)]
+    current, members = None, []
+    for i in order + [None]:
+        t = types[i] if i is not None else None
+        if members and (i is None or t != current):
+            if current:
+                runs.append((current, [nodes[j] for j in members] + [nodes[(members[-1] + 1) % n]], False))
+            members = []
+        if i is not None:
+            current = t
+            members.append(i)
+    return runs
+
+
+def _flatten(runs, project, tolerance, report):
+    """Every run's pieces as cubic control points in metres, split for
+    spherical interpolation (and, for the report, for straight chords):
+    [(points, normals (arriving, leaving))] per run."""
+    ctrl, owner = [], []
+    for r, (_, nodes, _) in enumerate(runs):
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            p0, p3 = project([a.lat, b.lat], [a.lon, b.lon])
+            p1 = project(*a.ctrl) if a.ctrl else p0
+            p2 = 2 * p3 - project(*b.ctrl) if b.ctrl else p3
+            if np.linalg.norm(p3 - p0) < 1e-3:
+                continue          # repeated node: nothing to draw
+            ctrl.append([p0, p1, p2, p3])
+            owner.append(r)
+    ctrl = np.array(ctrl, float).reshape(-1, 4, 2)
+    curved = np.array([not (np.allclose(c[1], c[0]) and np.allclose(c[2], c[3])) for c in ctrl], bool)
+    splits = [np.array([0.0, 1.0])] * len(ctrl)
+    if curved.any():
+        k = np.flatnonzero(curved)
+        for i, ts in zip(k, bezier.split(ctrl[k], tolerance)):
+            splits[i] = ts
+        report.chords += sum(len(ts) - 1 for ts in bezier.split(ctrl[k], tolerance, interpolate=False))
+    report.pieces = len(ctrl)
+    report.bezier_pieces = int(curved.sum())
+    report.chords += int((~curved).sum())
+    report.segments = sum(len(ts) - 1 for ts in splits)
+    per_run = [[] for _ in runs]
+    for i, r in enumerate(owner):
+        per_run[r].append(i)
+    out = []
+    for r, members in enumerate(per_run):
+        points, normals = [], []
+        for i in members:
+            ts = splits[i]
+            p = bezier.evaluate(ctrl[i], ts)
+            n = geometry.perp(bezier.tangent(ctrl[i], ts))      # left normals of the direction of travel
+            if points and np.linalg.norm(points[-1] - p[0]) < 1e-3:
+                normals[-1] = (normals[-1][0], n[0])         # shared node: arriving, leaving
+                p, n = p[1:], n[1:]
+            points.extend(p)
+            normals.extend((v, v) for v in n)
+        out.append(_merge_close(np.array(points), normals))
+    return out
+
+
+MIN_STEP = 0.005     # metres: closer vertices (tiny bezier loops, repeated nodes) are merged
+
+
+def _merge_close(points, normals):
+    """Drop vertices within MIN_STEP of the last one kept; the kept vertex
+    leaves with the normal of the last one dropped."""
+    if len(points) == 0:
+        return points, normals
+    keep_p, keep_n = [points[0]], [normals[0]]
+    for p, n in zip(points[1:], normals[1:]):
+        if np.linalg.norm(p - keep_p[-1]) < MIN_STEP:
+            keep_n[-1] = (keep_n[-1][0], n[1])
+        else:
+            keep_p.append(p)
+            keep_n.append(n)
+    return np.array(keep_p), keep_n
+
+
+def _checked(entry, source, report):
+    """The entry as the loader will see it; where its bezier normals fail the
+    loader's checks (a cusp in the data), the normals are derived instead."""
+    try:
+        pl = mapfile.from_dict({"format": FORMAT, "polylines": [entry]}, source).polylines[0]
+        polylines.strand(pl, source, 0)
+    except MapError:
+        entry = {k: v for k, v in entry.items() if k != "normals"}
+        report.repaired += 1
+    return entry
+
+
+def _styled(points, normals, offset, closed, style):
+    pts = np.array(points)
+    if closed and len(pts) > 2 and np.linalg.norm(pts[0] - pts[-1]) < 1e-3:
+        # The loop's first node: arriving from the last piece, leaving into the first.
+        normals = [(normals[-1][0], normals[0][1])] + normals[1:-1]
+        pts = pts[:-1]
+    if offset:
+        mean = np.array([a + b for a, b in normals])
+        mean /= np.linalg.norm(mean, axis=1)[:, None]
+        pts = pts + mean * offset
+    entries = [list(a) if np.allclose(a, b, atol=1e-7) else [list(a), list(b)] for a, b in normals]
+    entry = polyline(pts, width=style.pop("width"), closed=closed, **style)
+    entry["normals"] = [[[round(float(c), 7) for c in v] for v in e] if isinstance(e[0], list)
+                        else [round(float(c), 7) for c in e] for e in entries]
+    return entry
