@@ -5,14 +5,15 @@ status 2; nothing existing is overwritten unless --force says so.
 """
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
 
 from app import camera as camera_mod
-from app import context, figures, gpu, image, polylines, scene
+from app import context, figures, gpu, image, mapfile, polylines, scene
 from app.errors import UserError
-from app.maps import aerodrome
+from app.maps import aerodrome, osm, sources
 
 MAX_SAMPLES = 16
 
@@ -72,7 +73,10 @@ def parser():
 
     r = sub.add_parser("render", help="render a map to a PNG file",
                        description="Render a map (default: the bundled demo map) to a PNG file.")
-    r.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON); default: the bundled map")
+    r.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON), X-Plane apt.dat, or OpenStreetMap "
+                                          "Overpass JSON / GeoJSON; default: the bundled aerodrome")
+    r.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata); "
+                                                    "with an apt.dat MAP, the airport in that file")
     r.add_argument("--out", required=True, help="PNG file to write")
     r.add_argument("--camera", help="camera JSON file (aerotrace-camera/1); --eye etc. override it")
     r.add_argument("--eye", type=_vector, metavar="X,Y,Z", help="eye position, metres (z > 0)")
@@ -84,6 +88,22 @@ def parser():
     r.add_argument("--cell-size", type=_positive, metavar="M", help="domain size in metres (default: chosen from the map)")
     r.add_argument("--corner-angle", type=float, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
+
+    x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file",
+                       description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
+                                   "installed, any airport by ICAO code) to a map file.")
+    x.add_argument("apt", nargs="?", help="apt.dat file (latin-1); without it, the world's data by --icao")
+    x.add_argument("--icao", help="the airport's ICAO code (default: the file's first airport)")
+    x.add_argument("--tolerance", type=_positive, default=0.01, metavar="M",
+                   help="largest distance of the rendered curve from the true bezier, metres (default 0.01)")
+    x.add_argument("--out", required=True, help="map file to write (.json)")
+    x.add_argument("--force", action="store_true", help="overwrite an existing file")
+
+    o = sub.add_parser("import-osm", help="convert OpenStreetMap data to a map file",
+                       description="Convert OpenStreetMap Overpass JSON (out geom) or GeoJSON to a map file.")
+    o.add_argument("osm", help="Overpass JSON or GeoJSON file")
+    o.add_argument("--out", required=True, help="map file to write (.json)")
+    o.add_argument("--force", action="store_true", help="overwrite an existing file")
 
     g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map",
                        description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
@@ -103,7 +123,8 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
-        return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome}[args.command](args)
+        return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
+                "import-xplane": import_xplane, "import-osm": import_osm}[args.command](args)
     except UserError as exc:
         print(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
@@ -137,7 +158,7 @@ def _camera(args, sc):
 
 def render(args):
     out = _check_output(args.out, args.force)
-    sc = scene.load(args.map, corner_angle=args.corner_angle, cell_size=args.cell_size)
+    sc = scene.load(args.map, args.airport, corner_angle=args.corner_angle, cell_size=args.cell_size)
     cam = _camera(args, sc)
     ctx = context.create(args.backend)
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
@@ -152,9 +173,41 @@ def render(args):
     return 0
 
 
+def _write_map(out, doc):
+    with open(out, "w", encoding="utf-8") as f:
+        json.dump(doc, f, separators=(",", ":"))
+
+
+def import_xplane(args):
+    out = _check_output(args.out, args.force, ".json")
+    doc, rep = sources.xplane_doc(args.apt, args.icao, args.tolerance)
+    _write_map(out, doc)
+    print(f"{out}: {doc['name']}: {rep.features} painted features, {rep.runways} runways, "
+          f"{rep.pavements} pavements (kept for filled areas), {rep.ramps} ramp starts; "
+          f"{rep.bezier_pieces} bezier pieces of {rep.pieces} -> {rep.segments} interpolated segments "
+          f"(straight chords would need {rep.chords}) at {args.tolerance:g} m; "
+          f"{len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
+    if rep.unknown_types:
+        print(f"line types drawn as solid yellow, not known: {rep.unknown_types}")
+    if rep.repaired:
+        print(f"{rep.repaired} lines had data normals failing the checks; their normals were derived")
+    return 0
+
+
+def import_osm(args):
+    out = _check_output(args.out, args.force, ".json")
+    doc, rep = osm.to_map(mapfile.read_json(args.osm), args.osm)
+    _write_map(out, doc)
+    print(f"{out}: {rep.taxiways} taxiway lines, {rep.runways} runways, {rep.holding_positions} holding positions "
+          f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.polygons_left} areas left for "
+          f"filling; {len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
+    return 0
+
+
 def generate_aerodrome(args):
     out = _check_output(args.out, args.force, ".json")
-    doc = aerodrome.write(out, seed=args.seed, spacing=args.spacing)
+    doc = aerodrome.generate(seed=args.seed, spacing=args.spacing)
+    _write_map(out, doc)
     points = sum(len(p["points"]) for p in doc["polylines"])
     print(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices")
     return 0

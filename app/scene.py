@@ -4,6 +4,7 @@ import time
 from dataclasses import dataclass
 
 from app import domains, mapfile, polylines, segments
+from app.maps import sources
 
 
 @dataclass(frozen=True)
@@ -22,6 +23,7 @@ def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,
     return Scene(map=map_, table=table, grid=grid, grid_seconds=time.perf_counter() - start)
 
 
-def load(path=None, **options):
-    """Load a map file (the bundled default map when path is None)."""
-    return from_map(mapfile.load(path if path is not None else mapfile.default_map_path()), **options)
+def load(path=None, icao=None, **options):
+    """Load any map source (app.maps.sources): a map file, an apt.dat file, an
+    airport by ICAO code, OpenStreetMap data; the bundled map when none is given."""
+    return from_map(sources.load(path, icao), **options)

@@ -106,3 +106,29 @@ def test_the_check_fails_on_a_wrong_image(tmp_path, monkeypatch):
     with pytest.raises(pytest.fail.Exception):
         check_golden("x", changed, False)
     assert (tmp_path / "out" / "x.diff.png").exists()
+
+
+REAL_AIRPORTS = [("xplane", "LFPG.apt.dat"), ("xplane", "EDDM.apt.dat"), ("osm", "LFPG.overpass.json")]
+
+
+@pytest.mark.parametrize("folder, name", REAL_AIRPORTS)
+def test_real_airports(ctx, regen_golden, folder, name):
+    """Real airports from ../shared/data: top-down on the busiest square
+    kilometre and from the approach to the longest runway."""
+    from app.figures import top_down
+    from conftest import SHARED_DATA
+    path = SHARED_DATA / folder / name
+    if not path.exists():
+        pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")
+    sc = scene.load(path)
+    # The square kilometre with the most distinct lines in it.
+    cell = np.floor((sc.table.p1 + sc.table.p2) / 2000.0)
+    pairs = np.unique(np.c_[cell, sc.table.polyline], axis=0)
+    cells, counts = np.unique(pairs[:, :2], axis=0, return_counts=True)
+    busiest = cells[np.argmax(counts)] * 1000.0
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    stem = f"{folder}_{name.split('.')[0]}"
+    views = {"top": top_down(busiest, busiest + 1000.0), "approach": Camera(**sc.map.camera)}
+    for view, cam in views.items():
+        size = (400, 400) if view == "top" else (480, 270)
+        check_golden(f"{stem}_{view}", renderer.render(cam, size, samples=2).srgb8(), regen_golden)

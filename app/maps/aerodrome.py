@@ -12,8 +12,6 @@ database holds them; curves carry their exact normals.  The seed varies the
 entry positions and stand counts.
 """
 
-import json
-
 import numpy as np
 
 from app import camera, markings
@@ -143,10 +141,3 @@ def generate(seed=1, spacing=0.5):
     return {"format": FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
             "background": "#3b3e40", "sky": "#9cc3e6", "camera": camera.as_map_entry(camera.approach((north["x"][0], north["y"]), (north["x"][1], north["y"]))),
             "polylines": out}
-
-
-def write(path, seed=1, spacing=0.5):
-    doc = generate(seed, spacing)
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(doc, f, separators=(",", ":"))
-    return doc

@@ -1,0 +1,196 @@
+"""The X-Plane importer: rows, beziers flattened for spherical interpolation,
+styles, the projection, and the real airports in ../shared/data."""
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from pyproj import Geod
+
+from app import geometry, gpu, mapfile, scene, segments
+from app.errors import MapError
+from app.maps import bezier, sources, xplane
+from app.maps.projection import LocalProjection
+from conftest import SHARED_DATA, TESTS
+
+FIXTURE = TESTS / "fixtures" / "small.apt.dat"
+REAL = {"LFPG": 954, "EDDM": 507}    # painted linear features (rows 120) in each file
+
+
+@pytest.fixture(scope="module")
+def small():
+    return xplane.parse(xplane.read_lines(FIXTURE), FIXTURE)
+
+
+def test_every_row_type_is_read(small):
+    assert (small.icao, small.name, small.datum) == ("XTST", "Test Field", (50.0, 8.0))
+    assert [rw["width"] for rw in small.runways] == [45.0, 23.0]
+    assert small.runways[0]["ends"][0][:1] == ("09",) and small.runways[0]["ends"][1][3] == 2
+    assert len(small.pavements) == 1 and [len(r.nodes) for r in small.pavements[0]["rings"]] == [4, 3]
+    assert all(r.closed for r in small.pavements[0]["rings"])
+    assert [len(f["chains"][0].nodes) for f in small.features] == [2, 2, 3, 5]
+    assert small.features[2]["chains"][0].closed and not small.features[0]["chains"][0].closed
+    assert [r["name"] for r in small.ramps] == ["Stand 1", "Stand 2"]
+    node = small.features[1]["chains"][0].nodes[0]
+    assert node.ctrl == (49.9967, 8.0105) and node.line == 2
+
+
+def true_bezier(airport, feature, closed=False, pieces=None):
+    """Dense points of a feature's curve (its first pieces), straight from the apt.dat definition."""
+    project = LocalProjection(*airport.datum)
+    nodes = airport.features[feature]["chains"][0].nodes
+    pairs = list(zip(nodes, nodes[1:] + ([nodes[0]] if closed else [])))[:pieces]
+    out = []
+    for a, b in pairs:
+        p0, p3 = project([a.lat, b.lat], [a.lon, b.lon])
+        p1 = project(*a.ctrl) if a.ctrl else p0
+        p2 = 2 * p3 - project(*b.ctrl) if b.ctrl else p3
+        out.append(bezier.evaluate(np.array([p0, p1, p2, p3]), np.linspace(0, 1, 400)))
+    return np.concatenate(out)
+
+
+def rendered_distance(doc, index, points):
+    """Distance from points to the interpolating curves of one map polyline."""
+    m = mapfile.from_dict({**doc, "polylines": [doc["polylines"][index]]}, "one")
+    t = segments.build(m)
+    n = len(t)
+    p = np.repeat(points, n, axis=0)
+    k = np.tile(np.arange(n), len(points))
+    d, _ = geometry.true_distance(p, t.p1[k], t.p2[k], t.v1[k], t.v2[k], samples=33, refine=30)
+    return d.reshape(len(points), n).min(axis=1)
+
+
+@pytest.mark.parametrize("feature, closed, pieces", [(1, False, None), (2, True, None), (3, False, 3)])
+def test_beziers_are_rebuilt_within_the_tolerance(small, feature, closed, pieces):
+    doc, _ = xplane.to_map(small)
+    lines = [i for i, p in enumerate(doc["polylines"]) if p.get("normals")]
+    # The features' lines come after the runway markings, in file order; feature 3's
+    # first three pieces are one line (type 1), its last one the hold line.
+    index = lines[feature]
+    assert doc["polylines"][index].get("closed", False) == closed
+    curve = true_bezier(small, feature, closed, pieces)
+    assert rendered_distance(doc, index, curve).max() < xplane.TOLERANCE * 1.05
+
+
+def test_g1_through_bezier_nodes_and_corners_at_plain_nodes(small):
+    doc, _ = xplane.to_map(small)
+    lines = [p for p in doc["polylines"] if p.get("normals")]
+    loop = lines[2]
+    assert loop["closed"] and all(not isinstance(n[0], list) for n in loop["normals"])   # smooth all round
+    middle = lines[3]
+    pairs = [i for i, n in enumerate(middle["normals"]) if isinstance(n[0], list)]
+    assert len(pairs) == 1            # only the plain node between the curve and the last piece is a corner
+
+
+def test_interpolation_needs_fewer_segments_than_chords(small):
+    _, rep = xplane.to_map(small)
+    assert rep.bezier_pieces == 6 and rep.segments < rep.chords / 4
+
+
+def test_line_types_map_to_styles(small):
+    doc, _ = xplane.to_map(small)
+    lines = [p for p in doc["polylines"] if p.get("normals")]
+    assert lines[1].get("dash") == [0.9, 0.9]                         # type 2, broken yellow
+    assert lines[2]["border"] == xplane.BORDER                        # type 51, bordered
+    hold = lines[-2:]                                                 # type 4: two double lines, one dashed
+    assert [h.get("double") for h in hold] == [0.15, 0.15] and [bool(h.get("dash")) for h in hold] == [False, True]
+
+
+def test_runways_are_marked_by_their_marking_codes(small):
+    doc, _ = xplane.to_map(small)
+    white = [p for p in doc["polylines"] if p["color"] == "#f4f4f0"]
+    assert len(white) > 20
+    assert doc["camera"]["eye"][2] > 15
+
+
+def test_projection_against_geodesics():
+    """Local metres within 1 cm of WGS84 geodesic distances over 10 km."""
+    lat0, lon0 = 49.0097, 2.5479
+    project = LocalProjection(lat0, lon0)
+    geod = Geod(ellps="WGS84")
+    rng = np.random.default_rng(3)
+    az = rng.uniform(0, 360, 400)
+    dist = rng.uniform(0, 7000, 400)
+    lon, lat, _ = geod.fwd(np.full(400, lon0), np.full(400, lat0), az, dist)
+    xy = project(lat, lon)
+    a, b = np.arange(0, 400, 2), np.arange(1, 400, 2)
+    _, _, true = geod.inv(lon[a], lat[a], lon[b], lat[b])
+    assert np.abs(np.linalg.norm(xy[a] - xy[b], axis=1) - true).max() < 0.01
+    assert true.max() > 8000
+
+
+@pytest.mark.parametrize("text, words", [
+    ("1 0 0 0 XBAD Bad\n100 45 1\n", "line 2: row 100"),
+    ("1 0 0 0 XBAD Bad\n111 50.0 8.0\n", "outside a pavement"),
+    ("1 0 0 0 XBAD Bad\n120 x\n112 50.0 8.0 nope 8.0\n", "line 3: row 112"),
+])
+def test_malformed_rows_name_their_line(tmp_path, text, words):
+    path = tmp_path / "bad.apt.dat"
+    path.write_text(text, encoding="latin-1")
+    with pytest.raises(MapError) as err:
+        xplane.parse(xplane.read_lines(path), path)
+    assert words in str(err.value) and str(path) in str(err.value)
+
+
+def test_airport_selection_and_faults(tmp_path):
+    with pytest.raises(MapError, match="no airport 'ZZZZ'"):
+        xplane.parse(xplane.read_lines(FIXTURE), FIXTURE, "ZZZZ")
+    bare = tmp_path / "bare.apt.dat"
+    bare.write_text("1 0 0 0 XNOL No lines\n100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0\n")
+    with pytest.raises(MapError, match="has no painted lines"):
+        sources.xplane_doc(bare, "XNOL")
+
+
+def run(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True,
+                          timeout=300, env=env)
+
+
+def test_cli_import_and_direct_render(tmp_path):
+    out = tmp_path / "small.json"
+    res = run("import-xplane", FIXTURE, "--out", out)
+    assert res.returncode == 0, res.stderr
+    assert "interpolated segments" in res.stdout and "straight chords would need" in res.stdout
+    assert scene.load(out).table is not None
+    assert run("render", FIXTURE, "--out", tmp_path / "s.png", "--size", "64x36").returncode == 0
+
+
+def test_any_airport_by_icao_code(tmp_path):
+    """--airport and --icao through a package laid out like bluesky-navdata."""
+    pkg = tmp_path / "site" / "bluesky" / "resources" / "navdata"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    text = "I\n1000 Version\n\n1 10 0 0 XAAA First\n99\n" + FIXTURE.read_text(encoding="latin-1")
+    with zipfile.ZipFile(pkg / "apt.zip", "w") as z:
+        z.writestr("apt.dat", text.encode("latin-1"))
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    res = run("render", "--airport", "xtst", "--out", tmp_path / "a.png", "--size", "64x36", env=env)
+    assert res.returncode == 0, res.stderr
+    res = run("import-xplane", "--icao", "XTST", "--out", tmp_path / "a.json", env=env)
+    assert res.returncode == 0 and json.loads((tmp_path / "a.json").read_text())["name"].startswith("XTST")
+    res = run("render", "--airport", "QQQQ", "--out", tmp_path / "b.png", env=env)
+    assert res.returncode == 2 and "no airport QQQQ" in res.stderr
+
+
+def test_missing_world_package_is_named(monkeypatch):
+    from app.errors import UserError
+    from app.maps import world
+    monkeypatch.setattr(world, "MODULE", "aerotrace_no_such_package.navdata")
+    with pytest.raises(UserError, match=r"bluesky-navdata: pip install bluesky-navdata"):
+        world.apt_lines("KSEA")
+
+
+@pytest.mark.parametrize("icao", REAL)
+def test_real_airports_import_whole(icao):
+    path = SHARED_DATA / "xplane" / f"{icao}.apt.dat"
+    if not path.exists():
+        pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")
+    doc, rep = sources.xplane_doc(path)
+    assert rep.features == REAL[icao] and not rep.unknown_types
+    assert rep.segments < rep.chords / 4
+    sc = scene.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
+    assert len(sc.table) > 10_000
