@@ -59,13 +59,16 @@ def both(request, ctx):
     return sc, gpu.Renderer(ctx, sc.table, sc.grid)
 
 
-@pytest.mark.parametrize("view", CAMERAS)
-def test_paper_mode_agrees_pixel_for_pixel(both, view):
+def shader_and_reference(both, view, mode):
     sc, renderer = both
     cam = CAMERAS[view]
-    got = renderer.render(cam, SIZE, mode="paper")
-    want = reference.render(sc.table, sc.grid, cam, SIZE, mode="paper")
-    margin = reference.paper_edge_margin(sc.table, sc.grid, cam, SIZE)
+    return sc, renderer.render(cam, SIZE, mode=mode), reference.render(sc.table, sc.grid, cam, SIZE, mode=mode)
+
+
+@pytest.mark.parametrize("view", CAMERAS)
+def test_paper_mode_agrees_pixel_for_pixel(both, view):
+    sc, got, want = shader_and_reference(both, view, "paper")
+    margin = reference.paper_edge_margin(sc.table, sc.grid, CAMERAS[view], SIZE)
     differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
     painted = (np.abs(want.rgb - sc.table.background).max(axis=-1) > 1e-3) & \
               (np.abs(want.rgb - sc.table.sky).max(axis=-1) > 1e-3)
@@ -76,10 +79,7 @@ def test_paper_mode_agrees_pixel_for_pixel(both, view):
 
 @pytest.mark.parametrize("view", CAMERAS)
 def test_smooth_mode_agrees_within_tolerance(both, view):
-    sc, renderer = both
-    cam = CAMERAS[view]
-    got = renderer.render(cam, SIZE, mode="smooth")
-    want = reference.render(sc.table, sc.grid, cam, SIZE, mode="smooth")
+    _, got, want = shader_and_reference(both, view, "smooth")
     diff = np.abs(got.rgb - want.rgb)
     assert diff.max() <= SMOOTH_MAX
     assert diff.mean() <= SMOOTH_MEAN
