@@ -6,8 +6,10 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-# Mesa's EGL and OSMesa (software OpenGL 4.5 through llvmpipe) and Python's venv.
-DEBS   := python3 python3-venv python3-pip libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
+# Mesa's EGL, OSMesa and GLX (software OpenGL 4.5 through llvmpipe), Xvfb for the
+# viewer's tests, and Python's venv.
+DEBS   := python3 python3-venv python3-pip libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 \
+          libgl1 libglx-mesa0 xvfb
 
 .PHONY: setup system render figures test clean
 

@@ -10,9 +10,12 @@ import sys
 import time
 from pathlib import Path
 
+from PIL import Image, features
+
 from app import camera as camera_mod
-from app import context, figures, gpu, image, mapfile, polylines, scene
+from app import context, figures, flight, gpu, image, mapfile, polylines, scene
 from app.errors import UserError
+from app.flightpath import FlightPath
 from app.maps import aerodrome, osm, sources
 
 MAX_SAMPLES = 16
@@ -58,6 +61,11 @@ def _positive(text):
     return value
 
 
+def _add_map_options(p):
+    p.add_argument("--map", dest="map", help="map file, apt.dat or OpenStreetMap data (default: the bundled aerodrome)")
+    p.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata)")
+
+
 def _add_render_options(p):
     p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="image size in pixels (default 1280x720)")
     p.add_argument("--mode", choices=gpu.MODES, default="smooth",
@@ -88,6 +96,34 @@ def parser():
     r.add_argument("--cell-size", type=_positive, metavar="M", help="domain size in metres (default: chosen from the map)")
     r.add_argument("--corner-angle", type=float, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
+
+    v = sub.add_parser("view", help="fly over a map in a window",
+                       description="Fly over a map in a window (the bundled aerodrome by default).",
+                       epilog="keys:\n" + "\n".join(flight.help_lines()),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    v.add_argument("map", nargs="?", help="map file, apt.dat or OpenStreetMap data (default: the bundled aerodrome)")
+    v.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata)")
+    v.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window size (default 1280x720)")
+    v.add_argument("--no-vsync", action="store_true", help="do not wait for the display's refresh")
+    v.add_argument("--samples", type=_samples, default=2, metavar="N", help="N x N rays per pixel for screenshots (2)")
+    v.add_argument("--shot-scale", type=_samples, default=1, metavar="K", help="screenshots at K x the window size")
+    v.add_argument("--shots", default="screenshots", metavar="DIR", help="screenshot folder (default screenshots)")
+    v.add_argument("--record", metavar="PATH.json", help="record the flight to a path file")
+    v.add_argument("--replay", metavar="PATH.json", help="fly a recorded path")
+    v.add_argument("--exit-at-end", action="store_true", help="with --replay: quit when the path ends")
+    v.add_argument("--capture-at-end", metavar="FILE.png", help="save the window's last frame as presented")
+    v.add_argument("--no-osd", action="store_true", help="start with the on-screen display hidden")
+    v.add_argument("--force", action="store_true", help="overwrite an existing --record or --capture-at-end file")
+
+    fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames",
+                        description="Render a flight path headless to numbered PNG frames and an animated image.")
+    fo.add_argument("path", help="flight path (aerotrace-path/1 JSON), e.g. the bundled approach-taxi.path.json")
+    _add_map_options(fo)
+    fo.add_argument("--out", required=True, help="folder for the frames (created if missing)")
+    fo.add_argument("--fps", type=_positive, default=10.0, help="frames per second of flight (default 10)")
+    fo.add_argument("--no-animation", action="store_true", help="only the PNG frames")
+    _add_render_options(fo)
+    fo.set_defaults(size=(640, 360))
 
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file",
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
@@ -124,7 +160,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
-                "import-xplane": import_xplane, "import-osm": import_osm}[args.command](args)
+                "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
+                "flyover": flyover}[args.command](args)
     except UserError as exc:
         print(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
@@ -170,6 +207,51 @@ def render(args):
     print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
           f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {frame.tested.mean():.2f} tested per pixel, "
           f"{seconds:.2f} s on {context.renderer_name(ctx)}")
+    return 0
+
+
+def view(args):
+    from app.viewer import Viewer     # GLFW is loaded only for the window
+    for path in (args.record, args.capture_at_end):
+        if path and Path(path).exists() and not args.force:
+            raise UserError(f"{path} exists; pass --force to overwrite it")
+    replay = FlightPath.load(args.replay) if args.replay else None
+    sc = scene.load(args.map, args.airport)
+    viewer = Viewer(sc, size=args.size, vsync=not args.no_vsync, samples=args.samples, shot_scale=args.shot_scale,
+                    shots=args.shots, replay=replay, record=args.record, exit_at_end=args.exit_at_end,
+                    osd=not args.no_osd, capture=args.capture_at_end)
+    return viewer.run()
+
+
+def flyover(args):
+    path = FlightPath.load(args.path)
+    folder = Path(args.out)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"{folder} exists and is not a folder")
+    count = int(path.duration * args.fps) + 1
+    names = [folder / f"frame-{k:05d}.png" for k in range(count)]
+    animation = folder / ("flyover.webp" if features.check("webp") else "flyover.png")
+    taken = [p for p in names + ([] if args.no_animation else [animation]) if p.exists()]
+    if taken and not args.force:
+        raise UserError(f"{taken[0]} exists; pass --force to overwrite")
+    folder.mkdir(parents=True, exist_ok=True)
+    sc = scene.load(args.map, args.airport)
+    renderer = gpu.Renderer(context.create(args.backend), sc.table, sc.grid)
+    start = time.perf_counter()
+    for k, name in enumerate(names):
+        cam = path.at(k / args.fps).camera()
+        image.save_png(name, renderer.render(cam, args.size, args.mode, args.samples).srgb8())
+        done = (k + 1) / count
+        rate = (k + 1) / (time.perf_counter() - start)
+        print(f"\r[{'#' * int(30 * done):<30}] {k + 1}/{count} frames, {rate:.1f} frames/s", end="",
+              file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    if not args.no_animation:
+        frames = (Image.open(p) for p in names[1:])
+        with Image.open(names[0]) as first:
+            first.save(animation, save_all=True, append_images=frames, duration=round(1000 / args.fps), loop=0)
+        print(animation)
+    print(f"{folder}: {count} frames of {args.size[0]}x{args.size[1]}, {path.duration:.1f} s of flight")
     return 0
 
 

@@ -150,23 +150,34 @@ class Renderer:
         self._set("ddx", tuple(ddx))
         self._set("ddy", tuple(ddy))
 
+    def _prepare(self, camera, width, height, mode, show_grid):
+        self.set_camera(camera.validate(), width, height)
+        self._set("mode", MODES[mode])
+        self._set("show_grid", bool(show_grid))
+        for unit, tex in enumerate(self.textures):
+            tex.use(unit)
+
+    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False):
+        """Trace a whole (width, height) image into a framebuffer of that size
+        (the viewer's): linear RGB, and the segments tested in alpha."""
+        self._prepare(camera, *size, mode, show_grid)
+        self._trace(framebuffer, 0, 0, *size)
+
     def render(self, camera, size, mode="smooth", samples=1, show_grid=False):
         """Render a (width, height) image; samples N traces N x N rays per pixel
         and averages them in linear light."""
         width, height = size
         n = int(samples)
-        self.set_camera(camera.validate(), width * n, height * n)
-        self._set("mode", MODES[mode])
-        self._set("show_grid", bool(show_grid))
-        for unit, tex in enumerate(self.textures):
-            tex.use(unit)
+        self._prepare(camera, width * n, height * n, mode, show_grid)
         rgb = np.empty((height, width, 3), dtype=np.float32)
         tested = np.empty((height, width), dtype=np.float32)
         step = max(self.tile // n, 1)          # output pixels per tile side
         for y0 in range(0, height, step):
             for x0 in range(0, width, step):
                 tw, th = min(step, width - x0), min(step, height - y0)
-                block = self._pass(x0 * n, y0 * n, tw * n, th * n)
+                fbo = self._framebuffer(tw * n, th * n)
+                self._trace(fbo, x0 * n, y0 * n, tw * n, th * n)
+                block = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
                 block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
                 # GL rows run bottom-up; the image's top row is the last.
                 rows = slice(height - y0 - th, height - y0)
@@ -174,13 +185,12 @@ class Renderer:
                 tested[rows, x0:x0 + tw] = block[::-1, :, 3]
         return Frame(rgb=rgb, tested=tested)
 
-    def _pass(self, x0, y0, width, height):
-        fbo = self._framebuffer(width, height)
+    def _trace(self, fbo, x0, y0, width, height):
+        """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
         fbo.use()
         self.ctx.viewport = (0, 0, width, height)
         self._set("tile_origin", (float(x0), float(y0)))
         self.vao.render(moderngl.TRIANGLES, vertices=3)
-        return np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32).reshape(height, width, 4)
 
     def release(self):
         for obj in self.textures + [self.vao, self.program] + ([self._fbo] if self._fbo else []):

@@ -25,6 +25,7 @@ HOLD_DISTANCE = 90.0            # Table 3-2: holding position to runway centre l
 PARALLEL_OFFSET = 190.0         # runway centre line to parallel taxiway centre line
 STAND_PITCH = 80.0              # code E stands: 65 m wingspan plus 7.5 m clearance each side (3.13.6)
 LEAD_IN_RADIUS = 30.0
+TURN_OFF = 1500.0               # an entry this far from each first threshold, where the default flight leaves
 STOP_LINE = (6.0, 0.3)          # length across the lead-in line, width
 RED = "#d8342c"                 # stand safety lines
 
@@ -124,7 +125,8 @@ def generate(seed=1, spacing=0.5):
         y_taxi = rw["y"] + sign * PARALLEL_OFFSET
         x0, x1 = rw["x"]
         inner = np.sort(rng.uniform(x0 + 500, x1 - 500, 3 + int(rng.integers(0, 2))))
-        entries = [x0 + 60.0] + [float(round(v, 1)) for v in inner] + [x1 - 60.0]
+        inner = [float(round(v, 1)) for v in inner if abs(v - (x0 + TURN_OFF)) > 150]
+        entries = sorted([x0 + 60.0, x0 + TURN_OFF, x1 - 60.0] + inner)
         links = [lane_x0, lane_x1]
         _parallel(y_taxi, min(x0, lane_x0) + 60.0 - FILLET_RADIUS, x1 - 60.0 + FILLET_RADIUS,
                   entries + links, spacing, out)

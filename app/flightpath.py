@@ -1,0 +1,129 @@
+"""Flight paths: the camera over time, recorded, replayed and flown headless.
+
+A path is a list of samples (time, eye, heading, pitch, fov), format
+``aerotrace-path/1``; between samples the camera moves linearly (heading the
+short way round).  ``approach_and_taxi`` builds the bundled aerodrome's
+default path: a 3 degree approach to runway 09L, touchdown at the aiming
+point, roll-out, the turn-off and taxiing along the parallel taxiway.
+"""
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.errors import UserError
+from app.flight import Flight
+from app.maps import aerodrome
+
+FORMAT = "aerotrace-path/1"
+
+
+@dataclass
+class FlightPath:
+    samples: list = field(default_factory=list)   # (t, (x, y, z), heading, pitch, fov)
+
+    @property
+    def duration(self):
+        return self.samples[-1][0] if self.samples else 0.0
+
+    def record(self, t, flight):
+        self.samples.append((float(t), tuple(float(v) for v in flight.position), float(flight.heading),
+                             float(flight.pitch), float(flight.fov)))
+
+    def at(self, t):
+        """The flight at time t (clamped to the path)."""
+        times = np.array([s[0] for s in self.samples])
+        t = min(max(t, times[0]), times[-1])
+        k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)) if len(times) > 1 else 0
+        a = self.samples[k]
+        b = self.samples[min(k + 1, len(self.samples) - 1)]
+        f = 0.0 if b[0] == a[0] else (t - a[0]) / (b[0] - a[0])
+        pos = tuple(float(p + (q - p) * f) for p, q in zip(a[1], b[1]))
+        turn = (b[2] - a[2] + 180.0) % 360.0 - 180.0
+        return Flight(position=pos, heading=(a[2] + turn * f) % 360.0, pitch=a[3] + (b[3] - a[3]) * f,
+                      fov=a[4] + (b[4] - a[4]) * f)
+
+    def to_json(self):
+        return json.dumps({"format": FORMAT, "samples": [
+            {"t": round(t, 4), "eye": [round(v, 4) for v in eye], "heading": round(h, 4), "pitch": round(p, 4),
+             "fov": round(fov, 4)} for t, eye, h, p, fov in self.samples]}, indent=None)
+
+    @classmethod
+    def load(cls, path):
+        try:
+            doc = json.loads(open(path, encoding="utf-8").read())
+        except FileNotFoundError:
+            raise UserError(f"{path}: no such file") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise UserError(f"{path}: cannot read a flight path: {exc}") from None
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            raise UserError(f'{path}: not a flight path ("format" must be "{FORMAT}")')
+        out = cls()
+        last = -math.inf
+        for i, s in enumerate(doc.get("samples", [])):
+            try:
+                sample = (float(s["t"]), tuple(float(v) for v in s["eye"]), float(s["heading"]), float(s["pitch"]),
+                          float(s.get("fov", 45.0)))
+            except (KeyError, TypeError, ValueError):
+                raise UserError(f"{path}: sample {i}: needs t, eye [x, y, z], heading, pitch") from None
+            if len(sample[1]) != 3 or not all(math.isfinite(v) for v in (sample[0], *sample[1], *sample[2:])):
+                raise UserError(f"{path}: sample {i}: values must be finite, eye three numbers")
+            if sample[0] < last:
+                raise UserError(f"{path}: sample {i}: times must not decrease")
+            if sample[1][2] <= 0:
+                raise UserError(f"{path}: sample {i}: the eye must be above the plane")
+            last = sample[0]
+            out.samples.append(sample)
+        if not out.samples:
+            raise UserError(f"{path}: a flight path needs at least one sample")
+        return out
+
+
+def approach_and_taxi(dt=0.5):
+    """The bundled aerodrome's default path (see the module docstring)."""
+    x0, y = -1800.0, 1500.0                    # threshold of 09L (app.maps.aerodrome)
+    eye, glide = 4.0, math.radians(3.0)
+    legs = []                                  # (x, y, z, heading) along the way, densely
+
+    def add(x, yy, z, heading):
+        legs.append((x, yy, z, heading))
+
+    for d in np.arange(-2000.0, 0.0, 10.0):     # on the glide path, 15 m over the threshold
+        add(x0 + d, y, 15.0 - d * math.tan(glide) + eye, 0.0)
+    touchdown = 400.0
+    for d in np.arange(0.0, touchdown, 10.0):   # flare to the aiming point
+        f = d / touchdown
+        add(x0 + d, y, eye + 15.0 * (1 - f) ** 2, 0.0)
+    turn_x = x0 + aerodrome.TURN_OFF
+    r = aerodrome.FILLET_RADIUS
+    for d in np.arange(x0 + touchdown, turn_x - r, 10.0):
+        add(d, y, eye, 0.0)
+    for a in np.linspace(0, 90, 19)[1:]:        # right turn off the runway
+        t = math.radians(a)
+        add(turn_x - r + r * math.sin(t), y - r + r * math.cos(t), eye, -a)
+    y_taxi = y - aerodrome.PARALLEL_OFFSET
+    for yy in np.arange(y - r, y_taxi + r, -10.0):
+        add(turn_x, yy, eye, -90.0)
+    for a in np.linspace(0, 90, 19)[1:]:        # right again, west along the parallel taxiway
+        t = math.radians(a)
+        add(turn_x - r + r * math.cos(t), y_taxi + r - r * math.sin(t), eye, -90.0 - a)
+    for x in np.arange(turn_x - r, turn_x - r - 400.0, -10.0):
+        add(x, y_taxi, eye, 180.0)
+    # Speeds: 70 m/s on approach, slowing to 15 m/s on the runway, 10 m/s taxiing.
+    pts = np.array([(x, yy, z) for x, yy, z, _ in legs])
+    dist = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+    runway_end = np.searchsorted(pts[:, 0] >= turn_x - r, True)
+    speed = np.interp(dist, [0.0, dist[len(np.arange(-2000.0, 0.0, 10.0))] + touchdown, dist[runway_end], dist[-1]],
+                      [70.0, 60.0, 12.0, 10.0])
+    times = np.r_[0.0, np.cumsum(np.diff(dist) / ((speed[1:] + speed[:-1]) / 2))]
+    path = FlightPath()
+    for t in np.arange(0.0, times[-1], dt):
+        k = min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2)
+        f = (t - times[k]) / (times[k + 1] - times[k])
+        p = pts[k] + (pts[k + 1] - pts[k]) * f
+        heading = legs[k][3] + ((legs[k + 1][3] - legs[k][3] + 180) % 360 - 180) * f
+        pitch = -3.0 if p[2] > eye + 0.5 else -2.0
+        path.record(t, Flight(position=tuple(p), heading=heading % 360, pitch=pitch, fov=50.0))
+    return path

@@ -1,0 +1,247 @@
+"""The interactive fly-over: a GLFW window (GL 3.3 core) over the same
+renderer and shaders as ``render``.
+
+The window only gathers input and presents frames: each frame the flight
+(app.flight) is stepped by the measured clock, or read off a replayed path,
+traced by app.gpu.Renderer into a float framebuffer, and presented
+sRGB-encoded (or as a heat map) with the on-screen display over it.
+Screenshots go through the renderer's tiled offscreen path.
+"""
+
+import os
+import time
+from datetime import datetime
+from pathlib import Path
+
+import glfw
+import moderngl
+import numpy as np
+
+from app import flight as flight_mod
+from app import gpu, image
+from app.errors import UserError
+from app.flightpath import FlightPath
+from app.osd import TextOverlay
+from app.viewpoints import default_view, viewpoints
+
+HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
+STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
+NO_DISPLAY = ("no display to open a window on ({why}); the headless commands work without one: "
+              "aerotrace flyover {path} --out frames/ renders the default flight to PNG frames, "
+              "aerotrace render --out view.png renders one view")
+
+
+class Viewer:
+    def __init__(self, sc, size=(1280, 720), vsync=True, samples=1, shot_scale=1, shots="screenshots",
+                 replay=None, record=None, exit_at_end=False, osd=True, capture=None, title="aerotrace"):
+        self.sc = sc
+        self.samples, self.shot_scale, self.shots = samples, shot_scale, Path(shots)
+        self.replay, self.record_path, self.exit_at_end, self.capture = replay, record, exit_at_end, capture
+        self.window = _open_window(size, vsync, title)
+        self.ctx = moderngl.create_context(require=330)
+        self.renderer = gpu.Renderer(self.ctx, sc.table, sc.grid)
+        self.present = self.ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
+                                        fragment_shader=gpu.shader_source("present.frag"))
+        self.present_vao = self.ctx.vertex_array(self.present, [])
+        scale = glfw.get_window_content_scale(self.window)[0] or 1.0
+        self.osd = TextOverlay(self.ctx, scale)
+        self.frame_fbo = None
+        self.mode, self.show_grid, self.heat, self.show_osd, self.show_help = "smooth", False, False, osd, False
+        self.views = viewpoints(sc, size[0] / size[1])
+        self.flight = flight_mod.Flight.from_camera(default_view(sc, size[0] / size[1]))
+        self.recorded = FlightPath() if record else None
+        self.held, self.scroll, self.mouse, self.captured = set(), 0.0, None, False
+        self.tested_mean, self.frame_ms, self.fps = 0.0, 0.0, 0.0
+        glfw.set_key_callback(self.window, self._on_key)
+        glfw.set_scroll_callback(self.window, self._on_scroll)
+        if replay is None:
+            self._capture_mouse(True)
+
+    # ------------------------------------------------------------ input
+    def _capture_mouse(self, on):
+        self.captured = on
+        glfw.set_input_mode(self.window, glfw.CURSOR, glfw.CURSOR_DISABLED if on else glfw.CURSOR_NORMAL)
+        self.mouse = None
+
+    def _on_scroll(self, _window, _dx, dy):
+        self.scroll += dy
+
+    def _on_key(self, _window, key, _scancode, action, _mods):
+        name = _key_name(key)
+        if action == glfw.PRESS:
+            self.held.add(name)
+            self.act(name)
+        elif action == glfw.RELEASE:
+            self.held.discard(name)
+
+    def act(self, name):
+        """What a key does once per press (the table in app.flight)."""
+        action = {key: act for key, act, _ in flight_mod.ACTION_KEYS}.get(name)
+        if action == "quit":
+            glfw.set_window_should_close(self.window, True)
+        elif action == "release":
+            self._capture_mouse(not self.captured)
+        elif action == "reset":
+            self.flight = flight_mod.Flight.from_camera(default_view(self.sc), self.flight.speed)
+        elif action and action.startswith("view "):
+            self.flight = flight_mod.Flight.from_camera(self.views[int(action[5:])], self.flight.speed)
+        elif action == "mode":
+            self.mode = "paper" if self.mode == "smooth" else "smooth"
+        elif action == "grid":
+            self.show_grid = not self.show_grid
+        elif action == "heat":
+            self.heat = not self.heat
+        elif action == "osd":
+            self.show_osd = not self.show_osd
+        elif action == "help":
+            self.show_help = not self.show_help
+        elif action == "shot":
+            self.screenshot()
+
+    def inputs(self):
+        axes = flight_mod.axes_from_keys(self.held)
+        dx = dy = 0.0
+        if self.captured:
+            pos = glfw.get_cursor_pos(self.window)
+            if self.mouse is not None:
+                dx, dy = pos[0] - self.mouse[0], pos[1] - self.mouse[1]
+            self.mouse = pos
+        scroll, self.scroll = self.scroll, 0.0
+        return flight_mod.Inputs(fast="LEFT_SHIFT" in self.held or "RIGHT_SHIFT" in self.held,
+                                 look_dx=dx, look_dy=dy, scroll=scroll, **axes)
+
+    # ------------------------------------------------------------ frames
+    def size(self):
+        return glfw.get_framebuffer_size(self.window)
+
+    def _frame_target(self, size):
+        if self.frame_fbo is None or self.frame_fbo.size != size:
+            if self.frame_fbo is not None:
+                self.frame_fbo.release()
+                self.frame_tex.release()
+            self.frame_tex = self.ctx.texture(size, 4, dtype="f4")
+            self.frame_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self.frame_fbo = self.ctx.framebuffer(color_attachments=[self.frame_tex])
+        return self.frame_fbo
+
+    def draw(self):
+        size = self.size()
+        if min(size) <= 0:                 # minimised
+            return
+        target = self._frame_target(size)
+        self.renderer.draw(target, self.flight.camera(), size, self.mode, self.show_grid)
+        self.ctx.screen.use()
+        self.ctx.viewport = (0, 0, *size)
+        self.frame_tex.use(0)
+        self.present["frame"].value = 0
+        self.present["heat"].value = self.heat
+        self.present["heat_max"].value = HEAT_MAX
+        self.present_vao.render(moderngl.TRIANGLES, vertices=3)
+        if self.show_osd:
+            self.osd.set_lines(self.osd_lines())
+            self.osd.draw(size)
+
+    def osd_lines(self):
+        f = self.flight
+        x, y, z = f.position
+        lines = [f"{self.fps:5.1f} fps  {self.frame_ms:6.1f} ms",
+                 f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
+                 f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
+                 f"{self.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
+                 + ("   [grid]" if self.show_grid else "") + ("   [heat]" if self.heat else ""),
+                 "F1 help  F2 hide"]
+        return lines + flight_mod.help_lines() if self.show_help else lines
+
+    def screenshot(self):
+        """A PNG of the current view at shot_scale x the window size, with its camera beside it."""
+        self.shots.mkdir(parents=True, exist_ok=True)
+        w, h = self.size()
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+        png = self.shots / f"aerotrace-{stamp}.png"
+        cam = self.flight.camera()
+        frame = self.renderer.render(cam, (w * self.shot_scale, h * self.shot_scale), self.mode, self.samples,
+                                     self.show_grid)
+        image.save_png(png, frame.srgb8())
+        png.with_suffix(".json").write_text(cam.to_json())
+        print(f"screenshot {png}")
+        return png
+
+    def run(self):
+        start = last = stats_at = time.perf_counter()
+        frames = 0
+        while not glfw.window_should_close(self.window):
+            glfw.poll_events()
+            now = time.perf_counter()
+            dt, last = now - last, now
+            if self.replay is not None:
+                t = now - start
+                if self.exit_at_end and t >= self.replay.duration:
+                    t = self.replay.duration
+                    glfw.set_window_should_close(self.window, True)
+                self.flight = self.replay.at(t)
+            else:
+                self.flight = self.flight.step(dt, self.inputs())
+            if self.recorded is not None:
+                self.recorded.record(now - start, self.flight)
+            self.draw()
+            if glfw.window_should_close(self.window) and self.capture:
+                self.save_capture(self.capture)
+            glfw.swap_buffers(self.window)
+            frames += 1
+            if now - stats_at >= STATS_EVERY:
+                self.ctx.finish()
+                self.fps = frames / (now - stats_at)
+                self.frame_ms = 1000.0 * (now - stats_at) / frames
+                alpha = np.frombuffer(self.frame_fbo.read(components=4, dtype="f4"), np.float32)[3::4]
+                self.tested_mean = float(alpha.mean()) if alpha.size else 0.0
+                frames, stats_at = 0, now
+        if self.recorded is not None:
+            Path(self.record_path).write_text(self.recorded.to_json() + "\n")
+        glfw.destroy_window(self.window)
+        glfw.terminate()
+        return 0
+
+    def save_capture(self, path):
+        """The window's pixels as presented (for tests and scripted runs)."""
+        w, h = self.size()
+        pixels = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
+        image.save_png(path, pixels.reshape(h, w, 3)[::-1])
+
+
+def _key_name(key):
+    names = {glfw.KEY_ESCAPE: "ESCAPE", glfw.KEY_LEFT_SHIFT: "LEFT_SHIFT", glfw.KEY_RIGHT_SHIFT: "RIGHT_SHIFT",
+             glfw.KEY_F1: "F1", glfw.KEY_F2: "F2", glfw.KEY_F12: "F12"}
+    if key in names:
+        return names[key]
+    if glfw.KEY_A <= key <= glfw.KEY_Z or glfw.KEY_0 <= key <= glfw.KEY_9:
+        return chr(key)
+    return str(key)
+
+
+def _open_window(size, vsync, title):
+    if os.name == "posix" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UserError(NO_DISPLAY.format(why="neither DISPLAY nor WAYLAND_DISPLAY is set", path=_default_path()))
+    glfw.ERROR_REPORTING = "raise"
+    try:
+        glfw.init()
+    except glfw.GLFWError as exc:
+        raise UserError(NO_DISPLAY.format(why=f"GLFW: {exc}", path=_default_path())) from None
+    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    glfw.window_hint(glfw.RESIZABLE, True)
+    glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
+    try:
+        window = glfw.create_window(size[0], size[1], title, None, None)
+    except glfw.GLFWError as exc:
+        glfw.terminate()
+        raise UserError(NO_DISPLAY.format(why=f"no OpenGL 3.3 core window: {exc}", path=_default_path())) from None
+    glfw.make_context_current(window)
+    glfw.swap_interval(1 if vsync else 0)
+    return window
+
+
+def _default_path():
+    from app.mapfile import bundled
+    return bundled("approach-taxi.path.json")

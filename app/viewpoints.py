@@ -1,0 +1,41 @@
+"""The viewer's numbered viewpoints for any scene."""
+
+import numpy as np
+
+from app import camera
+from app.figures import top_down
+
+PILOT_EYE = 4.0          # metres: a medium jet's cockpit over the taxiway
+TOWER = 60.0             # metres
+
+
+def default_view(sc, aspect=16 / 9):
+    """The map's own camera, or a view that frames the whole map."""
+    if sc.map.camera:
+        return camera.Camera(**sc.map.camera)
+    lo, hi = sc.table.bounds()
+    return camera.framing(lo, hi, aspect=aspect)
+
+
+def _taxi(sc):
+    """Along the longest yellow line, at a pilot's eye height."""
+    t = sc.table
+    yellow = (t.color[:, 0] > 0.4) & (t.color[:, 1] > 0.2) & (t.color[:, 2] < 0.1)
+    lengths = np.bincount(t.polyline, weights=np.linalg.norm(t.p2 - t.p1, axis=1), minlength=len(t.color))
+    candidates = np.flatnonzero(yellow)
+    pl = candidates[np.argmax(lengths[candidates])] if len(candidates) else int(np.argmax(lengths))
+    segs = np.flatnonzero(t.polyline == pl)
+    k = segs[len(segs) // 5]
+    d = t.p2[k] - t.p1[k]
+    d /= np.linalg.norm(d)
+    eye = t.p1[k]
+    ahead = eye + d * 100.0
+    return camera.Camera(eye=(eye[0], eye[1], PILOT_EYE), look_at=(ahead[0], ahead[1], 0.0), fov=60.0)
+
+
+def viewpoints(sc, aspect=16 / 9):
+    """1 approach, 2 taxi, 3 tower, 4 overhead."""
+    lo, hi = sc.table.bounds()
+    centre = (lo + hi) / 2
+    tower = camera.Camera(eye=(centre[0], lo[1], TOWER), look_at=(centre[0], centre[1], 0.0), fov=50.0)
+    return {1: default_view(sc, aspect), 2: _taxi(sc), 3: tower, 4: top_down(lo, hi)}

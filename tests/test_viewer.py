@@ -1,0 +1,153 @@
+"""The real window under Xvfb, driven by replayed paths, against headless renders."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from app import gpu, image, scene
+from app.flight import Flight
+from app.flightpath import FlightPath
+from conftest import TESTS
+
+SIZE = (320, 180)
+
+
+@pytest.fixture(scope="module")
+def display():
+    """A private X server for the module."""
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        pytest.skip("Xvfb is not installed (Debian: xvfb); the Makefile's set-up installs it")
+    for n in range(91, 120):
+        if not os.path.exists(f"/tmp/.X{n}-lock") and not os.path.exists(f"/tmp/.X11-unix/X{n}"):
+            break
+    proc = subprocess.Popen([xvfb, f":{n}", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(100):
+        if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+            break
+        time.sleep(0.05)
+    yield {**os.environ, "DISPLAY": f":{n}"}
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def short_path(tmp_path):
+    p = FlightPath()
+    p.record(0.0, Flight(position=(-2000.0, 1480.0, 40.0), heading=10.0, pitch=-6.0, fov=50.0))
+    p.record(1.0, Flight(position=(-1900.0, 1500.0, 30.0), heading=0.0, pitch=-5.0, fov=50.0))
+    path = tmp_path / "short.path.json"
+    path.write_text(p.to_json())
+    return p, path
+
+
+def view(env, *args):
+    return subprocess.run([sys.executable, "-m", "app", "view", "--size", f"{SIZE[0]}x{SIZE[1]}", *map(str, args)],
+                          capture_output=True, text=True, env=env, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def aerodrome():
+    return scene.load()
+
+
+def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aerodrome):
+    p, path = short_path(tmp_path)
+    out = tmp_path / "window.png"
+    res = view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", out)
+    assert res.returncode == 0, res.stderr
+    window = image.load_png(out)
+    headless = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(p.at(p.duration).camera(), SIZE).srgb8()
+    assert window.shape == headless.shape
+    diff = image.difference(window, headless)
+    assert diff.max() <= 2 and diff.mean() < 0.05
+
+
+def test_on_screen_display_is_drawn(display, tmp_path):
+    _, path = short_path(tmp_path)
+    plain, osd = tmp_path / "plain.png", tmp_path / "osd.png"
+    assert view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", plain).returncode == 0
+    assert view(display, "--replay", path, "--exit-at-end", "--capture-at-end", osd).returncode == 0
+    a, b = image.load_png(plain), image.load_png(osd)
+    corner = image.difference(a, b)[:60, :160]
+    assert (corner > 30).mean() > 0.2           # the text box in the top-left corner
+    assert image.difference(a, b)[120:, 200:].max() <= 2    # and nothing elsewhere
+
+
+def test_record_while_replaying_round_trips(display, tmp_path):
+    p, path = short_path(tmp_path)
+    rec = tmp_path / "rec.json"
+    assert view(display, "--replay", path, "--exit-at-end", "--record", rec, "--no-osd").returncode == 0
+    got = FlightPath.load(rec)
+    assert got.samples[-1][1] == pytest.approx(p.samples[-1][1])
+    for t, eye, *_ in got.samples:
+        assert np.allclose(eye, p.at(t).position, atol=0.01)    # times and positions are stored rounded
+
+
+SCRIPT = textwrap.dedent("""
+    import glfw, json, sys
+    from app import scene
+    from app.viewer import Viewer
+    v = Viewer(scene.load(), size=(320, 180), replay=None, osd=True, shots=sys.argv[1], samples=1)
+    v.draw(); glfw.swap_buffers(v.window)
+    glfw.set_window_size(v.window, 400, 200)
+    for _ in range(20):
+        glfw.poll_events()
+        if tuple(v.size()) == (400, 200):
+            break
+    v.act("2")                      # the taxi viewpoint
+    v.act("G"); v.act("H"); v.act("P")
+    v.draw(); glfw.swap_buffers(v.window)
+    v.act("H"); v.act("G"); v.act("P")
+    v.act("F2")
+    v.draw()
+    shot = v.screenshot()
+    print(json.dumps({"size": list(v.size()), "shot": str(shot), "mode": v.mode}))
+""")
+
+
+def test_resize_viewpoints_and_screenshot_round_trip(display, tmp_path):
+    res = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path / "shots")], capture_output=True, text=True,
+                         env=display, timeout=300)
+    assert res.returncode == 0, res.stderr
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["size"] == [400, 200] and info["mode"] == "smooth"
+    shot = tmp_path / "shots" / info["shot"].split("/")[-1]
+    assert shot.with_suffix(".json").exists()
+    again = tmp_path / "again.png"
+    res = subprocess.run([sys.executable, "-m", "app", "render", "--camera", shot.with_suffix(".json"), "--size",
+                          "400x200", "--out", again], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert image.difference(image.load_png(shot), image.load_png(again)).max() == 0
+
+
+def test_no_display_says_what_to_do_instead(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    res = view(env)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "no display" in res.stderr and "aerotrace flyover" in res.stderr
+
+
+def test_headless_flyover(tmp_path):
+    _, path = short_path(tmp_path)
+    out = tmp_path / "frames"
+    res = subprocess.run([sys.executable, "-m", "app", "flyover", path, "--out", out, "--fps", "4", "--size", "96x54"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    frames = sorted(out.glob("frame-*.png"))
+    assert len(frames) == 5 and image.load_png(frames[0]).shape == (54, 96, 3)
+    animated = [p for p in out.iterdir() if p.name.startswith("flyover.")]
+    assert len(animated) == 1
+    from PIL import Image
+    with Image.open(animated[0]) as im:
+        assert getattr(im, "n_frames", 1) == 5
+    again = subprocess.run([sys.executable, "-m", "app", "flyover", path, "--out", out], capture_output=True,
+                           text=True, timeout=300)
+    assert again.returncode == 2 and "--force" in again.stderr
