@@ -17,15 +17,21 @@ from app.errors import UserError
 from app.image import Frame
 
 MODES = {"smooth": 0, "paper": 1}
-WRAP_WIDTH = 4096          # texels per row of the row-wrapped arrays
+WRAP_SHIFT = 12            # row-wrapped arrays are 1 << 12 = 4096 texels wide
+MAX_GRID_SIDE = 1 << 16    # anchor cells are packed as i | j << 16
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
 STYLE_TEXELS = 5           # per polyline, see shaders/trace.frag
 
 
-def shader_source(name):
-    """A shader from the installed package, with ``#include "file"`` lines resolved."""
+def shader_source(name, defines=None):
+    """A shader from the installed package, with ``#include "file"`` lines
+    resolved and ``#define NAME value`` lines added after its #version."""
     text = resources.files("app.shaders").joinpath(name).read_text(encoding="utf-8")
-    return re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
+    text = re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
+    if defines:
+        head, rest = text.split("\n", 1)
+        text = "\n".join([head] + [f"#define {k} {v}" for k, v in defines.items()] + [rest])
+    return text
 
 
 @dataclass(frozen=True)
@@ -46,16 +52,19 @@ class PackedScene:
         return sum(a.nbytes for a in (self.cells, self.indices, self.segments, self.styles))
 
 
-def wrap_rows(items, max_size, width=WRAP_WIDTH):
-    """(n, c) array -> (rows, width, c) zero-padded, so item k sits at (k % width, k // width)."""
+def wrap_shift(max_size):
+    """log2 of the row width: 4096, or the largest power of two the driver allows."""
+    return min(WRAP_SHIFT, int(max_size).bit_length() - 1)
+
+
+def wrap_rows(items, max_size):
+    """(n, c) array -> (rows, width, c) zero-padded, width = 1 << wrap_shift(max_size),
+    so item k sits at texel (k % width, k // width)."""
     items = np.asarray(items)
-    n = max(len(items), 1)
-    width = min(n, width, max_size)
-    if -(-n // width) > max_size:
-        width = max_size
-    rows = -(-n // width)
+    width = 1 << wrap_shift(max_size)
+    rows = max(-(-len(items) // width), 1)
     if rows > max_size:
-        raise UserError(f"{len(items)} items do not fit a {max_size}x{max_size} texture")
+        raise UserError(f"{len(items)} items do not fit a {width}x{max_size} texture")
     out = np.zeros((rows * width,) + items.shape[1:], dtype=items.dtype)
     out[:len(items)] = items
     return out.reshape((rows, width) + items.shape[1:])
@@ -72,7 +81,10 @@ def pack_scene(table, grid, max_size=16384):
     alpha = table.alpha.astype(np.int32) & 0xFFFF
     attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
     attrs[:, 1] = (table.polyline.astype(np.uint32) << 2) | table.flags
-    attrs[:, 2] = (anchor[:, 1] * nx + anchor[:, 0]).astype(np.uint32)
+    if max(nx, ny) > MAX_GRID_SIDE:
+        raise UserError(f"a grid of {nx} x {ny} domains is too large (at most {MAX_GRID_SIDE} a side); "
+                        f"choose a larger --cell-size")
+    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << 16)).astype(np.uint32)
     attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
     segments = np.empty((2 * len(table), 4), dtype=np.uint32)
     segments[0::2] = geometry.view(np.uint32)
@@ -103,22 +115,34 @@ class Renderer:
         self.scene = pack_scene(table, grid, max_size)
         viewport = ctx.info.get("GL_MAX_VIEWPORT_DIMS", (max_size, max_size))
         self.tile = int(min(tile, max_size, *viewport))
-        self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
-                                   fragment_shader=shader_source("trace.frag"))
-        self.vao = ctx.vertex_array(self.program, [])
         s = self.scene
         self.textures = [
             self._texture(s.cells, 2, "u4"), self._texture(s.indices[..., None], 1, "u4"),
             self._texture(s.segments, 4, "u4"), self._texture(s.styles, 4, "f4")]
-        for unit, name in enumerate(("cells", "indices", "segments", "styles")):
-            self._set(name, unit)
-        self._set("grid_shape", s.grid_shape)
-        self._set("cell_size", s.cell_size)
-        self._set("aa_margin", s.aa_margin)
-        self._set("background", tuple(table.background))
-        self._set("sky", tuple(table.sky))
-        self._set("grid_color", GRID_COLOR)
+        self._programs = {}        # (mode, show_grid) -> (program, vertex array)
         self._fbo = None
+        self.use_program("smooth", False)
+
+    def use_program(self, mode, show_grid):
+        """Select (compiling on first use) the shader variant for a mode and grid view."""
+        key = (mode, bool(show_grid))
+        if key not in self._programs:
+            program = self.ctx.program(
+                vertex_shader=shader_source("fullscreen.vert"),
+                fragment_shader=shader_source("trace.frag", {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid)}))
+            self._programs[key] = (program, self.ctx.vertex_array(program, []))
+            self.program = program
+            s = self.scene
+            for unit, name in enumerate(("cells", "indices", "segments", "styles")):
+                self._set(name, unit)
+            self._set("grid_shape", s.grid_shape)
+            self._set("cell_size", s.cell_size)
+            self._set("aa_margin", s.aa_margin)
+            self._set("background", tuple(self.table.background))
+            self._set("sky", tuple(self.table.sky))
+            self._set("grid_color", GRID_COLOR)
+            self._set("wrap_shift", wrap_shift(self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+        self.program, self.vao = self._programs[key]
 
     def _texture(self, data, components, dtype):
         rows, width = data.shape[:2]
@@ -151,9 +175,8 @@ class Renderer:
         self._set("ddy", tuple(ddy))
 
     def _prepare(self, camera, width, height, mode, show_grid):
+        self.use_program(mode, show_grid)
         self.set_camera(camera.validate(), width, height)
-        self._set("mode", MODES[mode])
-        self._set("show_grid", bool(show_grid))
         for unit, tex in enumerate(self.textures):
             tex.use(unit)
 
@@ -193,6 +216,7 @@ class Renderer:
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
     def release(self):
-        for obj in self.textures + [self.vao, self.program] + ([self._fbo] if self._fbo else []):
+        objects = self.textures + [o for pair in self._programs.values() for o in pair[::-1]]
+        for obj in objects + ([self._fbo] if self._fbo else []):
             obj.release()
 

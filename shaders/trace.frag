@@ -3,8 +3,10 @@
 // one ray per pixel, its hit on the plane z = 0, the domain of the hit point,
 // and the few segments that domain lists (method.md, steps 1-4).
 //
-// Texture layouts (written by app/gpu.py, pack_scene; a row-wrapped array puts
-// item k at texel (k % width, k / width)):
+// Texture layouts (written by app/gpu.py, pack_scene).  Every array is
+// row-wrapped at a power-of-two width, 1 << wrap_shift texels, so item k sits
+// at texel (k & mask, k >> wrap_shift): shifts, not integer division, which a
+// SIMD software rasterizer pays for lane by lane.
 //   cells    RG32UI   texel c = j * nx + i: (offset, count) into indices (list2)
 //   indices  R32UI    segment numbers, ascending (= draw order) within a cell
 //   segments RGBA32UI two texels per segment k:
@@ -12,7 +14,7 @@
 //                   lower-left corner of the segment's anchor cell
 //            2k+1   the normals' angles alpha1 | alpha2 << 16 (int16, from
 //                   the chord normal, 32767 = 90 degrees), polyline << 2 |
-//                   free-end flags (1: p1, 2: p2), anchor cell number c,
+//                   free-end flags (1: p1, 2: p2), anchor cell i | j << 16,
 //                   float bits of the arc length at p1
 //   styles   RGBA32F  five texels per polyline p (in draw order):
 //            5p     line colour, linear RGB and alpha
@@ -40,18 +42,23 @@ uniform vec3 dir00;            // ray direction at the image's pixel corner (0, 
 uniform vec3 ddx;              // its change per pixel to the right
 uniform vec3 ddy;              // its change per pixel up
 uniform vec2 tile_origin;      // this tile's lower-left pixel in the whole image
-uniform int mode;              // 0 smooth, 1 paper
 uniform vec3 background;
 uniform vec3 sky;
-uniform bool show_grid;
 uniform vec4 grid_color;
 
 out vec4 frag;   // linear RGB; alpha = number of segments tested
 
+// Compile-time variants (app/gpu.py defines PAPER_MODE and SHOW_GRID before
+// this file), so neither a GPU nor a software rasterizer pays for the other mode.
+const bool paper_mode = PAPER_MODE == 1;
+const bool show_grid = SHOW_GRID == 1;
+
 const float SQRT2 = 1.41421356;
 
-ivec2 texel(int k, int width) {
-    return ivec2(k % width, k / width);
+uniform int wrap_shift;
+
+ivec2 texel(int k) {
+    return ivec2(k & ((1 << wrap_shift) - 1), k >> wrap_shift);
 }
 
 struct Segment {
@@ -63,11 +70,10 @@ struct Segment {
 };
 
 Segment load_segment(int k, ivec2 cell) {
-    int width = textureSize(segments, 0).x;
-    uvec4 a = texelFetch(segments, texel(2 * k, width), 0);
-    uvec4 b = texelFetch(segments, texel(2 * k + 1, width), 0);
-    int anchor = int(b.z);
-    vec2 shift = vec2(ivec2(anchor % grid_shape.x, anchor / grid_shape.x) - cell) * cell_size;
+    uvec4 a = texelFetch(segments, texel(2 * k), 0);
+    uvec4 b = texelFetch(segments, texel(2 * k + 1), 0);
+    ivec2 anchor = ivec2(b.z & 0xFFFFu, b.z >> 16);
+    vec2 shift = vec2(anchor - cell) * cell_size;
     Segment s;
     s.p1 = uintBitsToFloat(a.xy) + shift;
     s.p2 = uintBitsToFloat(a.zw) + shift;
@@ -88,13 +94,12 @@ struct Style {
 };
 
 Style load_style(int p) {
-    int width = textureSize(styles, 0).x;
     Style st;
-    st.line = texelFetch(styles, texel(5 * p, width), 0);
-    st.border = texelFetch(styles, texel(5 * p + 1, width), 0);
-    st.rings = texelFetch(styles, texel(5 * p + 2, width), 0);
-    st.dash = texelFetch(styles, texel(5 * p + 3, width), 0);
-    vec4 rest = texelFetch(styles, texel(5 * p + 4, width), 0);
+    st.line = texelFetch(styles, texel(5 * p), 0);
+    st.border = texelFetch(styles, texel(5 * p + 1), 0);
+    st.rings = texelFetch(styles, texel(5 * p + 2), 0);
+    st.dash = texelFetch(styles, texel(5 * p + 3), 0);
+    vec4 rest = texelFetch(styles, texel(5 * p + 4), 0);
     st.phase = rest.x;
     st.cap = int(rest.y);
     return st;
@@ -208,7 +213,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
 // the coverage of its ring at the nearest segment's distance.
 vec3 lay(vec3 colour, Style st, Hit hit) {
     vec2 cover;
-    if (mode == 1) {
+    if (paper_mode) {
         cover = vec2(hit.dist >= st.rings.z && hit.dist < st.rings.w,
                      hit.dist >= st.rings.x && hit.dist < st.rings.y);
     } else {
@@ -220,16 +225,18 @@ vec3 lay(vec3 colour, Style st, Hit hit) {
 }
 
 // Draw-order compositing over the cell's list (ascending = draw order).
-vec3 shade_domain(ivec2 cell, vec2 p0, vec2 jx, vec2 jy, out int tested) {
-    uvec2 list = texelFetch(cells, texel(cell.y * grid_shape.x + cell.x, textureSize(cells, 0).x), 0).xy;
-    int index_width = textureSize(indices, 0).x;
+// `listed` is false for pixels off the grid: their list is empty, so a SIMD
+// rasterizer running them alongside others never enters the loop for them.
+vec3 shade_domain(ivec2 cell, bool listed, vec2 p0, vec2 jx, vec2 jy, out int tested) {
+    uvec2 list = texelFetch(cells, texel(cell.y * grid_shape.x + cell.x), 0).xy;
+    int count = listed ? int(list.y) : 0;
     vec3 colour = background;
     int current = -1;
     Hit best = Hit(FAR, 1.0, 0.0);
     Style st;
     st.line = st.border = st.rings = vec4(0.0);
-    for (int m = 0; m < int(list.y); ++m) {
-        int k = int(texelFetch(indices, texel(int(list.x) + m, index_width), 0).x);
+    for (int m = 0; m < count; ++m) {
+        int k = int(texelFetch(indices, texel(int(list.x) + m), 0).x);
         Segment s = load_segment(k, cell);
         if (s.polyline != current) {
             colour = lay(colour, st, best);
@@ -237,10 +244,10 @@ vec3 shade_domain(ivec2 cell, vec2 p0, vec2 jx, vec2 jy, out int tested) {
             best = Hit(FAR, 1.0, 0.0);
             st = load_style(current);
         }
-        Hit hit = mode == 1 ? paper_hit(s, p0, st) : smooth_hit(s, p0, st, jx, jy);
+        Hit hit = paper_mode ? paper_hit(s, p0, st) : smooth_hit(s, p0, st, jx, jy);
         if (hit.dist < best.dist) best = hit;
     }
-    tested = int(list.y);
+    tested = count;
     return lay(colour, st, best);
 }
 
@@ -257,20 +264,20 @@ void main() {
     float t0 = plane_hit(eye_local.z, v);                     // (4)-(5)
     // Part of the pixel below the horizon (smooth) or all or nothing (paper).
     float spread = max(abs(ddx.z) + abs(ddy.z), 1e-12);
-    float ground = mode == 1 ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
-    vec3 colour = background;
-    int tested = 0;
-    if (t0 > 0.0) {
-        vec2 rel = eye_local.xy + v.xy * t0;                  // p0 from the eye's cell corner
-        vec2 steps = floor(rel / cell_size);
-        vec2 cell_f = vec2(eye_cell) + steps;                 // list1: the domain of p0
-        if (all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)))) {
-            ivec2 cell = ivec2(cell_f);
-            vec2 p0 = rel - steps * cell_size;                // p0 from its own cell's corner
-            vec2 jx = hit_step(v, ddx, t0), jy = hit_step(v, ddy, t0);
-            colour = shade_domain(cell, p0, jx, jy, tested);
-            if (show_grid) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(p0, jx, jy));
-        }
-    }
+    float ground = paper_mode ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
+    // Off the plane (t0 < 0) the hit point is meaningless; it is kept finite
+    // and its list empty instead of branching around the work.
+    bool hits = t0 > 0.0;
+    float t = hits ? t0 : 0.0;
+    vec2 rel = eye_local.xy + v.xy * t;                       // p0 from the eye's cell corner
+    vec2 steps = floor(rel / cell_size);
+    vec2 cell_f = vec2(eye_cell) + steps;                     // list1: the domain of p0
+    bool listed = hits && all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)));
+    ivec2 cell = ivec2(clamp(cell_f, vec2(0.0), vec2(grid_shape - 1)));
+    vec2 p0 = rel - steps * cell_size;                        // p0 from its own cell's corner
+    vec2 jx = hits ? hit_step(v, ddx, t) : vec2(0.0), jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
+    int tested;
+    vec3 colour = shade_domain(cell, listed, p0, jx, jy, tested);
+    if (show_grid && listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(p0, jx, jy));
     frag = vec4(mix(sky, colour, ground), float(tested));
 }
