@@ -34,8 +34,12 @@ def _taxi(sc):
 
 
 def viewpoints(sc, aspect=16 / 9):
-    """1 approach, 2 taxi, 3 tower, 4 overhead."""
+    """1 approach, 2 taxi, 3 tower (over the middle of the map, where the
+    terminal area usually is, looking south), 4 overhead (north up)."""
     lo, hi = sc.table.bounds()
     centre = (lo + hi) / 2
-    tower = camera.Camera(eye=(centre[0], lo[1], TOWER), look_at=(centre[0], centre[1], 0.0), fov=50.0)
-    return {1: default_view(sc, aspect), 2: _taxi(sc), 3: tower, 4: top_down(lo, hi)}
+    tower = camera.Camera(eye=(centre[0], centre[1], TOWER), look_at=(centre[0], centre[1] - 400.0, 0.0), fov=50.0)
+    above = top_down(lo, hi)
+    # Nudged north so that the flying camera, which keeps a heading, sees north up.
+    overhead = camera.Camera(eye=above.eye, look_at=(centre[0], centre[1] + 1e-3 * above.eye[2], 0.0), fov=above.fov)
+    return {1: default_view(sc, aspect), 2: _taxi(sc), 3: tower, 4: overhead}
