@@ -125,6 +125,15 @@ def parser():
     _add_render_options(fo)
     fo.set_defaults(size=(640, 360))
 
+    b = sub.add_parser("bench", help="frame times against baselines, and scaling with map size",
+                       description="Benchmark the renderer on the current GL device: standard views of the bundled "
+                                   "aerodrome against a flat fill, a raster-texture plane and brute force, and "
+                                   "frame time, grid build time and GPU memory for maps of 10 k to 4 M segments.")
+    b.add_argument("--quick", action="store_true", help="one size, few frames, small maps (a check that it works)")
+    b.add_argument("--json", metavar="FILE", help="also write every figure to a JSON file")
+    b.add_argument("--backend", choices=context.BACKENDS, default="egl", help="headless OpenGL: egl or osmesa")
+    b.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file",
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
                                    "installed, any airport by ICAO code) to a map file.")
@@ -161,7 +170,7 @@ def main(argv=None):
     try:
         return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
                 "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
-                "flyover": flyover}[args.command](args)
+                "flyover": flyover, "bench": run_bench}[args.command](args)
     except UserError as exc:
         print(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
@@ -252,6 +261,17 @@ def flyover(args):
             first.save(animation, save_all=True, append_images=frames, duration=round(1000 / args.fps), loop=0)
         print(animation)
     print(f"{folder}: {count} frames of {args.size[0]}x{args.size[1]}, {path.duration:.1f} s of flight")
+    return 0
+
+
+def run_bench(args):
+    from app import bench
+    if args.json:
+        _check_output(args.json, args.force, ".json")
+    report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True))
+    if args.json:
+        bench.write_json(report, args.json)
+        print(f"{args.json}: every figure")
     return 0
 
 

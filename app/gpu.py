@@ -21,6 +21,7 @@ WRAP_SHIFT = 12            # row-wrapped arrays are 1 << 12 = 4096 texels wide
 MAX_GRID_SIDE = 1 << 16    # anchor cells are packed as i | j << 16
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
 STYLE_TEXELS = 5           # per polyline, see shaders/trace.frag
+TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
 
 
 def shader_source(name, defines=None):
@@ -38,36 +39,71 @@ def shader_source(name, defines=None):
 class PackedScene:
     """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
 
-    cells: np.ndarray      # (rows, width, 2) uint32
+    blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells, or EMPTY_BLOCK
+    cells: np.ndarray      # (rows, width) uint32: offset << 8 | count, 64 per non-empty block
     indices: np.ndarray    # (rows, width) uint32
     segments: np.ndarray   # (rows, width, 4) uint32
     styles: np.ndarray     # (rows, width, 4) float32
     grid_shape: tuple
+    blocks_per_row: int
     cell_size: float
     origin: np.ndarray
     aa_margin: float
 
     @property
     def nbytes(self):
-        return sum(a.nbytes for a in (self.cells, self.indices, self.segments, self.styles))
-
-
-def wrap_shift(max_size):
-    """log2 of the row width: 4096, or the largest power of two the driver allows."""
-    return min(WRAP_SHIFT, int(max_size).bit_length() - 1)
+        return sum(a.nbytes for a in (self.blocks, self.cells, self.indices, self.segments, self.styles))
 
 
 def wrap_rows(items, max_size):
-    """(n, c) array -> (rows, width, c) zero-padded, width = 1 << wrap_shift(max_size),
-    so item k sits at texel (k % width, k // width)."""
+    """(n, c) array -> (rows, width, c) zero-padded, so item k sits at texel
+    (k % width, k // width).  The width is a power of two near the square
+    root of n (so the padding is under one row), at most 4096 or the
+    driver's limit."""
     items = np.asarray(items)
-    width = 1 << wrap_shift(max_size)
+    limit = min(WRAP_SHIFT, int(max_size).bit_length() - 1)
+    square = (max(int(np.ceil(np.sqrt(len(items)))), 1) - 1).bit_length()
+    width = 1 << min(limit, square)
     rows = max(-(-len(items) // width), 1)
     if rows > max_size:
         raise UserError(f"{len(items)} items do not fit a {width}x{max_size} texture")
     out = np.zeros((rows * width,) + items.shape[1:], dtype=items.dtype)
     out[:len(items)] = items
     return out.reshape((rows, width) + items.shape[1:])
+
+
+def shift_of(array):
+    """log2 of a row-wrapped array's width."""
+    return int(array.shape[1]).bit_length() - 1
+
+
+MAX_LIST = 255              # candidates a cell may list (8 bits of its texel)
+MAX_ENTRIES = 1 << 24       # list entries in all (24 bits of offset)
+
+
+BLOCK = 8                   # cells per block side in the two-level cell table
+EMPTY_BLOCK = 0xFFFFFFFF
+
+
+def _pack_cells(grid):
+    """The two-level cell table: (blocks, cells, blocks per row).  Blocks of
+    8 x 8 cells with nothing listed cost one texel; the others hold their 64
+    cells, each one texel offset << 8 | count."""
+    if grid.count.max(initial=0) > MAX_LIST:
+        raise UserError(f"a domain lists {int(grid.count.max())} segments (at most {MAX_LIST}); "
+                        f"choose a smaller --cell-size")
+    if len(grid.index) >= MAX_ENTRIES:
+        raise UserError(f"{len(grid.index)} list entries (at most {MAX_ENTRIES - 1}); choose a larger --cell-size")
+    nx, ny = grid.shape
+    nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
+    entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
+    entry[:ny, :nx] = ((grid.offset.astype(np.uint32) << 8) | grid.count.astype(np.uint32)).reshape(ny, nx)
+    # (block row, block column, row in block, column in block)
+    tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
+    used = (tiles & 0xFF).any(axis=1)
+    blocks = np.full(nby * nbx, EMPTY_BLOCK, dtype=np.uint32)
+    blocks[used] = np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)
+    return blocks, tiles[used].reshape(-1), nbx
 
 
 def pack_scene(table, grid, max_size=16384):
@@ -97,8 +133,9 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, 4, 0] = table.dash_phase
     styles[:, 4, 1] = table.cap
     styles = styles.reshape(-1, 4)
+    blocks, cells, nbx = _pack_cells(grid)
     return PackedScene(
-        cells=wrap_rows(np.stack([grid.offset, grid.count], axis=1), max_size),
+        blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
         indices=wrap_rows(grid.index, max_size),
         segments=wrap_rows(segments, max_size),
         styles=wrap_rows(styles, max_size),
@@ -117,31 +154,36 @@ class Renderer:
         self.tile = int(min(tile, max_size, *viewport))
         s = self.scene
         self.textures = [
-            self._texture(s.cells, 2, "u4"), self._texture(s.indices[..., None], 1, "u4"),
-            self._texture(s.segments, 4, "u4"), self._texture(s.styles, 4, "f4")]
+            self._texture(s.cells[..., None], 1, "u4"), self._texture(s.indices[..., None], 1, "u4"),
+            self._texture(s.segments, 4, "u4"), self._texture(s.styles, 4, "f4"),
+            self._texture(s.blocks[..., None], 1, "u4")]
         self._programs = {}        # (mode, show_grid) -> (program, vertex array)
         self._fbo = None
         self.use_program("smooth", False)
 
-    def use_program(self, mode, show_grid):
-        """Select (compiling on first use) the shader variant for a mode and grid view."""
-        key = (mode, bool(show_grid))
+    def use_program(self, mode, show_grid, brute_force=False):
+        """Select (compiling on first use) the shader variant for a mode and
+        grid view; brute_force tests every segment at every pixel (a baseline)."""
+        key = (mode, bool(show_grid), bool(brute_force))
         if key not in self._programs:
             program = self.ctx.program(
                 vertex_shader=shader_source("fullscreen.vert"),
-                fragment_shader=shader_source("trace.frag", {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid)}))
+                fragment_shader=shader_source("trace.frag", {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
+                                                             "BRUTE_FORCE": int(brute_force)}))
             self._programs[key] = (program, self.ctx.vertex_array(program, []))
             self.program = program
             s = self.scene
-            for unit, name in enumerate(("cells", "indices", "segments", "styles")):
+            for unit, name in enumerate(TEXTURES):
                 self._set(name, unit)
+                self._set(f"shift_{name}", shift_of(getattr(s, name)))
+            self._set("blocks_per_row", s.blocks_per_row)
             self._set("grid_shape", s.grid_shape)
             self._set("cell_size", s.cell_size)
             self._set("aa_margin", s.aa_margin)
             self._set("background", tuple(self.table.background))
             self._set("sky", tuple(self.table.sky))
             self._set("grid_color", GRID_COLOR)
-            self._set("wrap_shift", wrap_shift(self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+            self._set("segment_count", len(self.table))
         self.program, self.vao = self._programs[key]
 
     def _texture(self, data, components, dtype):
@@ -174,16 +216,16 @@ class Renderer:
         self._set("ddx", tuple(ddx))
         self._set("ddy", tuple(ddy))
 
-    def _prepare(self, camera, width, height, mode, show_grid):
-        self.use_program(mode, show_grid)
+    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False):
+        self.use_program(mode, show_grid, brute_force)
         self.set_camera(camera.validate(), width, height)
         for unit, tex in enumerate(self.textures):
             tex.use(unit)
 
-    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False):
+    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False):
         """Trace a whole (width, height) image into a framebuffer of that size
         (the viewer's): linear RGB, and the segments tested in alpha."""
-        self._prepare(camera, *size, mode, show_grid)
+        self._prepare(camera, *size, mode, show_grid, brute_force)
         self._trace(framebuffer, 0, 0, *size)
 
     def render(self, camera, size, mode="smooth", samples=1, show_grid=False):

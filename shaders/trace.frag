@@ -4,10 +4,13 @@
 // and the few segments that domain lists (method.md, steps 1-4).
 //
 // Texture layouts (written by app/gpu.py, pack_scene).  Every array is
-// row-wrapped at a power-of-two width, 1 << wrap_shift texels, so item k sits
-// at texel (k & mask, k >> wrap_shift): shifts, not integer division, which a
-// SIMD software rasterizer pays for lane by lane.
-//   cells    RG32UI   texel c = j * nx + i: (offset, count) into indices (list2)
+// row-wrapped at a power-of-two width, 1 << shift texels (a uniform per
+// texture), so item k sits at texel (k & mask, k >> shift): shifts, not
+// integer division, which a SIMD software rasterizer pays for lane by lane.
+//   blocks   R32UI    the grid in blocks of 8 x 8 cells, block b = by * nbx + bx:
+//                    the first of its 64 texels in `cells`, or EMPTY_BLOCK
+//   cells    R32UI    per non-empty block, its cells row by row:
+//                    offset << 8 | count into indices (list2)
 //   indices  R32UI    segment numbers, ascending (= draw order) within a cell
 //   segments RGBA32UI two texels per segment k:
 //            2k     float bits of p1.x, p1.y, p2.x, p2.y, metres from the
@@ -55,10 +58,15 @@ const bool show_grid = SHOW_GRID == 1;
 
 const float SQRT2 = 1.41421356;
 
-uniform int wrap_shift;
+uniform usampler2D blocks;
+uniform int blocks_per_row;    // nbx
+uniform int shift_blocks, shift_cells, shift_indices, shift_segments, shift_styles;
+uniform int segment_count;     // for the brute-force baseline
 
-ivec2 texel(int k) {
-    return ivec2(k & ((1 << wrap_shift) - 1), k >> wrap_shift);
+const uint EMPTY_BLOCK = 0xFFFFFFFFu;
+
+ivec2 texel(int k, int shift) {
+    return ivec2(k & ((1 << shift) - 1), k >> shift);
 }
 
 struct Segment {
@@ -70,8 +78,8 @@ struct Segment {
 };
 
 Segment load_segment(int k, ivec2 cell) {
-    uvec4 a = texelFetch(segments, texel(2 * k), 0);
-    uvec4 b = texelFetch(segments, texel(2 * k + 1), 0);
+    uvec4 a = texelFetch(segments, texel(2 * k, shift_segments), 0);
+    uvec4 b = texelFetch(segments, texel(2 * k + 1, shift_segments), 0);
     ivec2 anchor = ivec2(b.z & 0xFFFFu, b.z >> 16);
     vec2 shift = vec2(anchor - cell) * cell_size;
     Segment s;
@@ -95,11 +103,11 @@ struct Style {
 
 Style load_style(int p) {
     Style st;
-    st.line = texelFetch(styles, texel(5 * p), 0);
-    st.border = texelFetch(styles, texel(5 * p + 1), 0);
-    st.rings = texelFetch(styles, texel(5 * p + 2), 0);
-    st.dash = texelFetch(styles, texel(5 * p + 3), 0);
-    vec4 rest = texelFetch(styles, texel(5 * p + 4), 0);
+    st.line = texelFetch(styles, texel(5 * p, shift_styles), 0);
+    st.border = texelFetch(styles, texel(5 * p + 1, shift_styles), 0);
+    st.rings = texelFetch(styles, texel(5 * p + 2, shift_styles), 0);
+    st.dash = texelFetch(styles, texel(5 * p + 3, shift_styles), 0);
+    vec4 rest = texelFetch(styles, texel(5 * p + 4, shift_styles), 0);
     st.phase = rest.x;
     st.cap = int(rest.y);
     return st;
@@ -227,16 +235,29 @@ vec3 lay(vec3 colour, Style st, Hit hit) {
 // Draw-order compositing over the cell's list (ascending = draw order).
 // `listed` is false for pixels off the grid: their list is empty, so a SIMD
 // rasterizer running them alongside others never enters the loop for them.
-vec3 shade_domain(ivec2 cell, bool listed, vec2 p0, vec2 jx, vec2 jy, out int tested) {
-    uvec2 list = texelFetch(cells, texel(cell.y * grid_shape.x + cell.x), 0).xy;
-    int count = listed ? int(list.y) : 0;
+vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 jx, vec2 jy, out int tested) {
+    uint block = texelFetch(blocks, texel((cell.y >> 3) * blocks_per_row + (cell.x >> 3), shift_blocks), 0).x;
+    uint entry = block == EMPTY_BLOCK ? 0u
+               : texelFetch(cells, texel(int(block) + ((cell.y & 7) << 3) + (cell.x & 7), shift_cells), 0).x;
+    int first = int(entry >> 8);
+    int count = listed ? int(entry & 0xFFu) : 0;
+#if BRUTE_FORCE
+    // The baseline without the method's classification: every segment at
+    // every pixel that sees the plane.
+    first = 0;
+    count = hits_plane ? segment_count : 0;
+#endif
     vec3 colour = background;
     int current = -1;
     Hit best = Hit(FAR, 1.0, 0.0);
     Style st;
     st.line = st.border = st.rings = vec4(0.0);
     for (int m = 0; m < count; ++m) {
-        int k = int(texelFetch(indices, texel(int(list.x) + m), 0).x);
+#if BRUTE_FORCE
+        int k = m;
+#else
+        int k = int(texelFetch(indices, texel(first + m, shift_indices), 0).x);
+#endif
         Segment s = load_segment(k, cell);
         if (s.polyline != current) {
             colour = lay(colour, st, best);
@@ -273,11 +294,15 @@ void main() {
     vec2 steps = floor(rel / cell_size);
     vec2 cell_f = vec2(eye_cell) + steps;                     // list1: the domain of p0
     bool listed = hits && all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)));
+#if BRUTE_FORCE
+    ivec2 cell = ivec2(clamp(cell_f, vec2(-1e6), vec2(1e6)));   // off the grid too
+#else
     ivec2 cell = ivec2(clamp(cell_f, vec2(0.0), vec2(grid_shape - 1)));
-    vec2 p0 = rel - steps * cell_size;                        // p0 from its own cell's corner
+#endif
+    vec2 p0 = rel - (vec2(cell) - vec2(eye_cell)) * cell_size;  // p0 from its own cell's corner
     vec2 jx = hits ? hit_step(v, ddx, t) : vec2(0.0), jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
     int tested;
-    vec3 colour = shade_domain(cell, listed, p0, jx, jy, tested);
+    vec3 colour = shade_domain(cell, listed, hits && all(lessThan(abs(cell_f), vec2(1e6))), p0, jx, jy, tested);
     if (show_grid && listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(p0, jx, jy));
     frag = vec4(mix(sky, colour, ground), float(tested));
 }

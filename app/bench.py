@@ -1,0 +1,310 @@
+"""``aerotrace bench``: frame times on the current GL device, as ratios
+against baselines run in the same process (a flat fill, the map baked into a
+mipmapped anisotropic raster texture, brute force over all segments), and how
+frame time, grid build time and GPU memory grow with the map.
+"""
+
+import json
+import time
+from dataclasses import replace
+
+import moderngl
+import numpy as np
+
+from app import camera, context, domains, gpu, scene
+from app.figures import top_down
+from app.maps import aerodrome
+
+SIZES = ((1280, 720), (1920, 1080))
+MODES = ("smooth", "paper")
+SCALING = (10_000, 100_000, 1_000_000, 4_000_000)
+THRESHOLD = np.array([-1800.0, 1500.0])      # runway 09L of the bundled aerodrome
+FAR_END = np.array([1800.0, 1500.0])
+TAXI_EYE = (aerodrome.TURN_OFF - 1800.0 - aerodrome.FILLET_RADIUS - 100.0, 1500.0 - aerodrome.PARALLEL_OFFSET)
+
+
+def standard_views(sc):
+    """Overhead, final approach (3 degrees, 1 km out), taxiing at 3 m, grazing to the horizon."""
+    lo, hi = sc.table.bounds()
+    taxi = camera.Camera(eye=(TAXI_EYE[0], TAXI_EYE[1], 3.0), look_at=(TAXI_EYE[0] - 100.0, TAXI_EYE[1], 0.0),
+                         fov=60.0)
+    grazing = camera.Camera(eye=(THRESHOLD[0] + 100.0, THRESHOLD[1] - 30.0, 2.0),
+                            look_at=(THRESHOLD[0] + 3100.0, THRESHOLD[1] - 30.0, 2.0), fov=50.0)
+    return {"overhead": top_down(lo, hi), "approach": camera.approach(THRESHOLD, FAR_END, distance=1000.0),
+            "taxi": taxi, "grazing": grazing}
+
+
+class Timer:
+    """Median wall time of frames drawn into one float framebuffer."""
+
+    def __init__(self, ctx, frames):
+        self.ctx, self.frames = ctx, frames
+        self.fbos = {}
+
+    def target(self, size):
+        if size not in self.fbos:
+            self.fbos[size] = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4, dtype="f4")])
+        return self.fbos[size]
+
+    def ms(self, draw):
+        draw()
+        self.ctx.finish()                       # warm-up (shader compilation, caches)
+        times = []
+        for _ in range(self.frames):
+            start = time.perf_counter()
+            draw()
+            self.ctx.finish()
+            times.append(time.perf_counter() - start)
+        return 1000.0 * float(np.median(times))
+
+
+def _fullscreen(ctx, fragment):
+    program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"), fragment_shader=fragment)
+    return program, ctx.vertex_array(program, [])
+
+
+class FlatFill:
+    def __init__(self, ctx, background):
+        self.program, self.vao = _fullscreen(ctx, gpu.shader_source("flat.frag"))
+        self.program["background"].value = tuple(background)
+
+    def draw(self, fbo, size):
+        fbo.use()
+        fbo.ctx.viewport = (0, 0, *size)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+
+class RasterPlane:
+    """The map baked by the renderer itself (top down, smooth mode) into a
+    texels x texels RGBA8 texture over the square holding the map."""
+
+    def __init__(self, ctx, renderer, sc, texels):
+        lo, hi = sc.table.bounds()
+        self.size_m = float(max(hi - lo))
+        self.origin = lo
+        self.texels = texels
+        self.texture = ctx.texture((texels, texels), 4)
+        fbo = ctx.framebuffer(color_attachments=[self.texture])
+        square = top_down(lo, lo + self.size_m, margin=1.0)
+        start = time.perf_counter()
+        renderer.draw(fbo, square, (texels, texels), "smooth")
+        ctx.finish()
+        self.bake_s = time.perf_counter() - start
+        fbo.release()
+        self.texture.build_mipmaps()
+        self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.texture.anisotropy = 16.0
+        self.texture.repeat_x = self.texture.repeat_y = False
+        self.program, self.vao = _fullscreen(ctx, gpu.shader_source("raster.frag"))
+        self.program["plane"].value = 0
+        self.program["plane_size"].value = self.size_m
+        self.program["background"].value = tuple(sc.table.background)
+        self.program["sky"].value = tuple(sc.table.sky)
+
+    @property
+    def metres_per_texel(self):
+        return self.size_m / self.texels
+
+    def draw(self, fbo, cam, size, anisotropy=16.0):
+        self.texture.anisotropy = anisotropy
+        dir00, ddx, ddy = cam.rays(*size)
+        eye = np.asarray(cam.eye, float)
+        self.program["eye_local"].value = (float(eye[0] - self.origin[0]), float(eye[1] - self.origin[1]),
+                                           float(eye[2]))
+        for name, value in (("dir00", dir00), ("ddx", ddx), ("ddy", ddy)):
+            self.program[name].value = tuple(value)
+        self.program["tile_origin"].value = (0.0, 0.0)
+        self.texture.use(0)
+        fbo.use()
+        fbo.ctx.viewport = (0, 0, *size)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+
+def tested_stats(fbo, size):
+    alpha = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32)[3::4]
+    return {"tested_mean": float(alpha.mean()), "tested_p99": float(np.percentile(alpha, 99)),
+            "tested_max": float(alpha.max())}
+
+
+# ------------------------------------------------------------------ scaling maps
+
+def _take(table, polylines_kept):
+    """The sub-table of the given polylines (ascending)."""
+    keep = np.isin(table.polyline, polylines_kept)
+    renumber = np.full(len(table.color), -1, np.int64)
+    renumber[polylines_kept] = np.arange(len(polylines_kept))
+    per_polyline = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
+    fields = {name: getattr(table, name)[keep] for name in ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")}
+    fields.update({name: getattr(table, name)[polylines_kept] for name in per_polyline})
+    return replace(table, polyline=renumber[table.polyline[keep]].astype(np.int32), **fields)
+
+
+def crop(table, centre, segments_wanted):
+    """The polylines nearest a point, until they hold about segments_wanted segments."""
+    first = np.unique(table.polyline, return_index=True)[1]
+    dist = np.linalg.norm(table.p1[first] - centre, axis=1)
+    order = np.argsort(dist)
+    counts = np.bincount(table.polyline, minlength=len(table.color))[order]
+    k = int(np.searchsorted(np.cumsum(counts), segments_wanted)) + 1
+    return _take(table, np.sort(order[:k]))
+
+
+def tiled(table, nx, ny, gap=200.0):
+    """nx x ny copies of a map side by side: the same local density, more of it."""
+    lo, hi = table.bounds()
+    step = hi - lo + gap
+    n_pl = len(table.color)
+    shifts = [np.array([i * step[0], j * step[1]]) for j in range(ny) for i in range(nx)]
+    cat = lambda name: np.concatenate([getattr(table, name)] * len(shifts))
+    per_polyline = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
+    return replace(table,
+                   p1=np.concatenate([table.p1 + s for s in shifts]), p2=np.concatenate([table.p2 + s for s in shifts]),
+                   v1=cat("v1"), v2=cat("v2"), alpha=cat("alpha"), s0=cat("s0"), flags=cat("flags"),
+                   polyline=np.concatenate([table.polyline + k * n_pl for k in range(len(shifts))]).astype(np.int32),
+                   **{name: cat(name) for name in per_polyline})
+
+
+def scaling_table(base, wanted):
+    """A table of about `wanted` segments at the aerodrome's local density, holding the approach area."""
+    if wanted <= len(base):
+        return crop(base, THRESHOLD + np.array([600.0, 0.0]), wanted)
+    tiles = int(np.ceil(wanted / len(base)))
+    nx = int(np.ceil(np.sqrt(tiles)))
+    ny = int(np.ceil(tiles / nx))
+    return tiled(base, nx, ny)
+
+
+# ------------------------------------------------------------------ the run
+
+def run(quick=False, backend="egl", out=print):
+    frames = 3 if quick else 9
+    ctx = context.create(backend)
+    device = f"{context.renderer_name(ctx)} ({ctx.info.get('GL_VERSION', '')})"
+    out(f"device: {device}")
+    sc = scene.load()
+    views = standard_views(sc)
+    timer = Timer(ctx, frames)
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    flat = FlatFill(ctx, sc.table.background)
+    texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
+    raster = RasterPlane(ctx, renderer, sc, texels)
+    out(f"bundled aerodrome: {len(sc.table)} segments, grid {sc.grid.shape[0]}x{sc.grid.shape[1]} "
+        f"built in {sc.grid_seconds:.2f} s, {renderer.scene.nbytes / len(sc.table):.1f} GPU bytes per segment; "
+        f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
+    results = []
+    sizes = SIZES[:1] if quick else SIZES
+    for size in sizes:
+        fbo = timer.target(size)
+        for view, cam in views.items():
+            flat_ms = timer.ms(lambda: flat.draw(fbo, size))
+            raster_ms = timer.ms(lambda: raster.draw(fbo, cam, size))
+            trilinear_ms = timer.ms(lambda: raster.draw(fbo, cam, size, anisotropy=1.0))
+            results.append({"view": view, "size": list(size), "mode": "flat", "ms": flat_ms})
+            results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms})
+            results.append({"view": view, "size": list(size), "mode": "raster_trilinear", "ms": trilinear_ms})
+            for mode in MODES:
+                ms = timer.ms(lambda: renderer.draw(fbo, cam, size, mode))
+                stats = tested_stats(fbo, size)
+                results.append({"view": view, "size": list(size), "mode": mode, "ms": ms,
+                                "vs_flat": ms / flat_ms, "vs_raster": ms / raster_ms,
+                                "vs_raster_trilinear": ms / trilinear_ms, **stats})
+    # Brute force, on a small map: the aerodrome cut down near the approach.
+    small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400 if quick else 2000)
+    small_grid = domains.build(small)
+    small_r = gpu.Renderer(ctx, small, small_grid)
+    size = SIZES[0]
+    fbo = timer.target(size)
+    brute = []
+    for view in ("approach", "taxi"):
+        cam = views[view]
+        grid_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth"))
+        brute_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth", brute_force=True))
+        results.append({"view": view, "size": list(size), "mode": "brute", "ms": brute_ms,
+                        "segments": len(small), "grid_ms": grid_ms})
+        brute.append((view, len(small), grid_ms, brute_ms))
+    small_r.release()
+    renderer.release()
+    scaling = []
+    for wanted in SCALING[:2] if quick else SCALING:
+        table = scaling_table(sc.table, wanted)
+        start = time.perf_counter()
+        grid = domains.build(table)
+        build_s = time.perf_counter() - start
+        r = gpu.Renderer(ctx, table, grid)
+        ms = timer.ms(lambda: r.draw(fbo, views["approach"], size, "smooth"))
+        taxi_ms = timer.ms(lambda: r.draw(fbo, views["taxi"], size, "smooth"))
+        scaling.append({"segments": len(table), "ms": ms, "taxi_ms": taxi_ms, "build_s": build_s,
+                        "gpu_bytes": r.scene.nbytes, "bytes_per_segment": r.scene.nbytes / len(table),
+                        "cells": grid.cells, "entries": len(grid.index)})
+        r.release()
+    report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
+              "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
+              "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
+              "results": results, "scaling": scaling}
+    report["targets"] = targets(report)
+    for line in table_lines(report, brute):
+        out(line)
+    return report
+
+
+def _find(results, **match):
+    return next(r for r in results if all(r.get(k) == v for k, v in match.items()))
+
+
+def targets(report):
+    """The performance targets, each with its figure and whether it is met."""
+    res, size = report["results"], [1280, 720]
+    out = []
+    for view in ("approach", "taxi"):
+        ratio = _find(res, view=view, size=size, mode="smooth")["vs_raster"]
+        out.append({"target": f"smooth <= 2x raster, {view}, 1280x720", "value": ratio, "met": ratio <= 2.0})
+    sc = report["scaling"]
+    if len(sc) >= 2:
+        ratio = sc[-1]["ms"] / sc[0]["ms"]
+        out.append({"target": f"frame time at {sc[-1]['segments']} segments <= 1.3x that at {sc[0]['segments']}",
+                    "value": ratio, "met": ratio <= 1.3})
+    million = [s for s in sc if 900_000 <= s["segments"] <= 1_500_000]
+    if million:
+        out.append({"target": f"grid build for {million[0]['segments']} segments < 3 s",
+                    "value": million[0]["build_s"], "met": million[0]["build_s"] < 3.0})
+    worst = max(s["bytes_per_segment"] for s in sc) if sc else None
+    if worst is not None:
+        out.append({"target": "GPU memory <= 48 bytes per segment, grid included", "value": worst,
+                    "met": worst <= 48.0})
+    return out
+
+
+def table_lines(report, brute):
+    lines = ["", f"{'view':<10} {'size':>10} {'flat':>8} {'raster':>8} {'trilin':>8} {'smooth':>8} {'paper':>8} "
+                 f"{'sm/flat':>8} {'sm/rast':>8} {'sm/tril':>8} {'tested mean/p99/max':>20}"]
+    res = report["results"]
+    for size in sorted({tuple(r["size"]) for r in res}):
+        for view in ("overhead", "approach", "taxi", "grazing"):
+            rows = {r["mode"]: r for r in res if r["view"] == view and tuple(r["size"]) == size}
+            if "smooth" not in rows:
+                continue
+            s = rows["smooth"]
+            lines.append(f"{view:<10} {size[0]:>5}x{size[1]:<4} {rows['flat']['ms']:8.1f} {rows['raster']['ms']:8.1f} "
+                         f"{rows['raster_trilinear']['ms']:8.1f} {s['ms']:8.1f} {rows['paper']['ms']:8.1f} "
+                         f"{s['vs_flat']:8.1f} {s['vs_raster']:8.2f} {s['vs_raster_trilinear']:8.2f} "
+                         f"{s['tested_mean']:8.2f}/{s['tested_p99']:.0f}/{s['tested_max']:.0f}")
+    lines.append("(milliseconds per frame, median; raster: 16x anisotropic, trilin: trilinear only)")
+    lines.append("")
+    for view, n, grid_ms, brute_ms in brute:
+        lines.append(f"brute force, {view}, {n} segments: {brute_ms:.1f} ms against {grid_ms:.1f} ms with the grid "
+                     f"({brute_ms / grid_ms:.1f}x)")
+    lines.append("")
+    lines.append(f"{'segments':>10} {'approach ms':>12} {'taxi ms':>8} {'build s':>8} {'GPU MB':>8} {'B/segment':>10}")
+    for s in report["scaling"]:
+        lines.append(f"{s['segments']:>10} {s['ms']:12.1f} {s['taxi_ms']:8.1f} {s['build_s']:8.2f} "
+                     f"{s['gpu_bytes'] / 2 ** 20:8.1f} {s['bytes_per_segment']:10.1f}")
+    lines.append("")
+    for t in report["targets"]:
+        lines.append(f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}")
+    return lines
+
+
+def write_json(report, path):
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(report, f, indent=1)
+
