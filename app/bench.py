@@ -46,11 +46,11 @@ class Timer:
             self.fbos[size] = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4, dtype="f4")])
         return self.fbos[size]
 
-    def ms(self, draw):
+    def ms(self, draw, frames=None):
         draw()
         self.ctx.finish()                       # warm-up (shader compilation, caches)
         times = []
-        for _ in range(self.frames):
+        for _ in range(frames or self.frames):
             start = time.perf_counter()
             draw()
             self.ctx.finish()
@@ -168,9 +168,9 @@ def scaling_table(base, wanted):
     """A table of about `wanted` segments at the aerodrome's local density, holding the approach area."""
     if wanted <= len(base):
         return crop(base, THRESHOLD + np.array([600.0, 0.0]), wanted)
-    tiles = int(np.ceil(wanted / len(base)))
-    nx = int(np.ceil(np.sqrt(tiles)))
-    ny = int(np.ceil(tiles / nx))
+    # The near-square tiling whose size comes closest to the one wanted.
+    shapes = [(nx, ny) for nx in range(1, 11) for ny in range(nx - 1, nx + 1) if ny >= 1]
+    nx, ny = min(shapes, key=lambda s: abs(s[0] * s[1] * len(base) - wanted))
     return tiled(base, nx, ny)
 
 
@@ -197,7 +197,8 @@ def run(quick=False, backend="egl", out=print):
         fbo = timer.target(size)
         for view, cam in views.items():
             flat_ms = timer.ms(lambda: flat.draw(fbo, size))
-            raster_ms = timer.ms(lambda: raster.draw(fbo, cam, size))
+            # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames.
+            raster_ms = timer.ms(lambda: raster.draw(fbo, cam, size), frames=2)
             trilinear_ms = timer.ms(lambda: raster.draw(fbo, cam, size, anisotropy=1.0))
             results.append({"view": view, "size": list(size), "mode": "flat", "ms": flat_ms})
             results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms})
@@ -208,8 +209,10 @@ def run(quick=False, backend="egl", out=print):
                 results.append({"view": view, "size": list(size), "mode": mode, "ms": ms,
                                 "vs_flat": ms / flat_ms, "vs_raster": ms / raster_ms,
                                 "vs_raster_trilinear": ms / trilinear_ms, **stats})
+            out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms:.1f} ms "
+                f"(trilinear {trilinear_ms:.1f}), smooth {results[-2]['ms']:.1f} ms, paper {results[-1]['ms']:.1f} ms")
     # Brute force, on a small map: the aerodrome cut down near the approach.
-    small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400 if quick else 2000)
+    small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400)
     small_grid = domains.build(small)
     small_r = gpu.Renderer(ctx, small, small_grid)
     size = SIZES[0]
@@ -218,10 +221,11 @@ def run(quick=False, backend="egl", out=print):
     for view in ("approach", "taxi"):
         cam = views[view]
         grid_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth"))
-        brute_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth", brute_force=True))
+        brute_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth", brute_force=True), frames=2)
         results.append({"view": view, "size": list(size), "mode": "brute", "ms": brute_ms,
                         "segments": len(small), "grid_ms": grid_ms})
         brute.append((view, len(small), grid_ms, brute_ms))
+        out(f"  brute force, {view}, {len(small)} segments: {brute_ms:.1f} ms, with the grid {grid_ms:.1f} ms")
     small_r.release()
     renderer.release()
     scaling = []
@@ -236,6 +240,8 @@ def run(quick=False, backend="egl", out=print):
         scaling.append({"segments": len(table), "ms": ms, "taxi_ms": taxi_ms, "build_s": build_s,
                         "gpu_bytes": r.scene.nbytes, "bytes_per_segment": r.scene.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
+        out(f"  {len(table)} segments: approach {ms:.1f} ms, taxi {taxi_ms:.1f} ms, grid built in {build_s:.2f} s, "
+            f"{r.scene.nbytes / len(table):.1f} GPU bytes per segment")
         r.release()
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
               "segments": len(sc.table), "grid_build_s": sc.grid_seconds,

@@ -19,7 +19,8 @@ STRAIGHT_EPS = 1e-12
 
 
 def dot(a, b):
-    return np.sum(a * b, axis=-1)
+    """Dot product of plane vectors (..., 2), written out: much faster than a reduction."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def perp(v):
@@ -28,7 +29,7 @@ def perp(v):
 
 
 def norm(v):
-    return np.sqrt(dot(v, v))
+    return np.hypot(v[..., 0], v[..., 1])
 
 
 def chord_frame(p1, p2):

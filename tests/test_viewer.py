@@ -14,7 +14,6 @@ import pytest
 from app import gpu, image, scene
 from app.flight import Flight
 from app.flightpath import FlightPath
-from conftest import TESTS
 
 SIZE = (320, 180)
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from app import geometry, gpu, mapfile, scene, segments
+from app import geometry, mapfile, scene, segments
 from app.errors import MapError
 from app.maps import bezier, sources, xplane
 from app.maps.projection import LocalProjection

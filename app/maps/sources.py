@@ -1,7 +1,6 @@
 """Every map source behind one call: aerotrace map files, X-Plane apt.dat
 (a file, or any airport by ICAO code), OpenStreetMap Overpass JSON and GeoJSON."""
 
-import json
 from pathlib import Path
 
 from app import mapfile
