@@ -6,10 +6,10 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-# Mesa's EGL, OSMesa and GLX (software OpenGL 4.5 through llvmpipe), Xvfb for the
-# viewer's tests, and Python's venv.
+# Mesa's EGL, OSMesa and GLX (software OpenGL 4.5 through llvmpipe), the X11
+# libraries GLFW loads, Xvfb for the viewer's tests, and Python's venv.
 DEBS   := python3 python3-venv python3-pip libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 \
-          libgl1 libglx-mesa0 xvfb
+          libgl1 libglx-mesa0 xvfb libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6
 
 .PHONY: setup system render figures test clean
 
