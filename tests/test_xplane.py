@@ -32,8 +32,9 @@ def test_every_row_type_is_read(small):
     assert small.runways[0]["ends"][0][:1] == ("09",) and small.runways[0]["ends"][1][3] == 2
     assert len(small.pavements) == 1 and [len(r.nodes) for r in small.pavements[0]["rings"]] == [4, 3]
     assert all(r.closed for r in small.pavements[0]["rings"])
-    assert [len(f["chains"][0].nodes) for f in small.features] == [2, 2, 3, 5]
+    assert [len(f["chains"][0].nodes) for f in small.features] == [2, 2, 3, 5, 3]
     assert small.features[2]["chains"][0].closed and not small.features[0]["chains"][0].closed
+    assert small.features[4]["chains"][0].closed and small.features[4]["chains"][0].nodes[-1].row == 113
     assert [r["name"] for r in small.ramps] == ["Stand 1", "Stand 2"]
     node = small.features[1]["chains"][0].nodes[0]
     assert node.ctrl == (49.9967, 8.0105) and node.line == 2
@@ -96,8 +97,11 @@ def test_line_types_map_to_styles(small):
     lines = [p for p in doc["polylines"] if p.get("normals")]
     assert lines[1].get("dash") == [0.9, 0.9]                         # type 2, broken yellow
     assert lines[2]["border"] == xplane.BORDER                        # type 51, bordered
-    hold = lines[-2:]                                                 # type 4: two double lines, one dashed
+    hold = lines[4:6]                                                 # type 4: two double lines, one dashed
     assert [h.get("double") for h in hold] == [0.15, 0.15] and [bool(h.get("dash")) for h in hold] == [False, True]
+    plain_loop = lines[6]                                             # type 3 closed with 113: a double ring
+    assert plain_loop["closed"] and plain_loop["double"] == 0.15
+    assert sum(isinstance(n[0], list) for n in plain_loop["normals"]) == 3    # three plain corners
 
 
 def test_runways_are_marked_by_their_marking_codes(small):
