@@ -1,4 +1,4 @@
-"""The ``aerotrace`` command: render a map to PNG, or the paper's figures.
+"""aerotrace: render, fly over, import and benchmark aerodrome markings as vector textures.
 
 Every fault in what the user gave ends with one line on stderr and exit
 status 2; nothing existing is overwritten unless --force says so.
