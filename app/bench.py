@@ -128,14 +128,17 @@ def tested_stats(fbo, size):
 
 # ------------------------------------------------------------------ scaling maps
 
+# SegmentTable's arrays: one row per segment (besides `polyline`), one per polyline.
+PER_SEGMENT = ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")
+PER_POLYLINE = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
+
 def _take(table, polylines_kept):
     """The sub-table of the given polylines (ascending)."""
     keep = np.isin(table.polyline, polylines_kept)
     renumber = np.full(len(table.color), -1, np.int64)
     renumber[polylines_kept] = np.arange(len(polylines_kept))
-    per_polyline = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
-    fields = {name: getattr(table, name)[keep] for name in ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")}
-    fields.update({name: getattr(table, name)[polylines_kept] for name in per_polyline})
+    fields = {name: getattr(table, name)[keep] for name in PER_SEGMENT}
+    fields.update({name: getattr(table, name)[polylines_kept] for name in PER_POLYLINE})
     return replace(table, polyline=renumber[table.polyline[keep]].astype(np.int32), **fields)
 
 
@@ -156,12 +159,10 @@ def tiled(table, nx, ny, gap=200.0):
     n_pl = len(table.color)
     shifts = [np.array([i * step[0], j * step[1]]) for j in range(ny) for i in range(nx)]
     cat = lambda name: np.concatenate([getattr(table, name)] * len(shifts))
-    per_polyline = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
     return replace(table,
                    p1=np.concatenate([table.p1 + s for s in shifts]), p2=np.concatenate([table.p2 + s for s in shifts]),
-                   v1=cat("v1"), v2=cat("v2"), alpha=cat("alpha"), s0=cat("s0"), flags=cat("flags"),
                    polyline=np.concatenate([table.polyline + k * n_pl for k in range(len(shifts))]).astype(np.int32),
-                   **{name: cat(name) for name in per_polyline})
+                   **{name: cat(name) for name in PER_SEGMENT[2:] + PER_POLYLINE})
 
 
 def scaling_table(base, wanted):

@@ -38,11 +38,11 @@ def _with_polylines(map_, under=(), over=()):
                        polylines=tuple(under) + map_.polylines + tuple(over))
 
 
-def _line(points, width, color, closed=True, normals=None):
+def _line(points, width, color, closed=True, normals=None, corner_angle=None):
     if normals is not None:
         normals = np.stack([normals, normals], axis=1)     # (arriving, leaving), the same at every vertex
     return mapfile.Polyline(points=np.asarray(points, float), normals=normals, closed=closed, width=width,
-                            color=parse_hex(color), cap="round", corner_angle=None)
+                            color=parse_hex(color), cap="round", corner_angle=corner_angle)
 
 
 def fig1_scene():
@@ -57,15 +57,13 @@ def fig3_scene():
     true = np.stack([a * np.cos(th), b * np.sin(th)], axis=1)
     normals = np.stack([np.cos(th) / a, np.sin(th) / b], axis=1)
     normals /= np.linalg.norm(normals, axis=1)[:, None]
-    chords = _line(m.polylines[0].points, 0.02, CHORD_COLOR)
-    chords = mapfile.Polyline(**{**chords.__dict__, "corner_angle": 0.0})
+    chords = _line(m.polylines[0].points, 0.02, CHORD_COLOR, corner_angle=0.0)
     return scene.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]))
 
 
 def fig4_scene():
     m = mapfile.load(mapfile.bundled("fig1.json"))
-    straight = _line(m.polylines[0].points, 0.03, CHORD_COLOR)
-    straight = mapfile.Polyline(**{**straight.__dict__, "corner_angle": 0.0})
+    straight = _line(m.polylines[0].points, 0.03, CHORD_COLOR, corner_angle=0.0)
     return scene.from_map(_with_polylines(m, under=[straight]), corner_angle=180.0,
                           cell_size=FIG1_CELL, bounds=FIG1_BOUNDS)
 

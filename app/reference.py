@@ -10,7 +10,7 @@ iteration.  Slow, and meant for small images.
 
 import numpy as np
 
-from app import geometry
+from app import domains, geometry
 from app.image import Frame
 from app.domains import GRID_COLOR
 from app.segments import CAPS, END_IS_END, START_IS_END
@@ -171,9 +171,10 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     pix, seg, count, cell, on_grid = candidate_pairs(grid, t0, p0)
 
     hits = np.empty((len(pix), 3))
+    reach = domains.reach(table, grid.aa_margin)
     for lo in range(0, len(pix), CHUNK):
         sl = slice(lo, lo + CHUNK)
-        hits[sl] = _hits(table, grid, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
+        hits[sl] = _hits(table, grid, reach, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
 
     colour = np.repeat(table.background[None, :], len(count), axis=0)
     _composite(colour, pix, table.polyline[seg], hits, table, mode)
@@ -228,20 +229,18 @@ def paper_edge_margin(table, grid, camera, size):
     return margin.reshape(height, width)[::-1]
 
 
-def _hits(table, grid, mode, p0, seg, jx, jy):
+def _hits(table, grid, reach, mode, p0, seg, jx, jy):
     """(dist, fw, factor) of each (pixel, segment) pair; dist inf where the
     segment cannot colour the pixel."""
     if mode == "paper":
         return paper_hit(table, seg, p0)
-    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
-    # The shader's cheap rejection, conservative: beyond reach the coverage is 0.
+    # The shader's cheap rejection, conservative: beyond its reach from the
+    # chord (app.domains.reach, the grid's own bound) a segment covers nothing.
+    p1, p2 = table.p1[seg], table.p2[seg]
     u, n, length = geometry.chord_frame(p1, p2)
     q = p0 - (p1 + p2) / 2
     along = np.maximum(np.abs(geometry.dot(q, u)) - length / 2, 0.0)
-    chord_dist = np.hypot(along, geometry.dot(q, n))
-    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    factor = np.where(table.cap[table.polyline[seg]] == CAPS["square"], np.sqrt(2.0), 1.0)
-    near = chord_dist <= geometry.bulge(c1, c2, h) + (table.w[seg] + grid.aa_margin) * factor
+    near = np.hypot(along, geometry.dot(q, n)) <= reach[seg]
     out = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
     if near.any():
         k = np.flatnonzero(near)
