@@ -130,7 +130,7 @@ def tested_stats(fbo, size):
 
 # SegmentTable's arrays: one row per segment (besides `polyline`), one per polyline.
 PER_SEGMENT = ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")
-PER_POLYLINE = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index")
+PER_POLYLINE = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index", "kind", "surface")
 
 def _take(table, polylines_kept):
     """The sub-table of the given polylines (ascending)."""

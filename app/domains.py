@@ -2,9 +2,19 @@
 
 The plane is covered by square cells of side ``cell_size`` from ``origin``;
 ``list1`` is the cell's integer coordinates (its lower-left corner is
-origin + (i, j) * cell_size), ``list2`` the segments listed for it: the
-``count[c]`` entries of ``index`` from ``offset[c]``, in segment order (the
-draw order), for cell c = j * nx + i.
+origin + (i, j) * cell_size), ``list2`` what is listed for it: the
+``count[c]`` entries of ``index`` from ``offset[c]``, in draw order, for cell
+c = j * nx + i.  An entry (uint32) is one of
+
+* a segment: its number in bits 0-27; for an edge of an area, bit 30 says
+  whether the cell's reference point r lies left of the edge's chord and
+  bits 28-29 hold lens(r) + 1 (app.winding);
+* a fill marker, bit 31 set: an area (its polyline number, bits 8-30) that
+  covers or crosses the cell, and in bits 0-7 (int8) its winding number at r.
+  The area's edges in the cell follow it.
+
+r sits at ``origin + ((i, j) + reference) * cell_size``; ``reference`` is the
+same fraction for every cell, chosen so that no edge passes through any r.
 
 method.md, Note on step 1: a cell lists every segment whose *curve band* can
 touch it, not only those whose chord crosses it.  The band of a segment lies
@@ -16,8 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app import geometry
-from app.segments import CAPS
+from app import geometry, winding
+from app.errors import UserError
+from app.segments import CAPS, LINE
 
 CAP_SQUARE = CAPS["square"]
 
@@ -36,8 +47,9 @@ class DomainGrid:
     shape: tuple            # (nx, ny)
     offset: np.ndarray      # (nx * ny,) uint32 into index
     count: np.ndarray       # (nx * ny,) uint32
-    index: np.ndarray       # (M,) uint32 segment numbers, ascending within a cell
+    index: np.ndarray       # (M,) uint32 list entries (see the module's docstring)
     aa_margin: float
+    reference: tuple = (0.5, 0.5)   # the cells' reference point, in cell units from their corner
 
     @property
     def cells(self):
@@ -48,7 +60,7 @@ class DomainGrid:
         return np.floor((np.asarray(points, dtype=np.float64) - self.origin) / self.cell_size).astype(np.int64)
 
     def candidates(self, i, j):
-        """list2 of cell (i, j): the segment numbers, or an empty array outside the grid."""
+        """list2 of cell (i, j): its entries, or an empty array outside the grid."""
         nx, ny = self.shape
         if not (0 <= i < nx and 0 <= j < ny):
             return np.zeros(0, dtype=np.uint32)
@@ -121,14 +133,117 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     s, j = s[k], j[k]
 
     keep = _chord_to_square(p1[s], p2[s], i, j) <= rr[s]
-    s, cell = s[keep], (j * nx + i)[keep]
+    s, i, j = s[keep], i[keep], j[keep]
 
-    key = np.sort(cell * len(table) + s)
-    cell, s = key // len(table), key % len(table)
+    cell, entry, pl, marker, reference = _entries(table, s, i, j, origin, size, (nx, ny))
+    order = np.lexsort((entry, ~marker, pl, cell))      # a marker before its area's edges
+    cell, entry = cell[order], entry[order]
     count = np.bincount(cell, minlength=nx * ny).astype(np.uint32)
     offset = (np.cumsum(count, dtype=np.uint64) - count).astype(np.uint32)
     return DomainGrid(origin=origin, cell_size=size, shape=(nx, ny), offset=offset,
-                      count=count, index=s.astype(np.uint32), aa_margin=aa_margin)
+                      count=count, index=entry, aa_margin=aa_margin, reference=reference)
+
+
+MARKER = 1 << 31
+SEGMENT_BITS = 28
+REFERENCES = ((0.5, 0.5), (0.382, 0.618), (0.618, 0.382), (0.271, 0.729), (0.729, 0.271))
+# Closest an edge may pass to a reference point, in cell sizes.
+REFERENCE_CLEARANCE = 1e-9
+
+
+def _entries(table, s, i, j, origin, size, shape):
+    """List entries of the (segment s, cell (i, j)) pairs plus the fill markers:
+    (cell, entry, polyline, is_marker, reference fraction)."""
+    if len(table) >= 1 << SEGMENT_BITS:
+        raise UserError(f"{len(table)} segments (at most {(1 << SEGMENT_BITS) - 1})")
+    nx, ny = shape
+    pl = table.polyline[s].astype(np.int64)
+    entry = s.astype(np.uint32)
+    edge = table.kind[pl] != LINE
+    e = np.flatnonzero(edge)
+    marker = np.zeros(len(s), dtype=bool)
+    if not len(e):
+        return j * nx + i, entry, pl, marker, REFERENCES[0]
+    p1, p2, v1, v2 = (getattr(table, f)[s[e]] for f in ("p1", "p2", "v1", "v2"))
+    for reference in REFERENCES:
+        r = origin + (np.stack([i[e], j[e]], axis=1) + reference) * size
+        if _point_to_chord(r, p1, p2).min() > REFERENCE_CLEARANCE * size:
+            break
+    else:
+        raise UserError("every reference point tried lies on an area's edge; choose another --cell-size")
+    left = winding.left_of_chord(r, p1, p2)
+    lens = winding.lens(r, p1, p2, v1, v2)
+    entry[e] |= (left.astype(np.uint32) << 30) | ((lens + 1).astype(np.uint32) << SEGMENT_BITS)
+
+    # Winding at r of each (cell, area): the chord polygon's, plus the lenses r lies in.
+    area_cells, w = _reference_windings(table, origin, size, shape, reference)
+    cell = j * nx + i
+    n_pl = len(table.color)
+    keys = np.concatenate([area_cells, cell[e] * n_pl + pl[e]])
+    uniq, back = np.unique(keys, return_inverse=True)
+    total = np.zeros(len(uniq), dtype=np.int64)
+    np.add.at(total, back[:len(area_cells)], w)
+    np.add.at(total, back[len(area_cells):], lens)
+    has_edges = np.zeros(len(uniq), dtype=bool)
+    has_edges[back[len(area_cells):]] = True
+    m_cell, m_pl = uniq // n_pl, uniq % n_pl
+    wanted = has_edges | winding.inside(total, table.kind[m_pl])
+    if np.abs(total).max(initial=0) > 127:
+        raise UserError(f"an area winds {int(np.abs(total).max())} times about a point (at most 127)")
+    m_cell, m_pl, total = m_cell[wanted], m_pl[wanted], total[wanted]
+    m_entry = (MARKER | (m_pl.astype(np.uint32) << 8) | (total.astype(np.int64) & 0xFF).astype(np.uint32))
+    return (np.concatenate([cell, m_cell]), np.concatenate([entry, m_entry.astype(np.uint32)]),
+            np.concatenate([pl, m_pl]), np.concatenate([marker, np.ones(len(m_cell), dtype=bool)]), reference)
+
+
+def _reference_windings(table, origin, size, shape, reference):
+    """The chord polygons' winding numbers at every cell's reference point r,
+    by scanlines: a row's r lie on one horizontal line, and the winding number
+    at r is the signed count of edges crossing that line to its right (y in
+    [y_lo, y_hi)), as app.winding.chord_winding.  Returns (cell * P + area,
+    winding) for the nonzero ones."""
+    nx, ny = shape
+    k = np.flatnonzero(table.kind[table.polyline] != LINE)
+    a1, a2 = table.p1[k], table.p2[k]
+    lo_y, hi_y = np.minimum(a1[:, 1], a2[:, 1]), np.maximum(a1[:, 1], a2[:, 1])
+    row_y = lambda jj: origin[1] + (jj + reference[1]) * size
+    j0 = np.floor((lo_y - origin[1]) / size - reference[1]).astype(np.int64).clip(0, ny - 1)
+    j1 = (np.floor((hi_y - origin[1]) / size - reference[1]).astype(np.int64) + 1).clip(0, ny - 1)
+    e, jj = _expand(np.arange(len(k)), j0, j1)
+    ry = row_y(jj)
+    on = (lo_y[e] <= ry) & (ry < hi_y[e])
+    e, jj, ry = e[on], jj[on], ry[on]
+    b1, b2 = a1[e], a2[e]
+    x = b1[:, 0] + (b2[:, 0] - b1[:, 0]) * (ry - b1[:, 1]) / (b2[:, 1] - b1[:, 1])
+    up = np.where(b2[:, 1] > b1[:, 1], 1, -1)
+    # Columns whose r lies left of the crossing (rx < x): 0 .. last.
+    col_x = lambda ii: origin[0] + (ii + reference[0]) * size
+    last = np.floor((x - origin[0]) / size - reference[0]).astype(np.int64) + 1
+    last = np.where(col_x(last) < x, last, last - 1)
+    last = np.where(col_x(last) < x, last, last - 1).clip(-1, nx - 1)
+    area = table.polyline[k[e]].astype(np.int64)
+    # Per (area, row): +up from column 0, -up after `last`; each group sums to 0,
+    # so one running sum over the sorted events gives every run's winding.
+    ev_area = np.concatenate([area, area])
+    ev_row = np.concatenate([jj, jj])
+    ev_col = np.concatenate([np.zeros(len(e), np.int64), last + 1])
+    ev_val = np.concatenate([up, -up])
+    order = np.lexsort((ev_col, ev_row, ev_area))
+    ev_area, ev_row, ev_col, ev_val = ev_area[order], ev_row[order], ev_col[order], ev_val[order]
+    run = np.cumsum(ev_val)
+    nxt_col = np.r_[ev_col[1:], nx]
+    same = np.r_[(ev_area[1:] == ev_area[:-1]) & (ev_row[1:] == ev_row[:-1]), False]
+    end = np.where(same, nxt_col, ev_col).clip(max=nx)
+    keep = (run != 0) & (end > ev_col)
+    r_area, r_row, start, end, w = ev_area[keep], ev_row[keep], ev_col[keep], end[keep], run[keep]
+    idx, col = _expand(np.arange(len(start)), start, end - 1)
+    return (r_row[idx] * nx + col) * len(table.color) + r_area[idx], w[idx]
+
+
+def _point_to_chord(p, a, b):
+    d = b - a
+    t = np.clip(geometry.dot(p - a, d) / geometry.dot(d, d), 0.0, 1.0)
+    return geometry.norm(a + d * t[:, None] - p)
 
 
 def _expand(owner, first, last):

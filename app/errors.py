@@ -8,16 +8,18 @@ class UserError(Exception):
 
 
 class MapError(UserError):
-    """A fault in a map file, located by file, polyline and vertex where known."""
+    """A fault in a map file, located by file, polyline (or area and ring) and
+    vertex where known."""
 
-    def __init__(self, source, message, polyline=None, vertex=None):
+    def __init__(self, source, message, polyline=None, vertex=None, area=None, ring=None):
         self.source = str(source)
         self.polyline = polyline
+        self.area = area
+        self.ring = ring
         self.vertex = vertex
         self.detail = message
         where = [self.source]
-        if polyline is not None:
-            where.append(f"polyline {polyline}")
-        if vertex is not None:
-            where.append(f"vertex {vertex}")
+        for label, value in (("polyline", polyline), ("area", area), ("ring", ring), ("vertex", vertex)):
+            if value is not None:
+                where.append(f"{label} {value}")
         super().__init__(": ".join([", ".join(where), message]))

@@ -23,6 +23,11 @@ def dot(a, b):
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
+def cross(a, b):
+    """z of the 3D cross product of plane vectors: > 0 where b lies left of a."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
 def perp(v):
     """Rotate by +90 degrees: the left normal of a direction."""
     return np.stack([-v[..., 1], v[..., 0]], axis=-1)

@@ -12,9 +12,11 @@ from importlib import resources
 import moderngl
 import numpy as np
 
+from app import farfield
 from app.domains import GRID_COLOR
 from app.errors import UserError
 from app.image import Frame
+from app.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 WRAP_SHIFT = 12            # row-wrapped arrays are 1 << 12 = 4096 texels wide
@@ -49,6 +51,7 @@ class PackedScene:
     cell_size: float
     origin: np.ndarray
     aa_margin: float
+    reference: tuple        # the cells' reference point, cell units
 
     @property
     def nbytes(self):
@@ -132,6 +135,8 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, 3] = table.dash
     styles[:, 4, 0] = table.dash_phase
     styles[:, 4, 1] = table.cap
+    styles[:, 4, 2] = table.kind
+    styles[:, 4, 3] = table.surface
     styles = styles.reshape(-1, 4)
     blocks, cells, nbx = _pack_cells(grid)
     return PackedScene(
@@ -139,7 +144,8 @@ def pack_scene(table, grid, max_size=16384):
         indices=wrap_rows(grid.index, max_size),
         segments=wrap_rows(segments, max_size),
         styles=wrap_rows(styles, max_size),
-        grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin)
+        grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin,
+        reference=grid.reference)
 
 
 class Renderer:
@@ -148,6 +154,8 @@ class Renderer:
     def __init__(self, ctx, table, grid, tile=DEFAULT_TILE):
         self.ctx = ctx
         self.table = table
+        self.grid = grid
+        self._far = None           # (texture, farfield.Layout), baked on first use
         max_size = ctx.info["GL_MAX_TEXTURE_SIZE"]
         self.scene = pack_scene(table, grid, max_size)
         viewport = ctx.info.get("GL_MAX_VIEWPORT_DIMS", (max_size, max_size))
@@ -157,19 +165,22 @@ class Renderer:
             self._texture(s.cells[..., None], 1, "u4"), self._texture(s.indices[..., None], 1, "u4"),
             self._texture(s.segments, 4, "u4"), self._texture(s.styles, 4, "f4"),
             self._texture(s.blocks[..., None], 1, "u4")]
-        self._programs = {}        # (mode, show_grid) -> (program, vertex array)
+        self._programs = {}        # (mode, show_grid, brute_force, far_field, bake) -> (program, vertex array)
         self._fbo = None
         self.use_program("smooth", False)
 
-    def use_program(self, mode, show_grid, brute_force=False):
+    def use_program(self, mode, show_grid, brute_force=False, far_field=False, bake=False):
         """Select (compiling on first use) the shader variant for a mode and
-        grid view; brute_force tests every segment at every pixel (a baseline)."""
-        key = (mode, bool(show_grid), bool(brute_force))
+        grid view; brute_force tests every line segment at every pixel (a
+        baseline), far_field blends in the pyramid (baking it on first use),
+        bake is the pyramid's own top-down pass."""
+        far_field = bool(far_field) and mode == "smooth" and not bake and self.far_field() is not None
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake))
         if key not in self._programs:
-            program = self.ctx.program(
-                vertex_shader=shader_source("fullscreen.vert"),
-                fragment_shader=shader_source("trace.frag", {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
-                                                             "BRUTE_FORCE": int(brute_force)}))
+            defines = {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
+                       "FAR_FIELD": int(far_field), "BAKE": int(bake)}
+            program = self.ctx.program(vertex_shader=shader_source("fullscreen.vert"),
+                                       fragment_shader=shader_source("trace.frag", defines))
             self._programs[key] = (program, self.ctx.vertex_array(program, []))
             self.program = program
             s = self.scene
@@ -180,11 +191,57 @@ class Renderer:
             self._set("grid_shape", s.grid_shape)
             self._set("cell_size", s.cell_size)
             self._set("aa_margin", s.aa_margin)
+            self._set("ref_point", tuple(float(f) * s.cell_size for f in s.reference))
             self._set("background", tuple(self.table.background))
+            self._set("ground_surface", int(self.table.ground))
             self._set("sky", tuple(self.table.sky))
             self._set("grid_color", GRID_COLOR)
             self._set("segment_count", len(self.table))
+            self._set("line_start", int(np.count_nonzero(self.table.kind[self.table.polyline] != LINE)))
+            if far_field:
+                texture, layout = self._far
+                self._set("farfield", len(TEXTURES))
+                self._set("far_texel", layout.texel)
+                self._set("far_extent", tuple(float(v) * layout.texel for v in layout.size))
         self.program, self.vao = self._programs[key]
+
+    def far_field(self):
+        """The far-field pyramid as (texture, layout), baked on first call;
+        None where the grid is too large for one texture."""
+        if self._far is None:
+            layout = farfield.layout(self.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+            self._far = False if layout is None else (self._far_texture(layout), layout)
+        return self._far or None
+
+    def bake(self, layout):
+        """The bake pass: linear RGB samples over the grid, bake_shift samples
+        per cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
+        self.use_program("smooth", False, bake=True)
+        self._set("bake_shift", layout.shift)
+        for unit, tex in enumerate(self.textures):
+            tex.use(unit)
+        width, height = layout.samples
+        out = np.empty((height, width, 3), dtype=np.float32)
+        for y0 in range(0, height, self.tile):
+            for x0 in range(0, width, self.tile):
+                tw, th = min(self.tile, width - x0), min(self.tile, height - y0)
+                fbo = self._framebuffer(tw, th)
+                self._trace(fbo, x0, y0, tw, th)
+                out[y0:y0 + th, x0:x0 + tw] = np.frombuffer(fbo.read(components=4, dtype="f4"),
+                                                            np.float32).reshape(th, tw, 4)[..., :3]
+        return out
+
+    def _far_texture(self, layout):
+        levels = farfield.pyramid(farfield.texels(self.bake(layout), layout), self.table.background, layout)
+        base = levels[0]
+        texture = self.ctx.texture((base.shape[1], base.shape[0]), 4, farfield.encode(base),
+                                   internal_format=farfield.GL_SRGB8_ALPHA8)
+        texture.build_mipmaps(0, len(levels) - 1)
+        for level, data in enumerate(levels[1:], start=1):
+            texture.write(farfield.encode(data), level=level)
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False
+        return texture
 
     def _texture(self, data, components, dtype):
         rows, width = data.shape[:2]
@@ -216,24 +273,27 @@ class Renderer:
         self._set("ddx", tuple(ddx))
         self._set("ddy", tuple(ddy))
 
-    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False):
-        self.use_program(mode, show_grid, brute_force)
+    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False):
+        self.use_program(mode, show_grid, brute_force, far_field)
         self.set_camera(camera.validate(), width, height)
         for unit, tex in enumerate(self.textures):
             tex.use(unit)
+        if far_field and self.far_field():
+            self._far[0].use(len(TEXTURES))
 
-    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False):
+    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
         """Trace a whole (width, height) image into a framebuffer of that size
         (the viewer's): linear RGB, and the segments tested in alpha."""
-        self._prepare(camera, *size, mode, show_grid, brute_force)
+        self._prepare(camera, *size, mode, show_grid, brute_force, far_field)
         self._trace(framebuffer, 0, 0, *size)
 
-    def render(self, camera, size, mode="smooth", samples=1, show_grid=False):
+    def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
         """Render a (width, height) image; samples N traces N x N rays per pixel
-        and averages them in linear light."""
+        and averages them in linear light; far_field (smooth mode) blends in
+        the pyramid where a pixel's footprint outgrows the trace."""
         width, height = size
         n = int(samples)
-        self._prepare(camera, width * n, height * n, mode, show_grid)
+        self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
         rgb = np.empty((height, width, 3), dtype=np.float32)
         tested = np.empty((height, width), dtype=np.float32)
         step = max(self.tile // n, 1)          # output pixels per tile side
@@ -259,6 +319,7 @@ class Renderer:
 
     def release(self):
         objects = self.textures + [o for pair in self._programs.values() for o in pair[::-1]]
+        objects += [self._far[0]] if self._far else []
         for obj in objects + ([self._fbo] if self._fbo else []):
             obj.release()
 

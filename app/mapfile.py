@@ -22,11 +22,16 @@ DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
-_MAP_KEYS = {"format", "name", "background", "sky", "camera", "polylines"}
+_MAP_KEYS = {"format", "name", "background", "ground", "sky", "camera", "polylines", "areas"}
 _CAMERA_KEYS = {"eye", "look_at", "up", "fov"}
 _POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle",
                   "dash", "dash_phase", "double", "border", "order"}
 _BORDER_KEYS = {"width", "color"}
+_AREA_KEYS = {"rings", "color", "surface", "fill_rule", "corner_angle", "order"}
+_RING_KEYS = {"points", "normals"}
+# Procedural variations of a fill (shaders/fill.glsl), and the colour each gets when the map gives none.
+SURFACES = {"plain": "#808080", "asphalt": "#4b4d4f", "concrete": "#a3a29b", "grass": "#5d7a3c"}
+FILL_RULES = ("evenodd", "nonzero")
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,27 @@ class Polyline:
 
 
 @dataclass(frozen=True)
+class Ring:
+    """One closed boundary of an area (the last point joins the first)."""
+
+    points: np.ndarray          # (n, 2) float64, metres
+    normals: np.ndarray | None  # (n, 2, 2) as Polyline.normals, or None: derived (corner_angle)
+
+
+@dataclass(frozen=True)
+class Area:
+    """A filled region: the points whose winding number about its rings
+    passes the fill rule.  Areas are drawn below every line, in their order."""
+
+    rings: tuple                # of Ring; holes are rings too (even-odd), or wound the other way (nonzero)
+    color: tuple                # sRGB (r, g, b, a)
+    surface: str                # one of SURFACES: the fill's procedural variation
+    fill_rule: str              # one of FILL_RULES
+    corner_angle: float | None  # as Polyline.corner_angle: 0 keeps every edge straight
+    order: int = 0
+
+
+@dataclass(frozen=True)
 class Map:
     name: str
     background: tuple
@@ -56,6 +82,8 @@ class Map:
     polylines: tuple
     source: str
     camera: dict | None = None  # the map's own default view: eye, look_at, up, fov
+    areas: tuple = ()
+    ground: str = "plain"       # the background's surface variation (SURFACES)
 
 
 def bundled(name):
@@ -99,13 +127,21 @@ def from_dict(doc, source="<map>"):
     if not isinstance(name, str):
         raise MapError(source, '"name" must be a string')
     background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
+    ground = doc.get("ground", "plain")
+    if ground not in SURFACES:
+        raise MapError(source, f'"ground" must be one of {", ".join(SURFACES)}, got {ground!r}')
     sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
-    items = doc.get("polylines")
-    if not isinstance(items, list) or not items:
-        raise MapError(source, '"polylines" must be a non-empty list')
+    items, areas = doc.get("polylines", []), doc.get("areas", [])
+    if not isinstance(items, list):
+        raise MapError(source, '"polylines" must be a list')
+    if not isinstance(areas, list):
+        raise MapError(source, '"areas" must be a list')
+    if not items and not areas:
+        raise MapError(source, 'the map has nothing to draw: give "polylines" or "areas" (non-empty lists)')
     polylines = tuple(_polyline(item, source, i) for i, item in enumerate(items))
     return Map(name=name, background=background, sky=sky, polylines=polylines, source=source,
-               camera=_camera(doc.get("camera"), source))
+               camera=_camera(doc.get("camera"), source),
+               areas=tuple(_area(item, source, i) for i, item in enumerate(areas)), ground=ground)
 
 
 def _camera(value, source):
@@ -131,34 +167,42 @@ def _camera(value, source):
     return out
 
 
+def _where(polyline):
+    """MapError's location keywords: a polyline's index, or already a dict
+    (an area's {"area": i, "ring": r})."""
+    return polyline if isinstance(polyline, dict) else {"polyline": polyline}
+
+
 def _no_unknown_keys(obj, allowed, source, polyline=None):
     unknown = sorted(set(obj) - allowed)
     if unknown:
-        raise MapError(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})", polyline)
+        raise MapError(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})", **_where(polyline))
 
 
 def _color(value, source, what, polyline=None):
     rgba = parse_hex(value)
     if rgba is None:
-        raise MapError(source, f'"{what}" must be a colour "#rrggbb" or "#rrggbbaa", got {value!r}', polyline)
+        raise MapError(source, f'"{what}" must be a colour "#rrggbb" or "#rrggbbaa", got {value!r}', **_where(polyline))
     return rgba
 
 
 def _number(value, source, what, polyline):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MapError(source, f'"{what}" must be a finite number, got {value!r}', polyline)
+        raise MapError(source, f'"{what}" must be a finite number, got {value!r}', **_where(polyline))
     return float(value)
 
 
 def _points(value, source, what, polyline):
     """A list of [x, y] pairs of finite numbers -> (n, 2) float64."""
     if not isinstance(value, list):
-        raise MapError(source, f'"{what}" must be a list of [x, y] pairs', polyline)
+        raise MapError(source, f'"{what}" must be a list of [x, y] pairs', **_where(polyline))
     for vertex, pair in enumerate(value):
         if not _is_pair(pair):
-            raise MapError(source, f'"{what}" entry must be a pair of numbers [x, y], got {pair!r}', polyline, vertex)
+            raise MapError(source, f'"{what}" entry must be a pair of numbers [x, y], got {pair!r}',
+                           vertex=vertex, **_where(polyline))
         if not all(math.isfinite(c) for c in pair):
-            raise MapError(source, f'"{what}" entry is not finite (NaN or infinity): {pair!r}', polyline, vertex)
+            raise MapError(source, f'"{what}" entry is not finite (NaN or infinity): {pair!r}',
+                           vertex=vertex, **_where(polyline))
     return np.array(value, dtype=np.float64).reshape(-1, 2)
 
 
@@ -166,16 +210,17 @@ def _normals(value, source, polyline):
     """Per vertex [nx, ny], or [[nx, ny], [nx, ny]] at a corner: the normal of
     the segment arriving and of the segment leaving.  -> (n, 2, 2) (in, out)."""
     if not isinstance(value, list):
-        raise MapError(source, '"normals" must be a list with one entry per point', polyline)
+        raise MapError(source, '"normals" must be a list with one entry per point', **_where(polyline))
     out = np.empty((len(value), 2, 2))
     for vertex, entry in enumerate(value):
         corner = isinstance(entry, list) and len(entry) == 2 and all(isinstance(e, list) for e in entry)
         for k, v in enumerate(entry if corner else [entry, entry]):
             if not _is_pair(v):
                 raise MapError(source, f'"normals" entry must be [nx, ny] or [[nx, ny], [nx, ny]] (arriving, '
-                                       f'leaving), got {entry!r}', polyline, vertex)
+                                       f'leaving), got {entry!r}', vertex=vertex, **_where(polyline))
             if not all(math.isfinite(c) for c in v):
-                raise MapError(source, f'"normals" entry is not finite (NaN or infinity): {entry!r}', polyline, vertex)
+                raise MapError(source, f'"normals" entry is not finite (NaN or infinity): {entry!r}',
+                               vertex=vertex, **_where(polyline))
             out[vertex, k] = v
     return out
 
@@ -209,11 +254,7 @@ def _polyline(item, source, index):
     cap = item.get("cap", "round")
     if cap not in CAPS:
         raise MapError(source, f'"cap" must be one of {", ".join(CAPS)}, got {cap!r}', index)
-    corner = item.get("corner_angle")
-    if corner is not None:
-        corner = _number(corner, source, "corner_angle", index)
-        if not 0 <= corner <= 180:
-            raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', index)
+    corner = _corner_angle(item, source, index)
     color = _color(item.get("color", DEFAULT_COLOR), source, "color", index)
     dash = item.get("dash", [])
     if (not isinstance(dash, list) or len(dash) not in (0, 2, 4)
@@ -234,10 +275,62 @@ def _polyline(item, source, index):
         if border_width <= 0:
             raise MapError(source, f'"border.width" must be positive, got {border_width}', index)
         border_color = _color(border.get("color", "#000000"), source, "border.color", index)
-    order = item.get("order", 0)
-    if isinstance(order, bool) or not isinstance(order, int):
-        raise MapError(source, f'"order" must be a whole number, got {order!r}', index)
+    order = _order(item, source, index)
     return Polyline(points=points, normals=normals, closed=closed, width=width,
                     color=color, cap=cap, corner_angle=corner, dash=tuple(float(d) for d in dash),
                     dash_phase=phase, double=gap, border_width=border_width, border_color=border_color,
                     order=order)
+
+
+def _corner_angle(item, source, where):
+    corner = item.get("corner_angle")
+    if corner is not None:
+        corner = _number(corner, source, "corner_angle", where)
+        if not 0 <= corner <= 180:
+            raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', **_where(where))
+    return corner
+
+
+def _order(item, source, where):
+    order = item.get("order", 0)
+    if isinstance(order, bool) or not isinstance(order, int):
+        raise MapError(source, f'"order" must be a whole number, got {order!r}', **_where(where))
+    return order
+
+
+def _area(item, source, index):
+    where = {"area": index}
+    if not isinstance(item, dict):
+        raise MapError(source, "must be a JSON object", **where)
+    _no_unknown_keys(item, _AREA_KEYS, source, where)
+    rings = item.get("rings")
+    if not isinstance(rings, list) or not rings:
+        raise MapError(source, '"rings" must be a non-empty list of rings (the outer boundary, then any holes)', **where)
+    surface = item.get("surface", "plain")
+    if surface not in SURFACES:
+        raise MapError(source, f'"surface" must be one of {", ".join(SURFACES)}, got {surface!r}', **where)
+    rule = item.get("fill_rule", "evenodd")
+    if rule not in FILL_RULES:
+        raise MapError(source, f'"fill_rule" must be one of {", ".join(FILL_RULES)}, got {rule!r}', **where)
+    return Area(rings=tuple(_ring(r, source, index, k) for k, r in enumerate(rings)),
+                color=_color(item.get("color", SURFACES[surface]), source, "color", where),
+                surface=surface, fill_rule=rule, corner_angle=_corner_angle(item, source, where),
+                order=_order(item, source, where))
+
+
+def _ring(value, source, area, ring):
+    """A ring: a list of [x, y] points, or {"points": [...], "normals": [...]}."""
+    where = {"area": area, "ring": ring}
+    if isinstance(value, dict):
+        _no_unknown_keys(value, _RING_KEYS, source, where)
+        points, normals = value.get("points"), value.get("normals")
+    else:
+        points, normals = value, None
+    points = _points(points, source, "points", where)
+    if len(points) < 3:
+        raise MapError(source, f"a ring needs at least 3 points, got {len(points)}", **where)
+    if normals is not None:
+        normals = _normals(normals, source, where)
+        if len(normals) != len(points):
+            raise MapError(source, f'"normals" has {len(normals)} entries for {len(points)} points', **where)
+    return Ring(points=points, normals=normals)

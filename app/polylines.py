@@ -35,25 +35,37 @@ def prepare(map_, corner_angle=DEFAULT_CORNER_ANGLE):
     return [strand(pl, map_.source, i, corner_angle) for i, pl in enumerate(map_.polylines)]
 
 
+def prepare_areas(map_, corner_angle=DEFAULT_CORNER_ANGLE):
+    """Per area, its rings as closed strands (edges smoothed like lines unless
+    the area's corner_angle makes every vertex a corner)."""
+    return [[_strand(r.points, r.normals, True, a.corner_angle if a.corner_angle is not None else corner_angle,
+                     map_.source, {"area": i, "ring": k})
+             for k, r in enumerate(a.rings)] for i, a in enumerate(map_.areas)]
+
+
 def strand(pl, source, index, corner_angle=DEFAULT_CORNER_ANGLE):
-    points, normals = pl.points, pl.normals
-    if pl.closed and len(points) > 3 and norm(points[-1] - points[0]) <= MIN_SEGMENT:
+    angle = pl.corner_angle if pl.corner_angle is not None else corner_angle
+    return _strand(pl.points, pl.normals, pl.closed, angle, source, {"polyline": index})
+
+
+def _strand(points, normals, closed, corner_angle, source, where):
+    """Segments and normals of one polyline or ring; `where` locates faults (MapError keywords)."""
+    if closed and len(points) > 3 and norm(points[-1] - points[0]) <= MIN_SEGMENT:
         # A closed ring may repeat its first point at the end; that is no segment.
         points = points[:-1]
         normals = None if normals is None else normals[:-1]
-    ends = np.roll(points, -1, axis=0) if pl.closed else points[1:]
-    starts = points if pl.closed else points[:-1]
+    ends = np.roll(points, -1, axis=0) if closed else points[1:]
+    starts = points if closed else points[:-1]
     lengths = norm(ends - starts)
     for j in np.flatnonzero(lengths <= MIN_SEGMENT):
         nxt = (j + 1) % len(points)
-        raise MapError(source, f"repeats vertex {j} (zero-length segment {j}->{nxt})", index, int(nxt))
+        raise MapError(source, f"repeats vertex {j} (zero-length segment {j}->{nxt})", vertex=int(nxt), **where)
     seg_normals = perp((ends - starts) / lengths[:, None])
     if normals is None:
-        angle = pl.corner_angle if pl.corner_angle is not None else corner_angle
-        v1, v2 = derived_normals(seg_normals, pl.closed, angle)
+        v1, v2 = derived_normals(seg_normals, closed, corner_angle)
     else:
-        v1, v2 = given_normals(normals, seg_normals, pl.closed, source, index)
-    return Strand(p1=starts, p2=ends, v1=v1, v2=v2, open_ends=not pl.closed)
+        v1, v2 = given_normals(normals, seg_normals, closed, source, where)
+    return Strand(p1=starts, p2=ends, v1=v1, v2=v2, open_ends=not closed)
 
 
 def derived_normals(seg_normals, closed, corner_angle):
@@ -74,7 +86,7 @@ def derived_normals(seg_normals, closed, corner_angle):
     return v1, v2
 
 
-def given_normals(normals, seg_normals, closed, source, index):
+def given_normals(normals, seg_normals, closed, source, where):
     """Check the map's own normals ((n, 2, 2): arriving, leaving at each vertex):
     unit length, and on the same side of every adjacent chord as the first
     (else the tangent turns 90 degrees or more away from the chord and the
@@ -82,7 +94,7 @@ def given_normals(normals, seg_normals, closed, source, index):
     length = norm(normals)
     for j, k in zip(*np.nonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)):
         raise MapError(source, f"normal {normals[j, k].tolist()} has length {length[j, k]:.6g}, must be a unit vector",
-                       index, int(j))
+                       vertex=int(j), **where)
     n = len(seg_normals)
     v1 = normals[:n, 1]
     v2 = np.roll(normals[:, 0], -1, axis=0)[:n] if closed else normals[1:, 0]
@@ -97,5 +109,5 @@ def given_normals(normals, seg_normals, closed, source, index):
                 f"the normal turns the curve's tangent 90 degrees or more away from "
                 f"segment {j}->{(j + 1) % len(normals)} (at its {which}); "
                 f"normals must stay on one side of the polyline",
-                index, vertex)
+                vertex=vertex, **where)
     return v1.copy(), v2.copy()

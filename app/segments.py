@@ -1,9 +1,11 @@
 """The segment table: every polyline flattened into one set of arrays.
 
 Segment k is ``{{p1[k], v1[k]}, {p2[k], v2[k]}}`` (method.md (1)) of polyline
-``polyline[k]``.  Polylines are numbered in draw order (their ``order``, then
-file order) and their segments are consecutive, so segment order is draw
-order.  Styles live once per polyline.
+``polyline[k]``.  Polylines are numbered in draw order and their segments are
+consecutive, so segment order is draw order: the map's areas first (each one
+"polyline" whose segments are the edges of all its rings; ``kind`` says its
+fill rule), by their ``order`` then file order, then its lines likewise.
+Styles live once per polyline.
 
 Normals are stored as the angle alpha_k between v_k and the chord's normal,
 quantised to 16 bits over (-90, 90) degrees; the table holds the quantised
@@ -14,12 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app import geometry, polylines
+from app import geometry, mapfile, polylines
 from app.color import srgb_to_linear
 
 START_IS_END = 1   # flags: p1 is the free end of an open polyline
 END_IS_END = 2     #        p2 is the free end of an open polyline
 CAPS = {"round": 0, "butt": 1, "square": 2}
+LINE, FILL_EVENODD, FILL_NONZERO = 0, 1, 2           # kind of a polyline
+KINDS = {"evenodd": FILL_EVENODD, "nonzero": FILL_NONZERO}
+SURFACES = {name: k for k, name in enumerate(mapfile.SURFACES)}
 ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
 
 
@@ -41,8 +46,16 @@ class SegmentTable:
     cap: np.ndarray         # (P,) int8, CAPS values
     background: np.ndarray  # (3,) linear RGB of the plane
     sky: np.ndarray         # (3,) linear RGB above the horizon
-    source_index: np.ndarray  # (P,) the polyline's index in the map file
+    source_index: np.ndarray  # (P,) the polyline's index in the map file (in its areas, for a fill)
+    kind: np.ndarray        # (P,) int8: LINE, or the fill rule of an area
+    surface: np.ndarray     # (P,) int8: SURFACES value of an area (0 for lines)
+    ground: int = 0         # SURFACES value of the background
     name: str = ""
+
+    @property
+    def area_count(self):
+        """Areas come first in draw order: polylines 0 .. area_count - 1 are fills."""
+        return int(np.count_nonzero(self.kind != LINE))
 
     def __len__(self):
         return len(self.p1)
@@ -94,12 +107,21 @@ def rings_of(pl):
     return (r0, r1, max(r0 - b, 0.0) if b else 0.0, r1 + b if b else 0.0)
 
 
+def _draw_order(items):
+    return sorted(range(len(items)), key=lambda i: (items[i].order, i))
+
+
 def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
     """Map -> segment table (validating and deriving normals on the way)."""
-    strands = polylines.prepare(map_, corner_angle)
-    draw = sorted(range(len(strands)), key=lambda i: (map_.polylines[i].order, i))
-    strands = [strands[i] for i in draw]
-    pls = [map_.polylines[i] for i in draw]
+    line_strands = polylines.prepare(map_, corner_angle)
+    area_rings = polylines.prepare_areas(map_, corner_angle)
+    areas = [map_.areas[i] for i in _draw_order(map_.areas)]
+    lines_order = _draw_order(map_.polylines)
+    pls = [map_.polylines[i] for i in lines_order]
+    # One strand per area (its rings' edges one after another), then one per line.
+    strands = [polylines.Strand(*(np.concatenate([getattr(r, f) for r in area_rings[i]]) for f in ("p1", "p2", "v1", "v2")),
+                                open_ends=False) for i in _draw_order(map_.areas)]
+    strands += [line_strands[i] for i in lines_order]
     counts = [len(s.p1) for s in strands]
     flags = []
     for s in strands:
@@ -118,20 +140,24 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
     first = np.cumsum(counts) - counts
     s0 = np.cumsum(length) - length
     s0 -= np.repeat(s0[first], counts)
-    dash = np.zeros((len(pls), 4))
-    for i, pl in enumerate(pls):
+    dash = np.zeros((len(strands), 4))
+    for i, pl in enumerate(pls, start=len(areas)):
         dash[i, :len(pl.dash)] = pl.dash
+    none = (0.0, 0.0, 0.0, 0.0)
     return SegmentTable(
         p1=p1, p2=p2, v1=v1, v2=v2, alpha=alpha, s0=s0, polyline=polyline,
         flags=np.concatenate(flags),
-        color=linear_rgba([pl.color for pl in pls]),
-        border=linear_rgba([pl.border_color if pl.border_width else (0, 0, 0, 0) for pl in pls]),
-        rings=np.array([rings_of(pl) for pl in pls], dtype=np.float64),
+        color=linear_rgba([a.color for a in areas] + [pl.color for pl in pls]).reshape(-1, 4),
+        border=linear_rgba([none] * len(areas) + [pl.border_color if pl.border_width else none for pl in pls]).reshape(-1, 4),
+        rings=np.array([none] * len(areas) + [rings_of(pl) for pl in pls], dtype=np.float64).reshape(-1, 4),
         dash=dash,
-        dash_phase=np.array([pl.dash_phase for pl in pls], dtype=np.float64),
-        cap=np.array([CAPS[pl.cap] for pl in pls], dtype=np.int8),
+        dash_phase=np.array([0.0] * len(areas) + [pl.dash_phase for pl in pls], dtype=np.float64),
+        cap=np.array([0] * len(areas) + [CAPS[pl.cap] for pl in pls], dtype=np.int8),
         background=linear_rgba(map_.background)[:3],
         sky=linear_rgba(map_.sky)[:3],
-        source_index=np.array(draw, dtype=np.int64),
+        source_index=np.array(_draw_order(map_.areas) + lines_order, dtype=np.int64),
+        kind=np.array([KINDS[a.fill_rule] for a in areas] + [LINE] * len(pls), dtype=np.int8),
+        surface=np.array([SURFACES[a.surface] for a in areas] + [0] * len(pls), dtype=np.int8),
+        ground=SURFACES[map_.ground],
         name=map_.name,
     )

@@ -11,7 +11,12 @@
 //                    the first of its 64 texels in `cells`, or EMPTY_BLOCK
 //   cells    R32UI    per non-empty block, its cells row by row:
 //                    offset << 8 | count into indices (list2)
-//   indices  R32UI    segment numbers, ascending (= draw order) within a cell
+//   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
+//                    number (bits 0-27; for an area's edge, bit 30: the cell's
+//                    reference point r is left of its chord, bits 28-29:
+//                    lens(r) + 1), or a fill marker (bit 31; the area's
+//                    polyline in bits 8-30, its winding number at r, int8, in
+//                    bits 0-7) ahead of that area's edges
 //   segments RGBA32UI two texels per segment k:
 //            2k     float bits of p1.x, p1.y, p2.x, p2.y, metres from the
 //                   lower-left corner of the segment's anchor cell
@@ -24,12 +29,17 @@
 //            5p+1   border colour, linear RGB and alpha (0: no border)
 //            5p+2   rings: the line is r0 <= |d| < r1, the border b0 <= |d| < b1
 //            5p+3   dash pattern on, off, on, off (metres; all 0: solid)
-//            5p+4   dash phase, cap (0 round, 1 butt, 2 square), 0, 0
+//            5p+4   dash phase, cap (0 round, 1 butt, 2 square), kind (0 line,
+//                   1 even-odd fill, 2 nonzero fill), surface (fill.glsl)
+//   farfield RGBA8 sRGB, mipmapped (BAKE_FAR_FIELD = 0 variants only): the
+//                    pyramid of average colour, far_texel metres per texel
+//                    from the grid's origin (app/farfield.py)
 // Coordinates reach the shader relative to a cell corner (the eye's, the
 // anchor's), never as raw map coordinates, so float32 keeps them exact far
 // from the map's origin.
 
 #include "method.glsl"
+#include "fill.glsl"
 
 uniform usampler2D cells;
 uniform usampler2D indices;
@@ -48,11 +58,14 @@ uniform vec2 tile_origin;      // this tile's lower-left pixel in the whole imag
 uniform vec3 background;
 uniform vec3 sky;
 uniform vec4 grid_color;
+uniform vec2 ref_point;        // the cells' reference point, metres from a cell's corner
+uniform int ground_surface;    // the background's surface variation
 
 out vec4 frag;   // linear RGB; alpha = number of segments tested
 
-// Compile-time variants (app/gpu.py defines PAPER_MODE and SHOW_GRID before
-// this file), so neither a GPU nor a software rasterizer pays for the other mode.
+// Compile-time variants (app/gpu.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
+// FAR_FIELD and BAKE before this file), so neither a GPU nor a software
+// rasterizer pays for what a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
 const bool show_grid = SHOW_GRID == 1;
 
@@ -61,9 +74,12 @@ const float SQRT2 = 1.41421356;
 uniform usampler2D blocks;
 uniform int blocks_per_row;    // nbx
 uniform int shift_blocks, shift_cells, shift_indices, shift_segments, shift_styles;
-uniform int segment_count;     // for the brute-force baseline
+uniform int segment_count;     // for the brute-force baseline: segments line_start ..
+uniform int line_start;        // segment_count - 1 (the lines, after the areas' edges)
 
 const uint EMPTY_BLOCK = 0xFFFFFFFFu;
+const uint MARKER = 0x80000000u;
+const uint SEGMENT_MASK = 0x0FFFFFFFu;
 
 ivec2 texel(int k, int shift) {
     return ivec2(k & ((1 << shift) - 1), k >> shift);
@@ -99,6 +115,8 @@ struct Style {
     vec4 dash;
     float phase;
     int cap;
+    int kind;        // 0 line, else the fill rule
+    int surface;
 };
 
 Style load_style(int p) {
@@ -110,6 +128,8 @@ Style load_style(int p) {
     vec4 rest = texelFetch(styles, texel(5 * p + 4, shift_styles), 0);
     st.phase = rest.x;
     st.cap = int(rest.y);
+    st.kind = int(rest.z);
+    st.surface = int(rest.w);
     return st;
 }
 
@@ -172,6 +192,24 @@ float to_piece(vec2 q, vec2 a, vec2 b) {
     return length(q - a - d * clamp(dot(q - a, d) / dot(d, d), 0.0, 1.0));
 }
 
+// The point of a curve piece nearest q (chord frame), its distance, the unit
+// tangent there and the unit vector across the curve towards q.
+struct Nearest {
+    vec2 point;
+    float dist;
+    vec2 tangent;
+    vec2 across;
+};
+
+Nearest nearest_on_curve(vec2 c, float h, vec2 q) {
+    Nearest nr;
+    nr.point = closest_on_curve(c, h, q);
+    nr.dist = length(q - nr.point);
+    nr.tangent = normalize(vec2(1.0, curve_offset(c, h, nr.point.x).y));
+    nr.across = nr.dist > 1e-7 ? (q - nr.point) / nr.dist : vec2(-nr.tangent.y, nr.tangent.x);
+    return nr;
+}
+
 // Smooth mode: the true distance to the curve piece (its ends round, so joins
 // have no notch) and the footprint across it; butt and square caps cut free
 // ends at the end point or the outer radius beyond it, and dashes are box
@@ -186,10 +224,9 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
-    vec2 near = closest_on_curve(c, f.h, q);
-    float dist = length(q - near);
-    vec2 tangent = normalize(vec2(1.0, curve_offset(c, f.h, near.x).y));
-    vec2 across = dist > 1e-7 ? (q - near) / dist : vec2(-tangent.y, tangent.x);
+    Nearest nr = nearest_on_curve(c, f.h, q);
+    vec2 near = nr.point, tangent = nr.tangent, across = nr.across;
+    float dist = nr.dist;
     if (st.cap != 0) {
         for (int e = 0; e < 2; ++e) {
             if ((s.flags & (1 << e)) == 0) continue;
@@ -217,9 +254,54 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     return hit;
 }
 
-// Lay a polyline over what is below it: its border, then its line, each with
-// the coverage of its ring at the nearest segment's distance.
-vec3 lay(vec3 colour, Style st, Hit hit) {
+// What the loop over a cell's list gathers for the polyline (or area) at hand.
+struct Group {
+    int polyline;    // -1: none yet
+    Style st;
+    Hit best;        // a line's nearest segment; an area's nearest edge (dist, fw)
+    int winding;     // an area's winding number at the pixel
+};
+
+Group start_group(int polyline) {
+    Group g;
+    g.polyline = polyline;
+    g.st = load_style(polyline);
+    g.best = Hit(FAR, 1.0, 0.0);
+    g.winding = 0;
+    return g;
+}
+
+// An area's edge seen from the pixel: its crossings of the path from the
+// cell's reference point (chord, then lens), and its distance for the
+// anti-aliased edge.
+void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) {
+    Chord f = chord_of(s);
+    vec2 q = to_chord(f, p0 - f.mid);
+    vec2 c = reference_circles(s.alpha, f.h);
+    bool r_left = (entry & 0x40000000u) != 0u;
+    int r_lens = int((entry >> 28) & 3u) - 1;
+    g.winding += path_crossing(ref_point, r_left, p0, q.y >= 0.0, s.p1, s.p2) + lens(q, c, f.h) - r_lens;
+    if (!paper_mode) {
+        Nearest nr = nearest_on_curve(c, f.h, q);
+        if (nr.dist < g.best.dist) {
+            g.best.dist = nr.dist;
+            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), nr.across), 1e-6, 2.0 * aa_margin);
+        }
+    }
+}
+
+// Lay a group over what is below it: an area's fill (with its surface
+// variation), or a line's border then line, each with the coverage of its
+// ring at the nearest segment's distance.
+vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
+    if (g.polyline < 0) return colour;
+    Style st = g.st;
+    if (st.kind != 0) {
+        bool inside = inside_fill(g.winding, st.kind);
+        float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
+        return mix(colour, st.line.rgb * surface_variation(st.surface, pos, jx, jy), cover * st.line.a);
+    }
+    Hit hit = g.best;
     vec2 cover;
     if (paper_mode) {
         cover = vec2(hit.dist >= st.rings.z && hit.dist < st.rings.w,
@@ -232,44 +314,51 @@ vec3 lay(vec3 colour, Style st, Hit hit) {
     return mix(colour, st.line.rgb, cover.y * st.line.a);
 }
 
-// Draw-order compositing over the cell's list (ascending = draw order).
+// Draw-order compositing over the cell's list, from the background up.
 // `listed` is false for pixels off the grid: their list is empty, so a SIMD
 // rasterizer running them alongside others never enters the loop for them.
-vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 jx, vec2 jy, out int tested) {
+// pos is p0 from the grid's origin (for surface variations).
+vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 pos, vec2 jx, vec2 jy, out int tested) {
     uint block = texelFetch(blocks, texel((cell.y >> 3) * blocks_per_row + (cell.x >> 3), shift_blocks), 0).x;
-    uint entry = block == EMPTY_BLOCK ? 0u
-               : texelFetch(cells, texel(int(block) + ((cell.y & 7) << 3) + (cell.x & 7), shift_cells), 0).x;
-    int first = int(entry >> 8);
-    int count = listed ? int(entry & 0xFFu) : 0;
+    uint head = block == EMPTY_BLOCK ? 0u
+              : texelFetch(cells, texel(int(block) + ((cell.y & 7) << 3) + (cell.x & 7), shift_cells), 0).x;
+    int first = int(head >> 8);
+    int count = listed ? int(head & 0xFFu) : 0;
 #if BRUTE_FORCE
     // The baseline without the method's classification: every segment at
-    // every pixel that sees the plane.
+    // every pixel that sees the plane (lines only: areas need the grid).
     first = 0;
-    count = hits_plane ? segment_count : 0;
+    count = hits_plane ? segment_count - line_start : 0;
 #endif
-    vec3 colour = background;
-    int current = -1;
-    Hit best = Hit(FAR, 1.0, 0.0);
-    Style st;
-    st.line = st.border = st.rings = vec4(0.0);
+    vec3 colour = background * surface_variation(ground_surface, pos, jx, jy);
+    Group g;
+    g.polyline = -1;
     for (int m = 0; m < count; ++m) {
 #if BRUTE_FORCE
-        int k = m;
+        uint entry = uint(line_start + m);
 #else
-        int k = int(texelFetch(indices, texel(first + m, shift_indices), 0).x);
+        uint entry = texelFetch(indices, texel(first + m, shift_indices), 0).x;
 #endif
-        Segment s = load_segment(k, cell);
-        if (s.polyline != current) {
-            colour = lay(colour, st, best);
-            current = s.polyline;
-            best = Hit(FAR, 1.0, 0.0);
-            st = load_style(current);
+        if (entry >= MARKER) {
+            colour = lay(colour, g, pos, jx, jy);
+            g = start_group(int((entry >> 8) & 0x7FFFFFu));
+            g.winding = (int(entry & 0xFFu) << 24) >> 24;     // sign-extend the int8
+            continue;
         }
-        Hit hit = paper_mode ? paper_hit(s, p0, st) : smooth_hit(s, p0, st, jx, jy);
-        if (hit.dist < best.dist) best = hit;
+        Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
+        if (s.polyline != g.polyline) {
+            colour = lay(colour, g, pos, jx, jy);
+            g = start_group(s.polyline);
+        }
+        if (g.st.kind != 0) {
+            fill_edge(g, s, entry, p0, jx, jy);
+        } else {
+            Hit hit = paper_mode ? paper_hit(s, p0, g.st) : smooth_hit(s, p0, g.st, jx, jy);
+            if (hit.dist < g.best.dist) g.best = hit;
+        }
     }
     tested = count;
-    return lay(colour, st, best);
+    return lay(colour, g, pos, jx, jy);
 }
 
 // Domain borders drawn about 1.5 pixels wide (Fig. 1, and the viewer's grid view).
@@ -279,6 +368,55 @@ float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
     return max(band_coverage(border.x, 0.75 * fx, fx), band_coverage(border.y, 0.75 * fy, fy));
 }
 
+#if FAR_FIELD
+uniform sampler2D farfield;
+uniform float far_texel;       // metres per texel of the pyramid's base
+uniform vec2 far_extent;       // metres the pyramid covers from the grid's origin
+const int MAX_TAPS = 4;
+
+// The footprint's average colour from the pyramid: a few trilinear taps along
+// the footprint's long axis, each at the level of its short one (anisotropic
+// filtering by hand, the same on every driver).
+vec3 far_field(vec2 pos, vec2 jx, vec2 jy) {
+    float lx = length(jx), ly = length(jy);
+    vec2 major = lx > ly ? jx : jy;
+    float long_side = max(lx, ly), short_side = min(lx, ly);
+    int taps = int(clamp(ceil(long_side / max(short_side, 1e-6)), 1.0, float(MAX_TAPS)));
+    float lod = log2(max(short_side, long_side / float(taps)) / far_texel);
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < taps; ++k) {
+        vec2 x = pos + major * ((float(k) + 0.5) / float(taps) - 0.5);
+        bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
+        sum += on_map ? textureLod(farfield, x / far_extent, lod).rgb : background;
+    }
+    return sum / float(taps);
+}
+
+// How much of the far field a footprint takes: none while the trace's own
+// coverage holds (footprints up to aa_margin), all from 2 aa_margin on,
+// where the trace would clamp its footprint.
+float far_weight(vec2 jx, vec2 jy) {
+    return clamp(max(length(jx), length(jy)) / aa_margin - 1.0, 0.0, 1.0);
+}
+#endif
+
+#if BAKE
+// The pyramid's bake: one sample per pixel on a regular grid of the plane,
+// bake_shift samples per cell side (log2), footprint one sample spacing.
+uniform int bake_shift;
+
+void main() {
+    ivec2 sample_index = ivec2(tile_origin + gl_FragCoord.xy);
+    ivec2 cell = sample_index >> bake_shift;
+    float step = cell_size / float(1 << bake_shift);
+    vec2 p0 = (vec2(sample_index - (cell << bake_shift)) + 0.5) * step;
+    bool listed = all(lessThan(cell, grid_shape));
+    int tested;
+    vec3 colour = shade_domain(min(cell, grid_shape - 1), listed, listed, p0, vec2(cell) * cell_size + p0,
+                               vec2(step, 0.0), vec2(0.0, step), tested);
+    frag = vec4(colour, float(tested));
+}
+#else
 void main() {
     vec2 pixel = tile_origin + gl_FragCoord.xy;
     vec3 v = dir00 + pixel.x * ddx + pixel.y * ddy;          // the ray (3) through this pixel
@@ -301,8 +439,18 @@ void main() {
 #endif
     vec2 p0 = rel - (vec2(cell) - vec2(eye_cell)) * cell_size;  // p0 from its own cell's corner
     vec2 jx = hits ? hit_step(v, ddx, t) : vec2(0.0), jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
+    vec2 pos = rel + vec2(eye_cell) * cell_size;              // p0 from the grid's origin
+#if FAR_FIELD
+    // Where the far field takes all, the trace is skipped (its list left empty).
+    float far = hits ? far_weight(jx, jy) : 0.0;
+    listed = listed && far < 1.0;
+#endif
     int tested;
-    vec3 colour = shade_domain(cell, listed, hits && all(lessThan(abs(cell_f), vec2(1e6))), p0, jx, jy, tested);
+    vec3 colour = shade_domain(cell, listed, hits && all(lessThan(abs(cell_f), vec2(1e6))), p0, pos, jx, jy, tested);
+#if FAR_FIELD
+    if (far > 0.0) colour = mix(colour, far_field(pos, jx, jy), far);
+#endif
     if (show_grid && listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(p0, jx, jy));
     frag = vec4(mix(sky, colour, ground), float(tested));
 }
+#endif

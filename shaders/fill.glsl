@@ -1,0 +1,98 @@
+// Filled areas: winding numbers in a cell (app/winding.py, the same
+// conventions), and the procedural variation of a surface (app/surfaces.py).
+
+// ---------------------------------------------------------------- winding
+// In an edge's chord frame q = (x, y): left of (or on) the chord is y >= 0.
+
+// +1 between the chord and a curve bulging to its right, -1 between the chord
+// and a curve bulging to its left: W_curve = W_chord + the lenses.
+int lens(vec2 q, vec2 c, float h) {
+    if (abs(q.x) >= h) return 0;
+    float y = curve_offset(c, h, q.x).x;
+    return int(y < q.y && q.y < 0.0) - int(q.y >= 0.0 && q.y < y);
+}
+
+float cross2(vec2 a, vec2 b) {
+    return a.x * b.y - a.y * b.x;
+}
+
+// Change of the chord polygon's winding number along the path r -> p due to
+// the edge a -> b: p_left is p's side of the chord, r_left r's (stored by
+// app/domains.py, so a reference point near an edge cannot be misjudged).
+int path_crossing(vec2 r, bool r_left, vec2 p, bool p_left, vec2 a, vec2 b) {
+    vec2 d = p - r;
+    bool a_left = cross2(d, a - r) >= 0.0, b_left = cross2(d, b - r) >= 0.0;
+    return (p_left != r_left && a_left != b_left) ? int(p_left) - int(r_left) : 0;
+}
+
+// fill_rule: 1 even-odd, 2 nonzero (app/segments.py, FILL_*).
+bool inside_fill(int winding, int fill_rule) {
+    return fill_rule == 1 ? (winding & 1) != 0 : winding != 0;
+}
+
+// Coverage of the filled side at distance dist from the nearest edge, for a
+// footprint fw across that edge (a box filter, as band_coverage).
+float fill_coverage(bool inside, float dist, float fw) {
+    return clamp(0.5 + (inside ? dist : -dist) / fw, 0.0, 1.0);
+}
+
+// ---------------------------------------------------------------- surfaces
+// Concrete slabs, their joints and how much a joint darkens (as app/surfaces.py).
+const float SLAB = 5.0;
+const float JOINT = 0.04;
+const float JOINT_DARKEN = 0.4;
+
+// Value noise on an integer lattice hashed with 32-bit integer arithmetic,
+// which numpy reproduces bit for bit.
+
+uint lattice_hash(ivec2 c) {
+    uint h = uint(c.x) * 0x27d4eb2du ^ uint(c.y) * 0x165667b1u;
+    h ^= h >> 15;
+    h *= 0x2c1b3c6du;
+    h ^= h >> 12;
+    h *= 0x297a2d39u;
+    h ^= h >> 15;
+    return h;
+}
+
+float lattice_value(ivec2 c) {
+    return float(lattice_hash(c) >> 8) * (1.0 / 16777216.0);
+}
+
+float value_noise(vec2 x) {
+    vec2 i = floor(x);
+    vec2 f = x - i;
+    vec2 u = f * f * (3.0 - 2.0 * f);
+    ivec2 c = ivec2(i);
+    float a = lattice_value(c), b = lattice_value(c + ivec2(1, 0));
+    float d = lattice_value(c + ivec2(0, 1)), e = lattice_value(c + ivec2(1, 1));
+    return mix(mix(a, b, u.x), mix(d, e, u.x), u.y);
+}
+
+// One octave of wavelength `wave` metres, zero-mean, faded out as the pixel's
+// footprint grows past half the wavelength (then it averages to 0 anyway).
+float octave(vec2 pos, float wave, float amplitude, float fp, int seed) {
+    float fade = clamp(2.0 - 2.0 * fp / wave, 0.0, 1.0);
+    return fade == 0.0 ? 0.0 : amplitude * fade * (2.0 * value_noise(pos / wave + vec2(float(seed) * 17.0, 0.0)) - 1.0);
+}
+
+// Brightness factor of a surface at pos (metres from the grid's origin) for a
+// footprint of fp metres; concrete adds slab joints, box filtered.
+// Surface numbers as app/mapfile.py SURFACES: 0 plain, 1 asphalt, 2 concrete, 3 grass.
+float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
+    if (surface == 0) return 1.0;
+    float fp = max(length(jx), length(jy));
+    float v;
+    if (surface == 1) {
+        v = octave(pos, 0.35, 0.05, fp, 1) + octave(pos, 1.7, 0.035, fp, 2) + octave(pos, 9.0, 0.05, fp, 3);
+    } else if (surface == 2) {
+        v = octave(pos, 0.6, 0.025, fp, 4) + octave(pos, 4.0, 0.04, fp, 5);
+        vec2 to_joint = abs(pos - SLAB * floor(pos / SLAB + 0.5));
+        vec2 fw = vec2(abs(jx.x) + abs(jy.x), abs(jx.y) + abs(jy.y)) + 1e-6;
+        float joint = max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
+        v -= JOINT_DARKEN * joint;
+    } else {
+        v = octave(pos, 0.5, 0.07, fp, 6) + octave(pos, 3.0, 0.08, fp, 7) + octave(pos, 20.0, 0.12, fp, 8);
+    }
+    return 1.0 + v;
+}
