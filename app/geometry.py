@@ -267,3 +267,9 @@ def true_distance(p0, p1, p2, v1, v2, samples=65, refine=40):
         a, b = np.where(left, a, x1), np.where(left, x2, b)
     t_best = (a + b) / 2
     return dist_at(t_best), t_best
+
+
+def band_coverage(dist, w, fw):
+    """(24)-(25) smooth: box filter of the band [-w, w] by a footprint of
+    width fw at distance dist (the fraction of the footprint inside)."""
+    return np.clip(np.minimum(dist + fw / 2, w) - np.maximum(dist - fw / 2, -w), 0.0, fw) / fw

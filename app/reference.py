@@ -10,10 +10,11 @@ iteration.  Slow, and meant for small images.
 
 import numpy as np
 
-from app import domains, geometry
+from app import domains, geometry, surfaces, winding
+from app.domains import GRID_COLOR, MARKER, SEGMENT_BITS
+from app.geometry import band_coverage
 from app.image import Frame
-from app.domains import GRID_COLOR
-from app.segments import CAPS, END_IS_END, START_IS_END
+from app.segments import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
 
@@ -34,11 +35,6 @@ def hit_points(camera, width, height):
         return t0[..., None] * (dv[:2] - v[..., :2] * (dv[2] / v[..., 2:3]))
 
     return v, t0, p0[..., :2], step(ddx), step(ddy)
-
-
-def band_coverage(dist, w, fw):
-    """Box filter of the band [-w, w] by a footprint of width fw at distance dist."""
-    return np.clip(np.minimum(dist + fw / 2, w) - np.maximum(dist - fw / 2, -w), 0.0, fw) / fw
 
 
 def footprint(jx, jy, g):
@@ -144,8 +140,8 @@ def smooth_hit(table, seg, p0, jx, jy, aa_margin):
 
 def candidate_pairs(grid, t0, p0):
     """list1 then list2 for every pixel: the domain of each hit point and one
-    (pixel, segment) pair per segment it lists, in segment order per pixel.
-    Pixels whose hit point is off the grid have no pairs."""
+    (pixel, entry) pair per entry it lists, in list order per pixel.  Pixels
+    whose hit point is off the grid have no pairs."""
     cell = grid.cell_of(np.where(np.isfinite(p0), p0, 0.0))
     nx, ny = grid.shape
     on_grid = np.isfinite(t0) & (cell[:, 0] >= 0) & (cell[:, 0] < nx) & (cell[:, 1] >= 0) & (cell[:, 1] < ny)
@@ -153,13 +149,65 @@ def candidate_pairs(grid, t0, p0):
     count = np.where(on_grid, grid.count[c], 0).astype(np.int64)
     pix = np.repeat(np.arange(len(count)), count)
     first = np.repeat(np.cumsum(count) - count, count)
-    seg = grid.index[np.repeat(grid.offset[c].astype(np.int64), count) + np.arange(len(pix)) - first].astype(np.int64)
-    return pix, seg, count, cell, on_grid
+    entry = grid.index[np.repeat(grid.offset[c].astype(np.int64), count) + np.arange(len(pix)) - first]
+    return pix, entry, count, cell, on_grid
+
+
+def decode(table, entry):
+    """List entries (app.domains) -> (is_marker, segment, polyline, winding at r
+    for markers, r left of the chord and lens(r) for area edges)."""
+    entry = entry.astype(np.int64)
+    marker = entry >= MARKER
+    seg = np.where(marker, 0, entry & ((1 << SEGMENT_BITS) - 1))
+    polyline = np.where(marker, (entry >> 8) & 0x7FFFFF, table.polyline[seg])
+    w = np.where(marker, ((entry & 0xFF) ^ 0x80) - 0x80, 0)
+    return marker, seg, polyline, w, (entry >> 30) & 1 == 1, ((entry >> SEGMENT_BITS) & 3) - 1
 
 
 def _flat_hits(camera, width, height):
     v, t0, p0, jx, jy = hit_points(camera.validate(), width, height)
     return v.reshape(-1, 3), t0.reshape(-1), p0.reshape(-1, 2), jx.reshape(-1, 2), jy.reshape(-1, 2)
+
+
+def shade(table, grid, t0, p0, jx, jy, mode):
+    """Colour of the plane at hit points p0 (K, 2) with footprint steps jx,
+    jy (t0 nan: no hit): the cell's list composited over the background in
+    draw order.  Returns (colour, count, cell, on_grid)."""
+    pix, entry, count, cell, on_grid = candidate_pairs(grid, t0, p0)
+    marker, seg, polyline, wind, r_left, r_lens = decode(table, entry)
+    edge = ~marker & (table.kind[polyline] != LINE)
+    line = np.flatnonzero(~marker & ~edge)
+    hits = np.tile([np.inf, 1.0, 1.0], (len(pix), 1))
+    reach = domains.reach(table, grid.aa_margin)
+    for lo in range(0, len(line), CHUNK):
+        k = line[lo:lo + CHUNK]
+        hits[k] = _hits(table, grid, reach, mode, p0[pix[k]], seg[k], jx[pix[k]], jy[pix[k]])
+    edges = np.flatnonzero(edge)
+    for lo in range(0, len(edges), CHUNK):
+        k = edges[lo:lo + CHUNK]
+        r = grid.origin + (cell[pix[k]] + np.asarray(grid.reference)) * grid.cell_size
+        wind[k], hits[k] = fill_edge(table, grid, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
+                                     jy[pix[k]], mode)
+    pos = np.where(np.isfinite(p0), p0 - grid.origin, 0.0)
+    colour = table.background[None, :] * surfaces.variation(table.ground, pos, jx, jy)[:, None]
+    _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy)
+    return colour, count, cell, on_grid
+
+
+def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
+    """An area's edge seen from p0 (app.winding): the change of the winding
+    number along the path from the cell's reference point r, and for smooth
+    mode the true distance to the edge's curve and the footprint across it."""
+    p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
+    delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
+    hits = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
+    if mode == "smooth":
+        dist, t_near = geometry.true_distance(p0, p1, p2, v1, v2)
+        across = p0 - geometry.curve_points(p1, p2, v1, v2, t_near)
+        across /= np.maximum(geometry.norm(across), 1e-300)[:, None]
+        hits[:, 0] = dist
+        hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * grid.aa_margin)
+    return delta, hits
 
 
 def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):
@@ -168,16 +216,7 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     n = int(samples)
     fw_, fh_ = width * n, height * n
     v, t0, p0, jx, jy = _flat_hits(camera, fw_, fh_)
-    pix, seg, count, cell, on_grid = candidate_pairs(grid, t0, p0)
-
-    hits = np.empty((len(pix), 3))
-    reach = domains.reach(table, grid.aa_margin)
-    for lo in range(0, len(pix), CHUNK):
-        sl = slice(lo, lo + CHUNK)
-        hits[sl] = _hits(table, grid, reach, mode, p0[pix[sl]], seg[sl], jx[pix[sl]], jy[pix[sl]])
-
-    colour = np.repeat(table.background[None, :], len(count), axis=0)
-    _composite(colour, pix, table.polyline[seg], hits, table, mode)
+    colour, count, cell, on_grid = shade(table, grid, t0, p0, jx, jy, mode)
     if show_grid:
         _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy)
 
@@ -196,12 +235,29 @@ def paper_edge_margin(table, grid, camera, size):
     """For each pixel (top row first), the smallest distance in metres from its
     hit point to any edge of a paper-mode predicate of its candidates: the
     planes (2), the end circles (10) and the band edges of (24) at every ring
-    radius, and the ends of dashes.  A float32 shader may decide such a pixel
-    the other way."""
+    radius, and the ends of dashes; for areas, an edge's chord and curve and
+    the line from the cell's reference point through a vertex.  A float32
+    shader may decide such a pixel the other way."""
     width, height = size
     _, t0, p0, _, _ = _flat_hits(camera, width, height)
-    pix, seg, count, _, _ = candidate_pairs(grid, t0, p0)
+    pix, entry, count, cell, _ = candidate_pairs(grid, t0, p0)
+    marker, seg, polyline, _, _, _ = decode(table, entry)
     margin = np.full(len(count), np.inf)
+    edge = ~marker & (table.kind[polyline] != LINE)
+    if edge.any():
+        k = np.flatnonzero(edge)
+        q, s = p0[pix[k]], seg[k]
+        p1, p2 = table.p1[s], table.p2[s]
+        qx, qy, h = winding.chord_frame_coords(q, p1, p2)
+        c1, c2, _ = geometry.circle_curvatures(p1, p2, table.v1[s], table.v2[s])
+        curve = np.where(np.abs(qx) < h, np.abs(qy - geometry.curve_offset(c1, c2, h, np.clip(qx, -h, h))), np.inf)
+        r = grid.origin + (cell[pix[k]] + np.asarray(grid.reference)) * grid.cell_size
+        d = q - r
+        span = np.maximum(geometry.norm(d), 1e-300)
+        to_path = np.minimum(np.abs(geometry.cross(d, p1 - r)), np.abs(geometry.cross(d, p2 - r))) / span
+        np.minimum.at(margin, pix[k], np.minimum.reduce([np.abs(qy), curve, to_path]))
+    line = ~marker & ~edge
+    pix, seg = pix[line], seg[line]
     q = p0[pix]
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     pl = table.polyline[seg]
@@ -248,33 +304,46 @@ def _hits(table, grid, reach, mode, p0, seg, jx, jy):
     return out
 
 
-def _composite(colour, pix, polyline, hits, table, mode):
-    """Per pixel, each polyline takes its segment nearest the pixel (the first
-    of equals, as the shader); polylines are laid in draw order, border then
-    line, with their rings' coverage at that distance."""
+def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
+    """Per pixel, entries group by polyline, in list order.  A line takes its
+    segment nearest the pixel (the first of equals, as the shader) and lays
+    border then line with their rings' coverage at that distance; an area
+    sums its winding number (marker plus edges), applies its fill rule, and
+    anti-aliases by its nearest edge.  Groups are laid in draw order."""
     if len(pix) == 0:
         return
-    starts = np.flatnonzero(np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])])
-    group = np.cumsum(np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])]) - 1
+    new = np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])]
+    starts = np.flatnonzero(new)
+    group = np.cumsum(new) - 1
     order = np.lexsort((np.arange(len(pix)), hits[:, 0], group))
     first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
     g_pix, g_pl = pix[starts], polyline[starts]
     dist, fw, factor = hits[first].T
+    finite = np.where(np.isfinite(dist), dist, 1e30)
     rings = table.rings[g_pl]
     if mode == "paper":
         cover = [((dist >= rings[:, a]) & (dist < rings[:, b])).astype(np.float64) for a, b in ((2, 3), (0, 1))]
     else:
-        finite = np.where(np.isfinite(dist), dist, 1e30)
         cover = [ring_coverage(finite, rings[:, a], rings[:, b], fw) for a, b in ((2, 3), (0, 1))]
     cover = np.stack(cover, axis=1) * factor[:, None]
+    paint = table.color[g_pl].copy()
+    fill = np.flatnonzero(table.kind[g_pl] != LINE)
+    if len(fill):
+        inside = winding.inside(np.add.reduceat(wind, starts)[fill], table.kind[g_pl[fill]])
+        cover[fill, 0] = 0.0
+        cover[fill, 1] = (inside.astype(np.float64) if mode == "paper"
+                          else np.clip(0.5 + np.where(inside, finite[fill], -finite[fill]) / fw[fill], 0.0, 1.0))
+        at = g_pix[fill]
+        paint[fill, :3] *= surfaces.variation(table.surface[g_pl[fill]], pos[at], jx[at], jy[at])[:, None]
     pix_start = np.r_[True, g_pix[1:] != g_pix[:-1]]
     first_of_pix = np.maximum.accumulate(np.where(pix_start, np.arange(len(g_pix)), 0))
     rank = np.arange(len(g_pix)) - first_of_pix
+    borders = table.border[g_pl]
     for r in range(rank.max() + 1):
         k = np.flatnonzero(rank == r)
-        for layer, paint in ((0, table.border), (1, table.color)):
-            a = (cover[k, layer] * paint[g_pl[k], 3])[:, None]
-            colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + paint[g_pl[k], :3] * a
+        for layer, colours in ((0, borders), (1, paint)):
+            a = (cover[k, layer] * colours[k, 3])[:, None]
+            colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + colours[k, :3] * a
 
 
 def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):
