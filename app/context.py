@@ -30,14 +30,43 @@ def create(backend="egl"):
     """A moderngl context of at least GL 3.3 core on the named backend."""
     if backend == "egl":
         try:
-            return moderngl.create_context(standalone=True, backend="egl", require=GL_VERSION)
+            ctx = moderngl.create_context(standalone=True, backend="egl", require=GL_VERSION)
         except Exception as exc:  # glcontext reports a missing libEGL or driver in many ways
             raise UserError(f"cannot create an EGL context ({exc}); install Mesa's EGL "
                             f"(Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) or use --backend osmesa") from None
-    if backend == "osmesa":
-        loader = OSMesaLoader()
-        return moderngl.create_context(standalone=True, require=GL_VERSION, context=loader)
-    raise UserError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+    elif backend == "osmesa":
+        ctx = moderngl.create_context(standalone=True, require=GL_VERSION, context=OSMesaLoader())
+    else:
+        raise UserError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+    ctx.extra = {"backend": backend}
+    return ctx
+
+
+def make_current(ctx):
+    """Make a context from `create` current again (others, a window's, are
+    left alone).  Mesa's EGL and OSMesa share one GL dispatch: once OSMesa
+    has made its context current, EGL still believes its own is and skips a
+    plain eglMakeCurrent, so EGL is unbound first."""
+    backend = ctx.extra.get("backend") if isinstance(ctx.extra, dict) else None
+    if backend == "egl":
+        egl = _libegl()
+        display = egl.eglGetCurrentDisplay()
+        if display:
+            egl.eglMakeCurrent(display, None, None, None)
+    if backend in BACKENDS:
+        ctx.__enter__()
+
+
+_EGL = []
+
+
+def _libegl():
+    if not _EGL:
+        lib = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+        lib.eglGetCurrentDisplay.restype = ctypes.c_void_p
+        lib.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+        _EGL.append(lib)
+    return _EGL[0]
 
 
 class OSMesaLoader:

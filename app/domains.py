@@ -146,7 +146,10 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
 
 MARKER = 1 << 31
 SEGMENT_BITS = 28
-REFERENCES = ((0.5, 0.5), (0.382, 0.618), (0.618, 0.382), (0.271, 0.729), (0.729, 0.271))
+# Reference points tried in turn (cell units): the centre, then irrational
+# fractions, which a map's round or diagonal coordinates do not hit.
+REFERENCES = ((0.5, 0.5), (0.38196601, 0.41421356), (0.61803399, 0.26794919), (0.58578644, 0.73205081),
+              (0.23606798, 0.64575131), (0.70710678, 0.31662479))
 # Closest an edge may pass to a reference point, in cell sizes.
 REFERENCE_CLEARANCE = 1e-9
 

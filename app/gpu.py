@@ -5,6 +5,7 @@ camera into an image (tiled past the framebuffer limit, supersampled on demand).
 documented again, with the same names, at the top of shaders/trace.frag.
 """
 
+import functools
 import re
 from dataclasses import dataclass
 from importlib import resources
@@ -12,7 +13,7 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from app import farfield
+from app import context, farfield
 from app.domains import GRID_COLOR
 from app.errors import UserError
 from app.image import Frame
@@ -148,9 +149,21 @@ def pack_scene(table, grid, max_size=16384):
         reference=grid.reference)
 
 
+def _current(method):
+    """Make the renderer's context current before a method: a process may
+    hold an EGL and an OSMesa context, and GL calls go to whichever was made
+    current last."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        context.make_current(self.ctx if method.__name__ != "__init__" else (kwargs.get("ctx") or args[0]))
+        return method(self, *args, **kwargs)
+    return wrapper
+
+
 class Renderer:
     """Owns the program and textures for one scene on one context."""
 
+    @_current
     def __init__(self, ctx, table, grid, tile=DEFAULT_TILE):
         self.ctx = ctx
         self.table = table
@@ -169,6 +182,7 @@ class Renderer:
         self._fbo = None
         self.use_program("smooth", False)
 
+    @_current
     def use_program(self, mode, show_grid, brute_force=False, far_field=False, bake=False):
         """Select (compiling on first use) the shader variant for a mode and
         grid view; brute_force tests every line segment at every pixel (a
@@ -205,6 +219,7 @@ class Renderer:
                 self._set("far_extent", tuple(float(v) * layout.texel for v in layout.size))
         self.program, self.vao = self._programs[key]
 
+    @_current
     def far_field(self):
         """The far-field pyramid as (texture, layout), baked on first call;
         None where the grid is too large for one texture."""
@@ -213,6 +228,7 @@ class Renderer:
             self._far = False if layout is None else (self._far_texture(layout), layout)
         return self._far or None
 
+    @_current
     def bake(self, layout):
         """The bake pass: linear RGB samples over the grid, bake_shift samples
         per cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
@@ -281,12 +297,14 @@ class Renderer:
         if far_field and self.far_field():
             self._far[0].use(len(TEXTURES))
 
+    @_current
     def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
         """Trace a whole (width, height) image into a framebuffer of that size
         (the viewer's): linear RGB, and the segments tested in alpha."""
         self._prepare(camera, *size, mode, show_grid, brute_force, far_field)
         self._trace(framebuffer, 0, 0, *size)
 
+    @_current
     def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
         """Render a (width, height) image; samples N traces N x N rays per pixel
         and averages them in linear light; far_field (smooth mode) blends in
@@ -317,6 +335,7 @@ class Renderer:
         self._set("tile_origin", (float(x0), float(y0)))
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
+    @_current
     def release(self):
         objects = self.textures + [o for pair in self._programs.values() for o in pair[::-1]]
         objects += [self._far[0]] if self._far else []

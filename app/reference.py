@@ -188,8 +188,11 @@ def shade(table, grid, t0, p0, jx, jy, mode):
         r = grid.origin + (cell[pix[k]] + np.asarray(grid.reference)) * grid.cell_size
         wind[k], hits[k] = fill_edge(table, grid, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
                                      jy[pix[k]], mode)
-    pos = np.where(np.isfinite(p0), p0 - grid.origin, 0.0)
-    colour = table.background[None, :] * surfaces.variation(table.ground, pos, jx, jy)[:, None]
+    hit = np.isfinite(p0)
+    pos, jx, jy = (np.where(hit, a, 0.0) for a in (p0 - grid.origin, jx, jy))
+    # A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
+    ground = np.where(np.isfinite(t0), surfaces.variation(table.ground, pos, jx, jy), 1.0)
+    colour = table.background[None, :] * ground[:, None]
     _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy)
     return colour, count, cell, on_grid
 

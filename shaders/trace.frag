@@ -330,7 +330,8 @@ vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 pos, v
     first = 0;
     count = hits_plane ? segment_count - line_start : 0;
 #endif
-    vec3 colour = background * surface_variation(ground_surface, pos, jx, jy);
+    // A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
+    vec3 colour = background * (hits_plane ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
     Group g;
     g.polyline = -1;
     for (int m = 0; m < count; ++m) {

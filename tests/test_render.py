@@ -29,6 +29,19 @@ STYLED = {"format": "aerotrace-map/1", "background": "#2a2a2a", "polylines": [
     {"points": [[-5, 5], [20, 5]], "width": 1.2, "color": "#4060ff", "order": -1},
 ]}
 
+# Pavements under lines: a smoothed apron with a hole, a straight runway
+# (nonzero), grass ground with its variation.
+FILLED = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass", "areas": [
+    {"rings": [[[-4, -4], [8, -5], [16, -2], [18, 8], [10, 14], [-2, 12]], [[2, 2], [6, 2], [6, 6], [2, 6]]],
+     "surface": "concrete", "corner_angle": 70},
+    {"rings": [[[-6, 3], [24, 3], [24, 7], [-6, 7]]], "surface": "asphalt", "fill_rule": "nonzero",
+     "corner_angle": 0, "order": 1},
+], "polylines": [
+    {"points": [[-6, 5], [24, 5]], "width": 0.3, "dash": [2, 1.5], "color": "#ffffff"},
+    {"points": [[0, -3], [6, 0], [12, -1]], "width": 0.15, "color": "#f2c200"},
+]}
+MAPS = {"mixed": MIXED, "styled": STYLED, "filled": FILLED}
+
 CAMERAS = {
     "overhead": Camera(eye=(12, 5, 30), look_at=(12, 5, 0), up=(0, 1, 0)),
     "oblique": Camera(eye=(12, -15, 20), look_at=(12, 4, 0)),
@@ -51,11 +64,10 @@ def renderer(ctx, mixed):
     return gpu.Renderer(ctx, mixed.table, mixed.grid)
 
 
-@pytest.fixture(scope="module", params=["mixed", "styled"])
+@pytest.fixture(scope="module", params=list(MAPS))
 def both(request, ctx):
     """Each test map with its renderer."""
-    doc = MIXED if request.param == "mixed" else STYLED
-    sc = scene.from_map(mapfile.from_dict(doc, request.param), cell_size=3.0)
+    sc = scene.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=3.0)
     return sc, gpu.Renderer(ctx, sc.table, sc.grid)
 
 
