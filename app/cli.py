@@ -285,7 +285,7 @@ def import_xplane(args):
     doc, rep = sources.xplane_doc(args.apt, args.icao, args.tolerance)
     _write_map(out, doc)
     print(f"{out}: {doc['name']}: {rep.features} painted features, {rep.runways} runways, "
-          f"{rep.pavements} pavements (kept for filled areas), {rep.ramps} ramp starts; "
+          f"{rep.pavements} pavements ({rep.pavement_segments} edge segments), {rep.ramps} ramp starts; "
           f"{rep.bezier_pieces} bezier pieces of {rep.pieces} -> {rep.segments} interpolated segments "
           f"(straight chords would need {rep.chords}) at {args.tolerance:g} m; "
           f"{len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
@@ -301,8 +301,8 @@ def import_osm(args):
     doc, rep = osm.to_map(mapfile.read_json(args.osm), args.osm)
     _write_map(out, doc)
     print(f"{out}: {rep.taxiways} taxiway lines, {rep.runways} runways, {rep.holding_positions} holding positions "
-          f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.polygons_left} areas left for "
-          f"filling; {len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
+          f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.areas} pavement areas, "
+          f"{rep.bands} taxiway bands; {len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
     return 0
 
 
@@ -311,7 +311,8 @@ def generate_aerodrome(args):
     doc = aerodrome.generate(seed=args.seed, spacing=args.spacing)
     _write_map(out, doc)
     points = sum(len(p["points"]) for p in doc["polylines"])
-    print(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices")
+    print(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices, "
+          f"{len(doc['areas'])} pavement areas")
     return 0
 
 

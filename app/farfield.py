@@ -7,9 +7,10 @@ then samples lines and dashes at random, which shimmers as the camera moves.
 There the shader blends in the footprint's average colour from this pyramid
 instead (shaders/trace.frag, far_field and far_weight).
 
-Level 0 divides each domain into 2^(shift - 1) x 2^(shift - 1) texels (about
-a metre); it is baked by the trace itself in smooth mode, 2 x 2 samples per
-texel, each sample box-filtered over its own footprint (the sample spacing).
+Level 0 divides each domain into 2^shift x 2^shift texels (about a metre);
+it is baked by the trace itself in smooth mode, one sample per texel whose
+coverage is box-filtered over the texel (the trace's own anti-aliasing, with
+the footprint of one texel, clamped to 2 aa_margin like any footprint).
 Level n + 1 averages 2 x 2 texels of level n in linear light: with the base
 padded by background texels to a multiple of 2^LEVELS, every level is an
 exact average, so the level of a footprint holds its mean, not an alias.
@@ -22,7 +23,7 @@ import numpy as np
 
 from app.color import linear_to_srgb
 
-BAKE_STEP = 0.6          # metres: at most this between bake samples
+TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)
 MAX_SIDE = 8192          # texels per side of the base, at most
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -30,36 +31,25 @@ GL_SRGB8_ALPHA8 = 0x8C43
 
 @dataclass(frozen=True)
 class Layout:
-    shift: int           # log2 of bake samples per cell side
-    texel_shift: int     # log2 of base texels per cell side
+    shift: int           # log2 of base texels per cell side
     texel: float         # metres per base texel
-    samples: tuple       # (width, height) bake samples over the grid
+    samples: tuple       # (width, height) texels baked: the grid's
     size: tuple          # (width, height) base texels, padded
 
 
 def layout(grid, max_size=MAX_SIDE):
-    """Sample and texel sizes for a grid, or None when even one texel per cell
-    does not fit a texture."""
+    """Texel sizes for a grid, or None when even one texel per cell does not
+    fit a texture."""
     side = min(MAX_SIDE, int(max_size))
-    shift = max(0, math.ceil(math.log2(grid.cell_size / BAKE_STEP)))
-    texel_shift = max(shift - 1, 0)
+    shift = max(0, math.ceil(math.log2(grid.cell_size / TEXEL_TARGET)))
     nx, ny = grid.shape
-    while texel_shift > 0 and max(nx, ny) << texel_shift > side:
-        shift, texel_shift = shift - 1, texel_shift - 1
+    while shift > 0 and max(nx, ny) << shift > side:
+        shift -= 1
     block = 1 << LEVELS
-    size = tuple(-(-(n << texel_shift) // block) * block for n in (nx, ny))
+    size = tuple(-(-(n << shift) // block) * block for n in (nx, ny))
     if max(size) > side:
         return None
-    return Layout(shift=shift, texel_shift=texel_shift, texel=grid.cell_size / (1 << texel_shift),
-                  samples=(nx << shift, ny << shift), size=size)
-
-
-def texels(samples, layout):
-    """Bake samples (h, w, 3), rows bottom-up -> base texels (unpadded), the
-    mean of each texel's samples."""
-    k = 1 << (layout.shift - layout.texel_shift)
-    h, w = samples.shape[0] // k, samples.shape[1] // k
-    return samples.reshape(h, k, w, k, 3).mean(axis=(1, 3))
+    return Layout(shift=shift, texel=grid.cell_size / (1 << shift), samples=(nx << shift, ny << shift), size=size)
 
 
 def pyramid(base, background, layout):
@@ -71,15 +61,18 @@ def pyramid(base, background, layout):
     level[:base.shape[0], :base.shape[1]] = base
     levels = [level]
     for _ in range(LEVELS):
-        h, w = level.shape[0] // 2, level.shape[1] // 2
-        level = level.reshape(h, 2, w, 2, 3).mean(axis=(1, 3))
+        level = (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2]) * 0.25
         levels.append(level)
     return levels
 
 
+_SRGB = np.round(linear_to_srgb(np.linspace(0.0, 1.0, 65536)) * 255.0).astype(np.uint8)
+
+
 def encode(level):
     """Linear RGB level -> sRGB8 RGBA bytes for a GL_SRGB8_ALPHA8 texture
-    (the GPU filters it in linear light)."""
+    (the GPU filters it in linear light); through a 16-bit table, fast."""
     rgba = np.full(level.shape[:2] + (4,), 255, dtype=np.uint8)
-    rgba[..., :3] = np.round(linear_to_srgb(level) * 255.0)
+    index = np.clip(level * np.float32(65535.0) + np.float32(0.5), 0.0, 65535.0).astype(np.uint16)
+    rgba[..., :3] = _SRGB[index]
     return rgba.tobytes()

@@ -230,8 +230,8 @@ class Renderer:
 
     @_current
     def bake(self, layout):
-        """The bake pass: linear RGB samples over the grid, bake_shift samples
-        per cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
+        """The bake pass: linear RGB texels over the grid, 2^layout.shift per
+        cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
         self.use_program("smooth", False, bake=True)
         self._set("bake_shift", layout.shift)
         for unit, tex in enumerate(self.textures):
@@ -248,7 +248,7 @@ class Renderer:
         return out
 
     def _far_texture(self, layout):
-        levels = farfield.pyramid(farfield.texels(self.bake(layout), layout), self.table.background, layout)
+        levels = farfield.pyramid(self.bake(layout), self.table.background, layout)
         base = levels[0]
         texture = self.ctx.texture((base.shape[1], base.shape[0]), 4, farfield.encode(base),
                                    internal_format=farfield.GL_SRGB8_ALPHA8)

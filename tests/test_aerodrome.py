@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from app import geometry, markings, mapfile, scene
+from app import geometry, markings, mapfile, scene, winding
 from app.maps import aerodrome, strokes
 from app.maps.paths import Path
 
@@ -96,3 +96,30 @@ def test_stroke_font_has_every_designator_character():
         strokes_ = strokes.text_strokes(ch, (0, 0), (1, 0), (0, 1))
         pts = np.concatenate([s for s, _ in strokes_])
         assert pts[:, 1].min() >= -0.01 and pts[:, 1].max() <= 9.01
+
+
+def test_pavements_under_the_markings(doc):
+    """Runways and taxiways asphalt, aprons concrete, grass between, and a
+    fillet paved inside a junction's turn but not beyond its inner edge."""
+    sc = scene.from_map(mapfile.from_dict(doc, "aerodrome"))
+    north_y, taxi_y = 1500.0, 1500.0 - aerodrome.PARALLEL_OFFSET
+    x = -1800.0 + aerodrome.TURN_OFF            # an entry taxiway
+    half = aerodrome.TAXIWAY_WIDTH / 2
+    r_in = aerodrome.FILLET_RADIUS - half
+    centre = np.array([x + aerodrome.FILLET_RADIUS, taxi_y + aerodrome.FILLET_RADIUS])
+    corner = np.array([x + half, taxi_y + half])
+    diagonal = (corner - centre) / np.linalg.norm(corner - centre)
+    points = np.array([[0.0, north_y + 10], [0.0, taxi_y + 5], [0.0, -350.0 + 40.0], [0.0, 800.0],
+                       centre + diagonal * (r_in + 2.0), centre + diagonal * (r_in - 2.0)])
+    surface = {"asphalt": 1, "concrete": 2, "grass": 3}
+    got = []
+    for p in points:
+        k = [a for a in np.flatnonzero(sc.table.kind != 0) if _inside(sc.table, a, p)]
+        got.append(sc.table.surface[k[-1]] if k else sc.table.ground)     # the top one in draw order
+    assert got == [surface[s] for s in ("asphalt", "asphalt", "concrete", "grass", "asphalt", "grass")]
+
+
+def _inside(table, area, p):
+    k = np.flatnonzero(table.polyline == area)
+    w = winding.winding_number(p[None], table.p1[k], table.p2[k], table.v1[k], table.v2[k])
+    return bool(winding.inside(w, table.kind[area])[0])

@@ -59,6 +59,13 @@ def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
     check_golden(f"aerodrome_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
+def test_bundled_aerodrome_far_field(ctx, aerodrome, regen_golden):
+    """The default view as `render` draws it: with the far-field pyramid."""
+    frame = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(Camera(**aerodrome.map.camera), (480, 270),
+                                                                      far_field=True)
+    check_golden("aerodrome_approach_far_field", frame.srgb8(), regen_golden)
+
+
 def demo_views(sc, size):
     lo, hi = sc.table.bounds()
     return {
@@ -131,4 +138,5 @@ def test_real_airports(ctx, regen_golden, folder, name):
     views = {"top": top_down(busiest, busiest + 1000.0), "approach": Camera(**sc.map.camera)}
     for view, cam in views.items():
         size = (400, 400) if view == "top" else (480, 270)
-        check_golden(f"{stem}_{view}", renderer.render(cam, size, samples=2).srgb8(), regen_golden)
+        frame = renderer.render(cam, size, samples=2, far_field=view == "approach")
+        check_golden(f"{stem}_{view}", frame.srgb8(), regen_golden)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from app import mapfile, markings, scene
+from app import mapfile, markings, reference, scene
 from app.errors import MapError
 from app.maps import osm, sources
 from conftest import SHARED_DATA, TESTS
@@ -16,7 +16,7 @@ FIXTURES = TESTS / "fixtures"
 @pytest.mark.parametrize("name", ["small.overpass.json", "small.geojson"])
 def test_small_fixture(name):
     doc, rep = osm.to_map(json.loads((FIXTURES / name).read_text()), name)
-    assert (rep.taxiways, rep.runways, rep.stands, rep.polygons_left) == (1, 1, 1, 1)
+    assert (rep.taxiways, rep.runways, rep.stands, rep.areas, rep.bands) == (1, 1, 1, 3, 1)
     assert (rep.holding_positions, rep.holding_skipped) == (1, 1)     # the second is on no taxiway
     sc = scene.from_map(mapfile.from_dict(doc, name))
     assert len(sc.table) > 100
@@ -32,6 +32,37 @@ def test_both_formats_give_the_same_map():
     a, _ = osm.to_map(json.loads((FIXTURES / "small.overpass.json").read_text()))
     b, _ = osm.to_map(json.loads((FIXTURES / "small.geojson").read_text()))
     assert a["polylines"] == b["polylines"]
+    assert sorted((x["surface"], len(x["rings"])) for x in a["areas"]) == \
+        sorted((x["surface"], len(x["rings"])) for x in b["areas"])
+
+
+def _shoelace(ring):
+    x, y = np.array(ring).T
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+@pytest.mark.parametrize("name", ["small.overpass.json", "small.geojson"])
+def test_pavements_become_filled_areas(name):
+    """The apron polygon (concrete), the split multipolygon joined into one
+    ring with its hole (asphalt), the runway's rectangle; a taxiway band."""
+    doc, _ = osm.to_map(json.loads((FIXTURES / name).read_text()), name)
+    by_rings = sorted(doc["areas"], key=lambda a: len(a["rings"]))
+    apron, runway, hangar = sorted(by_rings[:2], key=lambda a: a["order"]) + [by_rings[2]]
+    assert apron["surface"] == "concrete" and runway["surface"] == "asphalt" and runway["order"] == 1
+    outer, hole = hangar["rings"]
+    assert hangar["surface"] == "asphalt" and len(outer) == 4 and len(hole) == 4
+    assert abs(_shoelace(outer) - 288.4 * 111.2) < 300          # 0.004 deg lon x 0.001 deg lat at 50 N
+    assert abs(_shoelace(runway["rings"][0]) - 45 * 2866) < 2000
+    sc = scene.from_map(mapfile.from_dict(doc, name))
+    centre = np.mean(np.array(hole), axis=0)
+    inside_outer = np.array(outer[0]) + 5.0 * np.sign(centre - np.array(outer[0]))
+    t0 = np.zeros(2)
+    colour, *_ = reference.shade(sc.table, sc.grid, t0, np.array([centre, inside_outer]), np.zeros((2, 2)),
+                                 np.zeros((2, 2)), "paper")
+    green = colour[:, 1] / colour[:, 2]
+    assert green[0] > 3 and abs(green[1] - 1) < 0.2                # grass in the hole, grey pavement around
+    bands = [p for p in doc["polylines"] if p.get("order") == osm.BAND_ORDER]
+    assert len(bands) == 1 and bands[0]["width"] == osm.DEFAULT_TAXIWAY_WIDTH
 
 
 def test_render_loads_osm_directly():

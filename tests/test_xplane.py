@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from app import geometry, mapfile, scene, segments
+from app import geometry, mapfile, reference, scene, segments
 from app.errors import MapError
 from app.maps import bezier, sources, xplane
 from app.maps.projection import LocalProjection
@@ -188,6 +188,26 @@ def test_missing_world_package_is_named(monkeypatch):
         world.apt_lines("KSEA")
 
 
+def test_pavements_and_runways_become_filled_areas():
+    doc, rep = sources.xplane_doc(FIXTURE)
+    runways = [a for a in doc["areas"] if a["order"] == 1]
+    pavement = [a for a in doc["areas"] if a["order"] == 0]
+    assert len(runways) == 2 and all(a["surface"] == "asphalt" for a in runways)
+    assert len(pavement) == 1 and len(pavement[0]["rings"]) == 2 and pavement[0]["surface"] == "asphalt"
+    assert doc["ground"] == "grass" and rep.pavement_segments >= 7
+    sc = scene.from_map(mapfile.from_dict(doc, "small"))
+    outer, hole = (np.array(r["points"] if isinstance(r, dict) else r) for r in pavement[0]["rings"])
+    centre = hole.mean(axis=0)
+    near_corner = outer[0] + 10.0 * np.sign(outer.mean(axis=0) - outer[0])
+    colour, *_ = reference.shade(sc.table, sc.grid, np.zeros(2), np.array([centre, near_corner]), np.zeros((2, 2)),
+                                 np.zeros((2, 2)), "paper")
+    green = colour[:, 1] / colour[:, 2]
+    assert green[0] > 3 and abs(green[1] - 1) < 0.2      # grass in the hole, asphalt around it
+    # The 45 m runway's rectangle: 45 m across.
+    ring = np.array(runways[0]["rings"][0])
+    assert abs(np.linalg.norm(ring[1] - ring[2]) - 45.0) < 1e-3
+
+
 @pytest.mark.parametrize("icao", REAL)
 def test_real_airports_import_whole(icao):
     path = SHARED_DATA / "xplane" / f"{icao}.apt.dat"
@@ -198,3 +218,4 @@ def test_real_airports_import_whole(icao):
     assert rep.segments < rep.chords / 4
     sc = scene.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
     assert len(sc.table) > 10_000
+    assert len(doc["areas"]) >= 50 and sc.table.area_count == len(doc["areas"])

@@ -10,7 +10,14 @@ apron taxilanes and rows of stands between them with curved lead-in lines and
 stop lines.  Lines are sampled every `spacing` metres, as a surveyed marking
 database holds them; curves carry their exact normals.  The seed varies the
 entry positions and stand counts.
+
+Pavements are filled areas under the markings, on grass: asphalt runways
+(with 60 m paved ends) and taxiways, curved fillets where taxiways meet
+(bounded by the inner edge of the turning path), concrete aprons.
 """
+
+import math
+
 
 import numpy as np
 
@@ -25,9 +32,37 @@ HOLD_DISTANCE = 90.0            # Table 3-2: holding position to runway centre l
 PARALLEL_OFFSET = 190.0         # runway centre line to parallel taxiway centre line
 STAND_PITCH = 80.0              # code E stands: 65 m wingspan plus 7.5 m clearance each side (3.13.6)
 LEAD_IN_RADIUS = 30.0
+STAND_DEPTH = 70.0              # taxilane centre line to the stand's stop line, roughly
 TURN_OFF = 1500.0               # an entry this far from each first threshold, where the default flight leaves
 STOP_LINE = (6.0, 0.3)          # length across the lead-in line, width
 RED = "#d8342c"                 # stand safety lines
+RUNWAY_WIDTH = 45.0
+RUNWAY_END = 60.0               # paved beyond each threshold
+GRASS = "#5d7a3c"
+RUNWAY_ASPHALT = "#3f4143"
+APRON_MARGIN = 10.0             # concrete beyond the stands and the taxilane
+
+
+def _rect(x0, y0, x1, y1, surface, order, color=None):
+    area = {"rings": [[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]], "surface": surface, "corner_angle": 0,
+            "order": order}
+    return {**area, "color": color} if color else area
+
+
+def _fillet(centre, stem_x, line_y, side, spacing):
+    """The paved corner where a taxiway of centre-line turn `centre` (radius
+    FILLET_RADIUS) leaves a straight one: between the straight edges (the
+    stem's at stem_x, the other's at line_y) and the turn's inner edge, an arc
+    of radius FILLET_RADIUS - TAXIWAY_WIDTH / 2 tangent to the stem's edge."""
+    cx, cy = centre
+    r_in = FILLET_RADIUS - TAXIWAY_WIDTH / 2
+    towards = math.copysign(1.0, line_y - cy)
+    end = math.asin(min(1.0, abs(line_y - cy) / r_in))
+    n = max(2, math.ceil(r_in * end / spacing))
+    arc = [[cx - side * r_in * math.cos(t), cy + towards * r_in * math.sin(t)] for t in np.linspace(0.0, end, n + 1)]
+    arc[-1][1] = line_y
+    return {"rings": [[[stem_x, line_y]] + [[round(x, 3), round(y, 3)] for x, y in arc]], "surface": "asphalt",
+            "order": 1}
 
 
 def _runways():
@@ -49,11 +84,17 @@ def _edges(path, out):
                              width=TAXI_EDGE, double=TAXI_EDGE_GAP, color=YELLOW, cap="butt"))
 
 
-def _stem(x, y_from, y_to, spacing, out, hold=False):
+def _stem(x, y_from, y_to, spacing, out, areas, hold=False):
     """A straight taxiway at x from one east-west taxiway (y_from) to another
     line (y_to: a taxiway or a runway centre line), with fillets both ways at
-    each end; with hold, a runway-holding position before y_to."""
+    each end; with hold, a runway-holding position before y_to (a runway)."""
     up = np.sign(y_to - y_from)
+    half, far_half = TAXIWAY_WIDTH / 2, (RUNWAY_WIDTH if hold else TAXIWAY_WIDTH) / 2
+    areas.append(_rect(x - half, min(y_from, y_to), x + half, max(y_from, y_to), "asphalt", 1))
+    for side in (-1, 1):
+        r = FILLET_RADIUS
+        areas.append(_fillet((x + side * r, y_from + up * r), x + side * half, y_from + up * half, side, spacing))
+        areas.append(_fillet((x + side * r, y_to - up * r), x + side * half, y_to - up * far_half, side, spacing))
     heading = 90.0 if up > 0 else -90.0
     r = FILLET_RADIUS
     stem = Path((x, y_from + up * r), heading, spacing).straight(abs(y_to - y_from) - 2 * r)
@@ -70,9 +111,11 @@ def _stem(x, y_from, y_to, spacing, out, hold=False):
         out.extend(markings.holding_position((x, y_to - up * HOLD_DISTANCE), (0, up), TAXIWAY_WIDTH))
 
 
-def _parallel(y, x0, x1, gaps, spacing, out):
-    """A parallel taxiway's centre line, and its edges broken at each entry."""
+def _parallel(y, x0, x1, gaps, spacing, out, areas):
+    """A parallel taxiway's centre line and pavement, and its edges broken at each entry."""
     out.append(_taxi(Path((x0, y), 0.0, spacing).straight(x1 - x0)))
+    half = TAXIWAY_WIDTH / 2
+    areas.append(_rect(x0 - half, y - half, x1 + half, y + half, "asphalt", 1))
     cuts = sorted(gaps)
     a = x0
     for g in cuts + [x1 + 10 ** 6]:
@@ -89,7 +132,7 @@ def _stands(y_lane, facing, x0, x1, spacing, out):
     and a red safety line around each stand."""
     count = 0
     x = x0
-    depth = 70.0
+    depth = STAND_DEPTH
     while x + STAND_PITCH / 2 <= x1:
         lead = Path((x - LEAD_IN_RADIUS, y_lane), 0.0, spacing)
         lead.turn(LEAD_IN_RADIUS, 90.0 * facing).straight(depth - LEAD_IN_RADIUS)
@@ -114,11 +157,13 @@ def _stands(y_lane, facing, x0, x1, spacing, out):
 def generate(seed=1, spacing=0.5):
     """The aerodrome as a map document (a dict in the aerotrace-map/1 format)."""
     rng = np.random.default_rng(seed)
-    out = []
+    out, areas = [], []
     north, south = _runways()
     for rw in (north, south):
-        out.extend(markings.runway((rw["x"][0], rw["y"]), (rw["x"][1], rw["y"]), 45.0, rw["name"],
+        out.extend(markings.runway((rw["x"][0], rw["y"]), (rw["x"][1], rw["y"]), RUNWAY_WIDTH, rw["name"],
                                    "precision", spacing))
+        areas.append(_rect(rw["x"][0] - RUNWAY_END, rw["y"] - RUNWAY_WIDTH / 2, rw["x"][1] + RUNWAY_END,
+                           rw["y"] + RUNWAY_WIDTH / 2, "asphalt", 2, RUNWAY_ASPHALT))
     stands = 0
     lane_x0, lane_x1 = -1200.0, 1200.0
     for rw, sign in ((north, -1), (south, 1)):
@@ -129,17 +174,23 @@ def generate(seed=1, spacing=0.5):
         entries = sorted([x0 + 60.0, x0 + TURN_OFF, x1 - 60.0] + inner)
         links = [lane_x0, lane_x1]
         _parallel(y_taxi, min(x0, lane_x0) + 60.0 - FILLET_RADIUS, x1 - 60.0 + FILLET_RADIUS,
-                  entries + links, spacing, out)
+                  entries + links, spacing, out, areas)
         for x in entries:
-            _stem(x, y_taxi, rw["y"], spacing, out, hold=True)
-        # Apron taxilane, linked to the parallel taxiway near both ends.
+            _stem(x, y_taxi, rw["y"], spacing, out, areas, hold=True)
+        # Apron taxilane, linked to the parallel taxiway near both ends, on a
+        # concrete apron that holds the stands.
         y_lane = sign * -350.0
         out.append(_taxi(Path((lane_x0 - 2 * FILLET_RADIUS, y_lane), 0.0, spacing)
                          .straight(lane_x1 - lane_x0 + 4 * FILLET_RADIUS)))
+        near_side = y_lane - sign * (TAXIWAY_WIDTH / 2 + APRON_MARGIN)
+        far_side = y_lane + sign * (STAND_DEPTH + 6.0 + APRON_MARGIN)
+        areas.append(_rect(lane_x0 - 2 * FILLET_RADIUS - APRON_MARGIN, min(near_side, far_side),
+                           lane_x1 + 2 * FILLET_RADIUS + APRON_MARGIN, max(near_side, far_side), "concrete", 0))
         for x in links:
-            _stem(x, y_taxi, y_lane, spacing, out)
+            _stem(x, y_taxi, y_lane, spacing, out, areas)
         # Stands face the middle of the apron.
         stands += _stands(y_lane, sign, lane_x0 + 60.0 + float(rng.uniform(0, 20)), lane_x1 - 60.0, spacing, out)
     return {"format": FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
-            "background": "#3b3e40", "sky": "#9cc3e6", "camera": camera.as_map_entry(camera.approach((north["x"][0], north["y"]), (north["x"][1], north["y"]))),
-            "polylines": out}
+            "background": GRASS, "ground": "grass", "sky": "#9cc3e6",
+            "camera": camera.as_map_entry(camera.approach((north["x"][0], north["y"]), (north["x"][1], north["y"]))),
+            "areas": areas, "polylines": out}

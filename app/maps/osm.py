@@ -7,7 +7,14 @@ their end nodes, ``width`` and ``ref`` (designators "09L/27R"); a
 ``holding_position`` node on a taxiway gets a pattern A holding position
 across it (pattern B rails where ``holding_position:type=ILS``), its dashed
 lines towards the nearest runway; ``parking_position`` ways become stand
-lead-in lines.  Polygons (aprons, runway areas) are left for filled areas.
+lead-in lines.
+
+Pavements: closed ways and multipolygon relations (outer and inner members,
+joined into rings) of ``aeroway=runway|taxiway|taxilane|apron|stopway|helipad``
+become filled areas (even-odd, so inner rings are holes), their ``surface``
+tag choosing asphalt, concrete or grass; a runway way with a ``width`` gets
+its rectangle, and taxiway ways, which OSM maps as centre lines, get an
+asphalt band of their width under the markings.
 """
 
 import time
@@ -24,6 +31,11 @@ FORMAT = "aerotrace-map/1"
 DEFAULT_TAXIWAY_WIDTH = 23.0     # when a taxiway has no width tag (code E, Annex 14 3.9.3)
 NEAR_TAXIWAY = 2.0               # metres: a holding position this close to a taxiway lies on it
 ILS_RAIL, ILS_GAP = 0.3, 1.2     # pattern B (Annex 14 Figure 5-6): two 0.3 m lines 1.2 m apart
+AREA_TYPES = ("runway", "taxiway", "taxilane", "apron", "stopway", "helipad")
+SURFACES = {"asphalt": "asphalt", "paved": "asphalt", "concrete": "concrete", "concrete:plates": "concrete",
+            "grass": "grass", "paving_stones": "concrete"}
+ASPHALT, CONCRETE, GRASS = "#4b4d4f", "#a3a29b", "#5d7a3c"
+BAND_ORDER = -100                 # taxiway bands: under every marking
 
 
 def recognises(doc):
@@ -37,14 +49,16 @@ class Report:
     holding_positions: int = 0
     holding_skipped: int = 0      # not on a mapped taxiway
     stands: int = 0
-    polygons_left: int = 0
+    areas: int = 0                # filled areas: polygons, multipolygons, runway rectangles
+    bands: int = 0                # taxiway pavement bands
     seconds: float = 0.0
     tags: dict = field(default_factory=dict)
 
 
 def _elements(doc, source):
-    """(lines, points): lines as (tags, [(lat, lon)...], closed), points as (tags, lat, lon)."""
-    lines, points = [], []
+    """(lines, points, polygons): lines as (tags, [(lat, lon)...], closed),
+    points as (tags, lat, lon), polygons as (tags, [ring [(lat, lon)...]...])."""
+    lines, points, polygons = [], [], []
     if isinstance(doc.get("elements"), list):
         for e in doc["elements"]:
             tags = e.get("tags", {})
@@ -54,7 +68,11 @@ def _elements(doc, source):
                 lines.append((tags, coords, closed))
             elif e.get("type") == "node" and "lat" in e:
                 points.append((tags, e["lat"], e["lon"]))
-        return lines, points
+            elif e.get("type") == "relation" and tags.get("type") == "multipolygon":
+                ways = [[(g["lat"], g["lon"]) for g in m.get("geometry") or [] if g] for m in e.get("members", [])
+                        if m.get("type") == "way" and m.get("role", "outer") in ("outer", "inner", "")]
+                polygons.append((tags, _rings([w for w in ways if len(w) >= 2])))
+        return lines, points, polygons
     for k, feature in enumerate(doc.get("features", [])):
         geom, tags = feature.get("geometry") or {}, feature.get("properties") or {}
         kind, coords = geom.get("type"), geom.get("coordinates")
@@ -65,11 +83,39 @@ def _elements(doc, source):
                 for part in ([coords] if kind == "LineString" else coords):
                     lines.append((tags, [(float(c[1]), float(c[0])) for c in part], False))
             elif kind in ("Polygon", "MultiPolygon"):
-                for ring in (coords if kind == "Polygon" else [r for poly in coords for r in poly]):
-                    lines.append((tags, [(float(c[1]), float(c[0])) for c in ring], True))
+                for poly in ([coords] if kind == "Polygon" else coords):
+                    polygons.append((tags, [[(float(c[1]), float(c[0])) for c in ring] for ring in poly]))
         except (TypeError, IndexError, ValueError):
             raise MapError(source, f"GeoJSON feature {k}: malformed {kind} coordinates") from None
-    return lines, points
+    return lines, points, polygons
+
+
+def _rings(ways):
+    """A multipolygon's member ways joined end to end into closed rings (OSM
+    splits long boundaries into several ways, in any direction)."""
+    rings, left = [], [list(w) for w in ways]
+    while left:
+        ring = left.pop(0)
+        while ring[0] != ring[-1]:
+            k = next((k for k, w in enumerate(left) if ring[-1] in (w[0], w[-1])), None)
+            if k is None:
+                break                       # unclosed: the ring closes itself
+            w = left.pop(k)
+            ring.extend(w[1:] if w[0] == ring[-1] else w[-2::-1])
+        rings.append(ring)
+    return rings
+
+
+def _surface(tags, aeroway):
+    kind = SURFACES.get(str(tags.get("surface", "")).lower())
+    kind = kind or ("concrete" if aeroway == "apron" else "asphalt")
+    return kind, {"asphalt": ASPHALT, "concrete": CONCRETE, "grass": GRASS}[kind]
+
+
+def _area(rings_xy, tags, aeroway, order):
+    kind, colour = _surface(tags, aeroway)
+    return {"rings": [np.round(r, 3).tolist() for r in rings_xy], "surface": kind, "color": colour,
+            "corner_angle": 0, "order": order}
 
 
 def _clean(xy):
@@ -80,27 +126,42 @@ def _clean(xy):
 
 def to_map(doc, source="<osm>"):
     start = time.perf_counter()
-    lines, points = _elements(doc, source)
-    coords = [c for _, cs, _ in lines for c in cs] + [(lat, lon) for _, lat, lon in points]
+    lines, points, polygons = _elements(doc, source)
+    coords = ([c for _, cs, _ in lines for c in cs] + [(lat, lon) for _, lat, lon in points]
+              + [c for _, rings in polygons for r in rings for c in r])
     if not coords:
         raise MapError(source, "no OpenStreetMap ways or nodes in this file")
     lat, lon = np.array(coords).T
     project = LocalProjection((lat.min() + lat.max()) / 2, (lon.min() + lon.max()) / 2)
     report = Report()
-    out, taxi_lines, runways = [], [], []
+    out, taxi_lines, runways, areas = [], [], [], []
+    polygons = polygons + [(tags, [cs]) for tags, cs, closed in lines if closed and tags.get("aeroway") in AREA_TYPES]
+    for tags, rings in polygons:
+        aeroway = tags.get("aeroway")
+        if aeroway not in AREA_TYPES:
+            continue
+        report.tags[aeroway] = report.tags.get(aeroway, 0) + 1
+        xy = [_clean(project(*np.array(r).T)) for r in rings if len(r) >= 3]
+        xy = [r[:-1] if len(r) > 3 and geometry.norm(r[0] - r[-1]) < 1e-3 else r for r in xy]
+        xy = [r for r in xy if len(r) >= 3]
+        if xy:
+            areas.append(_area(xy, tags, aeroway, 1 if aeroway in ("runway", "stopway") else 0))
+            report.areas += 1
     for tags, cs, closed in lines:
         aeroway = tags.get("aeroway")
+        if closed and aeroway in AREA_TYPES:
+            continue
         report.tags[aeroway] = report.tags.get(aeroway, 0) + 1
         xy = _clean(project(*np.array(cs).T)) if len(cs) else np.zeros((0, 2))
         if len(xy) < 2:
             continue
-        if closed and aeroway in ("runway", "taxiway", "apron", "taxilane"):
-            report.polygons_left += 1
-            continue
         if aeroway in ("taxiway", "taxilane"):
+            width = _width(tags, DEFAULT_TAXIWAY_WIDTH)
             out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW))
-            taxi_lines.append((xy, _width(tags, DEFAULT_TAXIWAY_WIDTH)))
+            out.append(polyline(xy, width=width, color=ASPHALT, order=BAND_ORDER))
+            taxi_lines.append((xy, width))
             report.taxiways += 1
+            report.bands += 1
         elif aeroway == "runway":
             runways.append((xy, tags))
         elif aeroway == "parking_position":
@@ -117,6 +178,10 @@ def to_map(doc, source="<osm>"):
         if width:
             kind = "precision" if width >= 45 else "non-precision"
             out.extend(markings.runway(ends[0], ends[1], width, designators, kind))
+            u = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+            n = geometry.perp(u) * width / 2
+            areas.append(_area([[ends[0] - n, ends[1] - n, ends[1] + n, ends[0] + n]], tags, "runway", 1))
+            report.areas += 1
         else:   # no width: the centre line alone
             out.append(polyline(xy, width=markings.CENTRE_WIDTH["non-precision"], color=markings.WHITE, cap="butt",
                                 dash=[markings.CENTRE_STRIPE, markings.CENTRE_GAP]))
@@ -134,7 +199,7 @@ def to_map(doc, source="<osm>"):
         raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
     report.seconds = time.perf_counter() - start
     result = {"format": FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
-              "background": "#3b3e40", "sky": "#9cc3e6", "polylines": out}
+              "background": GRASS, "ground": "grass", "sky": "#9cc3e6", "areas": areas, "polylines": out}
     if runway_lines:
         a, b = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0])))
         result["camera"] = camera.as_map_entry(camera.approach(a, b))

@@ -1,7 +1,8 @@
 """X-Plane apt.dat (format 850 / 1000) -> aerotrace map.
 
 Rows read (X-Plane apt.dat 1000 specification): 1/16/17 airport header,
-100 land runway, 110 pavement with its rings (kept, for filled areas), 120
+100 land runway (its surface as a filled area under its markings), 110
+pavement with its rings (outer boundary and holes, filled by surface type), 120
 painted linear feature, 130 boundary (skipped), 111-116 nodes, 15 and 1300
 ramp starts, 1302 metadata (datum_lat / datum_lon).  The file is latin-1 text; coordinates are WGS84
 degrees, latitude first.
@@ -49,6 +50,11 @@ LINE_STYLES = {
     22: [(0.0, dict(color=W, dash=_BROKEN))],                                    # broken white
 }
 BORDER = {"width": 0.1, "color": K}     # types 51-59: 1-9 with a black border
+# Surface type (rows 100 and 110) -> (surface, colour); 15 (transparent) draws nothing.
+SURFACE_TYPES = {1: ("asphalt", "#4b4d4f"), 2: ("concrete", "#a3a29b"), 3: ("grass", "#5d7a3c"),
+                 4: ("plain", "#7a6248"), 5: ("plain", "#8c8780"), 12: ("plain", "#c9b99a"),
+                 13: ("plain", "#2f4f6f"), 14: ("plain", "#e8eef0")}
+GRASS = "#5d7a3c"           # the ground around the pavements
 
 
 @dataclass
@@ -73,7 +79,7 @@ class Airport:
     name: str
     source: str
     datum: tuple | None = None
-    runways: list = field(default_factory=list)     # dicts: width, ends [(designator, lat, lon, marking)]
+    runways: list = field(default_factory=list)     # dicts: width, surface, overruns (m), ends [(designator, lat, lon, marking)]
     pavements: list = field(default_factory=list)   # dicts: surface, name, rings [Chain]
     features: list = field(default_factory=list)    # dicts: name, chains [Chain]
     ramps: list = field(default_factory=list)       # dicts: lat, lon, heading, name
@@ -112,7 +118,9 @@ def parse(lines, source, icao=None):
                 width = float(fields[1])
                 ends = [(fields[8 + 9 * k], float(fields[9 + 9 * k]), float(fields[10 + 9 * k]),
                          int(fields[13 + 9 * k])) for k in (0, 1)]
-                airport.runways.append({"width": width, "ends": ends})
+                overruns = tuple(float(fields[12 + 9 * k]) for k in (0, 1))
+                airport.runways.append({"width": width, "ends": ends, "surface": int(fields[2]),
+                                        "overruns": overruns})
             elif row == 110:
                 airport.pavements.append({"surface": int(fields[1]), "name": " ".join(fields[4:]), "rings": []})
                 chains_into, chain = airport.pavements[-1]["rings"], None
@@ -177,6 +185,7 @@ class Report:
     runways: int = 0
     pavements: int = 0
     ramps: int = 0
+    pavement_segments: int = 0   # interpolated segments of the pavements' rings
     unknown_types: dict = field(default_factory=dict)
     repaired: int = 0          # lines whose data normals failed the checks (derived instead)
     seconds: float = 0.0
@@ -187,12 +196,14 @@ def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
     start = time.perf_counter()
     report = Report(runways=len(airport.runways), pavements=len(airport.pavements), ramps=len(airport.ramps))
     project = LocalProjection(*_datum(airport))
-    out = []
+    out, areas = [], []
     runway_ends = []
     for rw in airport.runways:
         (d1, la1, lo1, m1), (d2, la2, lo2, m2) = rw["ends"]
         e1, e2 = project([la1, la2], [lo1, lo2])
         runway_ends.append((float(np.linalg.norm(e2 - e1)), e1, e2))
+        if rw["surface"] in SURFACE_TYPES:
+            areas.append(_runway_area(e1, e2, rw["width"], rw["overruns"], rw["surface"]))
         out.extend(markings.runway(e1, e2, rw["width"], (d1, d2),
                                    (RUNWAY_MARKINGS.get(m1), RUNWAY_MARKINGS.get(m2)), spacing))
     runs = [run for feature in airport.features for chain in feature["chains"] for run in _runs(chain)]
@@ -210,13 +221,57 @@ def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
             if line_type > 50:
                 style["border"] = BORDER
             out.append(_checked(_styled(points, normals, offset, chain_closed, style), airport.source, report))
+    areas = _pavement_areas(airport, project, tolerance, report) + areas    # runways over taxiways and aprons
     report.seconds = time.perf_counter() - start
-    doc = {"format": FORMAT, "name": f"{airport.icao} {airport.name}", "background": "#3b3e40", "sky": "#9cc3e6",
-           "polylines": out}
+    doc = {"format": FORMAT, "name": f"{airport.icao} {airport.name}", "background": GRASS, "ground": "grass",
+           "sky": "#9cc3e6", "areas": areas, "polylines": out}
     if runway_ends:
         _, e1, e2 = max(runway_ends, key=lambda r: r[0])
         doc["camera"] = camera.as_map_entry(camera.approach(e1, e2))
     return doc, report
+
+
+def _runway_area(e1, e2, width, overruns, surface):
+    """A runway's pavement: the rectangle between its ends, its overruns included."""
+    u = (e2 - e1) / np.linalg.norm(e2 - e1)
+    n = geometry.perp(u) * width / 2
+    a, b = e1 - u * overruns[0], e2 + u * overruns[1]
+    kind, colour = SURFACE_TYPES[surface]
+    ring = [a - n, b - n, b + n, a + n]
+    return {"rings": [[[round(float(c), 4) for c in p] for p in ring]], "surface": kind, "color": colour,
+            "corner_angle": 0, "order": 1}
+
+
+def _pavement_areas(airport, project, tolerance, report):
+    """Row 110 pavements: each ring (outer boundary, then holes) flattened like
+    the painted lines, bezier normals kept; even-odd fill makes the holes."""
+    rings = [(k, chain) for k, pav in enumerate(airport.pavements) for chain in pav["rings"] if len(chain.nodes) >= 2]
+    runs = [(0, chain.nodes + [chain.nodes[0]], True) for _, chain in rings]
+    scratch = Report()
+    flat = _flatten(runs, project, tolerance, scratch)
+    report.pavement_segments = scratch.segments
+    areas = {}
+    for (k, _), (points, normals) in zip(rings, flat):
+        pav = airport.pavements[k]
+        if pav["surface"] not in SURFACE_TYPES or len(points) < 4:
+            continue
+        kind, colour = SURFACE_TYPES[pav["surface"]]
+        entry = _styled(points, normals, 0.0, True, {"width": 0.0})
+        ring = {"points": entry["points"], "normals": entry["normals"]}
+        areas.setdefault(k, {"rings": [], "surface": kind, "color": colour, "order": 0})["rings"].append(ring)
+    return [_checked_area(a, airport.source, report) for a in areas.values()]
+
+
+def _checked_area(area, source, report):
+    """As _checked, ring by ring: a ring whose bezier normals fail the loader's checks gets derived ones."""
+    for k, ring in enumerate(area["rings"]):
+        try:
+            m = mapfile.from_dict({"format": FORMAT, "areas": [{"rings": [ring]}]}, source)
+            polylines.prepare_areas(m)
+        except MapError:
+            area["rings"][k] = ring["points"]
+            report.repaired += 1
+    return area
 
 
 def _datum(airport):
