@@ -11,7 +11,7 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from app import camera, context, domains, gpu, scene
+from app import camera, context, domains, gpu, reference, scene
 from app.figures import top_down
 from app.maps import aerodrome
 
@@ -175,6 +175,65 @@ def scaling_table(base, wanted):
     return tiled(base, nx, ny)
 
 
+# ------------------------------------------------------------------ far field
+
+FAR_VARIANTS = (("paper", "paper", False), ("smooth", "smooth", False), ("smooth+far field", "smooth", True))
+FAR_STEP = 2.0            # metres the camera moves per frame: 60 m/s at 30 frames a second
+FAR_REFERENCE = 16        # the reference's supersampling per pixel side
+
+
+def approach_frames(count, start=400.0):
+    """A slow final approach to 09L, from `start` metres before its threshold
+    (the runway's markings then fill the far half): `count` cameras FAR_STEP
+    metres apart."""
+    return [camera.approach(THRESHOLD, FAR_END, distance=start - k * FAR_STEP) for k in range(count)]
+
+
+def far_half(cam, size):
+    """Mask (top row first) of the ground pixels farther than the median ground pixel."""
+    _, t0, _, _, _ = reference.hit_points(cam.validate(), *size)
+    t0 = t0[::-1]
+    ground = np.isfinite(t0)
+    return ground & (t0 > np.median(t0[ground]))
+
+
+def sequence_metrics(frames, reference_frames, masks):
+    """Flicker (mean |frame k+1 - frame k| over the far half, displayed sRGB in
+    [0, 1]) of a sequence and of its reference, and the mean error against it."""
+    def flicker(seq):
+        return float(np.mean([np.abs(b - a)[m].mean() for a, b, m in zip(seq, seq[1:], masks[1:])]))
+    error = float(np.mean([np.abs(f - r)[m].mean() for f, r, m in zip(frames, reference_frames, masks)]))
+    return flicker(frames), flicker(reference_frames), error
+
+
+def far_field_runs(renderer, timer, quick, out):
+    """The far-field figures: each variant's flicker and mean error on a slow
+    approach against a 16 x 16 supersampled smooth sequence, and its frame
+    time on the approach view at 1280 x 720."""
+    size = (160, 90) if quick else (320, 180)
+    cams = approach_frames(4 if quick else 8)
+    masks = [far_half(c, size) for c in cams]
+    srgb = lambda frame: frame.srgb8().astype(np.float64) / 255.0
+    start = time.perf_counter()
+    reference_frames = [srgb(renderer.render(c, size, samples=FAR_REFERENCE)) for c in cams]
+    out(f"  far field: {len(cams)} frames {size[0]}x{size[1]}, {FAR_REFERENCE}x{FAR_REFERENCE} reference in "
+        f"{time.perf_counter() - start:.1f} s")
+    fbo = timer.target(SIZES[0])
+    # The variants' frame times in interleaved rounds: this machine's speed drifts.
+    draws = [lambda mode=mode, far=far: renderer.draw(fbo, cams[0], SIZES[0], mode, far_field=far)
+             for _, mode, far in FAR_VARIANTS]
+    times = [[timer.ms(draw) for draw in draws] for _ in range(2 if quick else 4)]
+    rows = []
+    for k, (name, mode, far) in enumerate(FAR_VARIANTS):
+        frames = [srgb(renderer.render(c, size, mode=mode, far_field=far)) for c in cams]
+        flicker, ref_flicker, error = sequence_metrics(frames, reference_frames, masks)
+        ms = float(np.median([t[k] for t in times]))
+        rows.append({"variant": name, "flicker": flicker, "reference_flicker": ref_flicker, "mean_error": error,
+                     "ms": ms})
+        out(f"  {name}: flicker {flicker:.5f} (reference {ref_flicker:.5f}), mean error {error:.5f}, {ms:.1f} ms")
+    return rows
+
+
 # ------------------------------------------------------------------ the run
 
 def run(quick=False, backend="egl", out=print):
@@ -228,6 +287,7 @@ def run(quick=False, backend="egl", out=print):
         brute.append((view, len(small), grid_ms, brute_ms))
         out(f"  brute force, {view}, {len(small)} segments: {brute_ms:.1f} ms, with the grid {grid_ms:.1f} ms")
     small_r.release()
+    farfield = far_field_runs(renderer, timer, quick, out)
     renderer.release()
     scaling = []
     for wanted in SCALING[:2] if quick else SCALING:
@@ -247,7 +307,7 @@ def run(quick=False, backend="egl", out=print):
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
               "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
               "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
-              "results": results, "scaling": scaling}
+              "results": results, "scaling": scaling, "farfield": farfield}
     report["targets"] = targets(report)
     for line in table_lines(report, brute):
         out(line)
@@ -274,6 +334,16 @@ def targets(report):
     if million:
         out.append({"target": f"grid build for {million[0]['segments']} segments < 3 s",
                     "value": million[0]["build_s"], "met": million[0]["build_s"] < 3.0})
+    far = {r["variant"]: r for r in report.get("farfield", [])}
+    if far:
+        with_it, without = far["smooth+far field"], far["smooth"]
+        ratio = with_it["flicker"] / with_it["reference_flicker"]
+        out.append({"target": "far field: flicker <= 1.5x the 16x16 reference's", "value": ratio, "met": ratio <= 1.5})
+        out.append({"target": "far field: mean error < 2% of full scale", "value": with_it["mean_error"],
+                    "met": with_it["mean_error"] < 0.02})
+        cost = with_it["ms"] / without["ms"]
+        out.append({"target": "far field: frame time < 1.5x smooth without it, approach 1280x720", "value": cost,
+                    "met": cost < 1.5})
     worst = max(s["bytes_per_segment"] for s in sc) if sc else None
     if worst is not None:
         out.append({"target": "GPU memory <= 48 bytes per segment, grid included", "value": worst,
@@ -306,6 +376,14 @@ def table_lines(report, brute):
         lines.append(f"{s['segments']:>10} {s['ms']:12.1f} {s['taxi_ms']:8.1f} {s['build_s']:8.2f} "
                      f"{s['gpu_bytes'] / 2 ** 20:8.1f} {s['bytes_per_segment']:10.1f}")
     lines.append("")
+    if report.get("farfield"):
+        lines.append(f"{'far field':<18} {'flicker':>8} {'ref':>8} {'ratio':>6} {'error':>7} {'ms':>7}")
+        for r in report["farfield"]:
+            lines.append(f"{r['variant']:<18} {r['flicker']:8.4f} {r['reference_flicker']:8.4f} "
+                         f"{r['flicker'] / r['reference_flicker']:6.2f} {r['mean_error']:7.4f} {r['ms']:7.1f}")
+        lines.append("(flicker: mean |frame - previous| over the far half of the ground, sRGB 0..1; "
+                     "error: mean |frame - 16x16 reference|)")
+        lines.append("")
     for t in report["targets"]:
         lines.append(f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}")
     return lines

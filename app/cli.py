@@ -71,6 +71,8 @@ def _add_render_options(p):
     p.add_argument("--mode", choices=gpu.MODES, default="smooth",
                    help="smooth: anti-aliased, round joins, true distance (default); paper: the binary predicates (25)")
     p.add_argument("--samples", type=_samples, default=1, metavar="N", help=f"N x N rays per pixel, 1 to {MAX_SAMPLES} (default 1)")
+    p.add_argument("--no-far-field", dest="far_field", action="store_false",
+                   help="smooth mode without the far-field pyramid (it averages pixels that span metres of the plane)")
     p.add_argument("--backend", choices=context.BACKENDS, default="egl", help="headless OpenGL: egl (default) or osmesa")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
 
@@ -209,7 +211,8 @@ def render(args):
     ctx = context.create(args.backend)
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     start = time.perf_counter()
-    frame = renderer.render(cam, args.size, mode=args.mode, samples=args.samples, show_grid=args.grid)
+    frame = renderer.render(cam, args.size, mode=args.mode, samples=args.samples, show_grid=args.grid,
+                            far_field=args.far_field)
     seconds = time.perf_counter() - start
     image.save_png(out, frame.srgb8())
     w, h = args.size
@@ -249,7 +252,7 @@ def flyover(args):
     start = time.perf_counter()
     for k, name in enumerate(names):
         cam = path.at(k / args.fps).camera()
-        image.save_png(name, renderer.render(cam, args.size, args.mode, args.samples).srgb8())
+        image.save_png(name, renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8())
         done = (k + 1) / count
         rate = (k + 1) / (time.perf_counter() - start)
         print(f"\r[{'#' * int(30 * done):<30}] {k + 1}/{count} frames, {rate:.1f} frames/s", end="",

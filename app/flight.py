@@ -39,6 +39,7 @@ ACTION_KEYS = (
     ("3", "view 3", "tower: 60 m over the aerodrome's edge"),
     ("4", "view 4", "overhead: straight down on the whole map"),
     ("P", "mode", "paper / smooth mode"),
+    ("F", "far", "far field on / off (smooth mode: the pyramid where a pixel spans metres)"),
     ("G", "grid", "show the domain grid"),
     ("H", "heat", "heat map of segments tested per pixel"),
     ("F1", "help", "this help"),

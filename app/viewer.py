@@ -47,6 +47,7 @@ class Viewer:
         self.osd = TextOverlay(self.ctx, scale)
         self.frame_fbo = None
         self.mode, self.show_grid, self.heat, self.show_osd, self.show_help = "smooth", False, False, osd, False
+        self.far_field = True
         self.views = viewpoints(sc, size[0] / size[1])
         self.flight = flight_mod.Flight.from_camera(default_view(sc, size[0] / size[1]))
         self.recorded = FlightPath() if record else None
@@ -87,6 +88,8 @@ class Viewer:
             self.flight = flight_mod.Flight.from_camera(self.views[int(action[5:])], self.flight.speed)
         elif action == "mode":
             self.mode = "paper" if self.mode == "smooth" else "smooth"
+        elif action == "far":
+            self.far_field = not self.far_field
         elif action == "grid":
             self.show_grid = not self.show_grid
         elif action == "heat":
@@ -129,7 +132,7 @@ class Viewer:
         if min(size) <= 0:                 # minimised
             return
         target = self._frame_target(size)
-        self.renderer.draw(target, self.flight.camera(), size, self.mode, self.show_grid)
+        self.renderer.draw(target, self.flight.camera(), size, self.mode, self.show_grid, far_field=self.far_field)
         self.ctx.screen.use()
         self.ctx.viewport = (0, 0, *size)
         self.frame_tex.use(0)
@@ -148,6 +151,7 @@ class Viewer:
                  f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
                  f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
                  f"{self.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
+                 + ("   [far field]" if self.far_field and self.mode == "smooth" else "")
                  + ("   [grid]" if self.show_grid else "") + ("   [heat]" if self.heat else ""),
                  "F1 help  F2 hide"]
         return lines + flight_mod.help_lines() if self.show_help else lines
@@ -160,7 +164,7 @@ class Viewer:
         png = self.shots / f"aerotrace-{stamp}.png"
         cam = self.flight.camera()
         frame = self.renderer.render(cam, (w * self.shot_scale, h * self.shot_scale), self.mode, self.samples,
-                                     self.show_grid)
+                                     self.show_grid, far_field=self.far_field)
         image.save_png(png, frame.srgb8())
         png.with_suffix(".json").write_text(cam.to_json())
         print(f"screenshot {png}")

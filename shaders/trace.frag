@@ -373,7 +373,7 @@ float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
 uniform sampler2D farfield;
 uniform float far_texel;       // metres per texel of the pyramid's base
 uniform vec2 far_extent;       // metres the pyramid covers from the grid's origin
-const int MAX_TAPS = 4;
+const int MAX_TAPS = 16;
 
 // The footprint's average colour from the pyramid: a few trilinear taps along
 // the footprint's long axis, each at the level of its short one (anisotropic
@@ -393,11 +393,11 @@ vec3 far_field(vec2 pos, vec2 jx, vec2 jy) {
     return sum / float(taps);
 }
 
-// How much of the far field a footprint takes: none while the trace's own
-// coverage holds (footprints up to aa_margin), all from 2 aa_margin on,
-// where the trace would clamp its footprint.
+// How much of the far field a footprint takes, by its long side: none while
+// the trace's own coverage holds (up to 2 aa_margin, where it clamps
+// footprints), all from 4 aa_margin on.
 float far_weight(vec2 jx, vec2 jy) {
-    return clamp(max(length(jx), length(jy)) / aa_margin - 1.0, 0.0, 1.0);
+    return clamp(max(length(jx), length(jy)) / (2.0 * aa_margin) - 1.0, 0.0, 1.0);
 }
 #endif
 
@@ -446,8 +446,12 @@ void main() {
     float far = hits ? far_weight(jx, jy) : 0.0;
     listed = listed && far < 1.0;
 #endif
+    bool traced = hits && all(lessThan(abs(cell_f), vec2(1e6)));
+#if FAR_FIELD
+    traced = traced && far < 1.0;
+#endif
     int tested;
-    vec3 colour = shade_domain(cell, listed, hits && all(lessThan(abs(cell_f), vec2(1e6))), p0, pos, jx, jy, tested);
+    vec3 colour = shade_domain(cell, listed, traced, p0, pos, jx, jy, tested);
 #if FAR_FIELD
     if (far > 0.0) colour = mix(colour, far_field(pos, jx, jy), far);
 #endif

@@ -63,7 +63,8 @@ def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aero
     res = view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", out)
     assert res.returncode == 0, res.stderr
     window = image.load_png(out)
-    headless = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(p.at(p.duration).camera(), SIZE).srgb8()
+    renderer = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid)
+    headless = renderer.render(p.at(p.duration).camera(), SIZE, far_field=True).srgb8()     # as the window draws
     assert window.shape == headless.shape
     diff = image.difference(window, headless)
     assert diff.max() <= 2 and diff.mean() < 0.05

@@ -1,0 +1,106 @@
+"""The far-field pyramid: its layout, exact averages per level, the bake
+against the reference, and convergence to the footprint's average far away."""
+
+import numpy as np
+import pytest
+
+from app import bench, color, farfield, gpu, mapfile, reference, scene
+from app.camera import Camera
+
+# Fine stripes across the view, dashed lines along it and a paved area with a
+# hole: what aliases at grazing angles.
+STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+           "areas": [{"rings": [[[0, -30], [600, -30], [600, 30], [0, 30]], [[200, -10], [260, -10], [260, 10],
+                                                                            [200, 10]]],
+                      "surface": "asphalt", "corner_angle": 0}],
+           "polylines": [{"points": [[x, -25], [x, 25]], "width": 0.6, "color": "#ffffff", "cap": "butt"}
+                         for x in range(10, 600, 3)]
+           + [{"points": [[0, y], [600, y]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"} for y in (-15, 0, 15)]}
+
+
+@pytest.fixture(scope="module")
+def stripes(ctx):
+    sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
+    return sc, gpu.Renderer(ctx, sc.table, sc.grid)
+
+
+def test_layout_covers_the_grid_at_about_a_metre(stripes):
+    sc, _ = stripes
+    lay = farfield.layout(sc.grid)
+    assert lay.texel <= farfield.TEXEL_TARGET and lay.texel * (1 << lay.shift) == pytest.approx(sc.grid.cell_size)
+    assert lay.samples == (sc.grid.shape[0] << lay.shift, sc.grid.shape[1] << lay.shift)
+    assert all(s % (1 << farfield.LEVELS) == 0 and s >= n for s, n in zip(lay.size, lay.samples))
+
+
+def test_layout_coarsens_to_fit_and_gives_up_when_it_cannot(stripes):
+    sc, _ = stripes
+    small = farfield.layout(sc.grid, max_size=512)
+    assert small.shift < farfield.layout(sc.grid).shift and max(small.size) <= 512
+    assert farfield.layout(sc.grid, max_size=64) is None
+
+
+def test_each_level_is_the_exact_average_of_the_one_below(stripes):
+    sc, _ = stripes
+    lay = farfield.layout(sc.grid)
+    base = np.random.default_rng(1).uniform(0, 1, (lay.samples[1], lay.samples[0], 3)).astype(np.float32)
+    levels = farfield.pyramid(base, sc.table.background, lay)
+    assert len(levels) == farfield.LEVELS + 1 and levels[0].shape[:2] == lay.size[::-1]
+    assert np.allclose(levels[0][lay.samples[1]:], sc.table.background)      # padding: the background
+    for below, above in zip(levels, levels[1:]):
+        h, w = above.shape[:2]
+        assert np.allclose(above, below.reshape(h, 2, w, 2, 3).mean(axis=(1, 3)), atol=1e-6)
+    # Every level keeps the mean of the whole padded base.
+    assert np.allclose(levels[-1].mean(axis=(0, 1), dtype=np.float64), levels[0].mean(axis=(0, 1), dtype=np.float64),
+                       atol=1e-5)
+
+
+def test_encoding_round_trips_within_a_level(stripes):
+    level = np.linspace(0, 1, 3 * 64, dtype=np.float32).reshape(8, 8, 3)
+    rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(8, 8, 4)
+    assert np.abs(rgba[..., :3].astype(int) - color.to_rgba8(level).astype(int)).max() <= 1
+    assert (rgba[..., 3] == 255).all()
+
+
+def test_bake_agrees_with_the_reference(stripes):
+    """Texel centres, footprint one texel, smooth mode: the shader's bake
+    against the reference's shade at the same points."""
+    sc, renderer = stripes
+    lay = farfield.layout(sc.grid)
+    baked = renderer.bake(lay)
+    rng = np.random.default_rng(4)
+    idx = np.stack([rng.integers(0, lay.samples[0], 4000), rng.integers(0, lay.samples[1], 4000)], axis=1)
+    p0 = sc.grid.origin + (idx + 0.5) * lay.texel
+    step = np.zeros_like(p0)
+    jx, jy = step + [lay.texel, 0.0], step + [0.0, lay.texel]
+    want, *_ = reference.shade(sc.table, sc.grid, np.zeros(len(p0)), p0, jx, jy, "smooth")
+    got = baked[idx[:, 1], idx[:, 0]]
+    assert np.abs(got - want).max() < 1e-2 and np.abs(got - want).mean() < 1e-4
+
+
+LOW = [Camera(eye=(-40.0 + 1.1 * k, 0.0, 6.0), look_at=(300.0, 0.0, 0.0), fov=50) for k in range(5)]
+
+
+def test_far_field_converges_to_the_footprint_average(stripes):
+    """A low camera over stripes 3 m apart: against a 12 x 12 supersampled
+    reference, the far field is closer than one ray per pixel and flickers
+    no more than the reference does, as the camera creeps forward."""
+    _, renderer = stripes
+    size = (160, 90)
+    srgb = lambda f: f.srgb8().astype(np.float64) / 255
+    masks = [bench.far_half(c, size) for c in LOW]
+    ref = [srgb(renderer.render(c, size, samples=12)) for c in LOW]
+    plain = [srgb(renderer.render(c, size)) for c in LOW]
+    far = [srgb(renderer.render(c, size, far_field=True)) for c in LOW]
+    plain_flicker, ref_flicker, plain_error = bench.sequence_metrics(plain, ref, masks)
+    far_flicker, _, far_error = bench.sequence_metrics(far, ref, masks)
+    assert far_error < 0.02 and far_error < 0.5 * plain_error
+    assert far_flicker <= 1.5 * ref_flicker < plain_flicker
+
+
+def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):
+    _, renderer = stripes
+    near = Camera(eye=(100, 0, 20), look_at=(100, 0, 0), up=(0, 1, 0), fov=40)
+    assert np.array_equal(renderer.render(near, (96, 64), far_field=True).rgb, renderer.render(near, (96, 64)).rgb)
+    cam = LOW[0]
+    assert np.array_equal(renderer.render(cam, (96, 64), mode="paper", far_field=True).rgb,
+                          renderer.render(cam, (96, 64), mode="paper").rgb)
