@@ -132,7 +132,9 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     k, i = _expand(np.arange(len(s)), i0, i1)
     s, j = s[k], j[k]
 
-    keep = _chord_to_square(p1[s], p2[s], i, j) <= rr[s]
+    # In chunks: the temporaries stay small (fewer page faults on a cold start).
+    keep = np.concatenate([_chord_to_square(p1[s[c]], p2[s[c]], i[c], j[c]) <= rr[s[c]]
+                           for c in (slice(lo, lo + CHUNK) for lo in range(0, len(s), CHUNK))] or [np.zeros(0, bool)])
     s, i, j = s[keep], i[keep], j[keep]
 
     cell, entry, pl, marker, reference = _entries(table, s, i, j, origin, size, (nx, ny))
@@ -145,6 +147,7 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
 
 
 MARKER = 1 << 31
+CHUNK = 1 << 18          # candidate pairs tested at a time
 SEGMENT_BITS = 28
 # Reference points tried in turn (cell units): the centre, then irrational
 # fractions, which a map's round or diagonal coordinates do not hit.
