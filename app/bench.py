@@ -289,20 +289,25 @@ def run(quick=False, backend="egl", out=print):
     small_r.release()
     farfield = far_field_runs(renderer, timer, quick, out)
     renderer.release()
-    scaling = []
+    scaling, renderers = [], []
     for wanted in SCALING[:2] if quick else SCALING:
         table = scaling_table(sc.table, wanted)
         start = time.perf_counter()
         grid = domains.build(table)
         build_s = time.perf_counter() - start
-        r = gpu.Renderer(ctx, table, grid)
-        ms = timer.ms(lambda: r.draw(fbo, views["approach"], size, "smooth"))
-        taxi_ms = timer.ms(lambda: r.draw(fbo, views["taxi"], size, "smooth"))
-        scaling.append({"segments": len(table), "ms": ms, "taxi_ms": taxi_ms, "build_s": build_s,
-                        "gpu_bytes": r.scene.nbytes, "bytes_per_segment": r.scene.nbytes / len(table),
+        renderers.append(gpu.Renderer(ctx, table, grid))
+        scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].scene.nbytes,
+                        "bytes_per_segment": renderers[-1].scene.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
-        out(f"  {len(table)} segments: approach {ms:.1f} ms, taxi {taxi_ms:.1f} ms, grid built in {build_s:.2f} s, "
-            f"{r.scene.nbytes / len(table):.1f} GPU bytes per segment")
+    # Frame times in interleaved rounds, as the far field's: the machine's speed drifts.
+    rounds = [[(timer.ms(lambda: r.draw(fbo, views["approach"], size, "smooth")),
+                timer.ms(lambda: r.draw(fbo, views["taxi"], size, "smooth"))) for r in renderers]
+              for _ in range(2 if quick else 3)]
+    for k, (row, r) in enumerate(zip(scaling, renderers)):
+        row["ms"] = float(np.median([t[k][0] for t in rounds]))
+        row["taxi_ms"] = float(np.median([t[k][1] for t in rounds]))
+        out(f"  {row['segments']} segments: approach {row['ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
+            f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
               "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
