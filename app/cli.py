@@ -219,6 +219,8 @@ def render(args):
     print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
           f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {frame.tested.mean():.2f} tested per pixel, "
           f"{seconds:.2f} s on {context.renderer_name(ctx)}")
+    if args.far_field and args.mode == "smooth" and renderer.far_field() is None:
+        print("far field: off, the grid is too large for one texture (choose a larger --cell-size)")
     return 0
 
 
