@@ -104,3 +104,12 @@ def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):
     cam = LOW[0]
     assert np.array_equal(renderer.render(cam, (96, 64), mode="paper", far_field=True).rgb,
                           renderer.render(cam, (96, 64), mode="paper").rgb)
+
+
+def test_a_grid_too_large_renders_without_the_far_field(ctx, stripes, monkeypatch):
+    sc, _ = stripes
+    monkeypatch.setattr(farfield, "MAX_SIDE", 64)
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    assert renderer.far_field() is None
+    cam = LOW[0]
+    assert np.array_equal(renderer.render(cam, (64, 36), far_field=True).rgb, renderer.render(cam, (64, 36)).rgb)

@@ -136,11 +136,13 @@ def test_supersampled_reference_agrees(renderer, mixed):
     assert np.abs(got.rgb - want.rgb).max() <= SMOOTH_MAX
 
 
-def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, mixed):
+@pytest.mark.parametrize("name", ["mixed", "filled"])
+def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, name):
+    sc = scene.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
     cam = CAMERAS["oblique"]
     for mode in gpu.MODES:
-        a = gpu.Renderer(ctx, mixed.table, mixed.grid).render(cam, SIZE, mode=mode)
-        b = gpu.Renderer(osmesa_ctx, mixed.table, mixed.grid).render(cam, SIZE, mode=mode)
+        a = gpu.Renderer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
+        b = gpu.Renderer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
         assert np.abs(a.srgb8().astype(int) - b.srgb8().astype(int)).max() <= 1
 
 
