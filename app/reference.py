@@ -205,12 +205,34 @@ def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
     delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
     hits = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
     if mode == "smooth":
-        dist, t_near = geometry.true_distance(p0, p1, p2, v1, v2)
-        across = p0 - geometry.curve_points(p1, p2, v1, v2, t_near)
-        across /= np.maximum(geometry.norm(across), 1e-300)[:, None]
+        dist, across = edge_distance(p0, p1, p2, v1, v2)
         hits[:, 0] = dist
         hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * grid.aa_margin)
     return delta, hits
+
+
+def edge_distance(p0, p1, p2, v1, v2):
+    """An area edge's distance for its anti-aliased border, to first order
+    (as shaders/fill.glsl): |y - Y(x)| / sqrt(1 + Y'(x)^2) over the piece, in
+    the chord frame, the distance to the nearer end beyond it; and the unit
+    vector across the curve towards p0 (plane coordinates)."""
+    u, n, _ = geometry.chord_frame(p1, p2)
+    qx, qy, h = winding.chord_frame_coords(p0, p1, p2)
+    c1, c2, _ = geometry.circle_curvatures(p1, p2, v1, v2)
+    x = np.clip(qx, -h, h)
+    y, slope = geometry.curve_offset(c1, c2, h, x), geometry.curve_slope(c1, c2, h, x)
+    scale = np.sqrt(1 + slope * slope)
+    off = qy - y
+    side = np.where(off < 0, -1.0, 1.0)
+    across_chord = np.stack([-slope * side, side], axis=1) / scale[:, None]
+    dist = np.abs(off) / scale
+    beyond = np.abs(qx) > h
+    end = np.stack([np.sign(qx) * h, np.zeros(len(qx))], axis=1)
+    d = np.stack([qx, qy], axis=1) - end
+    length = geometry.norm(d)
+    dist = np.where(beyond, length, dist)
+    across_chord = np.where(beyond[:, None], d / np.maximum(length, 1e-300)[:, None], across_chord)
+    return dist, u * across_chord[:, :1] + n * across_chord[:, 1:]
 
 
 def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):

@@ -5,11 +5,27 @@
 // In an edge's chord frame q = (x, y): left of (or on) the chord is y >= 0.
 
 // +1 between the chord and a curve bulging to its right, -1 between the chord
-// and a curve bulging to its left: W_curve = W_chord + the lenses.
-int lens(vec2 q, vec2 c, float h) {
+// and a curve bulging to its left: W_curve = W_chord + the lenses.  y is the
+// curve's offset Y at q.x.
+int lens(vec2 q, float y, float h) {
     if (abs(q.x) >= h) return 0;
-    float y = curve_offset(c, h, q.x).x;
     return int(y < q.y && q.y < 0.0) - int(q.y >= 0.0 && q.y < y);
+}
+
+// Distance from q to an edge's curve for its anti-aliased border, to first
+// order: |q.y - Y| / sqrt(1 + Y'^2) over the piece (exact for a straight edge;
+// off by about curvature x distance^2 / 2, nothing within a footprint of the
+// edge), the distance to the nearer end beyond it.  ys = (Y, Y') at q.x
+// clamped to the piece.  Returns (distance, unit vector across, chord frame).
+vec3 edge_distance(vec2 q, vec2 ys, float h) {
+    if (abs(q.x) > h) {
+        vec2 d = q - vec2(sign(q.x) * h, 0.0);
+        float len = length(d);
+        return vec3(len, len > 1e-7 ? d / len : vec2(0.0, 1.0));
+    }
+    float norm = sqrt(1.0 + ys.y * ys.y);
+    float off = q.y - ys.x;
+    return vec3(abs(off) / norm, (off < 0.0 ? -1.0 : 1.0) * vec2(-ys.y, 1.0) / norm);
 }
 
 float cross2(vec2 a, vec2 b) {

@@ -273,19 +273,20 @@ Group start_group(int polyline) {
 
 // An area's edge seen from the pixel: its crossings of the path from the
 // cell's reference point (chord, then lens), and its distance for the
-// anti-aliased edge.
+// anti-aliased edge (one evaluation of the curve serves both).
 void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) {
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = reference_circles(s.alpha, f.h);
     bool r_left = (entry & 0x40000000u) != 0u;
     int r_lens = int((entry >> 28) & 3u) - 1;
-    g.winding += path_crossing(ref_point, r_left, p0, q.y >= 0.0, s.p1, s.p2) + lens(q, c, f.h) - r_lens;
+    vec2 ys = curve_offset(c, f.h, clamp(q.x, -f.h, f.h)).xy;
+    g.winding += path_crossing(ref_point, r_left, p0, q.y >= 0.0, s.p1, s.p2) + lens(q, ys.x, f.h) - r_lens;
     if (!paper_mode) {
-        Nearest nr = nearest_on_curve(c, f.h, q);
-        if (nr.dist < g.best.dist) {
-            g.best.dist = nr.dist;
-            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), nr.across), 1e-6, 2.0 * aa_margin);
+        vec3 d = edge_distance(q, ys, f.h);
+        if (d.x < g.best.dist) {
+            g.best.dist = d.x;
+            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), d.yz), 1e-6, 2.0 * aa_margin);
         }
     }
 }
