@@ -247,8 +247,9 @@ def _reference_windings(table, origin, size, shape, reference):
 
 
 def _point_to_chord(p, a, b):
+    """Distance from points p to the chords a-b."""
     d = b - a
-    t = np.clip(geometry.dot(p - a, d) / geometry.dot(d, d), 0.0, 1.0)
+    t = np.clip(geometry.dot(p - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0.0, 1.0)
     return geometry.norm(a + d * t[:, None] - p)
 
 
@@ -283,12 +284,8 @@ def _chord_to_square(a, b, i, j):
         q = np.maximum(np.maximum(lo - p, p - hi), 0.0)
         return geometry.norm(q)
 
-    def point_to_chord(p):
-        t = np.clip(geometry.dot(p - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0.0, 1.0)
-        return geometry.norm(a + d * t[:, None] - p)
-
     corners = [np.stack([cx[:, 0], cy[:, 1]], axis=-1) for cx in (lo, hi) for cy in (lo, hi)]
     dist = np.minimum(point_to_square(a), point_to_square(b))
     for c in corners:
-        dist = np.minimum(dist, point_to_chord(c))
+        dist = np.minimum(dist, _point_to_chord(c, a, b))
     return np.where(crosses, 0.0, dist)
