@@ -318,8 +318,9 @@ vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
 // Draw-order compositing over the cell's list, from the background up.
 // `listed` is false for pixels off the grid: their list is empty, so a SIMD
 // rasterizer running them alongside others never enters the loop for them.
-// pos is p0 from the grid's origin (for surface variations).
-vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 pos, vec2 jx, vec2 jy, out int tested) {
+// pos is p0 from the grid's origin (for surface variations); traced is false
+// where the pixel misses the plane or the far field replaces the trace.
+vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 jx, vec2 jy, out int tested) {
     uint block = texelFetch(blocks, texel((cell.y >> 3) * blocks_per_row + (cell.x >> 3), shift_blocks), 0).x;
     uint head = block == EMPTY_BLOCK ? 0u
               : texelFetch(cells, texel(int(block) + ((cell.y & 7) << 3) + (cell.x & 7), shift_cells), 0).x;
@@ -329,10 +330,10 @@ vec3 shade_domain(ivec2 cell, bool listed, bool hits_plane, vec2 p0, vec2 pos, v
     // The baseline without the method's classification: every segment at
     // every pixel that sees the plane (lines only: areas need the grid).
     first = 0;
-    count = hits_plane ? segment_count - line_start : 0;
+    count = traced ? segment_count - line_start : 0;
 #endif
     // A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
-    vec3 colour = background * (hits_plane ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
+    vec3 colour = background * (traced ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
     Group g;
     g.polyline = -1;
     for (int m = 0; m < count; ++m) {
