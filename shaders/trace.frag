@@ -384,7 +384,9 @@ vec3 far_field(vec2 pos, vec2 jx, vec2 jy) {
     float lx = length(jx), ly = length(jy);
     vec2 major = lx > ly ? jx : jy;
     float long_side = max(lx, ly), short_side = min(lx, ly);
-    int taps = int(clamp(ceil(long_side / max(short_side, 1e-6)), 1.0, float(MAX_TAPS)));
+    // Taps closer than a base texel would add nothing the texture's own
+    // bilinear filter does not.
+    int taps = int(clamp(ceil(long_side / max(short_side, far_texel)), 1.0, float(MAX_TAPS)));
     float lod = log2(max(short_side, long_side / float(taps)) / far_texel);
     vec3 sum = vec3(0.0);
     for (int k = 0; k < taps; ++k) {
