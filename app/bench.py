@@ -255,22 +255,27 @@ def run(quick=False, backend="egl", out=print):
     sizes = SIZES[:1] if quick else SIZES
     for size in sizes:
         fbo = timer.target(size)
+        # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames, once.
+        raster_ms = {view: timer.ms(lambda: raster.draw(fbo, cam, size), frames=2) for view, cam in views.items()}
+        # The rest in interleaved rounds (the machine's speed drifts), medians of the rounds.
+        kinds = {"flat": lambda cam: flat.draw(fbo, size),
+                 "raster_trilinear": lambda cam: raster.draw(fbo, cam, size, anisotropy=1.0),
+                 **{mode: (lambda cam, mode=mode: renderer.draw(fbo, cam, size, mode)) for mode in MODES}}
+        rounds = [{(view, kind): timer.ms(lambda: draw(cam)) for view, cam in views.items()
+                   for kind, draw in kinds.items()} for _ in range(1 if quick else 3)]
+        ms = {key: float(np.median([r[key] for r in rounds])) for key in rounds[0]}
         for view, cam in views.items():
-            flat_ms = timer.ms(lambda: flat.draw(fbo, size))
-            # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames.
-            raster_ms = timer.ms(lambda: raster.draw(fbo, cam, size), frames=2)
-            trilinear_ms = timer.ms(lambda: raster.draw(fbo, cam, size, anisotropy=1.0))
+            flat_ms, trilinear_ms = ms[view, "flat"], ms[view, "raster_trilinear"]
             results.append({"view": view, "size": list(size), "mode": "flat", "ms": flat_ms})
-            results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms})
+            results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms[view]})
             results.append({"view": view, "size": list(size), "mode": "raster_trilinear", "ms": trilinear_ms})
             for mode in MODES:
-                ms = timer.ms(lambda: renderer.draw(fbo, cam, size, mode))
-                stats = tested_stats(fbo, size)
-                results.append({"view": view, "size": list(size), "mode": mode, "ms": ms,
-                                "vs_flat": ms / flat_ms, "vs_raster": ms / raster_ms,
-                                "vs_raster_trilinear": ms / trilinear_ms, **stats})
-            out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms:.1f} ms "
-                f"(trilinear {trilinear_ms:.1f}), smooth {results[-2]['ms']:.1f} ms, paper {results[-1]['ms']:.1f} ms")
+                renderer.draw(fbo, cam, size, mode)
+                results.append({"view": view, "size": list(size), "mode": mode, "ms": ms[view, mode],
+                                "vs_flat": ms[view, mode] / flat_ms, "vs_raster": ms[view, mode] / raster_ms[view],
+                                "vs_raster_trilinear": ms[view, mode] / trilinear_ms, **tested_stats(fbo, size)})
+            out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms[view]:.1f} ms "
+                f"(trilinear {trilinear_ms:.1f}), smooth {ms[view, 'smooth']:.1f} ms, paper {ms[view, 'paper']:.1f} ms")
     # Brute force, on a small map: the aerodrome cut down near the approach.
     small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400)
     small_grid = domains.build(small)
