@@ -182,7 +182,6 @@ class Renderer:
         self._fbo = None
         self.use_program("smooth", False)
 
-    @_current
     def use_program(self, mode, show_grid, brute_force=False, far_field=False, bake=False):
         """Select (compiling on first use) the shader variant for a mode and
         grid view; brute_force tests every line segment at every pixel (a
@@ -234,17 +233,11 @@ class Renderer:
         cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
         self.use_program("smooth", False, bake=True)
         self._set("bake_shift", layout.shift)
-        for unit, tex in enumerate(self.textures):
-            tex.use(unit)
+        self._bind_textures(False)
         width, height = layout.samples
         out = np.empty((height, width, 3), dtype=np.float32)
-        for y0 in range(0, height, self.tile):
-            for x0 in range(0, width, self.tile):
-                tw, th = min(self.tile, width - x0), min(self.tile, height - y0)
-                fbo = self._framebuffer(tw, th)
-                self._trace(fbo, x0, y0, tw, th)
-                out[y0:y0 + th, x0:x0 + tw] = np.frombuffer(fbo.read(components=4, dtype="f4"),
-                                                            np.float32).reshape(th, tw, 4)[..., :3]
+        for x0, y0, block in self._tiles(width, height, 1):
+            out[y0:y0 + block.shape[0], x0:x0 + block.shape[1]] = block[..., :3]
         return out
 
     def _far_texture(self, layout):
@@ -292,6 +285,9 @@ class Renderer:
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False):
         self.use_program(mode, show_grid, brute_force, far_field)
         self.set_camera(camera.validate(), width, height)
+        self._bind_textures(far_field)
+
+    def _bind_textures(self, far_field):
         for unit, tex in enumerate(self.textures):
             tex.use(unit)
         if far_field and self.far_field():
@@ -314,6 +310,18 @@ class Renderer:
         self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
         rgb = np.empty((height, width, 3), dtype=np.float32)
         tested = np.empty((height, width), dtype=np.float32)
+        for x0, y0, block in self._tiles(width, height, n):
+            th, tw = block.shape[:2]
+            # GL rows run bottom-up; the image's top row is the last.
+            rows = slice(height - y0 - th, height - y0)
+            rgb[rows, x0:x0 + tw] = block[::-1, :, :3]
+            tested[rows, x0:x0 + tw] = block[::-1, :, 3]
+        return Frame(rgb=rgb, tested=tested)
+
+    def _tiles(self, width, height, n):
+        """Trace a width x height image of n x n rays per pixel with the current
+        program, tile by tile: (x0, y0, block) per tile, block (rows bottom-up)
+        the tile's RGBA averaged over each pixel's n x n rays."""
         step = max(self.tile // n, 1)          # output pixels per tile side
         for y0 in range(0, height, step):
             for x0 in range(0, width, step):
@@ -321,12 +329,7 @@ class Renderer:
                 fbo = self._framebuffer(tw * n, th * n)
                 self._trace(fbo, x0 * n, y0 * n, tw * n, th * n)
                 block = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
-                block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
-                # GL rows run bottom-up; the image's top row is the last.
-                rows = slice(height - y0 - th, height - y0)
-                rgb[rows, x0:x0 + tw] = block[::-1, :, :3]
-                tested[rows, x0:x0 + tw] = block[::-1, :, 3]
-        return Frame(rgb=rgb, tested=tested)
+                yield x0, y0, block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
 
     def _trace(self, fbo, x0, y0, width, height):
         """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
