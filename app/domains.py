@@ -59,6 +59,10 @@ class DomainGrid:
         """list1: integer cell coordinates (i, j) of points (..., 2); may lie outside the grid."""
         return np.floor((np.asarray(points, dtype=np.float64) - self.origin) / self.cell_size).astype(np.int64)
 
+    def reference_point(self, cells):
+        """The reference point r of cells (..., 2) (integer i, j), in map metres."""
+        return self.origin + (np.asarray(cells) + np.asarray(self.reference)) * self.cell_size
+
     def candidates(self, i, j):
         """list2 of cell (i, j): its entries, or an empty array outside the grid."""
         nx, ny = self.shape

@@ -185,7 +185,7 @@ def shade(table, grid, t0, p0, jx, jy, mode):
     edges = np.flatnonzero(edge)
     for lo in range(0, len(edges), CHUNK):
         k = edges[lo:lo + CHUNK]
-        r = grid.origin + (cell[pix[k]] + np.asarray(grid.reference)) * grid.cell_size
+        r = grid.reference_point(cell[pix[k]])
         wind[k], hits[k] = fill_edge(table, grid, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
                                      jy[pix[k]], mode)
     hit = np.isfinite(p0)
@@ -200,7 +200,8 @@ def shade(table, grid, t0, p0, jx, jy, mode):
 def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
     """An area's edge seen from p0 (app.winding): the change of the winding
     number along the path from the cell's reference point r, and for smooth
-    mode the true distance to the edge's curve and the footprint across it."""
+    mode the distance to the edge's curve (edge_distance) and the footprint
+    across it."""
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
     hits = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
@@ -276,7 +277,7 @@ def paper_edge_margin(table, grid, camera, size):
         qx, qy, h = winding.chord_frame_coords(q, p1, p2)
         c1, c2, _ = geometry.circle_curvatures(p1, p2, table.v1[s], table.v2[s])
         curve = np.where(np.abs(qx) < h, np.abs(qy - geometry.curve_offset(c1, c2, h, np.clip(qx, -h, h))), np.inf)
-        r = grid.origin + (cell[pix[k]] + np.asarray(grid.reference)) * grid.cell_size
+        r = grid.reference_point(cell[pix[k]])
         d = q - r
         span = np.maximum(geometry.norm(d), 1e-300)
         to_path = np.minimum(np.abs(geometry.cross(d, p1 - r)), np.abs(geometry.cross(d, p2 - r))) / span

@@ -115,12 +115,12 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
     """Map -> segment table (validating and deriving normals on the way)."""
     line_strands = polylines.prepare(map_, corner_angle)
     area_rings = polylines.prepare_areas(map_, corner_angle)
-    areas = [map_.areas[i] for i in _draw_order(map_.areas)]
-    lines_order = _draw_order(map_.polylines)
+    areas_order, lines_order = _draw_order(map_.areas), _draw_order(map_.polylines)
+    areas = [map_.areas[i] for i in areas_order]
     pls = [map_.polylines[i] for i in lines_order]
     # One strand per area (its rings' edges one after another), then one per line.
     strands = [polylines.Strand(*(np.concatenate([getattr(r, f) for r in area_rings[i]]) for f in ("p1", "p2", "v1", "v2")),
-                                open_ends=False) for i in _draw_order(map_.areas)]
+                                open_ends=False) for i in areas_order]
     strands += [line_strands[i] for i in lines_order]
     counts = [len(s.p1) for s in strands]
     flags = []
@@ -155,7 +155,7 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
         cap=np.array([0] * len(areas) + [CAPS[pl.cap] for pl in pls], dtype=np.int8),
         background=linear_rgba(map_.background)[:3],
         sky=linear_rgba(map_.sky)[:3],
-        source_index=np.array(_draw_order(map_.areas) + lines_order, dtype=np.int64),
+        source_index=np.array(areas_order + lines_order, dtype=np.int64),
         kind=np.array([KINDS[a.fill_rule] for a in areas] + [LINE] * len(pls), dtype=np.int8),
         surface=np.array([SURFACES[a.surface] for a in areas] + [0] * len(pls), dtype=np.int8),
         ground=SURFACES[map_.ground],
