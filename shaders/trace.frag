@@ -192,24 +192,6 @@ float to_piece(vec2 q, vec2 a, vec2 b) {
     return length(q - a - d * clamp(dot(q - a, d) / dot(d, d), 0.0, 1.0));
 }
 
-// The point of a curve piece nearest q (chord frame), its distance, the unit
-// tangent there and the unit vector across the curve towards q.
-struct Nearest {
-    vec2 point;
-    float dist;
-    vec2 tangent;
-    vec2 across;
-};
-
-Nearest nearest_on_curve(vec2 c, float h, vec2 q) {
-    Nearest nr;
-    nr.point = closest_on_curve(c, h, q);
-    nr.dist = length(q - nr.point);
-    nr.tangent = normalize(vec2(1.0, curve_offset(c, h, nr.point.x).y));
-    nr.across = nr.dist > 1e-7 ? (q - nr.point) / nr.dist : vec2(-nr.tangent.y, nr.tangent.x);
-    return nr;
-}
-
 // Smooth mode: the true distance to the curve piece (its ends round, so joins
 // have no notch) and the footprint across it; butt and square caps cut free
 // ends at the end point or the outer radius beyond it, and dashes are box
@@ -224,9 +206,10 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
-    Nearest nr = nearest_on_curve(c, f.h, q);
-    vec2 near = nr.point, tangent = nr.tangent, across = nr.across;
-    float dist = nr.dist;
+    vec2 near = closest_on_curve(c, f.h, q);
+    float dist = length(q - near);
+    vec2 tangent = normalize(vec2(1.0, curve_offset(c, f.h, near.x).y));
+    vec2 across = dist > 1e-7 ? (q - near) / dist : vec2(-tangent.y, tangent.x);
     if (st.cap != 0) {
         for (int e = 0; e < 2; ++e) {
             if ((s.flags & (1 << e)) == 0) continue;
