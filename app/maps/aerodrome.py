@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from app import camera, markings
+from app import camera, mapfile, markings
 from app.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
 from app.maps.paths import Path, bar, path_line, polyline
 
@@ -38,7 +38,7 @@ STOP_LINE = (6.0, 0.3)          # length across the lead-in line, width
 RED = "#d8342c"                 # stand safety lines
 RUNWAY_WIDTH = 45.0
 RUNWAY_END = 60.0               # paved beyond each threshold
-GRASS = "#5d7a3c"
+GRASS = mapfile.SURFACES["grass"]
 RUNWAY_ASPHALT = "#3f4143"
 APRON_MARGIN = 10.0             # concrete beyond the stands and the taxilane
 

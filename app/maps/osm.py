@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app import camera, geometry, markings
+from app import camera, geometry, mapfile, markings
 from app.errors import MapError
-from app.maps.paths import polyline
+from app.maps.paths import polyline, rectangle
 from app.maps.projection import LocalProjection
 
 FORMAT = "aerotrace-map/1"
@@ -34,7 +34,6 @@ ILS_RAIL, ILS_GAP = 0.3, 1.2     # pattern B (Annex 14 Figure 5-6): two 0.3 m li
 AREA_TYPES = ("runway", "taxiway", "taxilane", "apron", "stopway", "helipad")
 SURFACES = {"asphalt": "asphalt", "paved": "asphalt", "concrete": "concrete", "concrete:plates": "concrete",
             "grass": "grass", "paving_stones": "concrete"}
-ASPHALT, CONCRETE, GRASS = "#4b4d4f", "#a3a29b", "#5d7a3c"
 BAND_ORDER = -100                 # taxiway bands: under every marking
 
 
@@ -109,7 +108,7 @@ def _rings(ways):
 def _surface(tags, aeroway):
     kind = SURFACES.get(str(tags.get("surface", "")).lower())
     kind = kind or ("concrete" if aeroway == "apron" else "asphalt")
-    return kind, {"asphalt": ASPHALT, "concrete": CONCRETE, "grass": GRASS}[kind]
+    return kind, mapfile.SURFACES[kind]
 
 
 def _area(rings_xy, tags, aeroway, order):
@@ -158,7 +157,7 @@ def to_map(doc, source="<osm>"):
         if aeroway in ("taxiway", "taxilane"):
             width = _width(tags, DEFAULT_TAXIWAY_WIDTH)
             out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW))
-            out.append(polyline(xy, width=width, color=ASPHALT, order=BAND_ORDER))
+            out.append(polyline(xy, width=width, color=mapfile.SURFACES["asphalt"], order=BAND_ORDER))
             taxi_lines.append((xy, width))
             report.taxiways += 1
             report.bands += 1
@@ -178,9 +177,7 @@ def to_map(doc, source="<osm>"):
         if width:
             kind = "precision" if width >= 45 else "non-precision"
             out.extend(markings.runway(ends[0], ends[1], width, designators, kind))
-            u = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
-            n = geometry.perp(u) * width / 2
-            areas.append(_area([[ends[0] - n, ends[1] - n, ends[1] + n, ends[0] + n]], tags, "runway", 1))
+            areas.append(_area([rectangle(ends[0], ends[1], width)], tags, "runway", 1))
             report.areas += 1
         else:   # no width: the centre line alone
             out.append(polyline(xy, width=markings.CENTRE_WIDTH["non-precision"], color=markings.WHITE, cap="butt",
@@ -199,7 +196,7 @@ def to_map(doc, source="<osm>"):
         raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
     report.seconds = time.perf_counter() - start
     result = {"format": FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
-              "background": GRASS, "ground": "grass", "sky": "#9cc3e6", "areas": areas, "polylines": out}
+              "background": mapfile.SURFACES["grass"], "ground": "grass", "sky": "#9cc3e6", "areas": areas, "polylines": out}
     if runway_lines:
         a, b = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0])))
         result["camera"] = camera.as_map_entry(camera.approach(a, b))

@@ -74,6 +74,16 @@ def path_line(path, offset=0.0, **style):
     return polyline(pts, nrm, **style)
 
 
+def rectangle(a, b, width, extend=(0.0, 0.0)):
+    """Corners of the width-wide rectangle along a -> b (a runway's pavement),
+    lengthened by extend[0] before a and extend[1] beyond b."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    u = (b - a) / np.linalg.norm(b - a)
+    n = np.array([-u[1], u[0]]) * width / 2
+    a, b = a - u * extend[0], b + u * extend[1]
+    return [a - n, b - n, b + n, a + n]
+
+
 def bar(a, b, width, **style):
     """A painted rectangle from a to b (centre line) as a butt-capped line."""
     return polyline([a, b], width=width, cap="butt", **style)

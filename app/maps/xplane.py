@@ -22,7 +22,7 @@ import numpy as np
 from app import camera, geometry, mapfile, markings, polylines
 from app.errors import MapError
 from app.maps import bezier
-from app.maps.paths import polyline
+from app.maps.paths import polyline, rectangle
 from app.maps.projection import LocalProjection
 
 FORMAT = "aerotrace-map/1"
@@ -51,10 +51,11 @@ LINE_STYLES = {
 }
 BORDER = {"width": 0.1, "color": K}     # types 51-59: 1-9 with a black border
 # Surface type (rows 100 and 110) -> (surface, colour); 15 (transparent) draws nothing.
-SURFACE_TYPES = {1: ("asphalt", "#4b4d4f"), 2: ("concrete", "#a3a29b"), 3: ("grass", "#5d7a3c"),
+SURFACE_TYPES = {1: ("asphalt", mapfile.SURFACES["asphalt"]), 2: ("concrete", mapfile.SURFACES["concrete"]),
+                 3: ("grass", mapfile.SURFACES["grass"]),
                  4: ("plain", "#7a6248"), 5: ("plain", "#8c8780"), 12: ("plain", "#c9b99a"),
                  13: ("plain", "#2f4f6f"), 14: ("plain", "#e8eef0")}
-GRASS = "#5d7a3c"           # the ground around the pavements
+GRASS = mapfile.SURFACES["grass"]      # the ground around the pavements
 
 
 @dataclass
@@ -233,11 +234,8 @@ def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
 
 def _runway_area(e1, e2, width, overruns, surface):
     """A runway's pavement: the rectangle between its ends, its overruns included."""
-    u = (e2 - e1) / np.linalg.norm(e2 - e1)
-    n = geometry.perp(u) * width / 2
-    a, b = e1 - u * overruns[0], e2 + u * overruns[1]
     kind, colour = SURFACE_TYPES[surface]
-    ring = [a - n, b - n, b + n, a + n]
+    ring = rectangle(e1, e2, width, overruns)
     return {"rings": [[[round(float(c), 4) for c in p] for p in ring]], "surface": kind, "color": colour,
             "corner_angle": 0, "order": 1}
 
