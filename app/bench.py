@@ -57,6 +57,13 @@ class Timer:
             times.append(time.perf_counter() - start)
         return 1000.0 * float(np.median(times))
 
+    def rounds(self, draws, count):
+        """Medians over `count` interleaved rounds of ms() for each of a dict
+        of draws: this machine's speed drifts by tens of percent within
+        minutes, so draws compared with each other are timed side by side."""
+        rounds = [{key: self.ms(draw) for key, draw in draws.items()} for _ in range(count)]
+        return {key: float(np.median([r[key] for r in rounds])) for key in draws}
+
 
 def _fullscreen(ctx, fragment):
     program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"), fragment_shader=fragment)
@@ -219,15 +226,13 @@ def far_field_runs(renderer, timer, quick, out):
     out(f"  far field: {len(cams)} frames {size[0]}x{size[1]}, {FAR_REFERENCE}x{FAR_REFERENCE} reference in "
         f"{time.perf_counter() - start:.1f} s")
     fbo = timer.target(SIZES[0])
-    # The variants' frame times in interleaved rounds: this machine's speed drifts.
-    draws = [lambda mode=mode, far=far: renderer.draw(fbo, cams[0], SIZES[0], mode, far_field=far)
-             for _, mode, far in FAR_VARIANTS]
-    times = [[timer.ms(draw) for draw in draws] for _ in range(2 if quick else 4)]
+    times = timer.rounds({name: lambda mode=mode, far=far: renderer.draw(fbo, cams[0], SIZES[0], mode, far_field=far)
+                          for name, mode, far in FAR_VARIANTS}, 2 if quick else 4)
     rows = []
-    for k, (name, mode, far) in enumerate(FAR_VARIANTS):
+    for name, mode, far in FAR_VARIANTS:
         frames = [srgb(renderer.render(c, size, mode=mode, far_field=far)) for c in cams]
         flicker, ref_flicker, error = sequence_metrics(frames, reference_frames, masks)
-        ms = float(np.median([t[k] for t in times]))
+        ms = times[name]
         rows.append({"variant": name, "flicker": flicker, "reference_flicker": ref_flicker, "mean_error": error,
                      "ms": ms})
         out(f"  {name}: flicker {flicker:.5f} (reference {ref_flicker:.5f}), mean error {error:.5f}, {ms:.1f} ms")
@@ -257,13 +262,12 @@ def run(quick=False, backend="egl", out=print):
         fbo = timer.target(size)
         # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames, once.
         raster_ms = {view: timer.ms(lambda: raster.draw(fbo, cam, size), frames=2) for view, cam in views.items()}
-        # The rest in interleaved rounds (the machine's speed drifts), medians of the rounds.
+        # The rest in interleaved rounds.
         kinds = {"flat": lambda cam: flat.draw(fbo, size),
                  "raster_trilinear": lambda cam: raster.draw(fbo, cam, size, anisotropy=1.0),
                  **{mode: (lambda cam, mode=mode: renderer.draw(fbo, cam, size, mode)) for mode in MODES}}
-        rounds = [{(view, kind): timer.ms(lambda: draw(cam)) for view, cam in views.items()
-                   for kind, draw in kinds.items()} for _ in range(1 if quick else 3)]
-        ms = {key: float(np.median([r[key] for r in rounds])) for key in rounds[0]}
+        ms = timer.rounds({(view, kind): (lambda cam=cam, draw=draw: draw(cam)) for view, cam in views.items()
+                           for kind, draw in kinds.items()}, 1 if quick else 3)
         for view, cam in views.items():
             flat_ms, trilinear_ms = ms[view, "flat"], ms[view, "raster_trilinear"]
             results.append({"view": view, "size": list(size), "mode": "flat", "ms": flat_ms})
@@ -304,13 +308,10 @@ def run(quick=False, backend="egl", out=print):
         scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].scene.nbytes,
                         "bytes_per_segment": renderers[-1].scene.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
-    # Frame times in interleaved rounds, as the far field's: the machine's speed drifts.
-    rounds = [[(timer.ms(lambda: r.draw(fbo, views["approach"], size, "smooth")),
-                timer.ms(lambda: r.draw(fbo, views["taxi"], size, "smooth"))) for r in renderers]
-              for _ in range(2 if quick else 3)]
+    times = timer.rounds({(k, view): (lambda r=r, view=view: r.draw(fbo, views[view], size, "smooth"))
+                          for k, r in enumerate(renderers) for view in ("approach", "taxi")}, 2 if quick else 3)
     for k, (row, r) in enumerate(zip(scaling, renderers)):
-        row["ms"] = float(np.median([t[k][0] for t in rounds]))
-        row["taxi_ms"] = float(np.median([t[k][1] for t in rounds]))
+        row["ms"], row["taxi_ms"] = times[k, "approach"], times[k, "taxi"]
         out(f"  {row['segments']} segments: approach {row['ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
             f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()
