@@ -54,7 +54,7 @@ class SegmentTable:
 
     @property
     def area_count(self):
-        """Areas come first in draw order: polylines 0 .. area_count - 1 are fills."""
+        """How many polylines are fills (in a table built from a map, the first ones)."""
         return int(np.count_nonzero(self.kind != LINE))
 
     def __len__(self):
