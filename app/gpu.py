@@ -160,6 +160,11 @@ def _current(method):
     return wrapper
 
 
+def _set(program, name, value):
+    if name in program:   # the compiler may drop an unused uniform
+        program[name].value = value
+
+
 class Renderer:
     """Owns the program and textures for one scene on one context."""
 
@@ -180,43 +185,37 @@ class Renderer:
             self._texture(s.blocks[..., None], 1, "u4")]
         self._programs = {}        # (mode, show_grid, brute_force, far_field, bake) -> (program, vertex array)
         self._fbo = None
-        self.use_program("smooth", False)
 
-    def use_program(self, mode, show_grid, brute_force=False, far_field=False, bake=False):
-        """Select (compiling on first use) the shader variant for a mode and
-        grid view; brute_force tests every line segment at every pixel (a
-        baseline), far_field blends in the pyramid (baking it on first use),
-        bake is the pyramid's own top-down pass."""
-        far_field = bool(far_field) and mode == "smooth" and not bake and self.far_field() is not None
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake))
+    def _variant(self, mode, show_grid=False, brute_force=False, far_field=False, bake=False):
+        """The shader variant (program, vertex array) for a mode and grid view,
+        compiled on first use: brute_force tests every line segment at every
+        pixel (a baseline), far_field blends in the pyramid (which must exist),
+        bake is the pyramid's own top-down pass.  Nothing is made current: every
+        pass names its variant, so work done lazily in between (the far field's
+        bake) cannot change what a pass draws with."""
+        key = (mode, bool(show_grid), bool(brute_force), bool(far_field), bool(bake))
         if key not in self._programs:
             defines = {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
                        "FAR_FIELD": int(far_field), "BAKE": int(bake)}
             program = self.ctx.program(vertex_shader=shader_source("fullscreen.vert"),
                                        fragment_shader=shader_source("trace.frag", defines))
-            self._programs[key] = (program, self.ctx.vertex_array(program, []))
-            self.program = program
             s = self.scene
-            for unit, name in enumerate(TEXTURES):
-                self._set(name, unit)
-                self._set(f"shift_{name}", shift_of(getattr(s, name)))
-            self._set("blocks_per_row", s.blocks_per_row)
-            self._set("grid_shape", s.grid_shape)
-            self._set("cell_size", s.cell_size)
-            self._set("aa_margin", s.aa_margin)
-            self._set("ref_point", tuple(float(f) * s.cell_size for f in s.reference))
-            self._set("background", tuple(self.table.background))
-            self._set("ground_surface", int(self.table.ground))
-            self._set("sky", tuple(self.table.sky))
-            self._set("grid_color", GRID_COLOR)
-            self._set("segment_count", len(self.table))
-            self._set("line_start", int(np.count_nonzero(self.table.kind[self.table.polyline] != LINE)))
+            uniforms = {f"shift_{name}": shift_of(getattr(s, name)) for name in TEXTURES}
+            uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
+            uniforms.update(
+                blocks_per_row=s.blocks_per_row, grid_shape=s.grid_shape, cell_size=s.cell_size,
+                aa_margin=s.aa_margin, ref_point=tuple(float(f) * s.cell_size for f in s.reference),
+                background=tuple(self.table.background), ground_surface=int(self.table.ground),
+                sky=tuple(self.table.sky), grid_color=GRID_COLOR, segment_count=len(self.table),
+                line_start=int(np.count_nonzero(self.table.kind[self.table.polyline] != LINE)))
             if far_field:
-                texture, layout = self._far
-                self._set("farfield", len(TEXTURES))
-                self._set("far_texel", layout.texel)
-                self._set("far_extent", tuple(float(v) * layout.texel for v in layout.size))
-        self.program, self.vao = self._programs[key]
+                layout = self._far[1]
+                uniforms.update(farfield=len(TEXTURES), far_texel=layout.texel,
+                                far_extent=tuple(float(v) * layout.texel for v in layout.size))
+            for name, value in uniforms.items():
+                _set(program, name, value)
+            self._programs[key] = (program, self.ctx.vertex_array(program, []))
+        return self._programs[key]
 
     @_current
     def far_field(self):
@@ -231,12 +230,12 @@ class Renderer:
     def bake(self, layout):
         """The bake pass: linear RGB texels over the grid, 2^layout.shift per
         cell side, as an (h, w, 3) float32 array (rows bottom-up)."""
-        self.use_program("smooth", False, bake=True)
-        self._set("bake_shift", layout.shift)
+        variant = self._variant("smooth", bake=True)
+        _set(variant[0], "bake_shift", layout.shift)
         self._bind_textures(False)
         width, height = layout.samples
         out = np.empty((height, width, 3), dtype=np.float32)
-        for x0, y0, block in self._tiles(width, height, 1):
+        for x0, y0, block in self._tiles(variant, width, height, 1):
             out[y0:y0 + block.shape[0], x0:x0 + block.shape[1]] = block[..., :3]
         return out
 
@@ -258,10 +257,6 @@ class Renderer:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return tex
 
-    def _set(self, name, value):
-        if name in self.program:   # the compiler may drop an unused uniform
-            self.program[name].value = value
-
     def _framebuffer(self, width, height):
         if self._fbo is None or self._fbo.size != (width, height):
             if self._fbo is not None:
@@ -269,36 +264,41 @@ class Renderer:
             self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((width, height), 4, dtype="f4")])
         return self._fbo
 
-    def set_camera(self, camera, width, height):
-        """Uniforms of a camera for a whole image of width x height pixels."""
+    def _set_camera(self, program, camera, width, height):
+        """A program's uniforms of a camera for a whole image of width x height pixels."""
         dir00, ddx, ddy = camera.rays(width, height)
         s = self.scene
         eye = np.asarray(camera.eye, dtype=np.float64)
         eye_cell = np.floor((eye[:2] - s.origin) / s.cell_size)
         local = eye[:2] - (s.origin + eye_cell * s.cell_size)
-        self._set("eye_cell", tuple(int(c) for c in eye_cell))
-        self._set("eye_local", (float(local[0]), float(local[1]), float(eye[2])))
-        self._set("dir00", tuple(dir00))
-        self._set("ddx", tuple(ddx))
-        self._set("ddy", tuple(ddy))
+        _set(program, "eye_cell", tuple(int(c) for c in eye_cell))
+        _set(program, "eye_local", (float(local[0]), float(local[1]), float(eye[2])))
+        _set(program, "dir00", tuple(dir00))
+        _set(program, "ddx", tuple(ddx))
+        _set(program, "ddy", tuple(ddy))
 
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False):
-        self.use_program(mode, show_grid, brute_force, far_field)
-        self.set_camera(camera.validate(), width, height)
+        """The variant of a pass with its camera set and textures bound.  The far
+        field (smooth mode) is resolved first: its bake on first use is a pass
+        of its own."""
+        far_field = bool(far_field) and mode == "smooth" and self.far_field() is not None
+        variant = self._variant(mode, show_grid, brute_force, far_field)
+        self._set_camera(variant[0], camera.validate(), width, height)
         self._bind_textures(far_field)
+        return variant
 
     def _bind_textures(self, far_field):
         for unit, tex in enumerate(self.textures):
             tex.use(unit)
-        if far_field and self.far_field():
+        if far_field:
             self._far[0].use(len(TEXTURES))
 
     @_current
     def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
         """Trace a whole (width, height) image into a framebuffer of that size
         (the viewer's): linear RGB, and the segments tested in alpha."""
-        self._prepare(camera, *size, mode, show_grid, brute_force, far_field)
-        self._trace(framebuffer, 0, 0, *size)
+        variant = self._prepare(camera, *size, mode, show_grid, brute_force, far_field)
+        self._trace(variant, framebuffer, 0, 0, *size)
 
     @_current
     def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
@@ -307,10 +307,10 @@ class Renderer:
         the pyramid where a pixel's footprint outgrows the trace."""
         width, height = size
         n = int(samples)
-        self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
+        variant = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
         rgb = np.empty((height, width, 3), dtype=np.float32)
         tested = np.empty((height, width), dtype=np.float32)
-        for x0, y0, block in self._tiles(width, height, n):
+        for x0, y0, block in self._tiles(variant, width, height, n):
             th, tw = block.shape[:2]
             # GL rows run bottom-up; the image's top row is the last.
             rows = slice(height - y0 - th, height - y0)
@@ -318,25 +318,26 @@ class Renderer:
             tested[rows, x0:x0 + tw] = block[::-1, :, 3]
         return Frame(rgb=rgb, tested=tested)
 
-    def _tiles(self, width, height, n):
-        """Trace a width x height image of n x n rays per pixel with the current
-        program, tile by tile: (x0, y0, block) per tile, block (rows bottom-up)
+    def _tiles(self, variant, width, height, n):
+        """Trace a width x height image of n x n rays per pixel with a variant,
+        tile by tile: (x0, y0, block) per tile, block (rows bottom-up)
         the tile's RGBA averaged over each pixel's n x n rays."""
         step = max(self.tile // n, 1)          # output pixels per tile side
         for y0 in range(0, height, step):
             for x0 in range(0, width, step):
                 tw, th = min(step, width - x0), min(step, height - y0)
                 fbo = self._framebuffer(tw * n, th * n)
-                self._trace(fbo, x0 * n, y0 * n, tw * n, th * n)
+                self._trace(variant, fbo, x0 * n, y0 * n, tw * n, th * n)
                 block = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
                 yield x0, y0, block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
 
-    def _trace(self, fbo, x0, y0, width, height):
+    def _trace(self, variant, fbo, x0, y0, width, height):
         """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
+        program, vao = variant
         fbo.use()
         self.ctx.viewport = (0, 0, width, height)
-        self._set("tile_origin", (float(x0), float(y0)))
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        _set(program, "tile_origin", (float(x0), float(y0)))
+        vao.render(moderngl.TRIANGLES, vertices=3)
 
     @_current
     def release(self):

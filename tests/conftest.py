@@ -1,14 +1,8 @@
 """Shared fixtures: one headless GL context per backend, golden-image options."""
 
-from pathlib import Path
-
 import pytest
 
 from app import context
-
-TESTS = Path(__file__).parent
-OUT = TESTS / "out"          # actual and diff images of failed golden comparisons
-SHARED_DATA = TESTS.parent.parent / "shared" / "data"
 
 
 def pytest_addoption(parser):

@@ -9,7 +9,7 @@ import zipfile
 import pytest
 
 from app import image
-from conftest import TESTS
+from helpers import CAMERAS, EDGE, MIXED, TESTS
 
 ROOT = TESTS.parent
 
@@ -71,7 +71,7 @@ BAD_MAPS = [
     ([{"points": [[0, 0], [1, 1e999]]}], "polyline 0, vertex 1", "not finite"),
     ([{"points": [[0, 0], [1, 0]], "normals": [[0, 2], [0, 1]]}], "polyline 0, vertex 0", "unit vector"),
     ([{"points": [[0, 0], [1, 0], [2, 1]], "normals": [[0, 1], [1, 0], [0, 1]]}], "polyline 0, vertex 1",
-     "90 degrees or more"),
+     "lies along segment 0->1"),
     ([{"points": [[0, 0], [1, 0]], "normals": [[0, 1]]}], "polyline 0", "1 entries for 2 points"),
     ([{"points": [[0, 0], [1, 0]], "width": -1}], "polyline 0", '"width" must be positive'),
     ([{"points": [[0, 0], [1, 0]], "color": "yellow"}], "polyline 0", '"color" must be a colour'),
@@ -155,3 +155,29 @@ def test_generate_aerodrome(tmp_path):
     assert run("generate-aerodrome", "--out", out).returncode == 2          # exists
     assert run("generate-aerodrome", "--out", tmp_path / "a.png").returncode == 2
     assert run("render", out, "--out", tmp_path / "a.png", "--size", "64x36").returncode == 0
+
+
+@pytest.mark.parametrize("mode", ["smooth", "paper"])
+@pytest.mark.parametrize("far_field", [True, False])
+def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
+    """A fresh process renders exactly what the reference does, whatever lazy work
+    (the far field's bake) runs before the first frame."""
+    from app import reference, scene
+    path = tmp_path / "mixed.json"
+    path.write_text(json.dumps(MIXED))
+    cam = CAMERAS["oblique"]
+    size = (96, 64)
+    out = tmp_path / "m.png"
+    res = run("render", path, "--out", out, "--size", f"{size[0]}x{size[1]}", "--mode", mode, "--cell-size", "3",
+              "--eye", ",".join(map(str, cam.eye)), "--look-at", ",".join(map(str, cam.look_at)),
+              *([] if far_field else ["--no-far-field"]))
+    assert res.returncode == 0, res.stderr
+    got = image.load_png(out)
+    sc = scene.load(path, cell_size=3.0)
+    want = reference.render(sc.table, sc.grid, cam, size, mode=mode).srgb8()
+    diff = image.difference(got, want)
+    if mode == "paper":
+        near_edge = reference.paper_edge_margin(sc.table, sc.grid, cam, size) < EDGE
+        assert not ((diff > 1) & ~near_edge).any()
+    else:   # the far field takes nothing where footprints are centimetres
+        assert diff.max() <= 3 and diff.mean() < 0.05

@@ -9,7 +9,7 @@ import pytest
 
 from app import camera, figures, gpu, image, mapfile, scene
 from app.camera import Camera
-from conftest import OUT, TESTS
+from helpers import OUT, TESTS
 
 GOLDEN = TESTS / "golden"
 LEVEL = 3              # 8-bit levels a pixel may differ by without counting
@@ -123,7 +123,7 @@ def test_real_airports(ctx, regen_golden, folder, name):
     """Real airports from ../shared/data: top-down on the busiest square
     kilometre and from the approach to the longest runway."""
     from app.figures import top_down
-    from conftest import SHARED_DATA
+    from helpers import SHARED_DATA
     path = SHARED_DATA / folder / name
     if not path.exists():
         pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")

@@ -8,7 +8,7 @@ import pytest
 from app import mapfile, markings, reference, scene
 from app.errors import MapError
 from app.maps import osm, sources
-from conftest import SHARED_DATA, TESTS
+from helpers import SHARED_DATA, TESTS
 
 FIXTURES = TESTS / "fixtures"
 

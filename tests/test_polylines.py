@@ -51,8 +51,10 @@ def test_given_normals_pass_through():
 @pytest.mark.parametrize("kw, vertex, words", [
     ({"points": [[0, 0], [1, 0], [1, 0], [2, 0]]}, 2, "repeats vertex 1"),
     ({"points": [[0, 0], [1, 0]], "normals": [[0, 1], [0, 0.5]]}, 1, "must be a unit vector"),
-    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [0, 1], [1, 0]]}, 2, "90 degrees or more"),
-    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [0, -1], [0, 1]]}, 1, "90 degrees or more"),
+    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [0, 1], [1, 0]]}, 2, "lies along segment 1->2"),
+    ({"points": [[0, 0], [1, 0], [2, 0]], "normals": [[0, 1], [1, 1e-7], [0, 1]]}, 1, "lies along segment 1->2"),
+    ({"points": [[0, 0], [1, 0], [0, 0.5]], "normals": [[0, 1], [0, 1], [0.6, 0.8]]}, 1, "a cusp"),
+    ({"points": [[0, 0], [1, 0], [0, 0.5]], "normals": [[0, 1], [0, -1], [0.6, 0.8]]}, 1, "a cusp"),
 ])
 def test_geometric_faults_name_polyline_and_vertex(kw, vertex, words):
     m = line(**kw)
@@ -68,8 +70,25 @@ def test_corner_normals_as_arriving_and_leaving_pairs():
     assert np.allclose(s.v2[0], [0, 1]) and np.allclose(s.v1[1], [-1, 0])
 
 
-def test_corner_normal_pairs_are_checked_on_their_own_side():
-    m = line([[0, 0], [10, 0], [10, 10]], normals=[[0, 1], [[0, 1], [1, 0]], [-1, 0]])
-    with pytest.raises(MapError) as err:
-        polylines.prepare(m)
-    assert err.value.vertex == 1 and "90 degrees or more" in str(err.value)
+def test_normals_are_lines_either_sign_gives_the_same_curve():
+    """An ellipse's outward normals, inward ones, and any mixture: one curve."""
+    from app import segments
+    t = np.linspace(0, 2 * np.pi, 7)[:-1]
+    points = np.c_[10 * np.cos(t), 5 * np.sin(t)]
+    outward = np.c_[np.cos(t) / 10, np.sin(t) / 5]
+    outward /= np.linalg.norm(outward, axis=1)[:, None]
+    tables = []
+    for signs in ([1] * 6, [-1] * 6, [1, -1, -1, 1, 1, -1]):
+        m = line(points.tolist(), closed=True, normals=(outward * np.array(signs)[:, None]).tolist())
+        tables.append(segments.build(m))
+    for table in tables[1:]:
+        assert np.array_equal(table.alpha, tables[0].alpha)
+        assert np.allclose(table.v1, tables[0].v1) and np.allclose(table.v2, tables[0].v2)
+
+
+def test_corner_normal_pairs_take_either_sign_on_each_side():
+    a = line([[0, 0], [10, 0], [10, 10]], normals=[[0, 1], [[0, 1], [1, 0]], [-1, 0]])
+    b = line([[0, 0], [10, 0], [10, 10]], normals=[[0, -1], [[0, 1], [-1, 0]], [1, 0]])
+    sa, sb = (polylines.strand(m.polylines[0], m.source, 0) for m in (a, b))
+    assert np.allclose(sa.v1, sb.v1) and np.allclose(sa.v2, sb.v2)
+    assert np.allclose(sa.v1[1], [-1, 0])

@@ -6,50 +6,9 @@ import pytest
 
 from app import gpu, mapfile, reference, scene
 from app.camera import Camera
+from helpers import CAMERAS, EDGE, MAPS, MIXED
 
-MIXED = {"format": "aerotrace-map/1", "background": "#303030", "sky": "#9cc3e6", "polylines": [
-    {"points": [[0, 0], [10, 2], [20, 0], [30, 5]], "width": 0.5, "color": "#f2c200", "cap": "square"},
-    {"points": [[-2, -2], [10, -2], [10, 10], [-2, 10]], "closed": True, "width": 0.3, "color": "#ffffff",
-     "corner_angle": 0},
-    {"points": [[4, 0], [6, 3.4641], [2, 3.4641]], "closed": True, "width": 0.2, "color": "#ff0000",
-     "corner_angle": 180},
-    {"points": [[0, 12], [8, 14], [16, 12]], "width": 0.6, "color": "#00ff0080", "cap": "butt"},
-    {"points": [[22, 8], [24, 9]], "normals": [[0.5, 0.8660254037844386], [-0.5, 0.8660254037844386]],
-     "width": 0.1, "color": "#ff00ff"},
-]}
-
-STYLED = {"format": "aerotrace-map/1", "background": "#2a2a2a", "polylines": [
-    {"points": [[0, 0], [6, 1], [11, 4], [14, 9], [15, 15]], "width": 0.4, "dash": [1.5, 1.0], "dash_phase": 0.4,
-     "cap": "butt", "color": "#ffffff"},
-    {"points": [[-4, 2], [-2, 8], [3, 12], [9, 13]], "width": 0.25, "double": 0.3, "color": "#f2c200"},
-    {"points": [[-3, -3], [8, -3], [14, 2]], "width": 0.5, "border": {"width": 0.2, "color": "#000000"},
-     "color": "#f2c200", "cap": "square"},
-    {"points": [[18, -2], [19, 6], [17, 14]], "width": 0.2, "double": 0.4, "dash": [2, 1, 0.5, 1],
-     "border": {"width": 0.1, "color": "#101010"}, "color": "#ffffff"},
-    {"points": [[-5, 5], [20, 5]], "width": 1.2, "color": "#4060ff", "order": -1},
-]}
-
-# Pavements under lines: a smoothed apron with a hole, a straight runway
-# (nonzero), grass ground with its variation.
-FILLED = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass", "areas": [
-    {"rings": [[[-4, -4], [8, -5], [16, -2], [18, 8], [10, 14], [-2, 12]], [[2, 2], [6, 2], [6, 6], [2, 6]]],
-     "surface": "concrete", "corner_angle": 70},
-    {"rings": [[[-6, 3], [24, 3], [24, 7], [-6, 7]]], "surface": "asphalt", "fill_rule": "nonzero",
-     "corner_angle": 0, "order": 1},
-], "polylines": [
-    {"points": [[-6, 5], [24, 5]], "width": 0.3, "dash": [2, 1.5], "color": "#ffffff"},
-    {"points": [[0, -3], [6, 0], [12, -1]], "width": 0.15, "color": "#f2c200"},
-]}
-MAPS = {"mixed": MIXED, "styled": STYLED, "filled": FILLED}
-
-CAMERAS = {
-    "overhead": Camera(eye=(12, 5, 30), look_at=(12, 5, 0), up=(0, 1, 0)),
-    "oblique": Camera(eye=(12, -15, 20), look_at=(12, 4, 0)),
-    "low": Camera(eye=(5, -3, 1.5), look_at=(8, 6, 0), fov=60),
-    "grazing": Camera(eye=(-5, 4, 0.7), look_at=(10, 5, 0), fov=75),
-}
 SIZE = (160, 96)
-EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
 SMOOTH_MAX = 1e-2    # linear RGB: float32 hit points near the horizon, Newton against sampling
 SMOOTH_MEAN = 1e-5
 

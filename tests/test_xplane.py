@@ -15,7 +15,7 @@ from app import geometry, mapfile, reference, scene, segments
 from app.errors import MapError
 from app.maps import bezier, sources, xplane
 from app.maps.projection import LocalProjection
-from conftest import SHARED_DATA, TESTS
+from helpers import SHARED_DATA, TESTS
 
 FIXTURE = TESTS / "fixtures" / "small.apt.dat"
 REAL = {"LFPG": 954, "EDDM": 507}    # painted linear features (rows 120) in each file
