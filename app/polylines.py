@@ -17,6 +17,7 @@ from app.geometry import dot, norm, perp
 DEFAULT_CORNER_ANGLE = 50.0
 MIN_SEGMENT = 1e-6       # metres: shorter counts as a repeated point
 UNIT_TOLERANCE = 1e-3    # | |v| - 1 | allowed for a given normal
+MIN_CHORD_ANGLE = 0.01   # degrees: a given normal closer to its chord is taken as along it
 
 
 @dataclass(frozen=True)
@@ -87,27 +88,45 @@ def derived_normals(seg_normals, closed, corner_angle):
 
 
 def given_normals(normals, seg_normals, closed, source, where):
-    """Check the map's own normals ((n, 2, 2): arriving, leaving at each vertex):
-    unit length, and on the same side of every adjacent chord as the first
-    (else the tangent turns 90 degrees or more away from the chord and the
-    curve runs backwards)."""
+    """The map's own normals ((n, 2, 2): arriving, leaving at each vertex).
+    They are lines (method.md, (11): a centre on p_k + v_k t for any t), so
+    either sign is accepted and each is turned onto its chord's normal side,
+    as derived normals are.  Rejected: a normal not of unit length, one
+    within MIN_CHORD_ANGLE of its chord (the tangent would turn 90 degrees
+    there), and a cusp: one normal at a vertex whose arriving and leaving
+    chords lie on opposite sides of it, so the curve would run back through
+    the vertex."""
     length = norm(normals)
     for j, k in zip(*np.nonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)):
         raise MapError(source, f"normal {normals[j, k].tolist()} has length {length[j, k]:.6g}, must be a unit vector",
                        vertex=int(j), **where)
+    count = len(normals)
     n = len(seg_normals)
     v1 = normals[:n, 1]
     v2 = np.roll(normals[:, 0], -1, axis=0)[:n] if closed else normals[1:, 0]
-    side = np.sign(dot(v1[0], seg_normals[0])) or 1.0
+    oriented = []
     for which, v, offset in (("start", v1, 0), ("end", v2, 1)):
-        bad = np.flatnonzero(side * dot(v, seg_normals) <= 1e-9)
+        side = dot(v, seg_normals)
+        bad = np.flatnonzero(np.abs(side) <= np.sin(np.radians(MIN_CHORD_ANGLE)))
         if len(bad):
             j = int(bad[0])
-            vertex = (j + offset) % len(normals)
             raise MapError(
                 source,
-                f"the normal turns the curve's tangent 90 degrees or more away from "
-                f"segment {j}->{(j + 1) % len(normals)} (at its {which}); "
-                f"normals must stay on one side of the polyline",
-                vertex=vertex, **where)
-    return v1.copy(), v2.copy()
+                f"the normal {v[j].tolist()} lies along segment {j}->{(j + 1) % count} (at its {which}); "
+                f"a normal must cross its segments",
+                vertex=(j + offset) % count, **where)
+        oriented.append(v * np.where(side < 0, -1.0, 1.0)[:, None])
+    v1, v2 = oriented
+    # Vertex k joins the segment arriving (k - 1) and the one leaving (k).
+    vertices = np.arange(n) if closed else np.arange(1, n)
+    one_line = np.abs(normals[vertices, 0, 0] * normals[vertices, 1, 1]
+                      - normals[vertices, 0, 1] * normals[vertices, 1, 0]) <= 1e-9
+    cusp = one_line & (dot(v2[vertices - 1], v1[vertices]) < 0)
+    if cusp.any():
+        k = int(vertices[np.argmax(cusp)])
+        raise MapError(
+            source,
+            f"a cusp: segments {(k - 1) % count}->{k} and {k}->{(k + 1) % count} run through the vertex in "
+            f"opposite directions along its normal's tangent",
+            vertex=k, **where)
+    return v1, v2
