@@ -6,13 +6,16 @@ status 2; nothing existing is overwritten unless --force says so.
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from PIL import Image, features
 
 from app import camera as camera_mod
+from app.color import to_srgb8
 from app import context, figures, flight, gpu, image, mapfile, polylines, scene
 from app.errors import UserError
 from app.flightpath import FlightPath
@@ -51,6 +54,16 @@ def _samples(text):
     return n
 
 
+def _corner_angle(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of degrees, got {text!r}") from None
+    if not 0 <= value <= 180:
+        raise argparse.ArgumentTypeError(f"must be 0 to 180 degrees, got {text!r}")
+    return value
+
+
 def _positive(text):
     try:
         value = float(text)
@@ -77,9 +90,16 @@ def _add_render_options(p):
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
 
 
+class _Parser(argparse.ArgumentParser):
+    """Faults in the options as one line (status 2), pointing to --help."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def parser():
-    top = argparse.ArgumentParser(prog="aerotrace", description=__doc__.splitlines()[0])
-    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    top = _Parser(prog="aerotrace", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     r = sub.add_parser("render", help="render a map to a PNG file",
                        description="Render a map (default: the bundled demo map) to a PNG file.")
@@ -96,7 +116,7 @@ def parser():
     _add_render_options(r)
     r.add_argument("--grid", action="store_true", help="draw the domain grid over the image")
     r.add_argument("--cell-size", type=_positive, metavar="M", help="domain size in metres (default: chosen from the map)")
-    r.add_argument("--corner-angle", type=float, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
+    r.add_argument("--corner-angle", type=_corner_angle, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
 
     v = sub.add_parser("view", help="fly over a map in a window",
@@ -167,8 +187,23 @@ def parser():
     return top
 
 
+_NUMBER = re.compile(r"-\.?\d")
+
+
+def _negative_values(argv):
+    """'--eye -500,-300,40' as '--eye=-500,-300,40': argparse takes a value
+    starting with '-' for an option unless it is a single plain number."""
+    out = []
+    for token in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NUMBER.match(token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv=None):
-    args = parser().parse_args(argv)
+    args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(map(str, argv))))
     try:
         return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
                 "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
@@ -211,13 +246,16 @@ def render(args):
     ctx = context.create(args.backend)
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     start = time.perf_counter()
-    frame = renderer.render(cam, args.size, mode=args.mode, samples=args.samples, show_grid=args.grid,
-                            far_field=args.far_field)
+    tested = 0.0
+    with image.PngWriter(out, *args.size) as png:
+        for rgb, counts in renderer.strips(cam, args.size, mode=args.mode, samples=args.samples,
+                                           show_grid=args.grid, far_field=args.far_field):
+            png.write(to_srgb8(rgb))
+            tested += float(counts.sum(dtype=np.float64))
     seconds = time.perf_counter() - start
-    image.save_png(out, frame.srgb8())
     w, h = args.size
     print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
-          f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {frame.tested.mean():.2f} tested per pixel, "
+          f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {tested / (w * h):.2f} tested per pixel, "
           f"{seconds:.2f} s on {context.renderer_name(ctx)}")
     if args.far_field and args.mode == "smooth" and renderer.far_field() is None:
         print("far field: off, the grid is too large for one texture (choose a larger --cell-size)")

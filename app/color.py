@@ -27,6 +27,14 @@ def linear_to_srgb(c):
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-def to_rgba8(linear_rgb):
+_CHUNK = 1 << 18      # pixels converted at a time: float64 temporaries stay a few MB
+
+
+def to_srgb8(linear_rgb):
     """Linear float image (h, w, 3) -> sRGB uint8 image (h, w, 3)."""
-    return np.round(linear_to_srgb(linear_rgb) * 255.0).astype(np.uint8)
+    linear_rgb = np.asarray(linear_rgb)
+    out = np.empty(linear_rgb.shape, dtype=np.uint8)
+    flat, dest = linear_rgb.reshape(-1, 3), out.reshape(-1, 3)
+    for k in range(0, len(flat), _CHUNK):
+        dest[k:k + _CHUNK] = np.round(linear_to_srgb(flat[k:k + _CHUNK]) * 255.0)
+    return out

@@ -109,6 +109,9 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
         lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
     origin = lo
     nx, ny = (int(v) for v in np.maximum(np.ceil((hi - origin) / size - 1e-9), 1))
+    if max(nx, ny) > MAX_SIDE or nx * ny > MAX_CELLS:
+        raise UserError(f"a grid of {nx} x {ny} = {nx * ny} domains of {size:g} m (at most {MAX_CELLS} domains, "
+                        f"{MAX_SIDE} a side); choose a larger --cell-size")
 
     p1 = (table.p1 - origin) / size     # in cell units
     p2 = (table.p2 - origin) / size
@@ -118,6 +121,7 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     # Rows each widened chord spans.
     j0 = np.floor(np.minimum(p1[:, 1], p2[:, 1]) - rr).astype(np.int64).clip(0, ny - 1)
     j1 = np.floor(np.maximum(p1[:, 1], p2[:, 1]) + rr).astype(np.int64).clip(0, ny - 1)
+    _check_pairs(j1 - j0 + 1, size)
     s, j = _expand(seg, j0, j1)
 
     # Within row j, the chord's part with y in [j - r, j + 1 + r] spans these columns.
@@ -133,6 +137,7 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     xb = a[:, 0] + (b[:, 0] - a[:, 0]) * t_hi
     i0 = np.floor(np.minimum(xa, xb) - rr[s]).astype(np.int64).clip(0, nx - 1)
     i1 = np.floor(np.maximum(xa, xb) + rr[s]).astype(np.int64).clip(0, nx - 1)
+    _check_pairs(i1 - i0 + 1, size)
     k, i = _expand(np.arange(len(s)), i0, i1)
     s, j = s[k], j[k]
 
@@ -150,8 +155,19 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
                       count=count, index=entry, aa_margin=aa_margin, reference=reference)
 
 
+def _check_pairs(counts, size):
+    """Refuse a sweep whose (segment, cell) candidates would not fit memory."""
+    total = int(counts.sum())
+    if total > MAX_PAIRS:
+        raise UserError(f"domains of {size:g} m give {total} (segment, domain) candidates "
+                        f"(at most {MAX_PAIRS}); choose a larger --cell-size")
+
+
 MARKER = 1 << 31
 CHUNK = 1 << 18          # candidate pairs tested at a time
+MAX_SIDE = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
+MAX_CELLS = 1 << 25      # domains in all: each costs a few words in the build and the cell table
+MAX_PAIRS = 1 << 27      # (segment, domain) candidates of the sweep: each costs tens of bytes
 SEGMENT_BITS = 28
 # Reference points tried in turn (cell units): the centre, then irrational
 # fractions, which a map's round or diagonal coordinates do not hit.

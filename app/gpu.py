@@ -21,8 +21,8 @@ from app.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 WRAP_SHIFT = 12            # row-wrapped arrays are 1 << 12 = 4096 texels wide
-MAX_GRID_SIDE = 1 << 16    # anchor cells are packed as i | j << 16
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
+STRIP_PIXELS = 1 << 22     # output pixels per strip of a streamed image
 STYLE_TEXELS = 5           # per polyline, see shaders/trace.frag
 TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
 
@@ -121,10 +121,7 @@ def pack_scene(table, grid, max_size=16384):
     alpha = table.alpha.astype(np.int32) & 0xFFFF
     attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
     attrs[:, 1] = (table.polyline.astype(np.uint32) << 2) | table.flags
-    if max(nx, ny) > MAX_GRID_SIDE:
-        raise UserError(f"a grid of {nx} x {ny} domains is too large (at most {MAX_GRID_SIDE} a side); "
-                        f"choose a larger --cell-size")
-    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << 16)).astype(np.uint32)
+    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << 16)).astype(np.uint32)   # 16 bits each: domains.MAX_SIDE
     attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
     segments = np.empty((2 * len(table), 4), dtype=np.uint32)
     segments[0::2] = geometry.view(np.uint32)
@@ -235,8 +232,8 @@ class Renderer:
         self._bind_textures(False)
         width, height = layout.samples
         out = np.empty((height, width, 3), dtype=np.float32)
-        for x0, y0, block in self._tiles(variant, width, height, 1):
-            out[y0:y0 + block.shape[0], x0:x0 + block.shape[1]] = block[..., :3]
+        for top, rgb, _ in self._strips(variant, width, height, 1):
+            out[height - top - len(rgb):height - top] = rgb[::-1]
         return out
 
     def _far_texture(self, layout):
@@ -258,9 +255,13 @@ class Renderer:
         return tex
 
     def _framebuffer(self, width, height):
-        if self._fbo is None or self._fbo.size != (width, height):
+        """The offscreen target, at least width x height: one for all tiles, a
+        pass draws and reads its lower-left corner."""
+        if self._fbo is None or self._fbo.width < width or self._fbo.height < height:
             if self._fbo is not None:
-                self._fbo.release()
+                width, height = max(width, self._fbo.width), max(height, self._fbo.height)
+                for obj in (self._fbo, *self._fbo.color_attachments):
+                    obj.release()
             self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((width, height), 4, dtype="f4")])
         return self._fbo
 
@@ -305,31 +306,41 @@ class Renderer:
         """Render a (width, height) image; samples N traces N x N rays per pixel
         and averages them in linear light; far_field (smooth mode) blends in
         the pyramid where a pixel's footprint outgrows the trace."""
+        strips = list(self.strips(camera, size, mode, samples, show_grid, far_field))
+        return Frame(rgb=np.concatenate([rgb for rgb, _ in strips]),
+                     tested=np.concatenate([tested for _, tested in strips]))
+
+    @_current
+    def strips(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
+        """``render``'s image in horizontal strips, top first: (rgb, tested)
+        each, top row first.  A strip holds at most STRIP_PIXELS pixels, so an
+        image of any size passes through a bounded amount of memory."""
         width, height = size
         n = int(samples)
         variant = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
-        rgb = np.empty((height, width, 3), dtype=np.float32)
-        tested = np.empty((height, width), dtype=np.float32)
-        for x0, y0, block in self._tiles(variant, width, height, n):
-            th, tw = block.shape[:2]
-            # GL rows run bottom-up; the image's top row is the last.
-            rows = slice(height - y0 - th, height - y0)
-            rgb[rows, x0:x0 + tw] = block[::-1, :, :3]
-            tested[rows, x0:x0 + tw] = block[::-1, :, 3]
-        return Frame(rgb=rgb, tested=tested)
+        for _, rgb, tested in self._strips(variant, width, height, n):
+            yield rgb, tested
 
-    def _tiles(self, variant, width, height, n):
+    def _strips(self, variant, width, height, n):
         """Trace a width x height image of n x n rays per pixel with a variant,
-        tile by tile: (x0, y0, block) per tile, block (rows bottom-up)
-        the tile's RGBA averaged over each pixel's n x n rays."""
+        strip by strip from the top, tile by tile across: (top row, rgb,
+        tested) per strip, each pixel the average of its n x n rays."""
         step = max(self.tile // n, 1)          # output pixels per tile side
-        for y0 in range(0, height, step):
+        rows = max(1, min(step, STRIP_PIXELS // width))
+        for top in range(0, height, rows):
+            th = min(rows, height - top)
+            y0 = height - top - th             # GL rows run bottom-up
+            rgb = np.empty((th, width, 3), dtype=np.float32)
+            tested = np.empty((th, width), dtype=np.float32)
             for x0 in range(0, width, step):
-                tw, th = min(step, width - x0), min(step, height - y0)
+                tw = min(step, width - x0)
                 fbo = self._framebuffer(tw * n, th * n)
                 self._trace(variant, fbo, x0 * n, y0 * n, tw * n, th * n)
-                block = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
-                yield x0, y0, block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))
+                block = np.frombuffer(fbo.read((0, 0, tw * n, th * n), components=4, dtype="f4"), dtype=np.float32)
+                block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))[::-1]
+                rgb[:, x0:x0 + tw] = block[..., :3]
+                tested[:, x0:x0 + tw] = block[..., 3]
+            yield top, rgb, tested
 
     def _trace(self, variant, fbo, x0, y0, width, height):
         """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
@@ -343,6 +354,6 @@ class Renderer:
     def release(self):
         objects = self.textures + [o for pair in self._programs.values() for o in pair[::-1]]
         objects += [self._far[0]] if self._far else []
-        for obj in objects + ([self._fbo] if self._fbo else []):
+        for obj in objects + ([self._fbo, *self._fbo.color_attachments] if self._fbo else []):
             obj.release()
 

@@ -1,11 +1,16 @@
-"""Images: the rendered frame, PNG output, and comparison with a diff picture."""
+"""Images: the rendered frame, PNG output streamed by rows, and comparison with a diff picture."""
 
+import os
+import struct
+import tempfile
+import zlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from app.color import to_rgba8
+from app.color import to_srgb8
 
 
 @dataclass
@@ -17,11 +22,77 @@ class Frame:
     tested: np.ndarray
 
     def srgb8(self):
-        return to_rgba8(self.rgb)
+        return to_srgb8(self.rgb)
+
+
+class PngWriter:
+    """An 8-bit RGB PNG written strip by strip, top row first, so that an image
+    of any size needs memory for one strip only.  Rows take PNG's "Up" filter
+    (the difference to the row above, PNG specification 9.2), are deflated as
+    they come and written as IDAT chunks into a temporary file beside the
+    target, which replaces the target only when every row is in: a fault
+    leaves no partial output."""
+
+    def __init__(self, path, width, height):
+        self.path = Path(path)
+        self.width, self.height = int(width), int(height)
+        self._rows = 0
+        self._above = np.zeros((self.width, 3), dtype=np.uint8)
+        self._deflate = zlib.compressobj(6)
+        fd, self._part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self._part, 0o666 & ~umask)      # as an ordinary new file; mkstemp makes it private
+        self._file = os.fdopen(fd, "wb")
+        self._file.write(b"\x89PNG\r\n\x1a\n")
+        self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
+
+    def write(self, rows):
+        """The next (k, width, 3) uint8 rows."""
+        rows = np.asarray(rows, dtype=np.uint8)
+        if rows.shape[1:] != (self.width, 3) or self._rows + len(rows) > self.height:
+            raise ValueError(f"rows of shape {rows.shape} do not continue a {self.width}x{self.height} RGB image")
+        if not len(rows):
+            return
+        lines = np.empty((len(rows), 1 + 3 * self.width), dtype=np.uint8)
+        lines[:, 0] = 2                                          # filter type Up
+        up = np.diff(rows, axis=0, prepend=self._above[None])    # uint8 arithmetic wraps mod 256, as PNG's does
+        lines[:, 1:] = up.reshape(len(rows), -1)
+        self._above = rows[-1].copy()
+        self._rows += len(rows)
+        self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
+
+    def close(self):
+        if self._rows != self.height:
+            raise ValueError(f"{self._rows} of {self.height} rows written")
+        self._chunk(b"IDAT", self._deflate.flush())
+        self._chunk(b"IEND", b"")
+        self._file.close()
+        os.replace(self._part, self.path)
+
+    def abandon(self):
+        self._file.close()
+        os.unlink(self._part)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, trace):
+        if kind is None:
+            self.close()
+        else:
+            self.abandon()
+
+    def _chunk(self, tag, data):
+        if data or tag != b"IDAT":
+            self._file.write(struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data)))
 
 
 def save_png(path, srgb8):
-    Image.fromarray(np.ascontiguousarray(srgb8), "RGB").save(path, format="PNG")
+    """A whole (h, w, 3) uint8 image as a PNG file."""
+    srgb8 = np.asarray(srgb8)
+    with PngWriter(path, srgb8.shape[1], srgb8.shape[0]) as png:
+        png.write(srgb8)
 
 
 def load_png(path):

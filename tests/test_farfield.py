@@ -57,7 +57,7 @@ def test_each_level_is_the_exact_average_of_the_one_below(stripes):
 def test_encoding_round_trips_within_a_level(stripes):
     level = np.linspace(0, 1, 3 * 64, dtype=np.float32).reshape(8, 8, 3)
     rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(8, 8, 4)
-    assert np.abs(rgba[..., :3].astype(int) - color.to_rgba8(level).astype(int)).max() <= 1
+    assert np.abs(rgba[..., :3].astype(int) - color.to_srgb8(level).astype(int)).max() <= 1
     assert (rgba[..., 3] == 255).all()
 
 

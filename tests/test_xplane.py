@@ -144,9 +144,36 @@ def test_airport_selection_and_faults(tmp_path):
     with pytest.raises(MapError, match="no airport 'ZZZZ'"):
         xplane.parse(xplane.read_lines(FIXTURE), FIXTURE, "ZZZZ")
     bare = tmp_path / "bare.apt.dat"
-    bare.write_text("1 0 0 0 XNOL No lines\n100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0\n")
+    bare.write_text("1 0 0 0 XNOL No lines\n100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0\n99\n")
     with pytest.raises(MapError, match="has no painted lines"):
         sources.xplane_doc(bare, "XNOL")
+
+
+RUNWAY = "100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0"
+
+
+@pytest.mark.parametrize("rows, words", [
+    ([RUNWAY], "line 2: the file ends inside airport XBAD without the closing 99 row"),
+    ([RUNWAY.replace(" 50 8 ", " 91 8 "), "99"], "line 2: row 100: latitude 91 is outside -90 to 90"),
+    ([RUNWAY.replace(" 50 8.01 ", " 50 -181 "), "99"], "line 2: row 100: longitude -181 is outside -180 to 180"),
+    ([RUNWAY.replace("100 30 ", "100 nan "), "99"], "line 2: row 100: width nan is not a finite number"),
+    ([RUNWAY.replace("100 30 ", "100 1e300 "), "99"], "width 1e300 is outside above 0 to 10000 metres"),
+    (["120 line", "111 50.0 1e999 1", "115 50.0 8.0 1", "99"], "line 3: row 111: longitude 1e999 is not a finite"),
+    (["120 line", "112 50.0 8.0 -95 8 1", "115 50.0 8.0 1", "99"], "line 3: row 112: latitude -95 is outside"),
+    (["1302 datum_lat 123", "99"], "line 2: row 1302: latitude 123 is outside"),
+])
+def test_apt_dat_faults_name_the_line(tmp_path, rows, words):
+    path = tmp_path / "bad.apt.dat"
+    path.write_text("\n".join(["1 0 0 0 XBAD Faults", *rows]) + "\n")
+    with pytest.raises(MapError) as err:
+        xplane.parse(xplane.read_lines(path), path)
+    assert words in str(err.value) and str(path) in str(err.value)
+
+
+def test_a_byte_order_mark_is_no_fault(tmp_path):
+    path = tmp_path / "bom.apt.dat"
+    path.write_bytes(b"\xef\xbb\xbf" + FIXTURE.read_bytes())
+    assert xplane.parse(xplane.read_lines(path), path).icao == xplane.parse(xplane.read_lines(FIXTURE), FIXTURE).icao
 
 
 def run(*args, env=None):

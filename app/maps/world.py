@@ -36,6 +36,7 @@ def apt_lines(icao):
                 fields = raw_line.split(None, 5)
                 header = bool(fields) and fields[0] in HEADERS and len(fields) > 4
                 if inside and (header or (fields and fields[0] == "99")):
+                    lines.append("99")      # the airport is whole: close it as a file of its own
                     break
                 if header and fields[4].upper() == icao:
                     inside = True

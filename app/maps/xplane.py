@@ -27,6 +27,7 @@ from app.maps.projection import LocalProjection
 
 FORMAT = "aerotrace-map/1"
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
+MAX_LENGTH = 10_000.0     # metres: the longest runway width or overrun accepted
 NODE_ROWS = {111, 112, 113, 114, 115, 116}
 BEZIER_ROWS = {112, 114, 116}
 RUNWAY_MARKINGS = {0: None, 1: "visual", 2: "non-precision", 3: "precision", 4: "non-precision", 5: "precision"}
@@ -97,9 +98,14 @@ def read_lines(path):
 
 
 def parse(lines, source, icao=None):
-    """The airport with this ICAO code (the first one when None)."""
-    airport, chains_into, chain = None, None, None
+    """The airport with this ICAO code (the first one when None).  It ends at
+    the next airport's header or the file's closing 99 row; a file that stops
+    inside it was cut short."""
+    airport, chains_into, chain, ended = None, None, None, False
+    number = 0
     for number, raw in enumerate(lines, start=1):
+        if number == 1:
+            raw = raw.removeprefix("\ufeff").removeprefix("ï»¿")    # a byte-order mark, as text or latin-1 bytes
         fields = raw.split()
         if not fields or not fields[0].isdigit():
             continue
@@ -107,6 +113,7 @@ def parse(lines, source, icao=None):
         try:
             if row in (1, 16, 17):
                 if airport is not None:
+                    ended = True
                     break
                 if icao is None or fields[4].upper() == icao.upper():
                     airport = Airport(icao=fields[4], name=" ".join(fields[5:]), source=str(source))
@@ -114,12 +121,13 @@ def parse(lines, source, icao=None):
             if airport is None:
                 continue
             if row == 99:
+                ended = True
                 break
             if row == 100:
-                width = float(fields[1])
-                ends = [(fields[8 + 9 * k], float(fields[9 + 9 * k]), float(fields[10 + 9 * k]),
+                width = _length(fields[1], "width")
+                ends = [(fields[8 + 9 * k], *_position(fields[9 + 9 * k], fields[10 + 9 * k]),
                          int(fields[13 + 9 * k])) for k in (0, 1)]
-                overruns = tuple(float(fields[12 + 9 * k]) for k in (0, 1))
+                overruns = tuple(_length(fields[12 + 9 * k], "overrun", zero=True) for k in (0, 1))
                 airport.runways.append({"width": width, "ends": ends, "surface": int(fields[2]),
                                         "overruns": overruns})
             elif row == 110:
@@ -145,26 +153,59 @@ def parse(lines, source, icao=None):
                 chains_into, chain = None, None      # any other row ends the pavement or feature
                 if row in (15, 1300):
                     name = fields[4:] if row == 15 else fields[6:]
-                    airport.ramps.append({"lat": float(fields[1]), "lon": float(fields[2]),
-                                          "heading": float(fields[3]), "name": " ".join(name)})
+                    lat, lon = _position(fields[1], fields[2])
+                    airport.ramps.append({"lat": lat, "lon": lon, "heading": _finite(fields[3], "heading"),
+                                          "name": " ".join(name)})
                 elif row == 1302 and len(fields) >= 3 and fields[1] in ("datum_lat", "datum_lon"):
                     lat, lon = airport.datum or (None, None)
-                    value = float(fields[2])
-                    airport.datum = (value, lon) if fields[1] == "datum_lat" else (lat, value)
+                    if fields[1] == "datum_lat":
+                        airport.datum = (_position(fields[2], "0")[0], lon)
+                    else:
+                        airport.datum = (lat, _position("0", fields[2])[1])
         except (IndexError, ValueError) as exc:
             raise MapError(source, f"line {number}: row {row}: {exc if str(exc) else 'malformed'}: {raw.strip()!r}") \
                 from None
     if airport is None:
         raise MapError(source, f"no airport {icao!r} in this file" if icao else "no airport in this file")
+    if not ended:
+        raise MapError(source, f"line {number}: the file ends inside airport {airport.icao} without the closing "
+                               f"99 row (cut short?)")
     return airport
 
 
+def _finite(text, what):
+    value = float(text)
+    if not np.isfinite(value):
+        raise ValueError(f"{what} {text} is not a finite number")
+    return value
+
+
+def _position(lat_text, lon_text):
+    """(latitude, longitude) in WGS84 degrees, each in its range."""
+    lat, lon = _finite(lat_text, "latitude"), _finite(lon_text, "longitude")
+    if not -90 <= lat <= 90:
+        raise ValueError(f"latitude {lat_text} is outside -90 to 90 degrees")
+    if not -180 <= lon <= 180:
+        raise ValueError(f"longitude {lon_text} is outside -180 to 180 degrees")
+    return lat, lon
+
+
+def _length(text, what, zero=False):
+    """A length in metres within what an aerodrome has: above 0 (or from 0
+    with zero) up to MAX_LENGTH."""
+    value = _finite(text, what)
+    if not (0 <= value if zero else 0 < value) or value > MAX_LENGTH:
+        low = "0" if zero else "above 0"
+        raise ValueError(f"{what} {text} is outside {low} to {MAX_LENGTH:g} metres")
+    return value
+
+
 def _node(row, fields):
-    lat, lon = float(fields[1]), float(fields[2])
+    lat, lon = _position(fields[1], fields[2])
     rest = 3
     ctrl = None
     if row in BEZIER_ROWS:
-        ctrl = (float(fields[3]), float(fields[4]))
+        ctrl = _position(fields[3], fields[4])
         rest = 5
     line = light = None
     for value in fields[rest:]:
