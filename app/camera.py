@@ -15,6 +15,8 @@ from pyrr import Matrix44, vector
 
 from app.errors import UserError
 
+FORMAT = "aerotrace-camera/1"
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -64,19 +66,20 @@ class Camera:
         return np.stack([(x + 1) * width / 2, (1 - y) * height / 2], axis=-1)
 
     def to_json(self):
-        return json.dumps({"format": "aerotrace-camera/1", **{k: list(v) if isinstance(v, tuple) else v
+        return json.dumps({"format": FORMAT, **{k: list(v) if isinstance(v, tuple) else v
                                                              for k, v in asdict(self).items()}}, indent=2)
 
     @classmethod
+    def from_dict(cls, doc, source="<camera>"):
+        """A camera file's document (format aerotrace-camera/1), checked like a map's view."""
+        from app import mapfile
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
+        return cls(**mapfile.camera_entry(doc, source, mapfile.CAMERA_FILE_KEYS)).validate()
+
+    @classmethod
     def from_json(cls, text, source="<camera>"):
-        try:
-            doc = json.loads(text)
-            if doc.get("format") != "aerotrace-camera/1":
-                raise ValueError('"format" must be "aerotrace-camera/1"')
-            return cls(eye=tuple(map(float, doc["eye"])), look_at=tuple(map(float, doc["look_at"])),
-                       up=tuple(map(float, doc.get("up", (0, 0, 1)))), fov=float(doc.get("fov", 45.0))).validate()
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise UserError(f"{source}: not a camera file: {exc}") from None
+        return cls.from_dict(json.loads(text), source)
 
 
 def framing(lo, hi, fov=45.0, elevation=50.0, aspect=16 / 9):

@@ -226,10 +226,7 @@ def _check_output(path, force, suffix=".png"):
 
 def _camera(args, sc):
     if args.camera:
-        try:
-            base = camera_mod.Camera.from_json(Path(args.camera).read_text(encoding="utf-8"), args.camera)
-        except OSError as exc:
-            raise UserError(f"{args.camera}: cannot read: {exc.strerror}") from None
+        base = camera_mod.Camera.from_dict(mapfile.read_json(args.camera), args.camera)
     elif sc.map.camera:
         base = camera_mod.Camera(**sc.map.camera)
     else:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app import mapfile
 from app.errors import UserError
 from app.flight import Flight
 from app.maps import aerodrome
@@ -52,17 +53,15 @@ class FlightPath:
 
     @classmethod
     def load(cls, path):
-        try:
-            doc = json.loads(open(path, encoding="utf-8").read())
-        except FileNotFoundError:
-            raise UserError(f"{path}: no such file") from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise UserError(f"{path}: cannot read a flight path: {exc}") from None
+        doc = mapfile.read_json(path)
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise UserError(f'{path}: not a flight path ("format" must be "{FORMAT}")')
         out = cls()
         last = -math.inf
-        for i, s in enumerate(doc.get("samples", [])):
+        samples = doc.get("samples", [])
+        if not isinstance(samples, list):
+            raise UserError(f'{path}: "samples" must be a list')
+        for i, s in enumerate(samples):
             try:
                 sample = (float(s["t"]), tuple(float(v) for v in s["eye"]), float(s["heading"]), float(s["pitch"]),
                           float(s.get("fov", 45.0)))

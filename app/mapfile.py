@@ -7,6 +7,7 @@ fault raises ``MapError`` naming the file, polyline and vertex.
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -22,8 +23,14 @@ DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
+# Magnitudes no map on Earth exceeds: coordinates (metres from the map's own
+# origin, half the Earth's circumference) and lengths (widths, dashes, gaps).
+MAX_COORDINATE = 2.0e7
+MAX_LENGTH = 1.0e4
+MAX_DEPTH = 64           # JSON nesting a map may use (it needs five levels)
 _MAP_KEYS = {"format", "name", "background", "ground", "sky", "camera", "polylines", "areas"}
 _CAMERA_KEYS = {"eye", "look_at", "up", "fov"}
+CAMERA_FILE_KEYS = _CAMERA_KEYS | {"format"}
 _POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle",
                   "dash", "dash_phase", "double", "border", "order"}
 _BORDER_KEYS = {"width", "color"}
@@ -104,16 +111,29 @@ def read_json(path):
     """A JSON document, with file faults as MapError."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")      # a byte-order mark is allowed
     except FileNotFoundError:
         raise MapError(path, "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise MapError(path, f"cannot read: {exc}") from None
+    depth = _nesting(text)
+    if depth > MAX_DEPTH:
+        raise MapError(path, f"JSON nested {depth} levels deep (a map needs at most {MAX_DEPTH})")
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise MapError(path, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
     return doc
+
+
+def _nesting(text):
+    """The deepest bracket nesting of a JSON text, brackets in strings
+    excluded: checked before decoding, which recurses once per level."""
+    outside = np.frombuffer(re.sub(r'"(?:[^"\\]|\\.)*"', "", text).encode("utf-8"), dtype=np.uint8)
+    step = np.isin(outside, np.frombuffer(b"[{", np.uint8)).astype(np.int32) \
+        - np.isin(outside, np.frombuffer(b"]}", np.uint8))
+    depth = np.cumsum(step)
+    return int(depth.max(initial=0))
 
 
 def from_dict(doc, source="<map>"):
@@ -127,9 +147,7 @@ def from_dict(doc, source="<map>"):
     if not isinstance(name, str):
         raise MapError(source, '"name" must be a string')
     background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
-    ground = doc.get("ground", "plain")
-    if ground not in SURFACES:
-        raise MapError(source, f'"ground" must be one of {", ".join(SURFACES)}, got {ground!r}')
+    ground = _choice(doc.get("ground", "plain"), SURFACES, source, "ground", None)
     sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
     items, areas = doc.get("polylines", []), doc.get("areas", [])
     if not isinstance(items, list):
@@ -140,17 +158,18 @@ def from_dict(doc, source="<map>"):
         raise MapError(source, 'the map has nothing to draw: give "polylines" or "areas" (non-empty lists)')
     polylines = tuple(_polyline(item, source, i) for i, item in enumerate(items))
     return Map(name=name, background=background, sky=sky, polylines=polylines, source=source,
-               camera=_camera(doc.get("camera"), source),
+               camera=camera_entry(doc.get("camera"), source),
                areas=tuple(_area(item, source, i) for i, item in enumerate(areas)), ground=ground)
 
 
-def _camera(value, source):
-    """The optional default view: {"eye": [x, y, z], "look_at": [x, y, z], "up": [...], "fov": deg}."""
+def camera_entry(value, source, allowed=_CAMERA_KEYS):
+    """A view {"eye": [x, y, z], "look_at": [x, y, z], "up": [...], "fov": deg}
+    (a map's default view, or a camera file's) as Camera keywords; None stays None."""
     if value is None:
         return None
     if not isinstance(value, dict):
         raise MapError(source, '"camera" must be an object with "eye" and "look_at"')
-    _no_unknown_keys(value, _CAMERA_KEYS, source)
+    _no_unknown_keys(value, allowed, source)
     out = {}
     for key in ("eye", "look_at", "up"):
         if key not in value:
@@ -159,11 +178,13 @@ def _camera(value, source):
             raise MapError(source, f'"camera" needs "{key}"')
         v = value[key]
         if (not isinstance(v, list) or len(v) != 3
-                or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) for c in v)):
-            raise MapError(source, f'"camera.{key}" must be three finite numbers, got {v!r}')
+                or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c)
+                       or abs(c) > MAX_COORDINATE for c in v)):
+            raise MapError(source, f'"camera.{key}" must be three finite numbers within {MAX_COORDINATE:g}, '
+                                   f'got {v!r}')
         out[key] = tuple(float(c) for c in v)
     if "fov" in value:
-        out["fov"] = _number(value["fov"], source, "camera.fov", None)
+        out["fov"] = _number(value["fov"], source, "camera.fov", None, 180)
     return out
 
 
@@ -186,9 +207,20 @@ def _color(value, source, what, polyline=None):
     return rgba
 
 
-def _number(value, source, what, polyline):
+def _choice(value, options, source, what, where):
+    """One of a few names."""
+    if not isinstance(value, str) or value not in options:
+        raise MapError(source, f'"{what}" must be one of {", ".join(options)}, got {value!r}',
+                       **({} if where is None else _where(where)))
+    return value
+
+
+def _number(value, source, what, polyline, limit=MAX_LENGTH):
+    """A finite number of magnitude at most limit (None: any)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise MapError(source, f'"{what}" must be a finite number, got {value!r}', **_where(polyline))
+    if limit is not None and abs(value) > limit:
+        raise MapError(source, f'"{what}" is {value:g}, beyond {limit:g} in magnitude', **_where(polyline))
     return float(value)
 
 
@@ -202,6 +234,9 @@ def _points(value, source, what, polyline):
                            vertex=vertex, **_where(polyline))
         if not all(math.isfinite(c) for c in pair):
             raise MapError(source, f'"{what}" entry is not finite (NaN or infinity): {pair!r}',
+                           vertex=vertex, **_where(polyline))
+        if not all(abs(c) <= MAX_COORDINATE for c in pair):
+            raise MapError(source, f'"{what}" entry {pair!r} is beyond {MAX_COORDINATE:g} m of the origin',
                            vertex=vertex, **_where(polyline))
     return np.array(value, dtype=np.float64).reshape(-1, 2)
 
@@ -251,17 +286,16 @@ def _polyline(item, source, index):
     width = _number(item.get("width", DEFAULT_WIDTH), source, "width", index)
     if width <= 0:
         raise MapError(source, f'"width" must be positive, got {width}', index)
-    cap = item.get("cap", "round")
-    if cap not in CAPS:
-        raise MapError(source, f'"cap" must be one of {", ".join(CAPS)}, got {cap!r}', index)
+    cap = _choice(item.get("cap", "round"), CAPS, source, "cap", index)
     corner = _corner_angle(item, source, index)
     color = _color(item.get("color", DEFAULT_COLOR), source, "color", index)
     dash = item.get("dash", [])
     if (not isinstance(dash, list) or len(dash) not in (0, 2, 4)
-            or any(isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or d <= 0
-                   for d in dash)):
-        raise MapError(source, f'"dash" must be a list of 2 or 4 positive lengths (on, off[, on, off]), got {dash!r}', index)
-    phase = _number(item.get("dash_phase", 0.0), source, "dash_phase", index)
+            or any(isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d)
+                   or not 0 < d <= MAX_LENGTH for d in dash)):
+        raise MapError(source, f'"dash" must be a list of 2 or 4 lengths (on, off[, on, off]) above 0 and '
+                               f'at most {MAX_LENGTH:g} m, got {dash!r}', index)
+    phase = _number(item.get("dash_phase", 0.0), source, "dash_phase", index, MAX_COORDINATE)
     gap = _number(item.get("double", 0.0), source, "double", index)
     if gap < 0:
         raise MapError(source, f'"double" (the gap between the two lines) must not be negative, got {gap}', index)
@@ -285,7 +319,7 @@ def _polyline(item, source, index):
 def _corner_angle(item, source, where):
     corner = item.get("corner_angle")
     if corner is not None:
-        corner = _number(corner, source, "corner_angle", where)
+        corner = _number(corner, source, "corner_angle", where, 180)
         if not 0 <= corner <= 180:
             raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', **_where(where))
     return corner
@@ -306,12 +340,8 @@ def _area(item, source, index):
     rings = item.get("rings")
     if not isinstance(rings, list) or not rings:
         raise MapError(source, '"rings" must be a non-empty list of rings (the outer boundary, then any holes)', **where)
-    surface = item.get("surface", "plain")
-    if surface not in SURFACES:
-        raise MapError(source, f'"surface" must be one of {", ".join(SURFACES)}, got {surface!r}', **where)
-    rule = item.get("fill_rule", "evenodd")
-    if rule not in FILL_RULES:
-        raise MapError(source, f'"fill_rule" must be one of {", ".join(FILL_RULES)}, got {rule!r}', **where)
+    surface = _choice(item.get("surface", "plain"), SURFACES, source, "surface", where)
+    rule = _choice(item.get("fill_rule", "evenodd"), FILL_RULES, source, "fill_rule", where)
     return Area(rings=tuple(_ring(r, source, index, k) for k, r in enumerate(rings)),
                 color=_color(item.get("color", SURFACES[surface]), source, "color", where),
                 surface=surface, fill_rule=rule, corner_angle=_corner_angle(item, source, where),

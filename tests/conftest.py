@@ -1,6 +1,9 @@
 """Shared fixtures: one headless GL context per backend, golden-image options."""
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from app import context
 
@@ -23,3 +26,8 @@ def ctx():
 @pytest.fixture(scope="session")
 def osmesa_ctx():
     return context.create("osmesa")
+
+
+# Fuzz tests (tests/test_fuzz.py): CI replays a fixed seed; elsewhere each run explores anew.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI") else "default")

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import zipfile
 
+import numpy as np
 import pytest
 
 from app import image
@@ -107,7 +108,7 @@ def test_bad_map_gives_its_message_and_status_2(tmp_path, content, where, words)
     (["render", "--out", "x.png", "--eye", "0,0,5", "--look-at", "0,0,0"], "up vector is parallel"),
     (["render", "--out", "x.png", "--size", "0x10"], "width and height"),
     (["render", "--out", "x.png", "--samples", "99"], "samples must be"),
-    (["render", "--out", "x.png", "--camera", "/no/cam.json"], "cannot read"),
+    (["render", "--out", "x.png", "--camera", "/no/cam.json"], "no such file"),
 ])
 def test_bad_options_give_status_2(tmp_path, args, words):
     res = run(*args, cwd=tmp_path)
@@ -181,3 +182,67 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
         assert not ((diff > 1) & ~near_edge).any()
     else:   # the far field takes nothing where footprints are centimetres
         assert diff.max() <= 3 and diff.mean() < 0.05
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--cell-size", "0.0001"], "domains of 0.0001 m (at most 33554432 domains"),
+    (["--corner-angle", "190"], "--corner-angle: must be 0 to 180 degrees"),
+    (["--corner-angle", "-5"], "--corner-angle: must be 0 to 180 degrees"),
+    (["--eye", "-5,-5"], "--eye: expected three numbers"),
+])
+def test_option_faults_are_one_line(tmp_path, args, words):
+    res = run("render", "--out", tmp_path / "x.png", "--size", "32x18", *args)
+    assert res.returncode == 2, res.stderr
+    assert words in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_coordinates_take_negative_numbers_without_equals(tmp_path):
+    res = run("render", ROOT / "data" / "fig1.json", "--out", tmp_path / "n.png", "--size", "32x18",
+              "--eye", "-20,-30,15", "--look-at", "-0.5,-1e0,0", "--up", "0,0,1")
+    assert res.returncode == 0, res.stderr
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[" * 5000 + "]" * 5000, "JSON nested 5000 levels deep"),
+    (json.dumps({"format": "aerotrace-map/1", "polylines": [{"points": [[0, 0], [1e300, 0]]}]}),
+     "beyond 2e+07 m of the origin"),
+    (json.dumps({"format": "aerotrace-map/1", "polylines": [{"points": [[0, 0], [1, 0]], "width": 1e300}]}),
+     '"width" is 1e+300, beyond 10000'),
+    (json.dumps({"format": "aerotrace-map/1", "ground": ["grass"], "polylines": [{"points": [[0, 0], [1, 0]]}]}),
+     '"ground" must be one of'),
+])
+def test_map_faults_of_magnitude_and_shape(tmp_path, text, words):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    res = run("render", path, "--out", tmp_path / "x.png", "--size", "32x18")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert words in res.stderr and str(path) in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_a_map_with_a_byte_order_mark_renders(tmp_path):
+    path = tmp_path / "bom.json"
+    path.write_bytes(b"\xef\xbb\xbf" + (ROOT / "data" / "fig1.json").read_bytes())
+    assert run("render", path, "--out", tmp_path / "b.png", "--size", "32x18").returncode == 0
+
+
+def test_a_large_render_streams_in_bounded_memory(tmp_path):
+    """8000 x 6000 pixels: the whole float frame alone would be 768 MB; streamed
+    strips keep the process's peak resident memory near its start-up size."""
+    path = tmp_path / "small.json"
+    path.write_text(json.dumps(MIXED))
+    out = tmp_path / "large.png"
+    code = ("import resource, sys; from app.cli import main; status = main(sys.argv[1:]); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); sys.exit(status)")
+    res = subprocess.run([sys.executable, "-c", code, "render", str(path), "--out", str(out), "--size", "8000x6000",
+                          "--eye", "12,-15,20", "--look-at", "12,4,0"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    peak_mb = int(res.stderr.strip().splitlines()[-1]) / 1024
+    assert peak_mb < 450, f"peak resident memory {peak_mb:.0f} MB"
+    from PIL import Image
+    with Image.open(out) as img:
+        assert img.size == (8000, 6000)
+        img.draft("RGB", (800, 600))
+        small = np.asarray(img.reduce(10))
+    assert small.std() > 1          # a picture, not a blank

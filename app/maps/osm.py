@@ -56,37 +56,84 @@ class Report:
 
 def _elements(doc, source):
     """(lines, points, polygons): lines as (tags, [(lat, lon)...], closed),
-    points as (tags, lat, lon), polygons as (tags, [ring [(lat, lon)...]...])."""
+    points as (tags, lat, lon), polygons as (tags, [ring [(lat, lon)...]...]).
+    Every element is checked as it is read: a fault names it."""
     lines, points, polygons = [], [], []
     if isinstance(doc.get("elements"), list):
-        for e in doc["elements"]:
-            tags = e.get("tags", {})
+        for k, e in enumerate(doc["elements"]):
+            where = f"element {k}"
+            if not isinstance(e, dict):
+                raise MapError(source, f"{where}: must be a JSON object")
+            tags = _tags(e.get("tags"))
             if e.get("type") == "way" and e.get("geometry"):
-                coords = [(g["lat"], g["lon"]) for g in e["geometry"] if g]
-                closed = len(e.get("nodes", [])) > 2 and e["nodes"][0] == e["nodes"][-1]
-                lines.append((tags, coords, closed))
+                nodes = e.get("nodes")
+                closed = isinstance(nodes, list) and len(nodes) > 2 and nodes[0] == nodes[-1]
+                lines.append((tags, _geometry(e["geometry"], source, where), closed))
             elif e.get("type") == "node" and "lat" in e:
-                points.append((tags, e["lat"], e["lon"]))
+                points.append((tags, *_position(e["lat"], e.get("lon"), source, where)))
             elif e.get("type") == "relation" and tags.get("type") == "multipolygon":
-                ways = [[(g["lat"], g["lon"]) for g in m.get("geometry") or [] if g] for m in e.get("members", [])
+                members = e.get("members", [])
+                if not isinstance(members, list) or not all(isinstance(m, dict) for m in members):
+                    raise MapError(source, f'{where}: "members" must be a list of objects')
+                ways = [_geometry(m.get("geometry") or [], source, f"{where}, member {j}")
+                        for j, m in enumerate(members)
                         if m.get("type") == "way" and m.get("role", "outer") in ("outer", "inner", "")]
                 polygons.append((tags, _rings([w for w in ways if len(w) >= 2])))
         return lines, points, polygons
-    for k, feature in enumerate(doc.get("features", [])):
-        geom, tags = feature.get("geometry") or {}, feature.get("properties") or {}
+    features = doc.get("features", [])
+    if not isinstance(features, list):
+        raise MapError(source, 'GeoJSON "features" must be a list')
+    for k, feature in enumerate(features):
+        where = f"GeoJSON feature {k}"
+        if not isinstance(feature, dict):
+            raise MapError(source, f"{where}: must be a JSON object")
+        geom, tags = feature.get("geometry") or {}, _tags(feature.get("properties"))
+        if not isinstance(geom, dict):
+            raise MapError(source, f'{where}: "geometry" must be an object')
         kind, coords = geom.get("type"), geom.get("coordinates")
         try:
             if kind == "Point":
-                points.append((tags, float(coords[1]), float(coords[0])))
+                points.append((tags, *_lonlat(coords, source, where)))
             elif kind in ("LineString", "MultiLineString"):
                 for part in ([coords] if kind == "LineString" else coords):
-                    lines.append((tags, [(float(c[1]), float(c[0])) for c in part], False))
+                    lines.append((tags, [_lonlat(c, source, where) for c in part], False))
             elif kind in ("Polygon", "MultiPolygon"):
                 for poly in ([coords] if kind == "Polygon" else coords):
-                    polygons.append((tags, [[(float(c[1]), float(c[0])) for c in ring] for ring in poly]))
-        except (TypeError, IndexError, ValueError):
-            raise MapError(source, f"GeoJSON feature {k}: malformed {kind} coordinates") from None
+                    polygons.append((tags, [[_lonlat(c, source, where) for c in ring] for ring in poly]))
+        except TypeError:
+            raise MapError(source, f"{where}: malformed {kind} coordinates") from None
     return lines, points, polygons
+
+
+def _tags(value):
+    """OSM tags as strings (GeoJSON properties may hold any JSON value)."""
+    if not isinstance(value, dict):
+        return {}
+    return {str(k): str(v) for k, v in value.items() if isinstance(v, (str, int, float)) and not isinstance(v, bool)}
+
+
+def _geometry(value, source, where):
+    """Overpass inline geometry: a list of {"lat": .., "lon": ..} (null for a missing node)."""
+    if not isinstance(value, list) or not all(g is None or isinstance(g, dict) for g in value):
+        raise MapError(source, f'{where}: "geometry" must be a list of {{"lat": .., "lon": ..}} objects')
+    return [_position(g.get("lat"), g.get("lon"), source, where) for g in value if g]
+
+
+def _lonlat(pair, source, where):
+    """A GeoJSON position [lon, lat, ...] as (lat, lon)."""
+    if not isinstance(pair, list) or len(pair) < 2:
+        raise MapError(source, f"{where}: a position must be [longitude, latitude], got {pair!r}")
+    return _position(pair[1], pair[0], source, where)
+
+
+def _position(lat, lon, source, where):
+    """(latitude, longitude): finite WGS84 degrees within their ranges."""
+    for name, value, limit in (("latitude", lat, 90), ("longitude", lon, 180)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise MapError(source, f"{where}: {name} must be a number, got {value!r}")
+        if not -limit <= value <= limit:
+            raise MapError(source, f"{where}: {name} {value!r} is outside -{limit} to {limit} degrees")
+    return float(lat), float(lon)
 
 
 def _rings(ways):

@@ -336,8 +336,8 @@ def _runs(chain):
     types = [nodes[k].line for k in range(pieces)]
     if pieces <= 0:
         return []
-    if chain.closed and all(t == types[0] for t in types) and types[0]:
-        return [(types[0], nodes + [nodes[0]], True)]
+    if chain.closed and all(t == types[0] for t in types):    # one type all round (or none: unpainted)
+        return [(types[0], nodes + [nodes[0]], True)] if types[0] else []
     runs, k = [], 0
     if chain.closed:      # start the walk where the type changes, so no run wraps
         k = next(i for i in range(pieces) if types[i] != types[i - 1])
