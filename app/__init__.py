@@ -2,7 +2,7 @@
 
 Data flows one way (docs/architecture.md):
 map file -> polylines with normals -> segment table -> domain grid -> GPU textures
--> fragment shader -> image.  ``app.reference`` runs the same steps in numpy.
+-> fragment shader -> image.  ``aerotrace.reference`` runs the same steps in numpy.
 """
 
 __version__ = "0.1.0"

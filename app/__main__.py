@@ -1,7 +1,7 @@
-"""``python -m app`` is the ``aerotrace`` command."""
+"""``python -m aerotrace`` is the ``aerotrace`` command."""
 
 import sys
 
-from app.cli import main
+from aerotrace.cli import main
 
 sys.exit(main())

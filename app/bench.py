@@ -11,9 +11,9 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from app import camera, context, domains, gpu, reference, scene
-from app.figures import top_down
-from app.maps import aerodrome
+from aerotrace import camera, context, domains, gpu, reference, scene
+from aerotrace.figures import top_down
+from aerotrace.maps import aerodrome
 
 SIZES = ((1280, 720), (1920, 1080))
 MODES = ("smooth", "paper")

@@ -3,7 +3,7 @@
 The ray through a pixel is eq. (3), p(t) = h + v t.  Its direction v is linear
 in the pixel coordinates, v = dir00 + x ddx + y ddy (x right, y up, in pixels of
 the whole image, pixel centres at +0.5), which is how the shader gets it and
-what makes the footprint of a pixel on the plane exact (``app.trace_math``).
+what makes the footprint of a pixel on the plane exact (``aerotrace.trace_math``).
 """
 
 import json
@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from pyrr import Matrix44, vector
 
-from app.errors import UserError
+from aerotrace.errors import UserError
 
 FORMAT = "aerotrace-camera/1"
 
@@ -72,7 +72,7 @@ class Camera:
     @classmethod
     def from_dict(cls, doc, source="<camera>"):
         """A camera file's document (format aerotrace-camera/1), checked like a map's view."""
-        from app import mapfile
+        from aerotrace import mapfile
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
         return cls(**mapfile.camera_entry(doc, source, mapfile.CAMERA_FILE_KEYS)).validate()

@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, features
 
-from app import camera as camera_mod
-from app.color import to_srgb8
-from app import context, figures, flight, gpu, image, mapfile, polylines, scene
-from app.errors import UserError
-from app.flightpath import FlightPath
-from app.maps import aerodrome, osm, sources
+from aerotrace import camera as camera_mod
+from aerotrace.color import to_srgb8
+from aerotrace import context, figures, flight, gpu, image, mapfile, polylines, scene
+from aerotrace.errors import UserError
+from aerotrace.flightpath import FlightPath
+from aerotrace.maps import aerodrome, osm, sources
 
 MAX_SAMPLES = 16
 
@@ -260,7 +260,7 @@ def render(args):
 
 
 def view(args):
-    from app.viewer import Viewer     # GLFW is loaded only for the window
+    from aerotrace.viewer import Viewer     # GLFW is loaded only for the window
     for path in (args.record, args.capture_at_end):
         if path and Path(path).exists() and not args.force:
             raise UserError(f"{path} exists; pass --force to overwrite it")
@@ -305,7 +305,7 @@ def flyover(args):
 
 
 def run_bench(args):
-    from app import bench
+    from aerotrace import bench
     if args.json:
         _check_output(args.json, args.force, ".json")
     report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True))

@@ -9,7 +9,7 @@ import ctypes.util
 
 import moderngl
 
-from app.errors import UserError
+from aerotrace.errors import UserError
 
 BACKENDS = ("egl", "osmesa")
 GL_VERSION = 330

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.color import linear_to_srgb
+from aerotrace.color import linear_to_srgb
 
 TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)

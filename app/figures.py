@@ -12,9 +12,9 @@ import math
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from app import gpu, image, mapfile, scene
-from app.color import parse_hex
-from app.camera import Camera
+from aerotrace import gpu, image, mapfile, scene
+from aerotrace.color import parse_hex
+from aerotrace.camera import Camera
 
 FIGURES = ("fig1", "fig3", "fig4")
 FIG1_BOUNDS = ((-2.0, -2.0), (10.0, 10.0))

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app import mapfile
-from app.errors import UserError
-from app.flight import Flight
-from app.maps import aerodrome
+from aerotrace import mapfile
+from aerotrace.errors import UserError
+from aerotrace.flight import Flight
+from aerotrace.maps import aerodrome
 
 FORMAT = "aerotrace-path/1"
 
@@ -82,7 +82,7 @@ class FlightPath:
 
 def approach_and_taxi(dt=0.5):
     """The bundled aerodrome's default path (see the module docstring)."""
-    x0, y = -1800.0, 1500.0                    # threshold of 09L (app.maps.aerodrome)
+    x0, y = -1800.0, 1500.0                    # threshold of 09L (aerotrace.maps.aerodrome)
     eye, glide = 4.0, math.radians(3.0)
     legs = []                                  # (x, y, z, heading) along the way, densely
 

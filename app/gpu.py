@@ -13,11 +13,11 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from app import context, farfield
-from app.domains import GRID_COLOR
-from app.errors import UserError
-from app.image import Frame
-from app.segments import LINE
+from aerotrace import context, farfield
+from aerotrace.domains import GRID_COLOR
+from aerotrace.errors import UserError
+from aerotrace.image import Frame
+from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 WRAP_SHIFT = 12            # row-wrapped arrays are 1 << 12 = 4096 texels wide
@@ -30,7 +30,7 @@ TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-u
 def shader_source(name, defines=None):
     """A shader from the installed package, with ``#include "file"`` lines
     resolved and ``#define NAME value`` lines added after its #version."""
-    text = resources.files("app.shaders").joinpath(name).read_text(encoding="utf-8")
+    text = resources.files("aerotrace.shaders").joinpath(name).read_text(encoding="utf-8")
     text = re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
     if defines:
         head, rest = text.split("\n", 1)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from app.color import to_srgb8
+from aerotrace.color import to_srgb8
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Map files, format ``aerotrace-map/1``: JSON in metres on the plane z = 0.
 
 Reading checks the file's structure (keys, types, colours, widths); the
-geometric checks on points and normals belong to ``app.polylines``.  Every
+geometric checks on points and normals belong to ``aerotrace.polylines``.  Every
 fault raises ``MapError`` naming the file, polyline and vertex.
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.color import parse_hex
-from app.errors import MapError
+from aerotrace.color import parse_hex
+from aerotrace.errors import MapError
 
 FORMAT = "aerotrace-map/1"
 CAPS = ("round", "butt", "square")
@@ -46,7 +46,7 @@ class Polyline:
     """One painted line as the map file gives it (normals still optional)."""
 
     points: np.ndarray          # (n, 2) float64, metres
-    normals: np.ndarray | None  # (n, 2, 2) float64 (arriving, leaving) or None: derived by app.polylines
+    normals: np.ndarray | None  # (n, 2, 2) float64 (arriving, leaving) or None: derived by aerotrace.polylines
     closed: bool
     width: float                # full painted width, metres (the paper's w is half)
     color: tuple                # sRGB (r, g, b, a) in [0, 1]
@@ -95,7 +95,7 @@ class Map:
 
 def bundled(name):
     """Path of a map shipped in the package's data folder."""
-    return Path(str(resources.files("app.data").joinpath(name)))
+    return Path(str(resources.files("aerotrace.data").joinpath(name)))
 
 
 def default_map_path():

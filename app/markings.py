@@ -8,8 +8,8 @@ their ends, width and marking class.
 
 import numpy as np
 
-from app.maps import strokes
-from app.maps.paths import bar, polyline
+from aerotrace.maps import strokes
+from aerotrace.maps.paths import bar, polyline
 
 WHITE = "#f4f4f0"      # runway markings are white (5.2.1.4)
 YELLOW = "#f2c200"     # taxiway and holding markings are yellow (5.2.1.5)

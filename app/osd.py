@@ -5,7 +5,7 @@ import moderngl
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from app.gpu import shader_source
+from aerotrace.gpu import shader_source
 
 PADDING = 6
 

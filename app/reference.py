@@ -1,6 +1,6 @@
 """The oracle: the whole pipeline in float64 numpy, equation by equation.
 
-Same inputs and same output as ``app.gpu.Renderer.render``; vectorised over
+Same inputs and same output as ``aerotrace.gpu.Renderer.render``; vectorised over
 (pixel, candidate segment) pairs, but each step is the paper's: paper mode
 evaluates (2)-(25) literally (reference circles by their centres, both roots
 of (18), the sign rule (19)-(21)); smooth mode measures the true distance to
@@ -10,11 +10,11 @@ iteration.  Slow, and meant for small images.
 
 import numpy as np
 
-from app import domains, geometry, surfaces, winding
-from app.domains import GRID_COLOR, MARKER, SEGMENT_BITS
-from app.geometry import band_coverage
-from app.image import Frame
-from app.segments import CAPS, END_IS_END, LINE, START_IS_END
+from aerotrace import domains, geometry, surfaces, winding
+from aerotrace.domains import GRID_COLOR, MARKER, SEGMENT_BITS
+from aerotrace.geometry import band_coverage
+from aerotrace.image import Frame
+from aerotrace.segments import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
 
@@ -154,7 +154,7 @@ def candidate_pairs(grid, t0, p0):
 
 
 def decode(table, entry):
-    """List entries (app.domains) -> (is_marker, segment, polyline, winding at r
+    """List entries (aerotrace.domains) -> (is_marker, segment, polyline, winding at r
     for markers, r left of the chord and lens(r) for area edges)."""
     entry = entry.astype(np.int64)
     marker = entry >= MARKER
@@ -198,7 +198,7 @@ def shade(table, grid, t0, p0, jx, jy, mode):
 
 
 def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
-    """An area's edge seen from p0 (app.winding): the change of the winding
+    """An area's edge seen from p0 (aerotrace.winding): the change of the winding
     number along the path from the cell's reference point r, and for smooth
     mode the distance to the edge's curve (edge_distance) and the footprint
     across it."""
@@ -317,7 +317,7 @@ def _hits(table, grid, reach, mode, p0, seg, jx, jy):
     if mode == "paper":
         return paper_hit(table, seg, p0)
     # The shader's cheap rejection, conservative: beyond its reach from the
-    # chord (app.domains.reach, the grid's own bound) a segment covers nothing.
+    # chord (aerotrace.domains.reach, the grid's own bound) a segment covers nothing.
     p1, p2 = table.p1[seg], table.p2[seg]
     u, n, length = geometry.chord_frame(p1, p2)
     q = p0 - (p1 + p2) / 2

@@ -3,8 +3,8 @@
 import time
 from dataclasses import dataclass
 
-from app import domains, mapfile, polylines, segments
-from app.maps import sources
+from aerotrace import domains, mapfile, polylines, segments
+from aerotrace.maps import sources
 
 
 @dataclass(frozen=True)
@@ -24,6 +24,6 @@ def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,
 
 
 def load(path=None, icao=None, **options):
-    """Load any map source (app.maps.sources): a map file, an apt.dat file, an
+    """Load any map source (aerotrace.maps.sources): a map file, an apt.dat file, an
     airport by ICAO code, OpenStreetMap data; the bundled map when none is given."""
     return from_map(sources.load(path, icao), **options)

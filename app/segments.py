@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app import geometry, mapfile, polylines
-from app.color import srgb_to_linear
+from aerotrace import geometry, mapfile, polylines
+from aerotrace.color import srgb_to_linear
 
 START_IS_END = 1   # flags: p1 is the free end of an open polyline
 END_IS_END = 2     #        p2 is the free end of an open polyline

@@ -2,8 +2,8 @@
 renderer and shaders as ``render``.
 
 The window only gathers input and presents frames: each frame the flight
-(app.flight) is stepped by the measured clock, or read off a replayed path,
-traced by app.gpu.Renderer into a float framebuffer, and presented
+(aerotrace.flight) is stepped by the measured clock, or read off a replayed path,
+traced by aerotrace.gpu.Renderer into a float framebuffer, and presented
 sRGB-encoded (or as a heat map) with the on-screen display over it.
 Screenshots go through the renderer's tiled offscreen path.
 """
@@ -17,12 +17,12 @@ import glfw
 import moderngl
 import numpy as np
 
-from app import flight as flight_mod
-from app import gpu, image
-from app.errors import UserError
-from app.flightpath import FlightPath
-from app.osd import TextOverlay
-from app.viewpoints import default_view, viewpoints
+from aerotrace import flight as flight_mod
+from aerotrace import gpu, image
+from aerotrace.errors import UserError
+from aerotrace.flightpath import FlightPath
+from aerotrace.osd import TextOverlay
+from aerotrace.viewpoints import default_view, viewpoints
 
 HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
 STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
@@ -76,7 +76,7 @@ class Viewer:
             self.held.discard(name)
 
     def act(self, name):
-        """What a key does once per press (the table in app.flight)."""
+        """What a key does once per press (the table in aerotrace.flight)."""
         action = {key: act for key, act, _ in flight_mod.ACTION_KEYS}.get(name)
         if action == "quit":
             glfw.set_window_should_close(self.window, True)
@@ -247,5 +247,5 @@ def _open_window(size, vsync, title):
 
 
 def _default_path():
-    from app.mapfile import bundled
+    from aerotrace.mapfile import bundled
     return bundled("approach-taxi.path.json")

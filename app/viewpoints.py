@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from app import camera
-from app.figures import top_down
+from aerotrace import camera
+from aerotrace.figures import top_down
 
 PILOT_EYE = 4.0          # metres: a medium jet's cockpit over the taxiway
 TOWER = 60.0             # metres

@@ -5,7 +5,7 @@ import os
 import pytest
 from hypothesis import settings
 
-from app import context
+from aerotrace import context
 
 
 def pytest_addoption(parser):

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from app.camera import Camera
+from aerotrace.camera import Camera
 
 TESTS = Path(__file__).parent
 OUT = TESTS / "out"          # actual and diff images of failed golden comparisons

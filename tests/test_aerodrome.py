@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from app import geometry, markings, mapfile, scene, winding
-from app.maps import aerodrome, strokes
-from app.maps.paths import Path
+from aerotrace import geometry, markings, mapfile, scene, winding
+from aerotrace.maps import aerodrome, strokes
+from aerotrace.maps.paths import Path
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ timings themselves come from `aerotrace bench`, not from tests)."""
 import numpy as np
 import pytest
 
-from app import bench, domains, gpu, scene
+from aerotrace import bench, domains, gpu, scene
 
 
 @pytest.fixture(scope="module")

@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -9,14 +10,14 @@ import zipfile
 import numpy as np
 import pytest
 
-from app import image
+from aerotrace import image
 from helpers import CAMERAS, EDGE, MIXED, TESTS
 
 ROOT = TESTS.parent
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "aerotrace", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, timeout=300)
 
 
@@ -55,7 +56,7 @@ def test_camera_options_and_osmesa(tmp_path):
 
 
 def test_camera_file_round_trip(tmp_path):
-    from app.camera import Camera
+    from aerotrace.camera import Camera
     cam = Camera(eye=(1.5, -2.0, 3.25), look_at=(4.0, 5.0, 0.0), up=(0.0, 0.0, 1.0), fov=37.5)
     path = tmp_path / "cam.json"
     path.write_text(cam.to_json())
@@ -125,26 +126,34 @@ def test_figures_command(tmp_path):
     assert again.returncode == 2 and "--force" in again.stderr
 
 
-def test_wheel_ships_shaders_and_maps(tmp_path):
-    """A plain wheel holds the shaders and bundled maps and renders from them."""
+def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
+    """A plain (non-editable) install of the wheel: the package aerotrace with
+    its shaders and maps, no top-level app, and it renders from there."""
+    source = tmp_path / "source"        # a copy: a checkout's build/ folder may hold stale modules
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md", "app", "shaders", "data"):
+        (shutil.copytree if (ROOT / name).is_dir() else shutil.copy)(ROOT / name, source / name)
     res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                          "-w", tmp_path, ROOT], capture_output=True, text=True, timeout=300)
+                          "-w", tmp_path, source], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     wheel = next(tmp_path.glob("aerotrace-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
-    for needed in ("app/shaders/trace.frag", "app/shaders/method.glsl", "app/shaders/fullscreen.vert",
-                   "app/data/demo.json", "app/data/fig1.json", "app/data/fig3.json"):
+    for needed in ("aerotrace/shaders/trace.frag", "aerotrace/shaders/method.glsl", "aerotrace/shaders/fullscreen.vert",
+                   "aerotrace/data/demo.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py"):
         assert needed in names
     site = tmp_path / "site"
-    zipfile.ZipFile(wheel).extractall(site)
-    out = tmp_path / "w.png"
-    res = subprocess.run([sys.executable, "-c", "import sys; from app.cli import main; sys.exit(main())",
-                          "render", "--out", out, "--size", "48x27"],
-                         capture_output=True, text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(site)},
-                         timeout=300)
+    res = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--target", site,
+                          wheel], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert str(site) in subprocess.run([sys.executable, "-c", "import app; print(app.__file__)"], capture_output=True,
-                                       text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(site)}).stdout
+    assert sorted(p.name for p in site.iterdir() if not p.name.endswith(".dist-info")) == ["aerotrace", "bin"]
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    out = tmp_path / "w.png"
+    res = subprocess.run([sys.executable, "-m", "aerotrace", "render", "--out", out, "--size", "48x27"],
+                         capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    where = subprocess.run([sys.executable, "-c", "import aerotrace; print(aerotrace.__file__)"], capture_output=True,
+                           text=True, cwd=tmp_path, env=env).stdout
+    assert where.startswith(str(site))
 
 
 def test_generate_aerodrome(tmp_path):
@@ -163,7 +172,7 @@ def test_generate_aerodrome(tmp_path):
 def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
     """A fresh process renders exactly what the reference does, whatever lazy work
     (the far field's bake) runs before the first frame."""
-    from app import reference, scene
+    from aerotrace import reference, scene
     path = tmp_path / "mixed.json"
     path.write_text(json.dumps(MIXED))
     cam = CAMERAS["oblique"]
@@ -233,7 +242,7 @@ def test_a_large_render_streams_in_bounded_memory(tmp_path):
     path = tmp_path / "small.json"
     path.write_text(json.dumps(MIXED))
     out = tmp_path / "large.png"
-    code = ("import resource, sys; from app.cli import main; status = main(sys.argv[1:]); "
+    code = ("import resource, sys; from aerotrace.cli import main; status = main(sys.argv[1:]); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); sys.exit(status)")
     res = subprocess.run([sys.executable, "-c", code, "render", str(path), "--out", str(out), "--size", "8000x6000",
                           "--eye", "12,-15,20", "--look-at", "12,4,0"], capture_output=True, text=True, timeout=300)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app import domains, geometry, mapfile, segments
-from app.figures import fig1_scene
+from aerotrace import domains, geometry, mapfile, segments
+from aerotrace.figures import fig1_scene
 
 
 def random_map(rng, n_lines=40, extent=60.0):

@@ -5,9 +5,9 @@ edges on cell borders, self-touching rings; shader against reference."""
 import numpy as np
 import pytest
 
-from app import domains, geometry, gpu, mapfile, reference, scene, segments, winding
-from app.camera import Camera
-from app.errors import MapError
+from aerotrace import domains, geometry, gpu, mapfile, reference, scene, segments, winding
+from aerotrace.camera import Camera
+from aerotrace.errors import MapError
 
 RED, BLUE, BACK = "#ff0000", "#0000ff", "#000000"
 SQUARE = [[0, 0], [12, 0], [12, 9], [0, 9]]

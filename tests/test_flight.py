@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from app import flight
-from app.camera import Camera
-from app.flight import Flight, Inputs
+from aerotrace import flight
+from aerotrace.camera import Camera
+from aerotrace.flight import Flight, Inputs
 
 
 def level(height=3.0, heading=0.0):
@@ -68,7 +68,7 @@ def test_camera_round_trip():
 
 
 def test_flight_path_round_trip_and_interpolation(tmp_path):
-    from app.flightpath import FlightPath
+    from aerotrace.flightpath import FlightPath
     p = FlightPath()
     p.record(0.0, Flight(position=(0, 0, 10), heading=350, pitch=0))
     p.record(2.0, Flight(position=(20, 0, 10), heading=10, pitch=-10))
@@ -80,8 +80,8 @@ def test_flight_path_round_trip_and_interpolation(tmp_path):
 
 
 def test_bundled_path_is_the_builders():
-    from app.flightpath import FlightPath, approach_and_taxi
-    from app.mapfile import bundled
+    from aerotrace.flightpath import FlightPath, approach_and_taxi
+    from aerotrace.mapfile import bundled
     shipped = FlightPath.load(bundled("approach-taxi.path.json"))
     fresh = approach_and_taxi()
     assert len(shipped.samples) == len(fresh.samples)
@@ -98,8 +98,8 @@ def test_bundled_path_is_the_builders():
      '{"t": 0, "eye": [0, 0, 1], "heading": 0, "pitch": 0}]}', "must not decrease"),
 ])
 def test_bad_paths(tmp_path, text, words):
-    from app.errors import UserError
-    from app.flightpath import FlightPath
+    from aerotrace.errors import UserError
+    from aerotrace.flightpath import FlightPath
     path = tmp_path / "bad.json"
     path.write_text(text)
     with pytest.raises(UserError, match=words):

@@ -14,9 +14,9 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from app import gpu, scene
-from app.errors import MapError, UserError
-from app.maps import sources
+from aerotrace import gpu, scene
+from aerotrace.errors import MapError, UserError
+from aerotrace.maps import sources
 from helpers import MAPS, TESTS
 
 FIXTURES = TESTS / "fixtures"

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app import geometry as g
-from app import mapfile, polylines
+from aerotrace import geometry as g
+from aerotrace import mapfile, polylines
 
 rng = np.random.default_rng(20261213)
 

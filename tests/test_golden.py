@@ -7,8 +7,8 @@ a diff picture (differences in red, amplified) to tests/out/.
 import numpy as np
 import pytest
 
-from app import camera, figures, gpu, image, mapfile, scene
-from app.camera import Camera
+from aerotrace import camera, figures, gpu, image, mapfile, scene
+from aerotrace.camera import Camera
 from helpers import OUT, TESTS
 
 GOLDEN = TESTS / "golden"
@@ -51,7 +51,7 @@ def aerodrome():
 @pytest.mark.parametrize("mode", gpu.MODES)
 @pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
 def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
-    from app.figures import top_down
+    from aerotrace.figures import top_down
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
@@ -122,7 +122,7 @@ REAL_AIRPORTS = [("xplane", "LFPG.apt.dat"), ("xplane", "EDDM.apt.dat"), ("osm",
 def test_real_airports(ctx, regen_golden, folder, name):
     """Real airports from ../shared/data: top-down on the busiest square
     kilometre and from the approach to the longest runway."""
-    from app.figures import top_down
+    from aerotrace.figures import top_down
     from helpers import SHARED_DATA
     path = SHARED_DATA / folder / name
     if not path.exists():

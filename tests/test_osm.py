@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from app import mapfile, markings, reference, scene
-from app.errors import MapError
-from app.maps import osm, sources
+from aerotrace import mapfile, markings, reference, scene
+from aerotrace.errors import MapError
+from aerotrace.maps import osm, sources
 from helpers import SHARED_DATA, TESTS
 
 FIXTURES = TESTS / "fixtures"

@@ -4,8 +4,8 @@ renderer's own invariants (tiles, supersampling, backends)."""
 import numpy as np
 import pytest
 
-from app import gpu, mapfile, reference, scene
-from app.camera import Camera
+from aerotrace import gpu, mapfile, reference, scene
+from aerotrace.camera import Camera
 from helpers import CAMERAS, EDGE, MAPS, MIXED
 
 SIZE = (160, 96)

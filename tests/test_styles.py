@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app import geometry, gpu, mapfile, reference, scene
-from app.camera import Camera
+from aerotrace import geometry, gpu, mapfile, reference, scene
+from aerotrace.camera import Camera
 
 
 def make(polylines, **kw):

@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from app import gpu, image, scene
-from app.flight import Flight
-from app.flightpath import FlightPath
+from aerotrace import gpu, image, scene
+from aerotrace.flight import Flight
+from aerotrace.flightpath import FlightPath
 
 SIZE = (320, 180)
 
@@ -48,7 +48,7 @@ def short_path(tmp_path):
 
 
 def view(env, *args):
-    return subprocess.run([sys.executable, "-m", "app", "view", "--size", f"{SIZE[0]}x{SIZE[1]}", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "aerotrace", "view", "--size", f"{SIZE[0]}x{SIZE[1]}", *map(str, args)],
                           capture_output=True, text=True, env=env, timeout=300)
 
 
@@ -93,8 +93,8 @@ def test_record_while_replaying_round_trips(display, tmp_path):
 
 SCRIPT = textwrap.dedent("""
     import glfw, json, sys
-    from app import scene
-    from app.viewer import Viewer
+    from aerotrace import scene
+    from aerotrace.viewer import Viewer
     v = Viewer(scene.load(), size=(320, 180), replay=None, osd=True, shots=sys.argv[1], samples=1)
     v.draw(); glfw.swap_buffers(v.window)
     glfw.set_window_size(v.window, 400, 200)
@@ -122,7 +122,7 @@ def test_resize_viewpoints_and_screenshot_round_trip(display, tmp_path):
     shot = tmp_path / "shots" / info["shot"].split("/")[-1]
     assert shot.with_suffix(".json").exists()
     again = tmp_path / "again.png"
-    res = subprocess.run([sys.executable, "-m", "app", "render", "--camera", shot.with_suffix(".json"), "--size",
+    res = subprocess.run([sys.executable, "-m", "aerotrace", "render", "--camera", shot.with_suffix(".json"), "--size",
                           "400x200", "--out", again], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert image.difference(image.load_png(shot), image.load_png(again)).max() == 0
@@ -138,7 +138,7 @@ def test_no_display_says_what_to_do_instead(tmp_path):
 def test_headless_flyover(tmp_path):
     _, path = short_path(tmp_path)
     out = tmp_path / "frames"
-    res = subprocess.run([sys.executable, "-m", "app", "flyover", path, "--out", out, "--fps", "4", "--size", "96x54"],
+    res = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out, "--fps", "4", "--size", "96x54"],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     frames = sorted(out.glob("frame-*.png"))
@@ -148,6 +148,6 @@ def test_headless_flyover(tmp_path):
     from PIL import Image
     with Image.open(animated[0]) as im:
         assert getattr(im, "n_frames", 1) == 5
-    again = subprocess.run([sys.executable, "-m", "app", "flyover", path, "--out", out], capture_output=True,
+    again = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out], capture_output=True,
                            text=True, timeout=300)
     assert again.returncode == 2 and "--force" in again.stderr

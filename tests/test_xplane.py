@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from app import geometry, mapfile, reference, scene, segments
-from app.errors import MapError
-from app.maps import bezier, sources, xplane
-from app.maps.projection import LocalProjection
+from aerotrace import geometry, mapfile, reference, scene, segments
+from aerotrace.errors import MapError
+from aerotrace.maps import bezier, sources, xplane
+from aerotrace.maps.projection import LocalProjection
 from helpers import SHARED_DATA, TESTS
 
 FIXTURE = TESTS / "fixtures" / "small.apt.dat"
@@ -177,7 +177,7 @@ def test_a_byte_order_mark_is_no_fault(tmp_path):
 
 
 def run(*args, env=None):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "aerotrace", *map(str, args)], capture_output=True, text=True,
                           timeout=300, env=env)
 
 
@@ -208,8 +208,8 @@ def test_any_airport_by_icao_code(tmp_path):
 
 
 def test_missing_world_package_is_named(monkeypatch):
-    from app.errors import UserError
-    from app.maps import world
+    from aerotrace.errors import UserError
+    from aerotrace.maps import world
     monkeypatch.setattr(world, "MODULE", "aerotrace_no_such_package.navdata")
     with pytest.raises(UserError, match=r"bluesky-navdata: pip install bluesky-navdata"):
         world.apt_lines("KSEA")

@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 
-from app import camera, mapfile, markings
-from app.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
-from app.maps.paths import Path, bar, path_line, polyline
+from aerotrace import camera, mapfile, markings
+from aerotrace.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
+from aerotrace.maps.paths import Path, bar, path_line, polyline
 
 FORMAT = "aerotrace-map/1"
 TAXIWAY_WIDTH = 23.0            # Annex 14 3.9.3: code E taxiway, 23 m

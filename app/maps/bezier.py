@@ -10,7 +10,7 @@ segments the tolerance would need instead.
 
 import numpy as np
 
-from app import geometry
+from aerotrace import geometry
 
 SAMPLES = 12          # interior samples per piece for the deviation check
 MAX_DEPTH = 20

@@ -3,9 +3,9 @@
 
 from pathlib import Path
 
-from app import mapfile
-from app.errors import MapError, UserError
-from app.maps import osm, world, xplane
+from aerotrace import mapfile
+from aerotrace.errors import MapError, UserError
+from aerotrace.maps import osm, world, xplane
 
 
 def xplane_doc(path=None, icao=None, tolerance=xplane.TOLERANCE):

@@ -6,7 +6,7 @@ import io
 import zipfile
 from importlib import resources
 
-from app.errors import UserError
+from aerotrace.errors import UserError
 
 PACKAGE = "bluesky-navdata"
 MODULE = "bluesky.resources.navdata"

@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app import camera, geometry, mapfile, markings, polylines
-from app.errors import MapError
-from app.maps import bezier
-from app.maps.paths import polyline, rectangle
-from app.maps.projection import LocalProjection
+from aerotrace import camera, geometry, mapfile, markings, polylines
+from aerotrace.errors import MapError
+from aerotrace.maps import bezier
+from aerotrace.maps.paths import polyline, rectangle
+from aerotrace.maps.projection import LocalProjection
 
 FORMAT = "aerotrace-map/1"
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
