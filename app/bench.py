@@ -18,9 +18,9 @@ from aerotrace.maps import aerodrome
 SIZES = ((1280, 720), (1920, 1080))
 MODES = ("smooth", "paper")
 SCALING = (10_000, 100_000, 1_000_000, 4_000_000)
-THRESHOLD = np.array([-1800.0, 1500.0])      # runway 09L of the bundled aerodrome
-FAR_END = np.array([1800.0, 1500.0])
-TAXI_EYE = (aerodrome.TURN_OFF - 1800.0 - aerodrome.FILLET_RADIUS - 100.0, 1500.0 - aerodrome.PARALLEL_OFFSET)
+THRESHOLD, FAR_END = aerodrome.THRESHOLD_09L, aerodrome.THRESHOLD_27R     # of the bundled aerodrome
+TAXI_EYE = (THRESHOLD[0] + aerodrome.TURN_OFF - aerodrome.FILLET_RADIUS - 100.0,
+            THRESHOLD[1] - aerodrome.PARALLEL_OFFSET)
 
 
 def standard_views(sc):
@@ -127,7 +127,7 @@ class RasterPlane:
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
 
-def tested_stats(fbo, size):
+def tested_stats(fbo):
     alpha = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32)[3::4]
     return {"tested_mean": float(alpha.mean()), "tested_p99": float(np.percentile(alpha, 99)),
             "tested_max": float(alpha.max())}
@@ -254,7 +254,7 @@ def run(quick=False, backend="egl", out=print):
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
     out(f"bundled aerodrome: {len(sc.table)} segments, grid {sc.grid.shape[0]}x{sc.grid.shape[1]} "
-        f"built in {sc.grid_seconds:.2f} s, {renderer.scene.nbytes / len(sc.table):.1f} GPU bytes per segment; "
+        f"built in {sc.grid_seconds:.2f} s, {renderer.packed.nbytes / len(sc.table):.1f} GPU bytes per segment; "
         f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
     results = []
     sizes = SIZES[:1] if quick else SIZES
@@ -277,7 +277,7 @@ def run(quick=False, backend="egl", out=print):
                 renderer.draw(fbo, cam, size, mode)
                 results.append({"view": view, "size": list(size), "mode": mode, "ms": ms[view, mode],
                                 "vs_flat": ms[view, mode] / flat_ms, "vs_raster": ms[view, mode] / raster_ms[view],
-                                "vs_raster_trilinear": ms[view, mode] / trilinear_ms, **tested_stats(fbo, size)})
+                                "vs_raster_trilinear": ms[view, mode] / trilinear_ms, **tested_stats(fbo)})
             out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms[view]:.1f} ms "
                 f"(trilinear {trilinear_ms:.1f}), smooth {ms[view, 'smooth']:.1f} ms, paper {ms[view, 'paper']:.1f} ms")
     # Brute force, on a small map: the aerodrome cut down near the approach.

@@ -3,7 +3,7 @@
 The ray through a pixel is eq. (3), p(t) = h + v t.  Its direction v is linear
 in the pixel coordinates, v = dir00 + x ddx + y ddy (x right, y up, in pixels of
 the whole image, pixel centres at +0.5), which is how the shader gets it and
-what makes the footprint of a pixel on the plane exact (``aerotrace.trace_math``).
+what makes the footprint of a pixel on the plane exact (``hit_step`` in shaders/method.glsl).
 """
 
 import json

@@ -163,12 +163,20 @@ def _check_pairs(counts, size):
                         f"(at most {MAX_PAIRS}); choose a larger --cell-size")
 
 
+# A list entry's bits (the module docstring; read back by aerotrace.reference and,
+# as #defines, by shaders/trace.frag).
 MARKER = 1 << 31
+SEGMENT_BITS = 28
+SEGMENT_MASK = (1 << SEGMENT_BITS) - 1
+LENS_SHIFT = SEGMENT_BITS                # bits 28-29: lens(r) + 1 of an area's edge
+LEFT_BIT = 1 << 30                       # r lies left of the edge's chord
+MARKER_SHIFT = 8                         # a marker's polyline, bits 8-30
+MARKER_POLYLINE_MASK = (1 << 23) - 1
+WINDING_MASK = 0xFF                      # a marker's winding number at r, int8
 CHUNK = 1 << 18          # candidate pairs tested at a time
 MAX_SIDE = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
 MAX_CELLS = 1 << 25      # domains in all: each costs a few words in the build and the cell table
 MAX_PAIRS = 1 << 27      # (segment, domain) candidates of the sweep: each costs tens of bytes
-SEGMENT_BITS = 28
 # Reference points tried in turn (cell units): the centre, then irrational
 # fractions, which a map's round or diagonal coordinates do not hit.
 REFERENCES = ((0.5, 0.5), (0.38196601, 0.41421356), (0.61803399, 0.26794919), (0.58578644, 0.73205081),
@@ -193,13 +201,13 @@ def _entries(table, s, i, j, origin, size, shape):
     p1, p2, v1, v2 = (getattr(table, f)[s[e]] for f in ("p1", "p2", "v1", "v2"))
     for reference in REFERENCES:
         r = origin + (np.stack([i[e], j[e]], axis=1) + reference) * size
-        if _point_to_chord(r, p1, p2).min() > REFERENCE_CLEARANCE * size:
+        if geometry.to_segment(r, p1, p2).min() > REFERENCE_CLEARANCE * size:
             break
     else:
         raise UserError("every reference point tried lies on an area's edge; choose another --cell-size")
     left = winding.left_of_chord(r, p1, p2)
     lens = winding.lens(r, p1, p2, v1, v2)
-    entry[e] |= (left.astype(np.uint32) << 30) | ((lens + 1).astype(np.uint32) << SEGMENT_BITS)
+    entry[e] |= np.where(left, np.uint32(LEFT_BIT), np.uint32(0)) | ((lens + 1).astype(np.uint32) << LENS_SHIFT)
 
     # Winding at r of each (cell, area): the chord polygon's, plus the lenses r lies in.
     area_cells, w = _reference_windings(table, origin, size, shape, reference)
@@ -217,7 +225,7 @@ def _entries(table, s, i, j, origin, size, shape):
     if np.abs(total).max(initial=0) > 127:
         raise UserError(f"an area winds {int(np.abs(total).max())} times about a point (at most 127)")
     m_cell, m_pl, total = m_cell[wanted], m_pl[wanted], total[wanted]
-    m_entry = (MARKER | (m_pl.astype(np.uint32) << 8) | (total.astype(np.int64) & 0xFF).astype(np.uint32))
+    m_entry = (MARKER | (m_pl.astype(np.uint32) << MARKER_SHIFT) | (total.astype(np.int64) & WINDING_MASK).astype(np.uint32))
     return (np.concatenate([cell, m_cell]), np.concatenate([entry, m_entry.astype(np.uint32)]),
             np.concatenate([pl, m_pl]), np.concatenate([marker, np.ones(len(m_cell), dtype=bool)]), reference)
 
@@ -266,13 +274,6 @@ def _reference_windings(table, origin, size, shape, reference):
     return (r_row[idx] * nx + col) * len(table.color) + r_area[idx], w[idx]
 
 
-def _point_to_chord(p, a, b):
-    """Distance from points p to the chords a-b."""
-    d = b - a
-    t = np.clip(geometry.dot(p - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0.0, 1.0)
-    return geometry.norm(a + d * t[:, None] - p)
-
-
 def _expand(owner, first, last):
     """Pairs (owner[k], m) for every m in first[k]..last[k]."""
     n = np.maximum(last - first + 1, 0)
@@ -307,5 +308,5 @@ def _chord_to_square(a, b, i, j):
     corners = [np.stack([cx[:, 0], cy[:, 1]], axis=-1) for cx in (lo, hi) for cy in (lo, hi)]
     dist = np.minimum(point_to_square(a), point_to_square(b))
     for c in corners:
-        dist = np.minimum(dist, _point_to_chord(c, a, b))
+        dist = np.minimum(dist, geometry.to_segment(c, a, b))
     return np.where(crosses, 0.0, dist)

@@ -82,7 +82,7 @@ class FlightPath:
 
 def approach_and_taxi(dt=0.5):
     """The bundled aerodrome's default path (see the module docstring)."""
-    x0, y = -1800.0, 1500.0                    # threshold of 09L (aerotrace.maps.aerodrome)
+    x0, y = aerodrome.THRESHOLD_09L
     eye, glide = 4.0, math.radians(3.0)
     legs = []                                  # (x, y, z, heading) along the way, densely
 

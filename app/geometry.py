@@ -37,6 +37,18 @@ def norm(v):
     return np.hypot(v[..., 0], v[..., 1])
 
 
+def closest_on_segment(p, a, b):
+    """The point of each segment a-b nearest p (arrays (..., 2), broadcast)."""
+    d = b - a
+    t = np.clip(dot(p - a, d) / np.maximum(dot(d, d), 1e-300), 0.0, 1.0)
+    return a + d * t[..., None]
+
+
+def to_segment(p, a, b):
+    """Distance from p to the segments a-b."""
+    return norm(closest_on_segment(p, a, b) - p)
+
+
 def chord_frame(p1, p2):
     """Unit chord direction u, its left normal n, and chord length L."""
     d = p2 - p1
@@ -191,11 +203,6 @@ def arc_slope(c, x):
     return c * x / np.sqrt(np.maximum(1 - c * c * x * x, 1e-300))
 
 
-def arc_bend(c, x):
-    """d^2/dx^2 of arc_offset: c / (1 - c^2 x^2)^(3/2)."""
-    return c / np.maximum(1 - c * c * x * x, 1e-300) ** 1.5
-
-
 def curve_offset(c1, c2, h, x):
     """(23) in closed form: offset Y(x) = (1 - t) y1(x) + t y2(x), t = x / 2h + 1/2."""
     t = x / (2 * h) + 0.5
@@ -267,9 +274,3 @@ def true_distance(p0, p1, p2, v1, v2, samples=65, refine=40):
         a, b = np.where(left, a, x1), np.where(left, x2, b)
     t_best = (a + b) / 2
     return dist_at(t_best), t_best
-
-
-def band_coverage(dist, w, fw):
-    """(24)-(25) smooth: box filter of the band [-w, w] by a footprint of
-    width fw at distance dist (the fraction of the footprint inside)."""
-    return np.clip(np.minimum(dist + fw / 2, w) - np.maximum(dist - fw / 2, -w), 0.0, fw) / fw

@@ -11,8 +11,8 @@ iteration.  Slow, and meant for small images.
 import numpy as np
 
 from aerotrace import domains, geometry, surfaces, winding
-from aerotrace.domains import GRID_COLOR, MARKER, SEGMENT_BITS
-from aerotrace.geometry import band_coverage
+from aerotrace.domains import GRID_COLOR
+from aerotrace.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
 from aerotrace.image import Frame
 from aerotrace.segments import CAPS, END_IS_END, LINE, START_IS_END
 
@@ -35,35 +35,6 @@ def hit_points(camera, width, height):
         return t0[..., None] * (dv[:2] - v[..., :2] * (dv[2] / v[..., 2:3]))
 
     return v, t0, p0[..., :2], step(ddx), step(ddy)
-
-
-def footprint(jx, jy, g):
-    return np.abs(geometry.dot(jx, g)) + np.abs(geometry.dot(jy, g))
-
-
-def ring_coverage(dist, r0, r1, fw):
-    """Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0)."""
-    return band_coverage(dist, r1, fw) - np.where(r0 > 0, band_coverage(dist, r0, fw), 0.0)
-
-
-def dash_on_measure(s, dash):
-    """Measure of the pattern's "on" part in [0, s]; dash is (..., 4): on, off, on, off."""
-    period = dash.sum(axis=-1)
-    turns = np.floor(s / period)
-    m = s - turns * period
-    return (turns * (dash[..., 0] + dash[..., 2]) + np.clip(m, 0.0, dash[..., 0])
-            + np.clip(m - dash[..., 0] - dash[..., 1], 0.0, dash[..., 2]))
-
-
-def dash_coverage(s, dash, fw):
-    """Box filter of the dash pattern over a footprint of length fw along the curve."""
-    return (dash_on_measure(s + fw / 2, dash) - dash_on_measure(s - fw / 2, dash)) / fw
-
-
-def dash_on(s, dash):
-    """Paper mode: whether arc length s falls on a dash."""
-    m = np.mod(s, dash.sum(axis=-1))
-    return (m < dash[..., 0]) | ((m >= dash[..., 0] + dash[..., 1]) & (m < dash[..., :3].sum(axis=-1)))
 
 
 def arc_position(table, seg, x):
@@ -157,11 +128,12 @@ def decode(table, entry):
     """List entries (aerotrace.domains) -> (is_marker, segment, polyline, winding at r
     for markers, r left of the chord and lens(r) for area edges)."""
     entry = entry.astype(np.int64)
-    marker = entry >= MARKER
-    seg = np.where(marker, 0, entry & ((1 << SEGMENT_BITS) - 1))
-    polyline = np.where(marker, (entry >> 8) & 0x7FFFFF, table.polyline[seg])
-    w = np.where(marker, ((entry & 0xFF) ^ 0x80) - 0x80, 0)
-    return marker, seg, polyline, w, (entry >> 30) & 1 == 1, ((entry >> SEGMENT_BITS) & 3) - 1
+    marker = entry >= domains.MARKER
+    seg = np.where(marker, 0, entry & domains.SEGMENT_MASK)
+    polyline = np.where(marker, (entry >> domains.MARKER_SHIFT) & domains.MARKER_POLYLINE_MASK, table.polyline[seg])
+    w = np.where(marker, ((entry & domains.WINDING_MASK) ^ 0x80) - 0x80, 0)        # sign-extended int8
+    return (marker, seg, polyline, w, (entry & domains.LEFT_BIT) != 0,
+            ((entry >> domains.LENS_SHIFT) & 3) - 1)
 
 
 def _flat_hits(camera, width, height):

@@ -7,7 +7,7 @@ wavelength, so a far pixel gets the average instead of an alias.
 
 import numpy as np
 
-from aerotrace.geometry import band_coverage
+from aerotrace.coverage import band_coverage
 
 PLAIN, ASPHALT, CONCRETE, GRASS = range(4)   # aerotrace.mapfile.SURFACES, in order
 # (wavelength m, amplitude, seed) per octave.

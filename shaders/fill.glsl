@@ -1,5 +1,7 @@
 // Filled areas: winding numbers in a cell (app/winding.py, the same
 // conventions), and the procedural variation of a surface (app/surfaces.py).
+// The codes, octaves and slab sizes are #defines from app/gpu/packing.py,
+// shader_defines: written once, in Python.
 
 // ---------------------------------------------------------------- winding
 // In an edge's chord frame q = (x, y): left of (or on) the chord is y >= 0.
@@ -41,9 +43,9 @@ int path_crossing(vec2 r, bool r_left, vec2 p, bool p_left, vec2 a, vec2 b) {
     return (p_left != r_left && a_left != b_left) ? int(p_left) - int(r_left) : 0;
 }
 
-// fill_rule: 1 even-odd, 2 nonzero (app/segments.py, FILL_*).
+// fill_rule: FILL_EVENODD or FILL_NONZERO (app/segments.py).
 bool inside_fill(int winding, int fill_rule) {
-    return fill_rule == 1 ? (winding & 1) != 0 : winding != 0;
+    return fill_rule == FILL_EVENODD ? (winding & 1) != 0 : winding != 0;
 }
 
 // Coverage of the filled side at distance dist from the nearest edge, for a
@@ -53,10 +55,7 @@ float fill_coverage(bool inside, float dist, float fw) {
 }
 
 // ---------------------------------------------------------------- surfaces
-// Concrete slabs, their joints and how much a joint darkens (as app/surfaces.py).
-const float SLAB = 5.0;
-const float JOINT = 0.04;
-const float JOINT_DARKEN = 0.4;
+// Concrete slabs of SLAB metres, joints JOINT wide darkening by JOINT_DARKEN.
 
 // Value noise on an integer lattice hashed with 32-bit integer arithmetic,
 // which numpy reproduces bit for bit.
@@ -94,21 +93,21 @@ float octave(vec2 pos, float wave, float amplitude, float fp, int seed) {
 
 // Brightness factor of a surface at pos (metres from the grid's origin) for a
 // footprint of fp metres; concrete adds slab joints, box filtered.
-// Surface numbers as app/mapfile.py SURFACES: 0 plain, 1 asphalt, 2 concrete, 3 grass.
+// The octaves of each surface are app/surfaces.py OCTAVES, as expressions.
 float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
-    if (surface == 0) return 1.0;
+    if (surface == SURFACE_PLAIN) return 1.0;
     float fp = max(length(jx), length(jy));
     float v;
-    if (surface == 1) {
-        v = octave(pos, 0.35, 0.05, fp, 1) + octave(pos, 1.7, 0.035, fp, 2) + octave(pos, 9.0, 0.05, fp, 3);
-    } else if (surface == 2) {
-        v = octave(pos, 0.6, 0.025, fp, 4) + octave(pos, 4.0, 0.04, fp, 5);
+    if (surface == SURFACE_ASPHALT) {
+        v = ASPHALT_OCTAVES;
+    } else if (surface == SURFACE_CONCRETE) {
+        v = CONCRETE_OCTAVES;
         vec2 to_joint = abs(pos - SLAB * floor(pos / SLAB + 0.5));
         vec2 fw = vec2(abs(jx.x) + abs(jy.x), abs(jx.y) + abs(jy.y)) + 1e-6;
         float joint = max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
         v -= JOINT_DARKEN * joint;
     } else {
-        v = octave(pos, 0.5, 0.07, fp, 6) + octave(pos, 3.0, 0.08, fp, 7) + octave(pos, 20.0, 0.12, fp, 8);
+        v = GRASS_OCTAVES;
     }
     return 1.0 + v;
 }

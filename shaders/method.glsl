@@ -23,11 +23,6 @@ bool interpolation_region(vec2 p0, vec2 p1, vec2 p2) {
     return dot(p0 - p1, d) > 0.0 && dot(p0 - p2, d) < 0.0;
 }
 
-// (10): pr2, p0 within w of an end point.
-bool end_disks(vec2 p0, vec2 p1, vec2 p2, float w) {
-    return length(p0 - p1) < w || length(p0 - p2) < w;
-}
-
 // ---------------------------------------------------------------- Step 4
 // (11)-(14): the reference circles as signed curvatures c1, c2 (see
 // app.geometry.circle_curvatures).  With the normal v_k at angle alpha_k from

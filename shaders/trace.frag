@@ -3,37 +3,43 @@
 // one ray per pixel, its hit on the plane z = 0, the domain of the hit point,
 // and the few segments that domain lists (method.md, steps 1-4).
 //
-// Texture layouts (written by app/gpu.py, pack_scene).  Every array is
+// Texture layouts (written by app/gpu/packing.py, pack_scene; every constant
+// named in capitals below is a #define from its shader_defines, so the
+// layouts, list-entry bits and codes are written once, in Python).  Every array is
 // row-wrapped at a power-of-two width, 1 << shift texels (a uniform per
 // texture), so item k sits at texel (k & mask, k >> shift): shifts, not
 // integer division, which a SIMD software rasterizer pays for lane by lane.
-//   blocks   R32UI    the grid in blocks of 8 x 8 cells, block b = by * nbx + bx:
-//                    the first of its 64 texels in `cells`, or EMPTY_BLOCK
+//   blocks   R32UI    the grid in blocks of 8 x 8 cells (1 << BLOCK_SHIFT a
+//                    side), block b = by * nbx + bx: the first of its 64
+//                    texels in `cells`, or EMPTY_BLOCK
 //   cells    R32UI    per non-empty block, its cells row by row:
-//                    offset << 8 | count into indices (list2)
+//                    offset << COUNT_BITS | count into indices (list2)
 //   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
-//                    number (bits 0-27; for an area's edge, bit 30: the cell's
-//                    reference point r is left of its chord, bits 28-29:
-//                    lens(r) + 1), or a fill marker (bit 31; the area's
-//                    polyline in bits 8-30, its winding number at r, int8, in
-//                    bits 0-7) ahead of that area's edges
-//   segments RGBA32UI two texels per segment k:
+//                    number (SEGMENT_MASK, bits 0-27; for an area's edge,
+//                    LEFT_BIT 30: the cell's reference point r is left of its
+//                    chord, bits 28-29 from LENS_SHIFT: lens(r) + 1), or a
+//                    fill marker (MARKER, bit 31; the area's polyline in bits
+//                    8-30 from MARKER_SHIFT, its winding number at r, int8,
+//                    in WINDING_MASK) ahead of that area's edges
+//   segments RGBA32UI SEGMENT_TEXELS = 2 texels per segment k:
 //            2k     float bits of p1.x, p1.y, p2.x, p2.y, metres from the
 //                   lower-left corner of the segment's anchor cell
 //            2k+1   the normals' angles alpha1 | alpha2 << 16 (int16, from
-//                   the chord normal, 32767 = 90 degrees), polyline << 2 |
-//                   free-end flags (1: p1, 2: p2), anchor cell i | j << 16,
-//                   float bits of the arc length at p1
-//   styles   RGBA32F  five texels per polyline p (in draw order):
-//            5p     line colour, linear RGB and alpha
-//            5p+1   border colour, linear RGB and alpha (0: no border)
-//            5p+2   rings: the line is r0 <= |d| < r1, the border b0 <= |d| < b1
-//            5p+3   dash pattern on, off, on, off (metres; all 0: solid)
-//            5p+4   dash phase, cap (0 round, 1 butt, 2 square), kind (0 line,
-//                   1 even-odd fill, 2 nonzero fill), surface (fill.glsl)
-//   farfield RGBA8 sRGB, mipmapped (BAKE_FAR_FIELD = 0 variants only): the
-//                    pyramid of average colour, far_texel metres per texel
-//                    from the grid's origin (app/farfield.py)
+//                   the chord normal, ANGLE_STEPS = 90 degrees),
+//                   polyline << FLAG_BITS | free-end flags (START_IS_END,
+//                   END_IS_END), anchor cell i | j << ANCHOR_BITS, float
+//                   bits of the arc length at p1
+//   styles   RGBA32F  STYLE_TEXELS = 5 texels per polyline p (in draw order):
+//            STYLE_LINE    line colour, linear RGB and alpha
+//            STYLE_BORDER  border colour, linear RGB and alpha (0: no border)
+//            STYLE_RINGS   rings: the line is r0 <= |d| < r1, the border b0 <= |d| < b1
+//            STYLE_DASH    dash pattern on, off, on, off (metres; all 0: solid)
+//            STYLE_REST    dash phase, cap (CAP_ROUND, CAP_BUTT, CAP_SQUARE),
+//                          kind (LINE, FILL_EVENODD, FILL_NONZERO), surface
+//                          (SURFACE_*, fill.glsl)
+//   farfield RGBA8 sRGB, mipmapped (FAR_FIELD variants only): the pyramid
+//                    of average colour, far_texel metres per texel from the
+//                    grid's origin (app/gpu/farfield.py)
 // Coordinates reach the shader relative to a cell corner (the eye's, the
 // anchor's), never as raw map coordinates, so float32 keeps them exact far
 // from the map's origin.
@@ -63,7 +69,7 @@ uniform int ground_surface;    // the background's surface variation
 
 out vec4 frag;   // linear RGB; alpha = number of segments tested
 
-// Compile-time variants (app/gpu.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
+// Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
 // FAR_FIELD and BAKE before this file), so neither a GPU nor a software
 // rasterizer pays for what a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
@@ -76,10 +82,6 @@ uniform int blocks_per_row;    // nbx
 uniform int shift_blocks, shift_cells, shift_indices, shift_segments, shift_styles;
 uniform int segment_count;     // for the brute-force baseline: segments line_start ..
 uniform int line_start;        // segment_count - 1 (the lines, after the areas' edges)
-
-const uint EMPTY_BLOCK = 0xFFFFFFFFu;
-const uint MARKER = 0x80000000u;
-const uint SEGMENT_MASK = 0x0FFFFFFFu;
 
 ivec2 texel(int k, int shift) {
     return ivec2(k & ((1 << shift) - 1), k >> shift);
@@ -94,17 +96,17 @@ struct Segment {
 };
 
 Segment load_segment(int k, ivec2 cell) {
-    uvec4 a = texelFetch(segments, texel(2 * k, shift_segments), 0);
-    uvec4 b = texelFetch(segments, texel(2 * k + 1, shift_segments), 0);
-    ivec2 anchor = ivec2(b.z & 0xFFFFu, b.z >> 16);
+    uvec4 a = texelFetch(segments, texel(SEGMENT_TEXELS * k, shift_segments), 0);
+    uvec4 b = texelFetch(segments, texel(SEGMENT_TEXELS * k + 1, shift_segments), 0);
+    ivec2 anchor = ivec2(b.z & ANCHOR_MASK, b.z >> ANCHOR_BITS);
     vec2 shift = vec2(anchor - cell) * cell_size;
     Segment s;
     s.p1 = uintBitsToFloat(a.xy) + shift;
     s.p2 = uintBitsToFloat(a.zw) + shift;
     // Sign-extend the two int16 angles.
-    s.alpha = vec2(float((int(b.x) << 16) >> 16), float(int(b.x) >> 16)) * (1.57079632679 / 32767.0);
-    s.polyline = int(b.y >> 2u);
-    s.flags = int(b.y & 3u);
+    s.alpha = vec2(float((int(b.x) << 16) >> 16), float(int(b.x) >> 16)) * (1.57079632679 / ANGLE_STEPS);
+    s.polyline = int(b.y >> FLAG_BITS);
+    s.flags = int(b.y & FLAG_MASK);
     s.s0 = uintBitsToFloat(b.w);
     return s;
 }
@@ -115,17 +117,18 @@ struct Style {
     vec4 dash;
     float phase;
     int cap;
-    int kind;        // 0 line, else the fill rule
+    int kind;        // LINE, or the fill rule
     int surface;
 };
 
 Style load_style(int p) {
     Style st;
-    st.line = texelFetch(styles, texel(5 * p, shift_styles), 0);
-    st.border = texelFetch(styles, texel(5 * p + 1, shift_styles), 0);
-    st.rings = texelFetch(styles, texel(5 * p + 2, shift_styles), 0);
-    st.dash = texelFetch(styles, texel(5 * p + 3, shift_styles), 0);
-    vec4 rest = texelFetch(styles, texel(5 * p + 4, shift_styles), 0);
+    int first = STYLE_TEXELS * p;
+    st.line = texelFetch(styles, texel(first + STYLE_LINE, shift_styles), 0);
+    st.border = texelFetch(styles, texel(first + STYLE_BORDER, shift_styles), 0);
+    st.rings = texelFetch(styles, texel(first + STYLE_RINGS, shift_styles), 0);
+    st.dash = texelFetch(styles, texel(first + STYLE_DASH, shift_styles), 0);
+    vec4 rest = texelFetch(styles, texel(first + STYLE_REST, shift_styles), 0);
     st.phase = rest.x;
     st.cap = int(rest.y);
     st.kind = int(rest.z);
@@ -202,7 +205,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = reference_circles(s.alpha, f.h);
     float w = max(st.rings.y, st.rings.w);                   // outer radius
-    float reach = bulge(c, f.h) + (w + aa_margin) * (st.cap == 2 ? SQRT2 : 1.0);   // as app.domains.reach
+    float reach = bulge(c, f.h) + (w + aa_margin) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
@@ -210,14 +213,14 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     float dist = length(q - near);
     vec2 tangent = normalize(vec2(1.0, curve_offset(c, f.h, near.x).y));
     vec2 across = dist > 1e-7 ? (q - near) / dist : vec2(-tangent.y, tangent.x);
-    if (st.cap != 0) {
+    if (st.cap != CAP_ROUND) {
         for (int e = 0; e < 2; ++e) {
-            if ((s.flags & (1 << e)) == 0) continue;
+            if ((s.flags & (e == 0 ? START_IS_END : END_IS_END)) == 0) continue;
             float side = e == 0 ? -1.0 : 1.0;
             vec2 end = vec2(side * f.h, 0.0);
             vec2 out_dir = side * normalize(vec2(1.0, curve_offset(c, f.h, end.x).y));
-            float limit = st.cap == 2 ? w : 0.0;
-            if (st.cap == 2) {
+            float limit = st.cap == CAP_SQUARE ? w : 0.0;
+            if (st.cap == CAP_SQUARE) {
                 float d_ext = to_piece(q, end, end + w * out_dir);
                 if (d_ext < dist) {
                     dist = d_ext;
@@ -261,8 +264,8 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = reference_circles(s.alpha, f.h);
-    bool r_left = (entry & 0x40000000u) != 0u;
-    int r_lens = int((entry >> 28) & 3u) - 1;
+    bool r_left = (entry & LEFT_BIT) != 0u;
+    int r_lens = int((entry >> LENS_SHIFT) & 3u) - 1;
     vec2 ys = curve_offset(c, f.h, clamp(q.x, -f.h, f.h)).xy;
     g.winding += path_crossing(ref_point, r_left, p0, q.y >= 0.0, s.p1, s.p2) + lens(q, ys.x, f.h) - r_lens;
     if (!paper_mode) {
@@ -280,7 +283,7 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
 vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
-    if (st.kind != 0) {
+    if (st.kind != LINE) {
         bool inside = inside_fill(g.winding, st.kind);
         float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
         return mix(colour, st.line.rgb * surface_variation(st.surface, pos, jx, jy), cover * st.line.a);
@@ -304,11 +307,14 @@ vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
 // pos is p0 from the grid's origin (for surface variations); traced is false
 // where the pixel misses the plane or the far field replaces the trace.
 vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 jx, vec2 jy, out int tested) {
-    uint block = texelFetch(blocks, texel((cell.y >> 3) * blocks_per_row + (cell.x >> 3), shift_blocks), 0).x;
+    const int in_block = (1 << BLOCK_SHIFT) - 1;
+    uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
+                                          shift_blocks), 0).x;
     uint head = block == EMPTY_BLOCK ? 0u
-              : texelFetch(cells, texel(int(block) + ((cell.y & 7) << 3) + (cell.x & 7), shift_cells), 0).x;
-    int first = int(head >> 8);
-    int count = listed ? int(head & 0xFFu) : 0;
+              : texelFetch(cells, texel(int(block) + ((cell.y & in_block) << BLOCK_SHIFT) + (cell.x & in_block),
+                                        shift_cells), 0).x;
+    int first = int(head >> COUNT_BITS);
+    int count = listed ? int(head & COUNT_MASK) : 0;
 #if BRUTE_FORCE
     // The baseline without the method's classification: every segment at
     // every pixel that sees the plane (lines only: areas need the grid).
@@ -327,8 +333,8 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 
 #endif
         if (entry >= MARKER) {
             colour = lay(colour, g, pos, jx, jy);
-            g = start_group(int((entry >> 8) & 0x7FFFFFu));
-            g.winding = (int(entry & 0xFFu) << 24) >> 24;     // sign-extend the int8
+            g = start_group(int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK));
+            g.winding = (int(entry & WINDING_MASK) << 24) >> 24;     // sign-extend the int8
             continue;
         }
         Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
@@ -336,7 +342,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 
             colour = lay(colour, g, pos, jx, jy);
             g = start_group(s.polyline);
         }
-        if (g.st.kind != 0) {
+        if (g.st.kind != LINE) {
             fill_edge(g, s, entry, p0, jx, jy);
         } else {
             Hit hit = paper_mode ? paper_hit(s, p0, g.st) : smooth_hit(s, p0, g.st, jx, jy);

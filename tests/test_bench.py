@@ -19,7 +19,7 @@ def test_crop_keeps_local_density(base):
     assert np.array_equal(np.unique(small.polyline), np.arange(len(small.color)))
     assert np.all(np.diff(small.polyline) >= 0)
     g = domains.build(small)
-    assert g.count.max() <= gpu.MAX_LIST
+    assert g.count.max() <= gpu.packing.MAX_LIST
 
 
 def test_tiles_repeat_the_map(base):

@@ -4,7 +4,8 @@ against the reference, and convergence to the footprint's average far away."""
 import numpy as np
 import pytest
 
-from aerotrace import bench, color, farfield, gpu, mapfile, reference, scene
+from aerotrace import bench, color, gpu, mapfile, reference, scene
+from aerotrace.gpu import farfield
 from aerotrace.camera import Camera
 
 # Fine stripes across the view, dashed lines along it and a paved area with a

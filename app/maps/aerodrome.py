@@ -25,7 +25,6 @@ from aerotrace import camera, mapfile, markings
 from aerotrace.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
 from aerotrace.maps.paths import Path, bar, path_line, polyline
 
-FORMAT = "aerotrace-map/1"
 TAXIWAY_WIDTH = 23.0            # Annex 14 3.9.3: code E taxiway, 23 m
 FILLET_RADIUS = 50.0            # centre-line turn radius at junctions
 HOLD_DISTANCE = 90.0            # Table 3-2: holding position to runway centre line, code 4 precision
@@ -65,10 +64,15 @@ def _fillet(centre, stem_x, line_y, side, spacing):
             "order": 1}
 
 
+# The two runways: designators, centre line y and threshold x (west, east).
+NORTH = dict(name=("09L", "27R"), y=1500.0, x=(-1800.0, 1800.0))
+SOUTH = dict(name=("09R", "27L"), y=-1500.0, x=(-600.0, 2200.0))
+THRESHOLD_09L = np.array([NORTH["x"][0], NORTH["y"]])     # where the default view and flight approach
+THRESHOLD_27R = np.array([NORTH["x"][1], NORTH["y"]])
+
+
 def _runways():
-    north = dict(name=("09L", "27R"), y=1500.0, x=(-1800.0, 1800.0))
-    south = dict(name=("09R", "27L"), y=-1500.0, x=(-600.0, 2200.0))
-    return north, south
+    return NORTH, SOUTH
 
 
 def _taxi(path, **kw):
@@ -190,7 +194,7 @@ def generate(seed=1, spacing=0.5):
             _stem(x, y_taxi, y_lane, spacing, out, areas)
         # Stands face the middle of the apron.
         stands += _stands(y_lane, sign, lane_x0 + 60.0 + float(rng.uniform(0, 20)), lane_x1 - 60.0, spacing, out)
-    return {"format": FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
-            "background": GRASS, "ground": "grass", "sky": "#9cc3e6",
-            "camera": camera.as_map_entry(camera.approach((north["x"][0], north["y"]), (north["x"][1], north["y"]))),
+    return {"format": mapfile.FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
+            "background": GRASS, "ground": "grass", "sky": mapfile.DEFAULT_SKY,
+            "camera": camera.as_map_entry(camera.approach(THRESHOLD_09L, THRESHOLD_27R)),
             "areas": areas, "polylines": out}

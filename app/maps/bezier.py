@@ -53,10 +53,7 @@ def _deviation(ctrl, a, b, interpolate):
     on_bezier = evaluate(ctrl[:, None], ts)                                     # (n, S, 2)
     p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
     if not interpolate:
-        d = p2 - p1
-        u = np.clip(geometry.dot(on_bezier - p1[:, None], d[:, None]) / np.maximum(geometry.dot(d, d), 1e-300)[:, None],
-                    0, 1)
-        return geometry.norm(p1[:, None] + d[:, None] * u[..., None] - on_bezier).max(axis=1)
+        return geometry.to_segment(on_bezier, p1[:, None], p2[:, None]).max(axis=1)
     v1, v2 = geometry.perp(tangent(ctrl, a)), geometry.perp(tangent(ctrl, b))
     rep = lambda x: np.repeat(x, SAMPLES, axis=0)
     there, _ = geometry.true_distance(on_bezier.reshape(-1, 2), rep(p1), rep(p2), rep(v1), rep(v2),
@@ -71,11 +68,7 @@ def _deviation(ctrl, a, b, interpolate):
 
 def _to_polyline(points, vertices):
     """Distance from points (n, S, 2) to the polylines through vertices (n, V, 2)."""
-    a, b = vertices[:, None, :-1], vertices[:, None, 1:]
-    q = points[:, :, None]
-    d = b - a
-    u = np.clip(geometry.dot(q - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0, 1)
-    return geometry.norm(a + d * u[..., None] - q).min(axis=2)
+    return geometry.to_segment(points[:, :, None], vertices[:, None, :-1], vertices[:, None, 1:]).min(axis=2)
 
 
 def _valid(ctrl, a, b):

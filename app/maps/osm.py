@@ -27,7 +27,6 @@ from aerotrace.errors import MapError
 from aerotrace.maps.paths import polyline, rectangle
 from aerotrace.maps.projection import LocalProjection
 
-FORMAT = "aerotrace-map/1"
 DEFAULT_TAXIWAY_WIDTH = 23.0     # when a taxiway has no width tag (code E, Annex 14 3.9.3)
 NEAR_TAXIWAY = 2.0               # metres: a holding position this close to a taxiway lies on it
 ILS_RAIL, ILS_GAP = 0.3, 1.2     # pattern B (Annex 14 Figure 5-6): two 0.3 m lines 1.2 m apart
@@ -242,8 +241,8 @@ def to_map(doc, source="<osm>"):
     if not out:
         raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
     report.seconds = time.perf_counter() - start
-    result = {"format": FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
-              "background": mapfile.SURFACES["grass"], "ground": "grass", "sky": "#9cc3e6", "areas": areas, "polylines": out}
+    result = {"format": mapfile.FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
+              "background": mapfile.SURFACES["grass"], "ground": "grass", "sky": mapfile.DEFAULT_SKY, "areas": areas, "polylines": out}
     if runway_lines:
         a, b = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0])))
         result["camera"] = camera.as_map_entry(camera.approach(a, b))
@@ -264,8 +263,7 @@ def _holding(p, tags, taxi_lines, runway_lines):
     for xy, width in taxi_lines:
         a, b = xy[:-1], xy[1:]
         d = b - a
-        u = np.clip(geometry.dot(p - a, d) / np.maximum(geometry.dot(d, d), 1e-300), 0, 1)
-        dist = geometry.norm(a + d * u[:, None] - p)
+        dist = geometry.to_segment(p, a, b)
         k = int(np.argmin(dist))
         if dist[k] <= NEAR_TAXIWAY and (best is None or dist[k] < best[0]):
             best = (dist[k], d[k] / np.linalg.norm(d[k]), width)
@@ -274,8 +272,8 @@ def _holding(p, tags, taxi_lines, runway_lines):
     _, along, width = best
     towards = along
     if runway_lines:
-        nearest = min(runway_lines, key=lambda e: _to_segment(p, *e))
-        closest = _closest(p, *nearest)
+        nearest = min(runway_lines, key=lambda e: float(geometry.to_segment(p, *e)))
+        closest = geometry.closest_on_segment(p, *nearest)
         towards = along if np.dot(closest - p, along) >= 0 else -along
     if tags.get("holding_position:type") == "ILS":
         across = np.array([-towards[1], towards[0]]) * (width / 2)
@@ -284,10 +282,4 @@ def _holding(p, tags, taxi_lines, runway_lines):
     return markings.holding_position(p, towards, width)
 
 
-def _closest(p, a, b):
-    d = b - a
-    return a + d * np.clip(np.dot(p - a, d) / max(np.dot(d, d), 1e-300), 0, 1)
 
-
-def _to_segment(p, a, b):
-    return float(np.linalg.norm(_closest(p, a, b) - p))

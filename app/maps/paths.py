@@ -36,10 +36,6 @@ class Path:
             self.normals.append(self._left())
         return self
 
-    def straight_to(self, point):
-        """Straight on to the foot of `point` on the current heading."""
-        return self.straight(float(np.dot(np.asarray(point, float) - self.points[-1], self._dir())))
-
     def turn(self, radius, angle_deg):
         """Arc of `radius` turning left (angle > 0) or right (angle < 0)."""
         angle = math.radians(angle_deg)

@@ -25,7 +25,6 @@ from aerotrace.maps import bezier
 from aerotrace.maps.paths import polyline, rectangle
 from aerotrace.maps.projection import LocalProjection
 
-FORMAT = "aerotrace-map/1"
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
 MAX_LENGTH = 10_000.0     # metres: the longest runway width or overrun accepted
 NODE_ROWS = {111, 112, 113, 114, 115, 116}
@@ -265,8 +264,8 @@ def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
             out.append(_checked(_styled(points, normals, offset, chain_closed, style), airport.source, report))
     areas = _pavement_areas(airport, project, tolerance, report) + areas    # runways over taxiways and aprons
     report.seconds = time.perf_counter() - start
-    doc = {"format": FORMAT, "name": f"{airport.icao} {airport.name}", "background": GRASS, "ground": "grass",
-           "sky": "#9cc3e6", "areas": areas, "polylines": out}
+    doc = {"format": mapfile.FORMAT, "name": f"{airport.icao} {airport.name}", "background": GRASS, "ground": "grass",
+           "sky": mapfile.DEFAULT_SKY, "areas": areas, "polylines": out}
     if runway_ends:
         _, e1, e2 = max(runway_ends, key=lambda r: r[0])
         doc["camera"] = camera.as_map_entry(camera.approach(e1, e2))
@@ -305,7 +304,7 @@ def _checked_area(area, source, report):
     """As _checked, ring by ring: a ring whose bezier normals fail the loader's checks gets derived ones."""
     for k, ring in enumerate(area["rings"]):
         try:
-            m = mapfile.from_dict({"format": FORMAT, "areas": [{"rings": [ring]}]}, source)
+            m = mapfile.from_dict({"format": mapfile.FORMAT, "areas": [{"rings": [ring]}]}, source)
             polylines.prepare_areas(m)
         except MapError:
             area["rings"][k] = ring["points"]
@@ -422,7 +421,7 @@ def _checked(entry, source, report):
     """The entry as the loader will see it; where its bezier normals fail the
     loader's checks (a cusp in the data), the normals are derived instead."""
     try:
-        pl = mapfile.from_dict({"format": FORMAT, "polylines": [entry]}, source).polylines[0]
+        pl = mapfile.from_dict({"format": mapfile.FORMAT, "polylines": [entry]}, source).polylines[0]
         polylines.strand(pl, source, 0)
     except MapError:
         entry = {k: v for k, v in entry.items() if k != "normals"}

@@ -19,9 +19,11 @@ exact average, so the level of a footprint holds its mean, not an alias.
 import math
 from dataclasses import dataclass
 
+import moderngl
 import numpy as np
 
 from aerotrace.color import linear_to_srgb
+from aerotrace.gpu.programs import bind
 
 TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)
@@ -76,3 +78,48 @@ def encode(level):
     index = np.clip(level * np.float32(65535.0) + np.float32(0.5), 0.0, 65535.0).astype(np.uint16)
     rgba[..., :3] = _SRGB[index]
     return rgba.tobytes()
+
+
+class FarField:
+    """The pyramid of one scene as a mipmapped sRGB texture, baked on first
+    use by the scene's own trace (the BAKE variant)."""
+
+    def __init__(self, ctx, grid, background, programs, offscreen, textures):
+        self.ctx, self.grid, self.background = ctx, grid, background
+        self.programs, self.offscreen, self.textures = programs, offscreen, textures
+        self._baked = None        # (texture, layout); False where the grid is too large
+
+    def get(self):
+        """(texture, layout), baked on first call; None where the grid is too
+        large for one texture."""
+        if self._baked is None:
+            grid_layout = layout(self.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+            self._baked = False if grid_layout is None else (self._texture(grid_layout), grid_layout)
+        return self._baked or None
+
+    def bake(self, grid_layout):
+        """The bake pass: linear RGB texels over the grid, 2^shift per cell
+        side, as an (h, w, 3) float32 array (rows bottom-up)."""
+        variant = self.programs.get("smooth", bake=True)
+        variant.set("bake_shift", grid_layout.shift)
+        bind(self.textures)
+        width, height = grid_layout.samples
+        out = np.empty((height, width, 3), dtype=np.float32)
+        for top, rgb, _ in self.offscreen.strips(variant, width, height, 1):
+            out[height - top - len(rgb):height - top] = rgb[::-1]
+        return out
+
+    def _texture(self, grid_layout):
+        levels = pyramid(self.bake(grid_layout), self.background, grid_layout)
+        base = levels[0]
+        texture = self.ctx.texture((base.shape[1], base.shape[0]), 4, encode(base), internal_format=GL_SRGB8_ALPHA8)
+        texture.build_mipmaps(0, len(levels) - 1)
+        for level, data in enumerate(levels[1:], start=1):
+            texture.write(encode(data), level=level)
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False
+        return texture
+
+    def release(self):
+        if self._baked:
+            self._baked[0].release()

@@ -1,0 +1,115 @@
+"""The GPU side of the pipeline: the scene packed into textures
+(``packing``, pure numpy), the trace program's variants and uniforms
+(``programs``), the tiled offscreen path (``offscreen``) and the far field
+(``farfield``), put together by ``Renderer`` for one scene on one context.
+"""
+
+import functools
+
+import moderngl
+import numpy as np
+
+from aerotrace import context
+from aerotrace.gpu.farfield import FarField
+from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
+from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
+from aerotrace.gpu.programs import MODES, Programs, bind, shader_source
+from aerotrace.image import Frame
+
+__all__ = ["MODES", "PackedScene", "Renderer", "pack_scene", "shader_source", "wrap_rows"]
+
+
+def _current(method):
+    """Make the renderer's context current before a method: a process may
+    hold an EGL and an OSMesa context, and GL calls go to whichever was made
+    current last."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        context.make_current(self.ctx if method.__name__ != "__init__" else (kwargs.get("ctx") or args[0]))
+        return method(self, *args, **kwargs)
+    return wrapper
+
+
+def _texture(ctx, data, components, dtype):
+    rows, width = data.shape[:2]
+    tex = ctx.texture((width, rows), components, np.ascontiguousarray(data).tobytes(), dtype=dtype)
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
+class Renderer:
+    """One scene's textures and programs on one context: draws a camera into
+    a framebuffer (the viewer's), or renders it offscreen into an image."""
+
+    @_current
+    def __init__(self, ctx, table, grid, tile=DEFAULT_TILE):
+        self.ctx = ctx
+        self.table = table
+        self.grid = grid
+        self.packed = pack_scene(table, grid, ctx.info["GL_MAX_TEXTURE_SIZE"])
+        p = self.packed
+        self.textures = [   # in texture-unit order, packing.TEXTURES
+            _texture(ctx, p.cells[..., None], 1, "u4"), _texture(ctx, p.indices[..., None], 1, "u4"),
+            _texture(ctx, p.segments, 4, "u4"), _texture(ctx, p.styles, 4, "f4"),
+            _texture(ctx, p.blocks[..., None], 1, "u4")]
+        self.programs = Programs(ctx, p, table)
+        self.offscreen = Offscreen(ctx, tile)
+        self._far = FarField(ctx, grid, table.background, self.programs, self.offscreen, self.textures)
+
+    @property
+    def tile(self):
+        return self.offscreen.tile
+
+    @_current
+    def far_field(self):
+        """The far-field pyramid as (texture, layout), baked on first call;
+        None where the grid is too large for one texture."""
+        return self._far.get()
+
+    @_current
+    def bake(self, layout):
+        """The far field's bake pass on its own (farfield.FarField.bake)."""
+        return self._far.bake(layout)
+
+    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False):
+        """The variant of a pass with its camera set and textures bound.  The far
+        field (smooth mode) is resolved first: its bake on first use is a pass
+        of its own."""
+        far = self._far.get() if far_field and mode == "smooth" else None
+        variant = self.programs.get(mode, show_grid, brute_force, far[1] if far else None)
+        variant.set_camera(self.packed, camera.validate(), width, height)
+        bind(self.textures, far[0] if far else None)
+        return variant
+
+    @_current
+    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
+        """Trace a whole (width, height) image into a framebuffer of that size
+        (the viewer's): linear RGB, and the segments tested in alpha."""
+        self._prepare(camera, *size, mode, show_grid, brute_force, far_field).draw(framebuffer, 0, 0, *size)
+
+    @_current
+    def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
+        """Render a (width, height) image; samples N traces N x N rays per pixel
+        and averages them in linear light; far_field (smooth mode) blends in
+        the pyramid where a pixel's footprint outgrows the trace."""
+        strips = list(self.strips(camera, size, mode, samples, show_grid, far_field))
+        return Frame(rgb=np.concatenate([rgb for rgb, _ in strips]),
+                     tested=np.concatenate([tested for _, tested in strips]))
+
+    @_current
+    def strips(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
+        """``render``'s image in horizontal strips, top first: (rgb, tested)
+        each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
+        width, height = size
+        n = int(samples)
+        variant = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
+        for _, rgb, tested in self.offscreen.strips(variant, width, height, n):
+            yield rgb, tested
+
+    @_current
+    def release(self):
+        for obj in self.textures:
+            obj.release()
+        self.programs.release()
+        self.offscreen.release()
+        self._far.release()

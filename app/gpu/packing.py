@@ -1,0 +1,153 @@
+"""The scene packed into texture contents: pure numpy, the one place that
+knows the texture layouts.  They are documented again, with the same names,
+at the top of shaders/trace.frag, which reads every constant below (and the
+list-entry bits of aerotrace.domains, the codes of aerotrace.segments and
+aerotrace.surfaces) through ``shader_defines``: each is written once.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerotrace import domains, surfaces
+from aerotrace import segments as segment_table
+from aerotrace.errors import UserError
+
+WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texels wide
+BLOCK_SHIFT = 3
+BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
+EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
+COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | count
+MAX_LIST = (1 << COUNT_BITS) - 1        # candidates a cell may list
+MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
+SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
+FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
+ANCHOR_BITS = 16           # attributes .z: anchor cell i | j << ANCHOR_BITS
+# Texels per polyline style, in order.
+STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
+STYLE_TEXELS = 5
+TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
+
+
+@dataclass(frozen=True)
+class PackedScene:
+    """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
+
+    blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells, or EMPTY_BLOCK
+    cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | count, 64 per non-empty block
+    indices: np.ndarray    # (rows, width) uint32
+    segments: np.ndarray   # (rows, width, 4) uint32
+    styles: np.ndarray     # (rows, width, 4) float32
+    grid_shape: tuple
+    blocks_per_row: int
+    cell_size: float
+    origin: np.ndarray
+    aa_margin: float
+    reference: tuple        # the cells' reference point, cell units
+
+    @property
+    def nbytes(self):
+        return sum(a.nbytes for a in (self.blocks, self.cells, self.indices, self.segments, self.styles))
+
+
+def wrap_rows(items, max_size):
+    """(n, c) array -> (rows, width, c) zero-padded, so item k sits at texel
+    (k % width, k // width).  The width is a power of two near the square
+    root of n (so the padding is under one row), at most 4096 or the
+    driver's limit."""
+    items = np.asarray(items)
+    limit = min(WRAP_SHIFT, int(max_size).bit_length() - 1)
+    square = (max(int(np.ceil(np.sqrt(len(items)))), 1) - 1).bit_length()
+    width = 1 << min(limit, square)
+    rows = max(-(-len(items) // width), 1)
+    if rows > max_size:
+        raise UserError(f"{len(items)} items do not fit a {width}x{max_size} texture")
+    out = np.zeros((rows * width,) + items.shape[1:], dtype=items.dtype)
+    out[:len(items)] = items
+    return out.reshape((rows, width) + items.shape[1:])
+
+
+def shift_of(array):
+    """log2 of a row-wrapped array's width."""
+    return int(array.shape[1]).bit_length() - 1
+
+
+def _pack_cells(grid):
+    """The two-level cell table: (blocks, cells, blocks per row).  Blocks of
+    8 x 8 cells with nothing listed cost one texel; the others hold their 64
+    cells, each one texel offset << 8 | count."""
+    if grid.count.max(initial=0) > MAX_LIST:
+        raise UserError(f"a domain lists {int(grid.count.max())} segments (at most {MAX_LIST}); "
+                        f"choose a smaller --cell-size")
+    if len(grid.index) >= MAX_ENTRIES:
+        raise UserError(f"{len(grid.index)} list entries (at most {MAX_ENTRIES - 1}); choose a larger --cell-size")
+    nx, ny = grid.shape
+    nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
+    entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
+    entry[:ny, :nx] = ((grid.offset.astype(np.uint32) << COUNT_BITS) | grid.count.astype(np.uint32)).reshape(ny, nx)
+    # (block row, block column, row in block, column in block)
+    tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
+    used = (tiles & MAX_LIST).any(axis=1)
+    blocks = np.full(nby * nbx, EMPTY_BLOCK, dtype=np.uint32)
+    blocks[used] = np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)
+    return blocks, tiles[used].reshape(-1), nbx
+
+
+def pack_scene(table, grid, max_size=16384):
+    """Segment table + domain grid -> the five textures' contents."""
+    nx, ny = grid.shape
+    mid = (table.p1 + table.p2) / 2
+    anchor = np.clip(grid.cell_of(mid), 0, [nx - 1, ny - 1])
+    corner = grid.origin + anchor * grid.cell_size
+    geometry = np.concatenate([table.p1 - corner, table.p2 - corner], axis=1).astype(np.float32)
+    attrs = np.zeros((len(table), 4), dtype=np.uint32)
+    alpha = table.alpha.astype(np.int32) & 0xFFFF
+    attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
+    attrs[:, 1] = (table.polyline.astype(np.uint32) << FLAG_BITS) | table.flags
+    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << ANCHOR_BITS)).astype(np.uint32)   # domains.MAX_SIDE
+    attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
+    segments = np.empty((2 * len(table), 4), dtype=np.uint32)
+    segments[0::2] = geometry.view(np.uint32)
+    segments[1::2] = attrs
+    styles = np.zeros((len(table.color), STYLE_TEXELS, 4), dtype=np.float32)
+    styles[:, STYLE_LINE] = table.color
+    styles[:, STYLE_BORDER] = table.border
+    styles[:, STYLE_RINGS] = table.rings
+    styles[:, STYLE_DASH] = table.dash
+    styles[:, STYLE_REST] = np.stack([table.dash_phase, table.cap, table.kind, table.surface], axis=1)
+    styles = styles.reshape(-1, 4)
+    blocks, cells, nbx = _pack_cells(grid)
+    return PackedScene(
+        blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
+        indices=wrap_rows(grid.index, max_size),
+        segments=wrap_rows(segments, max_size),
+        styles=wrap_rows(styles, max_size),
+        grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin,
+        reference=grid.reference)
+
+
+def shader_defines():
+    """The CPU-GPU contract as GLSL #defines: layouts, list-entry bits, codes."""
+    u = lambda v: f"{int(v):#x}u"
+    octaves = {code: " + ".join(f"octave(pos, {wave!r}, {amp!r}, fp, {seed})" for wave, amp, seed in table)
+               for code, table in surfaces.OCTAVES.items()}
+    return {
+        "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "COUNT_BITS": COUNT_BITS,
+        "COUNT_MASK": u(MAX_LIST), "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
+        "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
+        "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
+        "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,
+        "MARKER": u(domains.MARKER), "SEGMENT_MASK": u(domains.SEGMENT_MASK), "LEFT_BIT": u(domains.LEFT_BIT),
+        "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
+        "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),
+        "ANGLE_STEPS": f"{segment_table.ANGLE_STEPS}.0",
+        "START_IS_END": segment_table.START_IS_END, "END_IS_END": segment_table.END_IS_END,
+        **{f"CAP_{name.upper()}": code for name, code in segment_table.CAPS.items()},
+        "LINE": segment_table.LINE, "FILL_EVENODD": segment_table.FILL_EVENODD,
+        "FILL_NONZERO": segment_table.FILL_NONZERO,
+        "SURFACE_PLAIN": surfaces.PLAIN, "SURFACE_ASPHALT": surfaces.ASPHALT,
+        "SURFACE_CONCRETE": surfaces.CONCRETE, "SURFACE_GRASS": surfaces.GRASS,
+        "ASPHALT_OCTAVES": f"({octaves[surfaces.ASPHALT]})", "CONCRETE_OCTAVES": f"({octaves[surfaces.CONCRETE]})",
+        "GRASS_OCTAVES": f"({octaves[surfaces.GRASS]})",
+        "SLAB": repr(surfaces.SLAB), "JOINT": repr(surfaces.JOINT), "JOINT_DARKEN": repr(surfaces.JOINT_DARKEN),
+    }

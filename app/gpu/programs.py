@@ -1,0 +1,116 @@
+"""The trace program: its compile-time variants for one packed scene, the
+scene's uniforms (set once per variant) and a camera's (set per pass)."""
+
+import re
+from importlib import resources
+
+import moderngl
+import numpy as np
+
+from aerotrace.domains import GRID_COLOR
+from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
+from aerotrace.segments import LINE
+
+MODES = {"smooth": 0, "paper": 1}
+FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
+
+
+def shader_source(name, defines=None):
+    """A shader from the installed package, with ``#include "file"`` lines
+    resolved and ``#define NAME value`` lines added after its #version."""
+    text = resources.files("aerotrace.shaders").joinpath(name).read_text(encoding="utf-8")
+    text = re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
+    if defines:
+        head, rest = text.split("\n", 1)
+        text = "\n".join([head] + [f"#define {k} {v}" for k, v in defines.items()] + [rest])
+    return text
+
+
+def set_uniform(program, name, value):
+    if name in program:   # the compiler may drop an unused uniform
+        program[name].value = value
+
+
+def bind(textures, far_texture=None):
+    """The scene's textures on their units, and the far field's after them."""
+    for unit, tex in enumerate(textures):
+        tex.use(unit)
+    if far_texture is not None:
+        far_texture.use(FAR_FIELD_UNIT)
+
+
+class Variant:
+    """One compiled variant: its program and vertex array (a full-screen triangle)."""
+
+    def __init__(self, ctx, defines, uniforms):
+        self.ctx = ctx
+        self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
+                                   fragment_shader=shader_source("trace.frag", defines))
+        self.vao = ctx.vertex_array(self.program, [])
+        for name, value in uniforms.items():
+            self.set(name, value)
+
+    def set(self, name, value):
+        set_uniform(self.program, name, value)
+
+    def set_camera(self, packed, camera, width, height):
+        """A camera's uniforms for a whole image of width x height pixels: rays,
+        and the eye relative to its cell's corner (float32 stays exact far
+        from the map's origin)."""
+        dir00, ddx, ddy = camera.rays(width, height)
+        eye = np.asarray(camera.eye, dtype=np.float64)
+        eye_cell = np.floor((eye[:2] - packed.origin) / packed.cell_size)
+        local = eye[:2] - (packed.origin + eye_cell * packed.cell_size)
+        self.set("eye_cell", tuple(int(c) for c in eye_cell))
+        self.set("eye_local", (float(local[0]), float(local[1]), float(eye[2])))
+        self.set("dir00", tuple(dir00))
+        self.set("ddx", tuple(ddx))
+        self.set("ddy", tuple(ddy))
+
+    def draw(self, fbo, x0, y0, width, height):
+        """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
+        fbo.use()
+        self.ctx.viewport = (0, 0, width, height)
+        self.set("tile_origin", (float(x0), float(y0)))
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self):
+        self.vao.release()
+        self.program.release()
+
+
+class Programs:
+    """The variants of one packed scene, compiled on first use.  Nothing is
+    made current: every pass names its variant, so work done lazily in
+    between (the far field's bake) cannot change what a pass draws with."""
+
+    def __init__(self, ctx, packed, table):
+        self.ctx = ctx
+        self._variants = {}
+        self._uniforms = {f"shift_{name}": shift_of(getattr(packed, name)) for name in TEXTURES}
+        self._uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
+        self._uniforms.update(
+            blocks_per_row=packed.blocks_per_row, grid_shape=packed.grid_shape, cell_size=packed.cell_size,
+            aa_margin=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
+            background=tuple(table.background), ground_surface=int(table.ground), sky=tuple(table.sky),
+            grid_color=GRID_COLOR, segment_count=len(table),
+            line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
+
+    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False):
+        """The variant for a mode and grid view: brute_force tests every line
+        segment at every pixel (a baseline), far_field (a farfield.Layout)
+        blends in the pyramid, bake is the pyramid's own top-down pass."""
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake))
+        if key not in self._variants:
+            defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
+                       "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake)}
+            uniforms = dict(self._uniforms)
+            if far_field is not None:
+                uniforms.update(farfield=FAR_FIELD_UNIT, far_texel=far_field.texel,
+                                far_extent=tuple(float(v) * far_field.texel for v in far_field.size))
+            self._variants[key] = Variant(self.ctx, defines, uniforms)
+        return self._variants[key]
+
+    def release(self):
+        for variant in self._variants.values():
+            variant.release()

@@ -1,0 +1,111 @@
+"""The CPU-GPU contract: pack_scene's textures, decoded in numpy the way
+shaders/trace.frag decodes them with the #defines it is compiled with, give
+back the segment table and the domain grid."""
+
+import numpy as np
+import pytest
+
+from aerotrace import mapfile, scene
+from aerotrace.gpu import packing
+from helpers import MAPS
+
+
+def defines():
+    """shader_defines as numbers (GLSL's 0x...u literals and floats)."""
+    out = {}
+    for name, value in packing.shader_defines().items():
+        text = str(value)
+        try:
+            out[name] = int(text.rstrip("u"), 0)
+        except ValueError:
+            try:
+                out[name] = float(text)
+            except ValueError:
+                out[name] = text          # an expression (surface octaves)
+    return out
+
+
+def fetch(texture, k):
+    """texelFetch(texture, texel(k, shift)): row-wrapped at a power-of-two width."""
+    shift = int(texture.shape[1]).bit_length() - 1
+    return texture[k >> shift, k & ((1 << shift) - 1)]
+
+
+@pytest.fixture(scope="module", params=["filled", "styled"])
+def packed(request):
+    sc = scene.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=1.5)
+    # A small texture limit wraps every array over several rows.
+    return sc, packing.pack_scene(sc.table, sc.grid, max_size=64), defines()
+
+
+def test_cells_decode_to_the_grids_lists(packed):
+    sc, p, d = packed
+    grid = sc.grid
+    nx, ny = grid.shape
+    side = (1 << d["BLOCK_SHIFT"]) - 1
+    for j in range(ny):
+        for i in range(nx):
+            block = int(fetch(p.blocks, (j >> d["BLOCK_SHIFT"]) * p.blocks_per_row + (i >> d["BLOCK_SHIFT"])))
+            head = 0 if block == d["EMPTY_BLOCK"] else int(
+                fetch(p.cells, block + ((j & side) << d["BLOCK_SHIFT"]) + (i & side)))
+            first, count = head >> d["COUNT_BITS"], head & d["COUNT_MASK"]
+            c = j * nx + i
+            assert count == grid.count[c]
+            got = [int(fetch(p.indices, first + m)) for m in range(count)]
+            assert got == grid.index[grid.offset[c]:grid.offset[c] + count].tolist()
+
+
+def test_list_entries_decode_to_segments_and_markers(packed):
+    sc, p, d = packed
+    entries = sc.grid.index.astype(np.int64)
+    marker = (entries & d["MARKER"]) != 0
+    assert marker.any() == (sc.table.area_count > 0)
+    segment = entries[~marker] & d["SEGMENT_MASK"]
+    assert segment.max() < len(sc.table)
+    area = (entries[marker] >> d["MARKER_SHIFT"]) & d["MARKER_POLYLINE_MASK"]
+    assert (sc.table.kind[area] != d["LINE"]).all()
+    winding = ((entries[marker] & d["WINDING_MASK"]).astype(np.int8)).astype(int)
+    assert np.abs(winding).max(initial=0) <= 4
+    edge = sc.table.kind[sc.table.polyline[segment]] != d["LINE"]
+    lens = ((entries[~marker] >> d["LENS_SHIFT"]) & 3) - 1
+    assert set(lens[edge].tolist()) <= {-1, 0, 1} and (lens[~edge] == -1).all()
+    assert ((entries[~marker][~edge] & d["LEFT_BIT"]) == 0).all()
+
+
+def test_segments_decode_to_the_table(packed):
+    sc, p, d = packed
+    t = sc.table
+    for k in range(len(t)):
+        a = fetch(p.segments, d["SEGMENT_TEXELS"] * k)
+        b = fetch(p.segments, d["SEGMENT_TEXELS"] * k + 1)
+        anchor = np.array([b[2] & d["ANCHOR_MASK"], b[2] >> d["ANCHOR_BITS"]])
+        corner = p.origin + anchor * p.cell_size
+        ends = a.view(np.float32).astype(np.float64)
+        assert np.allclose(ends[:2] + corner, t.p1[k], atol=1e-5) and np.allclose(ends[2:] + corner, t.p2[k], atol=1e-5)
+        alpha = np.array([b[0] & 0xFFFF, b[0] >> 16], dtype=np.uint16).view(np.int16)
+        assert np.array_equal(alpha, t.alpha[k])
+        assert b[1] >> d["FLAG_BITS"] == t.polyline[k] and b[1] & d["FLAG_MASK"] == t.flags[k]
+        assert np.float32(b[3:4].view(np.float32)[0]) == np.float32(t.s0[k])
+    angle = t.alpha.astype(np.float64) * (np.pi / 2 / d["ANGLE_STEPS"])
+    assert np.abs(angle).max() <= np.pi / 2
+
+
+def test_styles_decode_to_the_table(packed):
+    sc, p, d = packed
+    t = sc.table
+    for q in range(len(t.color)):
+        texel = lambda which: fetch(p.styles, d["STYLE_TEXELS"] * q + d[which])
+        assert np.allclose(texel("STYLE_LINE"), t.color[q]) and np.allclose(texel("STYLE_BORDER"), t.border[q])
+        assert np.allclose(texel("STYLE_RINGS"), t.rings[q]) and np.allclose(texel("STYLE_DASH"), t.dash[q])
+        phase, cap, kind, surface = texel("STYLE_REST")
+        assert np.isclose(phase, t.dash_phase[q]) and (cap, kind, surface) == (t.cap[q], t.kind[q], t.surface[q])
+    assert {d["CAP_ROUND"], d["CAP_BUTT"], d["CAP_SQUARE"]} >= set(t.cap.tolist())
+
+
+def test_surface_octaves_are_the_references():
+    """The shader's octave expressions come from aerotrace.surfaces.OCTAVES, value for value."""
+    from aerotrace import surfaces
+    d = packing.shader_defines()
+    for name, code in (("ASPHALT", surfaces.ASPHALT), ("CONCRETE", surfaces.CONCRETE), ("GRASS", surfaces.GRASS)):
+        expected = [f"octave(pos, {w!r}, {a!r}, fp, {s})" for w, a, s in surfaces.OCTAVES[code]]
+        assert d[f"{name}_OCTAVES"] == "(" + " + ".join(expected) + ")"
