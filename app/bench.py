@@ -12,7 +12,6 @@ import moderngl
 import numpy as np
 
 from aerotrace import camera, context, domains, gpu, reference, scene
-from aerotrace.figures import top_down
 from aerotrace.maps import aerodrome
 
 SIZES = ((1280, 720), (1920, 1080))
@@ -30,7 +29,7 @@ def standard_views(sc):
                          fov=60.0)
     grazing = camera.Camera(eye=(THRESHOLD[0] + 100.0, THRESHOLD[1] - 30.0, 2.0),
                             look_at=(THRESHOLD[0] + 3100.0, THRESHOLD[1] - 30.0, 2.0), fov=50.0)
-    return {"overhead": top_down(lo, hi), "approach": camera.approach(THRESHOLD, FAR_END, distance=1000.0),
+    return {"overhead": camera.top_down(lo, hi), "approach": camera.approach(THRESHOLD, FAR_END, distance=1000.0),
             "taxi": taxi, "grazing": grazing}
 
 
@@ -92,7 +91,7 @@ class RasterPlane:
         self.texels = texels
         self.texture = ctx.texture((texels, texels), 4)
         fbo = ctx.framebuffer(color_attachments=[self.texture])
-        square = top_down(lo, lo + self.size_m, margin=1.0)
+        square = camera.top_down(lo, lo + self.size_m, margin=1.0)
         start = time.perf_counter()
         renderer.draw(fbo, square, (texels, texels), "smooth")
         ctx.finish()

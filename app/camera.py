@@ -18,6 +18,15 @@ from aerotrace.errors import UserError
 FORMAT = "aerotrace-camera/1"
 
 
+MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
+
+
+def check_fov(fov):
+    if not MIN_FOV <= fov <= MAX_FOV:
+        raise UserError(f"camera: the field of view must be between {MIN_FOV:g} and {MAX_FOV:g} degrees, got {fov:g}")
+    return fov
+
+
 @dataclass(frozen=True)
 class Camera:
     eye: tuple
@@ -31,8 +40,7 @@ class Camera:
             raise UserError("camera: eye, look-at and up must be finite")
         if eye[2] <= 0:
             raise UserError(f"camera: the eye must be above the plane z = 0, got z = {eye[2]:g}")
-        if not 0.1 <= self.fov <= 179:
-            raise UserError(f"camera: the field of view must be between 0.1 and 179 degrees, got {self.fov:g}")
+        check_fov(self.fov)
         f = target - eye
         if np.linalg.norm(f) == 0:
             raise UserError("camera: the look-at point equals the eye")
@@ -95,6 +103,14 @@ def framing(lo, hi, fov=45.0, elevation=50.0, aspect=16 / 9):
     distance = 1.1 * max(half_x / (tan_v * aspect), half_y * math.sin(el) / tan_v + half_y * math.cos(el))
     eye = (centre[0], centre[1] - distance * math.cos(el), distance * math.sin(el))
     return Camera(eye=eye, look_at=(centre[0], centre[1], 0.0), fov=fov)
+
+
+def top_down(lo, hi, fov=30.0, margin=1.1):
+    """A camera straight down on the box [lo, hi] (square images)."""
+    centre = (np.asarray(lo, float) + np.asarray(hi, float)) / 2
+    half = margin * max(np.asarray(hi, float) - lo) / 2
+    height = half / math.tan(math.radians(fov) / 2)
+    return Camera(eye=(centre[0], centre[1], height), look_at=(centre[0], centre[1], 0.0), up=(0, 1, 0), fov=fov)
 
 
 def approach(threshold, other_end, distance=350.0, glide=3.0, crossing=15.0, aim=250.0, fov=40.0):

@@ -5,6 +5,7 @@ status 2; nothing existing is overwritten unless --force says so.
 """
 
 import argparse
+import contextlib
 import json
 import re
 import sys
@@ -16,13 +17,12 @@ from PIL import Image, features
 
 from aerotrace import camera as camera_mod
 from aerotrace.color import to_srgb8
-from aerotrace import context, figures, flight, gpu, image, mapfile, polylines, scene
+from aerotrace import api, context, figures, gpu, image, mapfile, polylines, scene
+from aerotrace.window import flight
 from aerotrace.errors import UserError
-from aerotrace.flightpath import FlightPath
+from aerotrace.video import VideoWriter
+from aerotrace.window.flightpath import FlightPath
 from aerotrace.maps import aerodrome, osm, sources
-
-MAX_SAMPLES = 16
-
 
 def _vector(text):
     try:
@@ -34,60 +34,30 @@ def _vector(text):
     return values
 
 
-def _size(text):
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
-    if not (1 <= w <= 65536 and 1 <= h <= 65536):
-        raise argparse.ArgumentTypeError(f"width and height must be 1 to 65536, got {text!r}")
-    return w, h
+def _checked(parse, check, expected):
+    """An option's type: parse the text, then apply the rule the API applies too."""
+    def convert(text):
+        try:
+            value = parse(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        try:
+            return check(value)
+        except UserError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return convert
 
 
-def _samples(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if not 1 <= n <= MAX_SAMPLES:
-        raise argparse.ArgumentTypeError(f"samples must be 1 to {MAX_SAMPLES}, got {n}")
-    return n
-
-
-def _corner_angle(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of degrees, got {text!r}") from None
-    if not 0 <= value <= 180:
-        raise argparse.ArgumentTypeError(f"must be 0 to 180 degrees, got {text!r}")
-    return value
-
-
-def _positive(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+def _positive_number(value):
     if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+        raise UserError(f"must be positive, got {value:g}")
     return value
 
 
-def _add_map_options(p):
-    p.add_argument("--map", dest="map", help="map file, apt.dat or OpenStreetMap data (default: the bundled aerodrome)")
-    p.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata)")
-
-
-def _add_render_options(p):
-    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="image size in pixels (default 1280x720)")
-    p.add_argument("--mode", choices=gpu.MODES, default="smooth",
-                   help="smooth: anti-aliased, round joins, true distance (default); paper: the binary predicates (25)")
-    p.add_argument("--samples", type=_samples, default=1, metavar="N", help=f"N x N rays per pixel, 1 to {MAX_SAMPLES} (default 1)")
-    p.add_argument("--no-far-field", dest="far_field", action="store_false",
-                   help="smooth mode without the far-field pyramid (it averages pixels that span metres of the plane)")
-    p.add_argument("--backend", choices=context.BACKENDS, default="egl", help="headless OpenGL: egl (default) or osmesa")
-    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+_size = _checked(lambda text: tuple(int(v) for v in text.lower().split("x", 1)), api.check_size, "WIDTHxHEIGHT")
+_samples = _checked(int, api.check_samples, "a whole number")
+_positive = _checked(float, _positive_number, "a number")
+_degrees = "a number of degrees"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -97,34 +67,62 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
+def _option_groups():
+    """The options commands share, each written once: argparse parents."""
+    backend, force, picture = (argparse.ArgumentParser(add_help=False) for _ in range(3))
+    backend.add_argument("--backend", choices=context.BACKENDS, default="egl",
+                         help="headless OpenGL: egl (default) or osmesa")
+    force.add_argument("--force", action="store_true", help="overwrite existing output files")
+    picture.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH",
+                         help="image size in pixels (default 1280x720)")
+    picture.add_argument("--mode", choices=gpu.MODES, default="smooth",
+                         help="smooth: anti-aliased, round joins, true distance (default); paper: the binary "
+                              "predicates (25)")
+    picture.add_argument("--samples", type=_samples, default=1, metavar="N",
+                         help=f"N x N rays per pixel, 1 to {api.MAX_SAMPLES} (default 1)")
+    picture.add_argument("--no-far-field", dest="far_field", action="store_false",
+                         help="smooth mode without the far-field pyramid (it averages pixels that span metres "
+                              "of the plane)")
+    return backend, force, picture
+
+
+def _add_source(p):
+    """The map a command reads.  Positional, so added after a command's own
+    positionals (a parent's arguments would come first)."""
+    p.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON), X-Plane apt.dat, or OpenStreetMap "
+                                          "Overpass JSON / GeoJSON; default: the bundled aerodrome")
+    p.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata); "
+                                                    "with an apt.dat MAP, the airport in that file")
+
+
 def parser():
     top = _Parser(prog="aerotrace", description=__doc__.splitlines()[0])
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    backend, force, picture = _option_groups()
 
-    r = sub.add_parser("render", help="render a map to a PNG file",
+    r = sub.add_parser("render", help="render a map to a PNG file", parents=[picture, backend, force],
                        description="Render a map (default: the bundled demo map) to a PNG file.")
-    r.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON), X-Plane apt.dat, or OpenStreetMap "
-                                          "Overpass JSON / GeoJSON; default: the bundled aerodrome")
-    r.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata); "
-                                                    "with an apt.dat MAP, the airport in that file")
+    _add_source(r)
     r.add_argument("--out", required=True, help="PNG file to write")
     r.add_argument("--camera", help="camera JSON file (aerotrace-camera/1); --eye etc. override it")
     r.add_argument("--eye", type=_vector, metavar="X,Y,Z", help="eye position, metres (z > 0)")
     r.add_argument("--look-at", type=_vector, metavar="X,Y,Z", help="point looked at")
     r.add_argument("--up", type=_vector, metavar="X,Y,Z", help="up direction (default 0,0,1)")
-    r.add_argument("--fov", type=_positive, metavar="DEG", help="vertical field of view, degrees (default 45)")
-    _add_render_options(r)
+    r.add_argument("--fov", type=_checked(float, camera_mod.check_fov, _degrees), metavar="DEG",
+                   help="vertical field of view, degrees (default 45)")
     r.add_argument("--grid", action="store_true", help="draw the domain grid over the image")
-    r.add_argument("--cell-size", type=_positive, metavar="M", help="domain size in metres (default: chosen from the map)")
-    r.add_argument("--corner-angle", type=_corner_angle, default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
-                   help=f"turns sharper than this stay corners when normals are derived (default {polylines.DEFAULT_CORNER_ANGLE:g})")
+    r.add_argument("--cell-size", type=_positive, metavar="M",
+                   help="domain size in metres (default: chosen from the map)")
+    r.add_argument("--corner-angle", type=_checked(float, polylines.check_corner_angle, _degrees),
+                   default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
+                   help=f"turns sharper than this stay corners when normals are derived "
+                        f"(default {polylines.DEFAULT_CORNER_ANGLE:g})")
 
-    v = sub.add_parser("view", help="fly over a map in a window",
+    v = sub.add_parser("view", help="fly over a map in a window", parents=[force],
                        description="Fly over a map in a window (the bundled aerodrome by default).",
                        epilog="keys:\n" + "\n".join(flight.help_lines()),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    v.add_argument("map", nargs="?", help="map file, apt.dat or OpenStreetMap data (default: the bundled aerodrome)")
-    v.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata)")
+    _add_source(v)
     v.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window size (default 1280x720)")
     v.add_argument("--no-vsync", action="store_true", help="do not wait for the display's refresh")
     v.add_argument("--samples", type=_samples, default=2, metavar="N", help="N x N rays per pixel for screenshots (2)")
@@ -135,28 +133,28 @@ def parser():
     v.add_argument("--exit-at-end", action="store_true", help="with --replay: quit when the path ends")
     v.add_argument("--capture-at-end", metavar="FILE.png", help="save the window's last frame as presented")
     v.add_argument("--no-osd", action="store_true", help="start with the on-screen display hidden")
-    v.add_argument("--force", action="store_true", help="overwrite an existing --record or --capture-at-end file")
 
-    fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames",
-                        description="Render a flight path headless to numbered PNG frames and an animated image.")
+    fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames (and a video)",
+                        parents=[picture, backend, force],
+                        description="Render a flight path headless to numbered PNG frames, an animated image "
+                                    "and, with --video, an H.264 MP4.")
     fo.add_argument("path", help="flight path (aerotrace-path/1 JSON), e.g. the bundled approach-taxi.path.json")
-    _add_map_options(fo)
+    _add_source(fo)
     fo.add_argument("--out", required=True, help="folder for the frames (created if missing)")
     fo.add_argument("--fps", type=_positive, default=10.0, help="frames per second of flight (default 10)")
-    fo.add_argument("--no-animation", action="store_true", help="only the PNG frames")
-    _add_render_options(fo)
+    fo.add_argument("--no-animation", action="store_true", help="no animated image (frames and any video only)")
+    fo.add_argument("--video", metavar="FILE.mp4", help="also encode the frames as an H.264 MP4 at --fps")
     fo.set_defaults(size=(640, 360))
 
     b = sub.add_parser("bench", help="frame times against baselines, and scaling with map size",
+                       parents=[backend, force],
                        description="Benchmark the renderer on the current GL device: standard views of the bundled "
                                    "aerodrome against a flat fill, a raster-texture plane and brute force, and "
                                    "frame time, grid build time and GPU memory for maps of 10 k to 4 M segments.")
     b.add_argument("--quick", action="store_true", help="one size, few frames, small maps (a check that it works)")
     b.add_argument("--json", metavar="FILE", help="also write every figure to a JSON file")
-    b.add_argument("--backend", choices=context.BACKENDS, default="egl", help="headless OpenGL: egl or osmesa")
-    b.add_argument("--force", action="store_true", help="overwrite an existing --json file")
 
-    x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file",
+    x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file", parents=[force],
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
                                    "installed, any airport by ICAO code) to a map file.")
     x.add_argument("apt", nargs="?", help="apt.dat file (latin-1); without it, the world's data by --icao")
@@ -164,25 +162,22 @@ def parser():
     x.add_argument("--tolerance", type=_positive, default=0.01, metavar="M",
                    help="largest distance of the rendered curve from the true bezier, metres (default 0.01)")
     x.add_argument("--out", required=True, help="map file to write (.json)")
-    x.add_argument("--force", action="store_true", help="overwrite an existing file")
 
-    o = sub.add_parser("import-osm", help="convert OpenStreetMap data to a map file",
+    o = sub.add_parser("import-osm", help="convert OpenStreetMap data to a map file", parents=[force],
                        description="Convert OpenStreetMap Overpass JSON (out geom) or GeoJSON to a map file.")
     o.add_argument("osm", help="Overpass JSON or GeoJSON file")
     o.add_argument("--out", required=True, help="map file to write (.json)")
-    o.add_argument("--force", action="store_true", help="overwrite an existing file")
 
-    g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map",
+    g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map", parents=[force],
                        description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
     g.add_argument("--seed", type=int, default=1, help="varies entry positions and stands (default 1)")
-    g.add_argument("--spacing", type=_positive, default=0.5, metavar="M", help="vertex spacing of lines (default 0.5)")
+    g.add_argument("--spacing", type=_positive, default=0.5, metavar="M",
+                   help="vertex spacing of lines (default 0.5)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
-    g.add_argument("--force", action="store_true", help="overwrite an existing file")
 
-    f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
+    f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4", parents=[picture, backend, force],
                        description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
     f.add_argument("--out", required=True, help="folder to write into (created if missing)")
-    _add_render_options(f)
     f.set_defaults(size=(900, 900))
     return top
 
@@ -213,13 +208,15 @@ def main(argv=None):
         return exc.exit_status
 
 
-def _check_output(path, force, suffix=".png"):
+def _check_output(path, force, suffix=".png", makes=None):
+    """An output file's name, checked before any work; makes: a folder the
+    command creates, which may hold it."""
     path = Path(path)
     if path.suffix.lower() != suffix:
         raise UserError(f"{path}: the output must be a {suffix} file")
     if path.exists() and not force:
         raise UserError(f"{path} exists; pass --force to overwrite it")
-    if not path.parent.is_dir():
+    if not (path.parent.is_dir() or (makes is not None and path.parent == Path(makes))):
         raise UserError(f"{path.parent}: no such folder")
     return path
 
@@ -227,11 +224,8 @@ def _check_output(path, force, suffix=".png"):
 def _camera(args, sc):
     if args.camera:
         base = camera_mod.Camera.from_dict(mapfile.read_json(args.camera), args.camera)
-    elif sc.map.camera:
-        base = camera_mod.Camera(**sc.map.camera)
     else:
-        lo, hi = sc.table.bounds()
-        base = camera_mod.framing(lo, hi, aspect=args.size[0] / args.size[1])
+        base = sc.default_camera(args.size[0] / args.size[1])
     return camera_mod.Camera(eye=args.eye or base.eye, look_at=args.look_at or base.look_at,
                              up=args.up or base.up, fov=args.fov or base.fov).validate()
 
@@ -260,7 +254,7 @@ def render(args):
 
 
 def view(args):
-    from aerotrace.viewer import Viewer     # GLFW is loaded only for the window
+    from aerotrace.window.viewer import Viewer     # GLFW is loaded only for the window
     for path in (args.record, args.capture_at_end):
         if path and Path(path).exists() and not args.force:
             raise UserError(f"{path} exists; pass --force to overwrite it")
@@ -277,24 +271,31 @@ def flyover(args):
     folder = Path(args.out)
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder} exists and is not a folder")
+    video = _check_output(args.video, args.force, ".mp4", makes=folder) if args.video else None
     count = int(path.duration * args.fps) + 1
     names = [folder / f"frame-{k:05d}.png" for k in range(count)]
     animation = folder / ("flyover.webp" if features.check("webp") else "flyover.png")
     taken = [p for p in names + ([] if args.no_animation else [animation]) if p.exists()]
     if taken and not args.force:
         raise UserError(f"{taken[0]} exists; pass --force to overwrite")
-    folder.mkdir(parents=True, exist_ok=True)
     sc = scene.load(args.map, args.airport)
     renderer = gpu.Renderer(context.create(args.backend), sc.table, sc.grid)
-    start = time.perf_counter()
-    for k, name in enumerate(names):
-        cam = path.at(k / args.fps).camera()
-        image.save_png(name, renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8())
-        done = (k + 1) / count
-        rate = (k + 1) / (time.perf_counter() - start)
-        print(f"\r[{'#' * int(30 * done):<30}] {k + 1}/{count} frames, {rate:.1f} frames/s", end="",
-              file=sys.stderr, flush=True)
-    print(file=sys.stderr)
+    folder.mkdir(parents=True, exist_ok=True)
+    with contextlib.ExitStack() as stack:
+        encoder = stack.enter_context(VideoWriter(video, args.size, args.fps)) if video else None
+        start = time.perf_counter()
+        for k, name in enumerate(names):
+            cam = path.at(k / args.fps).camera()
+            pixels = renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8()
+            image.save_png(name, pixels)
+            if encoder:
+                encoder.write(pixels)
+            rate = (k + 1) / (time.perf_counter() - start)
+            print(f"\r[{'#' * int(30 * (k + 1) / count):<30}] {k + 1}/{count} frames, {rate:.1f} frames/s", end="",
+                  file=sys.stderr, flush=True)
+        print(file=sys.stderr)
+    if video:
+        print(f"{video}: H.264, {count} frames at {args.fps:g} frames/s")
     if not args.no_animation:
         frames = (Image.open(p) for p in names[1:])
         with Image.open(names[0]) as first:

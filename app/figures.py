@@ -7,14 +7,13 @@ true ellipse (red) and the six chords (grey).
 Fig. 4: the interpolating curve through the nine points of Fig. 1.
 """
 
-import math
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from aerotrace import gpu, image, mapfile, scene
 from aerotrace.color import parse_hex
-from aerotrace.camera import Camera
+from aerotrace.camera import top_down
 
 FIGURES = ("fig1", "fig3", "fig4")
 FIG1_BOUNDS = ((-2.0, -2.0), (10.0, 10.0))
@@ -22,14 +21,6 @@ FIG1_CELL = 3.0
 ELLIPSE = (4.0, 2.0)
 CHORD_COLOR = "#8a8f98"
 TRUE_COLOR = "#e04040"
-
-
-def top_down(lo, hi, fov=30.0, margin=1.1):
-    """A camera straight down on the box [lo, hi] (square images)."""
-    centre = (np.asarray(lo, float) + np.asarray(hi, float)) / 2
-    half = margin * max(np.asarray(hi, float) - lo) / 2
-    height = half / math.tan(math.radians(fov) / 2)
-    return Camera(eye=(centre[0], centre[1], height), look_at=(centre[0], centre[1], 0.0), up=(0, 1, 0), fov=fov)
 
 
 def _with_polylines(map_, under=(), over=()):

@@ -1,4 +1,4 @@
-"""Images: the rendered frame, PNG output streamed by rows, and comparison with a diff picture."""
+"""Images: the rendered frame, and PNG output streamed by rows."""
 
 import os
 import struct
@@ -98,16 +98,3 @@ def save_png(path, srgb8):
 def load_png(path):
     with Image.open(path) as img:
         return np.asarray(img.convert("RGB"))
-
-
-def difference(a, b):
-    """Per-pixel largest channel difference of two uint8 images, in [0, 255]."""
-    return np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
-
-
-def diff_picture(a, b, gain=8):
-    """Grey copy of a with the differences to b in red, amplified by gain."""
-    grey = a.astype(np.float32).mean(axis=-1, keepdims=True) * 0.4
-    out = np.repeat(grey, 3, axis=-1)
-    out[..., 0] = np.clip(out[..., 0] + difference(a, b) * gain, 0, 255)
-    return out.astype(np.uint8)

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from aerotrace.color import parse_hex
-from aerotrace.errors import MapError
+from aerotrace import polylines
+from aerotrace.errors import MapError, UserError
 
 FORMAT = "aerotrace-map/1"
 CAPS = ("round", "butt", "square")
@@ -319,9 +320,11 @@ def _polyline(item, source, index):
 def _corner_angle(item, source, where):
     corner = item.get("corner_angle")
     if corner is not None:
-        corner = _number(corner, source, "corner_angle", where, 180)
-        if not 0 <= corner <= 180:
-            raise MapError(source, f'"corner_angle" must be between 0 and 180 degrees, got {corner}', **_where(where))
+        corner = _number(corner, source, "corner_angle", where, None)
+        try:
+            polylines.check_corner_angle(corner)
+        except UserError as exc:
+            raise MapError(source, f'"corner_angle": {exc}', **_where(where)) from None
     return corner
 
 

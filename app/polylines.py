@@ -9,12 +9,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace.errors import MapError
+from aerotrace.errors import MapError, UserError
 from aerotrace.geometry import dot, norm, perp
 
 # Turns sharper than this (degrees) are corners: stand boxes and threshold bars
 # (90 degrees) stay sharp, digitized curves (a few tens of degrees per vertex) are smoothed.
 DEFAULT_CORNER_ANGLE = 50.0
+MAX_CORNER_ANGLE = 180.0
 MIN_SEGMENT = 1e-6       # metres: shorter counts as a repeated point
 UNIT_TOLERANCE = 1e-3    # | |v| - 1 | allowed for a given normal
 MIN_CHORD_ANGLE = 0.01   # degrees: a given normal closer to its chord is taken as along it
@@ -29,6 +30,12 @@ class Strand:
     v1: np.ndarray
     v2: np.ndarray
     open_ends: bool   # True: the first p1 and last p2 are ends of an open polyline
+
+
+def check_corner_angle(angle):
+    if not 0 <= angle <= MAX_CORNER_ANGLE:
+        raise UserError(f"the corner angle must be 0 to {MAX_CORNER_ANGLE:g} degrees, got {angle:g}")
+    return angle
 
 
 def prepare(map_, corner_angle=DEFAULT_CORNER_ANGLE):

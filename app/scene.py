@@ -3,7 +3,7 @@
 import time
 from dataclasses import dataclass
 
-from aerotrace import domains, mapfile, polylines, segments
+from aerotrace import camera, domains, mapfile, polylines, segments
 from aerotrace.maps import sources
 
 
@@ -13,6 +13,13 @@ class Scene:
     table: segments.SegmentTable
     grid: domains.DomainGrid
     grid_seconds: float     # time to build the domain grid
+
+    def default_camera(self, aspect=16 / 9):
+        """The map's own view, or one that frames the whole map from the south."""
+        if self.map.camera:
+            return camera.Camera(**self.map.camera)
+        lo, hi = self.table.bounds()
+        return camera.framing(lo, hi, aspect=aspect)
 
 
 def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,

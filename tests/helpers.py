@@ -2,10 +2,15 @@
 
 from pathlib import Path
 
+import numpy as np
+import pytest
+
+from aerotrace import image
 from aerotrace.camera import Camera
 
 TESTS = Path(__file__).parent
 OUT = TESTS / "out"          # actual and diff images of failed golden comparisons
+GOLDEN = TESTS / "golden"
 SHARED_DATA = TESTS.parent.parent / "shared" / "data"
 EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
 
@@ -50,3 +55,44 @@ CAMERAS = {
     "low": Camera(eye=(5, -3, 1.5), look_at=(8, 6, 0), fov=60),
     "grazing": Camera(eye=(-5, 4, 0.7), look_at=(10, 5, 0), fov=75),
 }
+
+
+def difference(a, b):
+    """Per-pixel largest channel difference of two uint8 images, in [0, 255]."""
+    return np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
+
+
+def diff_picture(a, b, gain=8):
+    """Grey copy of a with the differences to b in red, amplified by gain."""
+    grey = a.astype(np.float32).mean(axis=-1, keepdims=True) * 0.4
+    out = np.repeat(grey, 3, axis=-1)
+    out[..., 0] = np.clip(out[..., 0] + difference(a, b) * gain, 0, 255)
+    return out.astype(np.uint8)
+
+
+LEVEL = 3              # 8-bit levels a pixel may differ by without counting
+MAX_FRACTION = 0.001   # share of pixels allowed to differ by more
+MAX_MEAN = 0.25        # mean absolute difference, 8-bit levels
+
+
+def check_golden(name, pixels, regen, golden=GOLDEN, out=OUT):
+    """pixels against golden/NAME.png within the tolerances above; regen
+    rewrites it; a failure leaves the actual image and a diff picture in out."""
+    path = golden / f"{name}.png"
+    if regen or not path.exists():
+        golden.mkdir(exist_ok=True)
+        image.save_png(path, pixels)
+        if not regen:
+            pytest.fail(f"{path} did not exist and was written; check it and commit it")
+        return
+    want = image.load_png(path)
+    assert want.shape == pixels.shape, f"{name}: size {pixels.shape} against golden {want.shape}"
+    diff = difference(pixels, want)
+    fraction = float((diff > LEVEL).mean())
+    mean = float(diff.mean())
+    if fraction > MAX_FRACTION or mean > MAX_MEAN:
+        out.mkdir(exist_ok=True)
+        image.save_png(out / f"{name}.actual.png", pixels)
+        image.save_png(out / f"{name}.diff.png", diff_picture(pixels, want))
+        pytest.fail(f"{name}: {fraction:.2%} of pixels differ by more than {LEVEL} levels, mean {mean:.3f}; "
+                    f"see {out / name}.actual.png and .diff.png")

@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from aerotrace import geometry, markings, mapfile, scene, winding
+from aerotrace import geometry, mapfile, scene, winding
+from aerotrace.maps import markings
 from aerotrace.maps import aerodrome, strokes
 from aerotrace.maps.paths import Path
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aerotrace import image
-from helpers import CAMERAS, EDGE, MIXED, TESTS
+from helpers import CAMERAS, EDGE, MIXED, TESTS, difference
 
 ROOT = TESTS.parent
 
@@ -185,7 +185,7 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
     got = image.load_png(out)
     sc = scene.load(path, cell_size=3.0)
     want = reference.render(sc.table, sc.grid, cam, size, mode=mode).srgb8()
-    diff = image.difference(got, want)
+    diff = difference(got, want)
     if mode == "paper":
         near_edge = reference.paper_edge_margin(sc.table, sc.grid, cam, size) < EDGE
         assert not ((diff > 1) & ~near_edge).any()
@@ -195,8 +195,8 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
 
 @pytest.mark.parametrize("args, words", [
     (["--cell-size", "0.0001"], "domains of 0.0001 m (at most 33554432 domains"),
-    (["--corner-angle", "190"], "--corner-angle: must be 0 to 180 degrees"),
-    (["--corner-angle", "-5"], "--corner-angle: must be 0 to 180 degrees"),
+    (["--corner-angle", "190"], "--corner-angle: the corner angle must be 0 to 180 degrees"),
+    (["--corner-angle", "-5"], "--corner-angle: the corner angle must be 0 to 180 degrees"),
     (["--eye", "-5,-5"], "--eye: expected three numbers"),
 ])
 def test_option_faults_are_one_line(tmp_path, args, words):

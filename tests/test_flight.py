@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from aerotrace import flight
+from aerotrace.window import flight
 from aerotrace.camera import Camera
-from aerotrace.flight import Flight, Inputs
+from aerotrace.window.flight import Flight, Inputs
 
 
 def level(height=3.0, heading=0.0):
@@ -68,7 +68,7 @@ def test_camera_round_trip():
 
 
 def test_flight_path_round_trip_and_interpolation(tmp_path):
-    from aerotrace.flightpath import FlightPath
+    from aerotrace.window.flightpath import FlightPath
     p = FlightPath()
     p.record(0.0, Flight(position=(0, 0, 10), heading=350, pitch=0))
     p.record(2.0, Flight(position=(20, 0, 10), heading=10, pitch=-10))
@@ -80,7 +80,7 @@ def test_flight_path_round_trip_and_interpolation(tmp_path):
 
 
 def test_bundled_path_is_the_builders():
-    from aerotrace.flightpath import FlightPath, approach_and_taxi
+    from aerotrace.window.flightpath import FlightPath, approach_and_taxi
     from aerotrace.mapfile import bundled
     shipped = FlightPath.load(bundled("approach-taxi.path.json"))
     fresh = approach_and_taxi()
@@ -99,7 +99,7 @@ def test_bundled_path_is_the_builders():
 ])
 def test_bad_paths(tmp_path, text, words):
     from aerotrace.errors import UserError
-    from aerotrace.flightpath import FlightPath
+    from aerotrace.window.flightpath import FlightPath
     path = tmp_path / "bad.json"
     path.write_text(text)
     with pytest.raises(UserError, match=words):

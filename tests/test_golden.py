@@ -9,34 +9,7 @@ import pytest
 
 from aerotrace import camera, figures, gpu, image, mapfile, scene
 from aerotrace.camera import Camera
-from helpers import OUT, TESTS
-
-GOLDEN = TESTS / "golden"
-LEVEL = 3              # 8-bit levels a pixel may differ by without counting
-MAX_FRACTION = 0.001   # share of pixels allowed to differ by more
-MAX_MEAN = 0.25        # mean absolute difference, 8-bit levels
-
-
-def check_golden(name, pixels, regen):
-    path = GOLDEN / f"{name}.png"
-    if regen or not path.exists():
-        GOLDEN.mkdir(exist_ok=True)
-        image.save_png(path, pixels)
-        if not regen:
-            pytest.fail(f"{path} did not exist and was written; check it and commit it")
-        return
-    want = image.load_png(path)
-    assert want.shape == pixels.shape, f"{name}: size {pixels.shape} against golden {want.shape}"
-    diff = image.difference(pixels, want)
-    fraction = float((diff > LEVEL).mean())
-    mean = float(diff.mean())
-    if fraction > MAX_FRACTION or mean > MAX_MEAN:
-        OUT.mkdir(exist_ok=True)
-        image.save_png(OUT / f"{name}.actual.png", pixels)
-        image.save_png(OUT / f"{name}.diff.png", image.diff_picture(pixels, want))
-        pytest.fail(f"{name}: {fraction:.2%} of pixels differ by more than {LEVEL} levels, mean {mean:.3f}; "
-                    f"see {OUT / name}.actual.png and .diff.png")
-
+from helpers import check_golden
 
 @pytest.fixture(scope="module")
 def demo():
@@ -51,7 +24,7 @@ def aerodrome():
 @pytest.mark.parametrize("mode", gpu.MODES)
 @pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
 def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
-    from aerotrace.figures import top_down
+    from aerotrace.camera import top_down
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
@@ -100,18 +73,16 @@ def test_figures(ctx, tmp_path, regen_golden):
         check_golden(path.stem, image.load_png(path), regen_golden)
 
 
-def test_the_check_fails_on_a_wrong_image(tmp_path, monkeypatch):
+def test_the_check_fails_on_a_wrong_image(tmp_path):
     """The comparison itself: a changed picture fails and leaves its diff behind."""
-    import test_golden as me
-    monkeypatch.setattr(me, "GOLDEN", tmp_path)
-    monkeypatch.setattr(me, "OUT", tmp_path / "out")
+    folders = {"golden": tmp_path, "out": tmp_path / "out"}
     base = np.zeros((20, 20, 3), np.uint8)
     image.save_png(tmp_path / "x.png", base)
-    check_golden("x", base, False)
+    check_golden("x", base, False, **folders)
     changed = base.copy()
     changed[5:10, 5:10] = 200
     with pytest.raises(pytest.fail.Exception):
-        check_golden("x", changed, False)
+        check_golden("x", changed, False, **folders)
     assert (tmp_path / "out" / "x.diff.png").exists()
 
 
@@ -122,7 +93,7 @@ REAL_AIRPORTS = [("xplane", "LFPG.apt.dat"), ("xplane", "EDDM.apt.dat"), ("osm",
 def test_real_airports(ctx, regen_golden, folder, name):
     """Real airports from ../shared/data: top-down on the busiest square
     kilometre and from the approach to the longest runway."""
-    from aerotrace.figures import top_down
+    from aerotrace.camera import top_down
     from helpers import SHARED_DATA
     path = SHARED_DATA / folder / name
     if not path.exists():

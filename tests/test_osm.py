@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from aerotrace import mapfile, markings, reference, scene
+from aerotrace import mapfile, reference, scene
+from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps import osm, sources
 from helpers import SHARED_DATA, TESTS

@@ -12,8 +12,11 @@ import numpy as np
 import pytest
 
 from aerotrace import gpu, image, scene
-from aerotrace.flight import Flight
-from aerotrace.flightpath import FlightPath
+from aerotrace.window.flight import Flight
+from aerotrace.window.flightpath import FlightPath
+from helpers import TESTS, difference
+
+ROOT = TESTS.parent
 
 SIZE = (320, 180)
 
@@ -66,7 +69,7 @@ def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aero
     renderer = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid)
     headless = renderer.render(p.at(p.duration).camera(), SIZE, far_field=True).srgb8()     # as the window draws
     assert window.shape == headless.shape
-    diff = image.difference(window, headless)
+    diff = difference(window, headless)
     assert diff.max() <= 2 and diff.mean() < 0.05
 
 
@@ -76,9 +79,9 @@ def test_on_screen_display_is_drawn(display, tmp_path):
     assert view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", plain).returncode == 0
     assert view(display, "--replay", path, "--exit-at-end", "--capture-at-end", osd).returncode == 0
     a, b = image.load_png(plain), image.load_png(osd)
-    corner = image.difference(a, b)[:60, :160]
+    corner = difference(a, b)[:60, :160]
     assert (corner > 30).mean() > 0.2           # the text box in the top-left corner
-    assert image.difference(a, b)[120:, 200:].max() <= 2    # and nothing elsewhere
+    assert difference(a, b)[120:, 200:].max() <= 2    # and nothing elsewhere
 
 
 def test_record_while_replaying_round_trips(display, tmp_path):
@@ -94,7 +97,7 @@ def test_record_while_replaying_round_trips(display, tmp_path):
 SCRIPT = textwrap.dedent("""
     import glfw, json, sys
     from aerotrace import scene
-    from aerotrace.viewer import Viewer
+    from aerotrace.window.viewer import Viewer
     v = Viewer(scene.load(), size=(320, 180), replay=None, osd=True, shots=sys.argv[1], samples=1)
     v.draw(); glfw.swap_buffers(v.window)
     glfw.set_window_size(v.window, 400, 200)
@@ -109,7 +112,7 @@ SCRIPT = textwrap.dedent("""
     v.act("F2")
     v.draw()
     shot = v.screenshot()
-    print(json.dumps({"size": list(v.size()), "shot": str(shot), "mode": v.mode}))
+    print(json.dumps({"size": list(v.size()), "shot": str(shot), "mode": v.display.mode}))
 """)
 
 
@@ -125,7 +128,7 @@ def test_resize_viewpoints_and_screenshot_round_trip(display, tmp_path):
     res = subprocess.run([sys.executable, "-m", "aerotrace", "render", "--camera", shot.with_suffix(".json"), "--size",
                           "400x200", "--out", again], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert image.difference(image.load_png(shot), image.load_png(again)).max() == 0
+    assert difference(image.load_png(shot), image.load_png(again)).max() == 0
 
 
 def test_no_display_says_what_to_do_instead(tmp_path):
@@ -150,4 +153,31 @@ def test_headless_flyover(tmp_path):
         assert getattr(im, "n_frames", 1) == 5
     again = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out], capture_output=True,
                            text=True, timeout=300)
+    assert again.returncode == 2 and "--force" in again.stderr
+
+
+@pytest.mark.parametrize("size", ["96x54", "95x53"])
+def test_flyover_video_is_the_frames(tmp_path, size):
+    """--video: an H.264 MP4 at the path's frame rate with one frame per PNG,
+    each within compression noise of it (4:2:0 chroma for even sizes, full
+    chroma for odd ones); the map comes as render takes it."""
+    av = pytest.importorskip("av")
+    _, path = short_path(tmp_path)
+    out, video = tmp_path / "frames", tmp_path / "frames" / "f.mp4"
+    res = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, ROOT / "data" / "aerodrome.json",
+                          "--out", out, "--fps", "4", "--size", size, "--video", video, "--no-animation"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    pngs = sorted(out.glob("frame-*.png"))
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        assert stream.codec_context.name == "h264" and stream.average_rate == 4
+        decoded = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+    assert len(decoded) == len(pngs) == 5
+    for frame, png in zip(decoded, pngs):
+        want = image.load_png(png)
+        assert frame.shape == want.shape
+        assert np.abs(frame.astype(int) - want).mean() < 4
+    again = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out, "--video", video],
+                           capture_output=True, text=True, timeout=300)
     assert again.returncode == 2 and "--force" in again.stderr

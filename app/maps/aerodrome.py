@@ -21,8 +21,9 @@ import math
 
 import numpy as np
 
-from aerotrace import camera, mapfile, markings
-from aerotrace.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
+from aerotrace import camera, mapfile
+from aerotrace.maps import markings
+from aerotrace.maps.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
 from aerotrace.maps.paths import Path, bar, path_line, polyline
 
 TAXIWAY_WIDTH = 23.0            # Annex 14 3.9.3: code E taxiway, 23 m

@@ -2,7 +2,7 @@
 (``out geom``) and GeoJSON (properties are the OSM tags).
 
 Tags read (OSM wiki, Key:aeroway): ``taxiway`` and ``taxilane`` ways become
-yellow centre lines; ``runway`` ways get the markings of aerotrace.markings from
+yellow centre lines; ``runway`` ways get the markings of aerotrace.maps.markings from
 their end nodes, ``width`` and ``ref`` (designators "09L/27R"); a
 ``holding_position`` node on a taxiway gets a pattern A holding position
 across it (pattern B rails where ``holding_position:type=ILS``), its dashed
@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import camera, geometry, mapfile, markings
+from aerotrace import camera, geometry, mapfile
+from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps.paths import polyline, rectangle
 from aerotrace.maps.projection import LocalProjection

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import camera, geometry, mapfile, markings, polylines
+from aerotrace import camera, geometry, mapfile, polylines
+from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps import bezier
 from aerotrace.maps.paths import polyline, rectangle

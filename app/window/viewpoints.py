@@ -3,18 +3,9 @@
 import numpy as np
 
 from aerotrace import camera
-from aerotrace.figures import top_down
 
 PILOT_EYE = 4.0          # metres: a medium jet's cockpit over the taxiway
 TOWER = 60.0             # metres
-
-
-def default_view(sc, aspect=16 / 9):
-    """The map's own camera, or a view that frames the whole map."""
-    if sc.map.camera:
-        return camera.Camera(**sc.map.camera)
-    lo, hi = sc.table.bounds()
-    return camera.framing(lo, hi, aspect=aspect)
 
 
 def _taxi(sc):
@@ -39,7 +30,7 @@ def viewpoints(sc, aspect=16 / 9):
     lo, hi = sc.table.bounds()
     centre = (lo + hi) / 2
     tower = camera.Camera(eye=(centre[0], centre[1], TOWER), look_at=(centre[0], centre[1] - 400.0, 0.0), fov=50.0)
-    above = top_down(lo, hi)
+    above = camera.top_down(lo, hi)
     # Nudged north so that the flying camera, which keeps a heading, sees north up.
     overhead = camera.Camera(eye=above.eye, look_at=(centre[0], centre[1] + 1e-3 * above.eye[2], 0.0), fov=above.fov)
-    return {1: default_view(sc, aspect), 2: _taxi(sc), 3: tower, 4: overhead}
+    return {1: sc.default_camera(aspect), 2: _taxi(sc), 3: tower, 4: overhead}

@@ -2,7 +2,7 @@
 renderer and shaders as ``render``.
 
 The window only gathers input and presents frames: each frame the flight
-(aerotrace.flight) is stepped by the measured clock, or read off a replayed path,
+(aerotrace.window.flight) is stepped by the measured clock, or read off a replayed path,
 traced by aerotrace.gpu.Renderer into a float framebuffer, and presented
 sRGB-encoded (or as a heat map) with the on-screen display over it.
 Screenshots go through the renderer's tiled offscreen path.
@@ -10,6 +10,7 @@ Screenshots go through the renderer's tiled offscreen path.
 
 import os
 import time
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
@@ -17,18 +18,38 @@ import glfw
 import moderngl
 import numpy as np
 
-from aerotrace import flight as flight_mod
+from aerotrace.window import flight as flight_mod
 from aerotrace import gpu, image
 from aerotrace.errors import UserError
-from aerotrace.flightpath import FlightPath
-from aerotrace.osd import TextOverlay
-from aerotrace.viewpoints import default_view, viewpoints
+from aerotrace.window.flightpath import FlightPath
+from aerotrace.window.osd import TextOverlay
+from aerotrace.window.viewpoints import viewpoints
 
 HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
 STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
 NO_DISPLAY = ("no display to open a window on ({why}); the headless commands work without one: "
               "aerotrace flyover {path} --out frames/ renders the default flight to PNG frames, "
               "aerotrace render --out view.png renders one view")
+
+
+@dataclass
+class Display:
+    """What the window shows, as data: keys toggle it, drawing and the
+    on-screen display read it."""
+
+    paper: bool = False          # the paper's binary predicates instead of smooth mode
+    far_field: bool = True
+    grid: bool = False
+    heat: bool = False
+    osd: bool = True
+    help: bool = False
+
+    @property
+    def mode(self):
+        return "paper" if self.paper else "smooth"
+
+    def toggle(self, name):
+        setattr(self, name, not getattr(self, name))
 
 
 class Viewer:
@@ -46,10 +67,17 @@ class Viewer:
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
         self.frame_fbo = None
-        self.mode, self.show_grid, self.heat, self.show_osd, self.show_help = "smooth", False, False, osd, False
-        self.far_field = True
+        self.display = Display(osd=osd)
+        # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
+        self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
+                        "capture": lambda: self._capture_mouse(not self.captured),
+                        "reset": lambda: self._fly_from(self.sc.default_camera()),
+                        "view": lambda k: self._fly_from(self.views[k]),
+                        "toggle": self.display.toggle,
+                        "shot": self.screenshot}
+        self.key_actions = {key: action for key, action, _ in flight_mod.ACTION_KEYS if action}
         self.views = viewpoints(sc, size[0] / size[1])
-        self.flight = flight_mod.Flight.from_camera(default_view(sc, size[0] / size[1]))
+        self.flight = flight_mod.Flight.from_camera(sc.default_camera(size[0] / size[1]))
         self.recorded = FlightPath() if record else None
         self.held, self.scroll, self.mouse, self.captured = set(), 0.0, None, False
         self.tested_mean, self.frame_ms, self.fps = 0.0, 0.0, 0.0
@@ -76,30 +104,13 @@ class Viewer:
             self.held.discard(name)
 
     def act(self, name):
-        """What a key does once per press (the table in aerotrace.flight)."""
-        action = {key: act for key, act, _ in flight_mod.ACTION_KEYS}.get(name)
-        if action == "quit":
-            glfw.set_window_should_close(self.window, True)
-        elif action == "release":
-            self._capture_mouse(not self.captured)
-        elif action == "reset":
-            self.flight = flight_mod.Flight.from_camera(default_view(self.sc), self.flight.speed)
-        elif action and action.startswith("view "):
-            self.flight = flight_mod.Flight.from_camera(self.views[int(action[5:])], self.flight.speed)
-        elif action == "mode":
-            self.mode = "paper" if self.mode == "smooth" else "smooth"
-        elif action == "far":
-            self.far_field = not self.far_field
-        elif action == "grid":
-            self.show_grid = not self.show_grid
-        elif action == "heat":
-            self.heat = not self.heat
-        elif action == "osd":
-            self.show_osd = not self.show_osd
-        elif action == "help":
-            self.show_help = not self.show_help
-        elif action == "shot":
-            self.screenshot()
+        """What a key does once per press: its action from the key table."""
+        if name in self.key_actions:
+            verb, *arguments = self.key_actions[name]
+            self.actions[verb](*arguments)
+
+    def _fly_from(self, camera):
+        self.flight = flight_mod.Flight.from_camera(camera, self.flight.speed)
 
     def inputs(self):
         axes = flight_mod.axes_from_keys(self.held)
@@ -132,29 +143,30 @@ class Viewer:
         if min(size) <= 0:                 # minimised
             return
         target = self._frame_target(size)
-        self.renderer.draw(target, self.flight.camera(), size, self.mode, self.show_grid, far_field=self.far_field)
+        d = self.display
+        self.renderer.draw(target, self.flight.camera(), size, d.mode, d.grid, far_field=d.far_field)
         self.ctx.screen.use()
         self.ctx.viewport = (0, 0, *size)
         self.frame_tex.use(0)
         self.present["frame"].value = 0
-        self.present["heat"].value = self.heat
+        self.present["heat"].value = d.heat
         self.present["heat_max"].value = HEAT_MAX
         self.present_vao.render(moderngl.TRIANGLES, vertices=3)
-        if self.show_osd:
+        if d.osd:
             self.osd.set_lines(self.osd_lines())
             self.osd.draw(size)
 
     def osd_lines(self):
-        f = self.flight
+        f, d = self.flight, self.display
         x, y, z = f.position
         lines = [f"{self.fps:5.1f} fps  {self.frame_ms:6.1f} ms",
                  f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
                  f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
-                 f"{self.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
-                 + ("   [far field]" if self.far_field and self.mode == "smooth" else "")
-                 + ("   [grid]" if self.show_grid else "") + ("   [heat]" if self.heat else ""),
+                 f"{d.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
+                 + ("   [far field]" if d.far_field and not d.paper else "")
+                 + ("   [grid]" if d.grid else "") + ("   [heat]" if d.heat else ""),
                  "F1 help  F2 hide"]
-        return lines + flight_mod.help_lines() if self.show_help else lines
+        return lines + flight_mod.help_lines() if d.help else lines
 
     def screenshot(self):
         """A PNG of the current view at shot_scale x the window size, with its camera beside it."""
@@ -163,8 +175,9 @@ class Viewer:
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S-%f")
         png = self.shots / f"aerotrace-{stamp}.png"
         cam = self.flight.camera()
-        frame = self.renderer.render(cam, (w * self.shot_scale, h * self.shot_scale), self.mode, self.samples,
-                                     self.show_grid, far_field=self.far_field)
+        d = self.display
+        frame = self.renderer.render(cam, (w * self.shot_scale, h * self.shot_scale), d.mode, self.samples,
+                                     d.grid, far_field=d.far_field)
         image.save_png(png, frame.srgb8())
         png.with_suffix(".json").write_text(cam.to_json())
         print(f"screenshot {png}")

@@ -29,23 +29,25 @@ MOVE_KEYS = (
     ("E", "up", +1, "move up"),
     ("Q", "up", -1, "move down"),
 )
-# Keys that act once per press.
+# Keys that act once per press: (key name, (action, *arguments), what it
+# does); the window dispatches each action through its own table.  Shift is
+# held (Inputs.fast) and listed for the help alone.
 ACTION_KEYS = (
-    ("LEFT_SHIFT", "fast", f"hold: {FAST:g} times faster"),
-    ("C", "release", "release / capture the mouse"),
-    ("R", "reset", "back to the map's default view"),
-    ("1", "view 1", "approach: on the glide path before a runway threshold"),
-    ("2", "view 2", "taxi: a pilot's eye height over a taxiway line"),
-    ("3", "view 3", "tower: 60 m over the aerodrome's edge"),
-    ("4", "view 4", "overhead: straight down on the whole map"),
-    ("P", "mode", "paper / smooth mode"),
-    ("F", "far", "far field on / off (smooth mode: the pyramid where a pixel spans metres)"),
-    ("G", "grid", "show the domain grid"),
-    ("H", "heat", "heat map of segments tested per pixel"),
-    ("F1", "help", "this help"),
-    ("F2", "osd", "hide / show the on-screen display"),
-    ("F12", "shot", "screenshot (PNG and camera JSON) to the screenshots folder"),
-    ("ESCAPE", "quit", "quit"),
+    ("LEFT_SHIFT", None, f"hold: {FAST:g} times faster"),
+    ("C", ("capture",), "release / capture the mouse"),
+    ("R", ("reset",), "back to the map's default view"),
+    ("1", ("view", 1), "approach: on the glide path before a runway threshold"),
+    ("2", ("view", 2), "taxi: a pilot's eye height over a taxiway line"),
+    ("3", ("view", 3), "tower: 60 m over the aerodrome's edge"),
+    ("4", ("view", 4), "overhead: straight down on the whole map"),
+    ("P", ("toggle", "paper"), "paper / smooth mode"),
+    ("F", ("toggle", "far_field"), "far field on / off (smooth mode: the pyramid where a pixel spans metres)"),
+    ("G", ("toggle", "grid"), "show the domain grid"),
+    ("H", ("toggle", "heat"), "heat map of segments tested per pixel"),
+    ("F1", ("toggle", "help"), "this help"),
+    ("F2", ("toggle", "osd"), "hide / show the on-screen display"),
+    ("F12", ("shot",), "screenshot (PNG and camera JSON) to the screenshots folder"),
+    ("ESCAPE", ("quit",), "quit"),
 )
 
 

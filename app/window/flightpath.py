@@ -15,7 +15,7 @@ import numpy as np
 
 from aerotrace import mapfile
 from aerotrace.errors import UserError
-from aerotrace.flight import Flight
+from aerotrace.window.flight import Flight
 from aerotrace.maps import aerodrome
 
 FORMAT = "aerotrace-path/1"
