@@ -64,14 +64,16 @@ class Camera:
         return dir00, (2 * half * aspect / width) * right, (2 * half / height) * up
 
     def project(self, points, width, height):
-        """Pixel positions (x right, y down, image of width x height) of points on the plane."""
-        forward, right, up = self.basis()
-        half = math.tan(math.radians(self.fov) / 2)
-        q = np.c_[np.asarray(points, float), np.zeros(len(points))] - np.asarray(self.eye, float)
-        depth = q @ forward
-        x = (q @ right) / (depth * half * width / height)
-        y = (q @ up) / (depth * half)
-        return np.stack([(x + 1) * width / 2, (1 - y) * height / 2], axis=-1)
+        """Pixel positions (x right, y down, image of width x height) of points
+        on the plane, through pyrr's view and perspective matrices (row
+        vectors: clip = p @ view @ projection)."""
+        view = Matrix44.look_at(np.array(self.eye, float), np.array(self.look_at, float), np.array(self.up, float),
+                                dtype=np.float64)
+        projection = Matrix44.perspective_projection(self.fov, width / height, 0.1, 1e7, dtype=np.float64)
+        p = np.c_[np.asarray(points, float), np.zeros(len(points)), np.ones(len(points))]
+        clip = p @ np.asarray(view) @ np.asarray(projection)
+        ndc = clip[:, :2] / clip[:, 3:]
+        return np.stack([(ndc[:, 0] + 1) * width / 2, (1 - ndc[:, 1]) * height / 2], axis=-1)
 
     def to_json(self):
         return json.dumps({"format": FORMAT, **{k: list(v) if isinstance(v, tuple) else v

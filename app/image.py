@@ -1,16 +1,14 @@
 """Images: the rendered frame, and PNG output streamed by rows."""
 
-import os
 import struct
-import tempfile
 import zlib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
 from aerotrace.color import to_srgb8
+from aerotrace.staged import StagedFile
 
 
 @dataclass
@@ -25,25 +23,20 @@ class Frame:
         return to_srgb8(self.rgb)
 
 
-class PngWriter:
+class PngWriter(StagedFile):
     """An 8-bit RGB PNG written strip by strip, top row first, so that an image
     of any size needs memory for one strip only.  Rows take PNG's "Up" filter
     (the difference to the row above, PNG specification 9.2), are deflated as
-    they come and written as IDAT chunks into a temporary file beside the
-    target, which replaces the target only when every row is in: a fault
-    leaves no partial output."""
+    they come and written as IDAT chunks (staged: the target is replaced
+    only when every row is in)."""
 
     def __init__(self, path, width, height):
-        self.path = Path(path)
+        super().__init__(path, ".part.png")
         self.width, self.height = int(width), int(height)
         self._rows = 0
         self._above = np.zeros((self.width, 3), dtype=np.uint8)
         self._deflate = zlib.compressobj(6)
-        fd, self._part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self._part, 0o666 & ~umask)      # as an ordinary new file; mkstemp makes it private
-        self._file = os.fdopen(fd, "wb")
+        self._file = open(self.part, "wb")
         self._file.write(b"\x89PNG\r\n\x1a\n")
         self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
 
@@ -62,26 +55,16 @@ class PngWriter:
         self._rows += len(rows)
         self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
 
-    def close(self):
+    def _finish(self):
         if self._rows != self.height:
+            self._drop()
             raise ValueError(f"{self._rows} of {self.height} rows written")
         self._chunk(b"IDAT", self._deflate.flush())
         self._chunk(b"IEND", b"")
         self._file.close()
-        os.replace(self._part, self.path)
 
-    def abandon(self):
+    def _drop(self):
         self._file.close()
-        os.unlink(self._part)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, kind, value, trace):
-        if kind is None:
-            self.close()
-        else:
-            self.abandon()
 
     def _chunk(self, tag, data):
         if data or tag != b"IDAT":
