@@ -304,8 +304,8 @@ def run(quick=False, backend="egl", out=print):
         grid = domains.build(table)
         build_s = time.perf_counter() - start
         renderers.append(gpu.Renderer(ctx, table, grid))
-        scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].scene.nbytes,
-                        "bytes_per_segment": renderers[-1].scene.nbytes / len(table),
+        scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].packed.nbytes,
+                        "bytes_per_segment": renderers[-1].packed.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
     times = timer.rounds({(k, view): (lambda r=r, view=view: r.draw(fbo, views[view], size, "smooth"))
                           for k, r in enumerate(renderers) for view in ("approach", "taxi")}, 2 if quick else 3)
