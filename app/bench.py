@@ -41,8 +41,9 @@ class Timer:
         self.fbos = {}
 
     def target(self, size):
+        """A gpu.Target of this size (its .fbo for the baselines)."""
         if size not in self.fbos:
-            self.fbos[size] = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4, dtype="f4")])
+            self.fbos[size] = gpu.Target(self.ctx, size)
         return self.fbos[size]
 
     def ms(self, draw, frames=None):
@@ -224,8 +225,8 @@ def far_field_runs(renderer, timer, quick, out):
     reference_frames = [srgb(renderer.render(c, size, samples=FAR_REFERENCE)) for c in cams]
     out(f"  far field: {len(cams)} frames {size[0]}x{size[1]}, {FAR_REFERENCE}x{FAR_REFERENCE} reference in "
         f"{time.perf_counter() - start:.1f} s")
-    fbo = timer.target(SIZES[0])
-    times = timer.rounds({name: lambda mode=mode, far=far: renderer.draw(fbo, cams[0], SIZES[0], mode, far_field=far)
+    target = timer.target(SIZES[0])
+    times = timer.rounds({name: lambda mode=mode, far=far: renderer.draw(target, cams[0], SIZES[0], mode, far_field=far)
                           for name, mode, far in FAR_VARIANTS}, 2 if quick else 4)
     rows = []
     for name, mode, far in FAR_VARIANTS:
@@ -258,13 +259,14 @@ def run(quick=False, backend="egl", out=print):
     results = []
     sizes = SIZES[:1] if quick else SIZES
     for size in sizes:
-        fbo = timer.target(size)
+        target = timer.target(size)
+        fbo = target.fbo
         # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames, once.
         raster_ms = {view: timer.ms(lambda: raster.draw(fbo, cam, size), frames=2) for view, cam in views.items()}
         # The rest in interleaved rounds.
         kinds = {"flat": lambda cam: flat.draw(fbo, size),
                  "raster_trilinear": lambda cam: raster.draw(fbo, cam, size, anisotropy=1.0),
-                 **{mode: (lambda cam, mode=mode: renderer.draw(fbo, cam, size, mode)) for mode in MODES}}
+                 **{mode: (lambda cam, mode=mode: renderer.draw(target, cam, size, mode)) for mode in MODES}}
         ms = timer.rounds({(view, kind): (lambda cam=cam, draw=draw: draw(cam)) for view, cam in views.items()
                            for kind, draw in kinds.items()}, 1 if quick else 3)
         for view, cam in views.items():
@@ -273,7 +275,7 @@ def run(quick=False, backend="egl", out=print):
             results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms[view]})
             results.append({"view": view, "size": list(size), "mode": "raster_trilinear", "ms": trilinear_ms})
             for mode in MODES:
-                renderer.draw(fbo, cam, size, mode)
+                renderer.draw(target, cam, size, mode)
                 results.append({"view": view, "size": list(size), "mode": mode, "ms": ms[view, mode],
                                 "vs_flat": ms[view, mode] / flat_ms, "vs_raster": ms[view, mode] / raster_ms[view],
                                 "vs_raster_trilinear": ms[view, mode] / trilinear_ms, **tested_stats(fbo)})
@@ -284,12 +286,12 @@ def run(quick=False, backend="egl", out=print):
     small_grid = domains.build(small)
     small_r = gpu.Renderer(ctx, small, small_grid)
     size = SIZES[0]
-    fbo = timer.target(size)
+    target = timer.target(size)
     brute = []
     for view in ("approach", "taxi"):
         cam = views[view]
-        grid_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth"))
-        brute_ms = timer.ms(lambda: small_r.draw(fbo, cam, size, "smooth", brute_force=True), frames=2)
+        grid_ms = timer.ms(lambda: small_r.draw(target, cam, size, "smooth"))
+        brute_ms = timer.ms(lambda: small_r.draw(target, cam, size, "smooth", brute_force=True), frames=2)
         results.append({"view": view, "size": list(size), "mode": "brute", "ms": brute_ms,
                         "segments": len(small), "grid_ms": grid_ms})
         brute.append((view, len(small), grid_ms, brute_ms))
@@ -307,7 +309,7 @@ def run(quick=False, backend="egl", out=print):
         scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].packed.nbytes,
                         "bytes_per_segment": renderers[-1].packed.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
-    times = timer.rounds({(k, view): (lambda r=r, view=view: r.draw(fbo, views[view], size, "smooth"))
+    times = timer.rounds({(k, view): (lambda r=r, view=view: r.draw(target, views[view], size, "smooth"))
                           for k, r in enumerate(renderers) for view in ("approach", "taxi")}, 2 if quick else 3)
     for k, (row, r) in enumerate(zip(scaling, renderers)):
         row["ms"], row["taxi_ms"] = times[k, "approach"], times[k, "taxi"]

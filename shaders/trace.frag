@@ -301,18 +301,24 @@ vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
     return mix(colour, st.line.rgb, cover.y * st.line.a);
 }
 
-// Draw-order compositing over the cell's list, from the background up.
+// A cell's list2 head: the offset << COUNT_BITS | count texel (0: nothing listed).
+uint list_head(ivec2 cell) {
+    const int in_block = (1 << BLOCK_SHIFT) - 1;
+    uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
+                                          shift_blocks), 0).x;
+    return block == EMPTY_BLOCK ? 0u
+         : texelFetch(cells, texel(int(block) + ((cell.y & in_block) << BLOCK_SHIFT) + (cell.x & in_block),
+                                   shift_cells), 0).x;
+}
+
+// Draw-order compositing over the cell's list, from the ground colour up.
 // `listed` is false for pixels off the grid: their list is empty, so a SIMD
 // rasterizer running them alongside others never enters the loop for them.
 // pos is p0 from the grid's origin (for surface variations); traced is false
 // where the pixel misses the plane or the far field replaces the trace.
-vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 jx, vec2 jy, out int tested) {
-    const int in_block = (1 << BLOCK_SHIFT) - 1;
-    uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
-                                          shift_blocks), 0).x;
-    uint head = block == EMPTY_BLOCK ? 0u
-              : texelFetch(cells, texel(int(block) + ((cell.y & in_block) << BLOCK_SHIFT) + (cell.x & in_block),
-                                        shift_cells), 0).x;
+vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
+                  out int tested) {
+    uint head = list_head(cell);
     int first = int(head >> COUNT_BITS);
     int count = listed ? int(head & COUNT_MASK) : 0;
 #if BRUTE_FORCE
@@ -321,8 +327,6 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 
     first = 0;
     count = traced ? segment_count - line_start : 0;
 #endif
-    // A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
-    vec3 colour = background * (traced ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
     Group g;
     g.polyline = -1;
     for (int m = 0; m < count; ++m) {
@@ -351,6 +355,12 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec2 p0, vec2 pos, vec2 
     }
     tested = count;
     return lay(colour, g, pos, jx, jy);
+}
+
+// The ground under the lines: the background with its surface variation (a
+// pixel whose centre misses the plane, at the horizon, shows its mean).
+vec3 ground_colour(bool traced, vec2 pos, vec2 jx, vec2 jy) {
+    return background * (traced ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
 }
 
 // Domain borders drawn about 1.5 pixels wide (Fig. 1, and the viewer's grid view).
@@ -405,19 +415,32 @@ void main() {
     float step = cell_size / float(1 << bake_shift);
     vec2 p0 = (vec2(sample_index - (cell << bake_shift)) + 0.5) * step;
     bool listed = all(lessThan(cell, grid_shape));
+    vec2 pos = vec2(cell) * cell_size + p0, jx = vec2(step, 0.0), jy = vec2(0.0, step);
     int tested;
-    vec3 colour = shade_domain(min(cell, grid_shape - 1), listed, listed, p0, vec2(cell) * cell_size + p0,
-                               vec2(step, 0.0), vec2(0.0, step), tested);
+    vec3 colour = shade_domain(min(cell, grid_shape - 1), listed, listed, ground_colour(listed, pos, jx, jy), p0, pos,
+                               jx, jy, tested);
     frag = vec4(colour, float(tested));
 }
 #else
-void main() {
-    vec2 pixel = tile_origin + gl_FragCoord.xy;
+// What a pixel's ray gives, before any list is walked.
+struct Pixel {
+    float ground;    // the part of the pixel below the horizon (smooth), or 0 / 1 (paper)
+    ivec2 cell;      // list1: the domain of p0, clamped to the grid
+    bool listed;     // p0 on the grid (and, with the far field, not all far field)
+    bool traced;     // the ray meets the plane (and the far field does not take all)
+    vec2 p0;         // the hit point from its cell's corner
+    vec2 pos;        // the hit point from the grid's origin
+    vec2 jx, jy;     // its footprint: steps per pixel right and up
+    float far;       // how much the far field takes (0 without it)
+};
+
+Pixel pixel_of(vec2 pixel) {
+    Pixel px;
     vec3 v = dir00 + pixel.x * ddx + pixel.y * ddy;          // the ray (3) through this pixel
     float t0 = plane_hit(eye_local.z, v);                     // (4)-(5)
     // Part of the pixel below the horizon (smooth) or all or nothing (paper).
     float spread = max(abs(ddx.z) + abs(ddy.z), 1e-12);
-    float ground = paper_mode ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
+    px.ground = paper_mode ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
     // Off the plane (t0 < 0) the hit point is meaningless; it is kept finite
     // and its list empty instead of branching around the work.
     bool hits = t0 > 0.0;
@@ -425,30 +448,73 @@ void main() {
     vec2 rel = eye_local.xy + v.xy * t;                       // p0 from the eye's cell corner
     vec2 steps = floor(rel / cell_size);
     vec2 cell_f = vec2(eye_cell) + steps;                     // list1: the domain of p0
-    bool listed = hits && all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)));
+    px.listed = hits && all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)));
 #if BRUTE_FORCE
-    ivec2 cell = ivec2(clamp(cell_f, vec2(-1e6), vec2(1e6)));   // off the grid too
+    px.cell = ivec2(clamp(cell_f, vec2(-1e6), vec2(1e6)));   // off the grid too
 #else
-    ivec2 cell = ivec2(clamp(cell_f, vec2(0.0), vec2(grid_shape - 1)));
+    px.cell = ivec2(clamp(cell_f, vec2(0.0), vec2(grid_shape - 1)));
 #endif
-    vec2 p0 = rel - (vec2(cell) - vec2(eye_cell)) * cell_size;  // p0 from its own cell's corner
-    vec2 jx = hits ? hit_step(v, ddx, t) : vec2(0.0), jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
-    vec2 pos = rel + vec2(eye_cell) * cell_size;              // p0 from the grid's origin
+    px.p0 = rel - (vec2(px.cell) - vec2(eye_cell)) * cell_size;  // p0 from its own cell's corner
+    px.jx = hits ? hit_step(v, ddx, t) : vec2(0.0);
+    px.jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
+    px.pos = rel + vec2(eye_cell) * cell_size;                // p0 from the grid's origin
+    px.far = 0.0;
 #if FAR_FIELD
     // Where the far field takes all, the trace is skipped (its list left empty).
-    float far = hits ? far_weight(jx, jy) : 0.0;
-    listed = listed && far < 1.0;
+    px.far = hits ? far_weight(px.jx, px.jy) : 0.0;
+    px.listed = px.listed && px.far < 1.0;
 #endif
-    bool traced = hits && all(lessThan(abs(cell_f), vec2(1e6)));
+    px.traced = hits && all(lessThan(abs(cell_f), vec2(1e6))) && px.far < 1.0;
+    return px;
+}
+
+// The picture from the plane's colour at a pixel: the far field blended in,
+// the sky above the horizon.
+vec3 finish(Pixel px, vec3 colour) {
 #if FAR_FIELD
-    traced = traced && far < 1.0;
+    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy), px.far);
 #endif
+    if (show_grid && px.listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(px.p0, px.jx, px.jy));
+    return mix(sky, colour, px.ground);
+}
+
+#if PASS == 0
+// One pass: every pixel walks its list.
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     int tested;
-    vec3 colour = shade_domain(cell, listed, traced, p0, pos, jx, jy, tested);
-#if FAR_FIELD
-    if (far > 0.0) colour = mix(colour, far_field(pos, jx, jy), far);
-#endif
-    if (show_grid && listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(p0, jx, jy));
-    frag = vec4(mix(sky, colour, ground), float(tested));
+    vec3 colour = shade_domain(px.cell, px.listed, px.traced, ground_colour(px.traced, px.pos, px.jx, px.jy),
+                               px.p0, px.pos, px.jx, px.jy, tested);
+    frag = vec4(finish(px, colour), float(tested));
+}
+#elif PASS == 1
+// The base pass: the picture without lines (sky, ground, far field), the
+// ground colour and its weight in the picture for the trace pass, and the
+// depth that sends a pixel to the trace pass (TRACE_DEPTH) where its list
+// holds anything.
+layout(location = 1) out vec4 under;
+
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
+    vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
+    frag = vec4(finish(px, ground), 0.0);
+    under = vec4(ground, px.ground * (1.0 - px.far));
+    bool listed = px.listed && (list_head(px.cell) & COUNT_MASK) != 0u;
+    gl_FragDepth = listed ? TRACE_DEPTH : 1.0;
+}
+#else
+// The trace pass: drawn at TRACE_DEPTH with the depth test EQUAL, so only
+// blocks of pixels with a list run it.  It adds what the lines change to the
+// base pass's picture: weight x (traced colour - ground), blended additively.
+uniform sampler2D base_under;
+
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
+    vec4 under = texelFetch(base_under, ivec2(gl_FragCoord.xy), 0);
+    int tested;
+    vec3 colour = shade_domain(px.cell, px.listed, px.traced, under.rgb, px.p0, px.pos, px.jx, px.jy, tested);
+    frag = vec4(under.a * (colour - under.rgb), float(tested));
 }
 #endif
+
+#endif   // BAKE

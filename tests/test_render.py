@@ -125,3 +125,23 @@ def test_sky_above_the_horizon_and_background_off_the_grid(renderer, mixed):
     assert np.allclose(frame.rgb[:10], mixed.table.sky, atol=1e-6)
     assert np.allclose(frame.rgb[-10:], mixed.table.background, atol=1e-6)
     assert frame.tested.max() == 0
+
+
+@pytest.mark.parametrize("mode", ["smooth", "paper"])
+def test_base_and_trace_passes_equal_one_pass(ctx, both, mode):
+    """The frame in passes (gpu/passes.py) against the single pass that walks
+    every pixel's list, with and without the far field: the same picture and
+    the same segments tested."""
+    sc, renderer = both
+    plain = ctx.framebuffer(color_attachments=[ctx.renderbuffer(SIZE, 4, dtype="f4")])
+    target = renderer.target(SIZE)
+    read = lambda fbo: np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(SIZE[1], SIZE[0], 4)
+    for cam in CAMERAS.values():
+        for far in (False, True):
+            renderer.draw(target, cam, SIZE, mode, far_field=far)
+            renderer.draw(plain, cam, SIZE, mode, far_field=far)
+            a, b = read(target.fbo), read(plain)
+            assert np.abs(a[..., :3] - b[..., :3]).max() < 1e-5
+            assert np.array_equal(a[..., 3], b[..., 3])
+    target.release()
+    plain.release()

@@ -13,10 +13,11 @@ from aerotrace import context
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.programs import MODES, Programs, bind, shader_source
+from aerotrace.gpu.passes import Passes, Target
+from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, shader_source
 from aerotrace.image import Frame
 
-__all__ = ["MODES", "PackedScene", "Renderer", "pack_scene", "shader_source", "wrap_rows"]
+__all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
 
 
 def _current(method):
@@ -71,21 +72,35 @@ class Renderer:
         """The far field's bake pass on its own (farfield.FarField.bake)."""
         return self._far.bake(layout)
 
-    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False):
-        """The variant of a pass with its camera set and textures bound.  The far
-        field (smooth mode) is resolved first: its bake on first use is a pass
-        of its own."""
+    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False):
+        """The passes of a frame with their camera set and textures bound: a
+        base and a trace pass, or one pass for the grid view, brute force and
+        plain framebuffers.  The far field (smooth mode) is resolved first:
+        its bake on first use is a pass of its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
-        variant = self.programs.get(mode, show_grid, brute_force, far[1] if far else None)
-        variant.set_camera(self.packed, camera.validate(), width, height)
+        layout = far[1] if far else None
+        if single or show_grid or brute_force:
+            passes = Passes(self.ctx, single=self.programs.get(mode, show_grid, brute_force, layout))
+        else:
+            passes = Passes(self.ctx, base=self.programs.get(mode, far_field=layout, frame_pass=BASE),
+                            trace=self.programs.get(mode, frame_pass=TRACE))
+        passes.set_camera(self.packed, camera.validate(), width, height)
         bind(self.textures, far[0] if far else None)
-        return variant
+        return passes
 
     @_current
-    def draw(self, framebuffer, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
-        """Trace a whole (width, height) image into a framebuffer of that size
-        (the viewer's): linear RGB, and the segments tested in alpha."""
-        self._prepare(camera, *size, mode, show_grid, brute_force, far_field).draw(framebuffer, 0, 0, *size)
+    def target(self, size):
+        """A Target to draw frames of this size into (the viewer's, the bench's)."""
+        return Target(self.ctx, size)
+
+    @_current
+    def draw(self, target, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
+        """Trace a whole (width, height) image into a Target (or, in one pass,
+        a plain framebuffer) of that size: linear RGB, and the segments tested
+        in alpha."""
+        passes = self._prepare(camera, *size, mode, show_grid, brute_force, far_field,
+                               single=not isinstance(target, Target))
+        passes.draw(target, 0, 0, *size)
 
     @_current
     def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
@@ -102,8 +117,8 @@ class Renderer:
         each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
         width, height = size
         n = int(samples)
-        variant = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
-        for _, rgb, tested in self.offscreen.strips(variant, width, height, n):
+        passes = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
+        for _, rgb, tested in self.offscreen.strips(passes, width, height, n):
             yield rgb, tested
 
     @_current

@@ -23,6 +23,7 @@ import moderngl
 import numpy as np
 
 from aerotrace.color import linear_to_srgb
+from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import bind
 
 TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
@@ -105,7 +106,7 @@ class FarField:
         bind(self.textures)
         width, height = grid_layout.samples
         out = np.empty((height, width, 3), dtype=np.float32)
-        for top, rgb, _ in self.offscreen.strips(variant, width, height, 1):
+        for top, rgb, _ in self.offscreen.strips(Passes(self.ctx, single=variant), width, height, 1):
             out[height - top - len(rgb):height - top] = rgb[::-1]
         return out
 

@@ -1,8 +1,10 @@
 """The offscreen path: an image of any size traced tile by tile into one
-float framebuffer and read back in strips of rows, top first, each pixel the
-average of its n x n rays (supersampling)."""
+target and read back in strips of rows, top first, each pixel the average of
+its n x n rays (supersampling)."""
 
 import numpy as np
+
+from aerotrace.gpu.passes import Target
 
 DEFAULT_TILE = 2048        # pixels per side of one offscreen pass
 STRIP_PIXELS = 1 << 22     # output pixels per strip of a streamed image
@@ -14,10 +16,10 @@ class Offscreen:
         viewport = ctx.info.get("GL_MAX_VIEWPORT_DIMS", (max_size, max_size))
         self.ctx = ctx
         self.tile = int(min(tile, max_size, *viewport))
-        self._fbo = None
+        self._target = None
 
-    def strips(self, variant, width, height, n):
-        """Trace a width x height image of n x n rays per pixel with a variant:
+    def strips(self, passes, width, height, n):
+        """Trace a width x height image of n x n rays per pixel with the passes of a frame:
         (top row, rgb, tested) per strip, rows top first.  A strip holds at
         most STRIP_PIXELS pixels, so an image of any size passes through a
         bounded amount of memory."""
@@ -30,26 +32,27 @@ class Offscreen:
             tested = np.empty((th, width), dtype=np.float32)
             for x0 in range(0, width, step):
                 tw = min(step, width - x0)
-                fbo = self._framebuffer(tw * n, th * n)
-                variant.draw(fbo, x0 * n, y0 * n, tw * n, th * n)
-                block = np.frombuffer(fbo.read((0, 0, tw * n, th * n), components=4, dtype="f4"), dtype=np.float32)
+                target = self._target_for(tw * n, th * n)
+                passes.draw(target, x0 * n, y0 * n, tw * n, th * n)
+                block = np.frombuffer(target.fbo.read((0, 0, tw * n, th * n), components=4, dtype="f4"),
+                                      dtype=np.float32)
                 block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))[::-1]
                 rgb[:, x0:x0 + tw] = block[..., :3]
                 tested[:, x0:x0 + tw] = block[..., 3]
             yield top, rgb, tested
 
-    def _framebuffer(self, width, height):
+    def _target_for(self, width, height):
         """The target, at least width x height: one for all tiles, a pass draws
         and reads its lower-left corner."""
-        if self._fbo is None or self._fbo.width < width or self._fbo.height < height:
-            if self._fbo is not None:
-                width, height = max(width, self._fbo.width), max(height, self._fbo.height)
+        t = self._target
+        if t is None or t.width < width or t.height < height:
+            if t is not None:
+                width, height = max(width, t.width), max(height, t.height)
                 self.release()
-            self._fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((width, height), 4, dtype="f4")])
-        return self._fbo
+            self._target = Target(self.ctx, (width, height))
+        return self._target
 
     def release(self):
-        if self._fbo is not None:
-            for obj in (self._fbo, *self._fbo.color_attachments):
-                obj.release()
-            self._fbo = None
+        if self._target is not None:
+            self._target.release()
+            self._target = None

@@ -9,9 +9,11 @@ import numpy as np
 
 from aerotrace.domains import GRID_COLOR
 from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
+from aerotrace.gpu.passes import TRACE_DEPTH
 from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
+SINGLE, BASE, TRACE = 0, 1, 2      # shaders/trace.frag PASS: one pass, or the frame's two (gpu/passes.py)
 FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
 
 
@@ -96,14 +98,16 @@ class Programs:
             grid_color=GRID_COLOR, segment_count=len(table),
             line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
 
-    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False):
+    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
-        blends in the pyramid, bake is the pyramid's own top-down pass."""
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake))
+        blends in the pyramid, bake is the pyramid's own top-down pass;
+        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes)."""
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass)
         if key not in self._variants:
             defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
-                       "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake)}
+                       "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake),
+                       "PASS": frame_pass, "TRACE_DEPTH": TRACE_DEPTH}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(farfield=FAR_FIELD_UNIT, far_texel=far_field.texel,

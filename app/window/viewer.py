@@ -66,7 +66,7 @@ class Viewer:
         self.present_vao = self.ctx.vertex_array(self.present, [])
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
-        self.frame_fbo = None
+        self.frame = None          # the renderer's gpu.Target, at the window's size
         self.display = Display(osd=osd)
         # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
         self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
@@ -129,14 +129,11 @@ class Viewer:
         return glfw.get_framebuffer_size(self.window)
 
     def _frame_target(self, size):
-        if self.frame_fbo is None or self.frame_fbo.size != size:
-            if self.frame_fbo is not None:
-                self.frame_fbo.release()
-                self.frame_tex.release()
-            self.frame_tex = self.ctx.texture(size, 4, dtype="f4")
-            self.frame_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            self.frame_fbo = self.ctx.framebuffer(color_attachments=[self.frame_tex])
-        return self.frame_fbo
+        if self.frame is None or self.frame.size != tuple(size):
+            if self.frame is not None:
+                self.frame.release()
+            self.frame = self.renderer.target(size)
+        return self.frame
 
     def draw(self):
         size = self.size()
@@ -147,7 +144,7 @@ class Viewer:
         self.renderer.draw(target, self.flight.camera(), size, d.mode, d.grid, far_field=d.far_field)
         self.ctx.screen.use()
         self.ctx.viewport = (0, 0, *size)
-        self.frame_tex.use(0)
+        target.picture.use(0)
         self.present["frame"].value = 0
         self.present["heat"].value = d.heat
         self.present["heat_max"].value = HEAT_MAX
@@ -209,7 +206,7 @@ class Viewer:
                 self.ctx.finish()
                 self.fps = frames / (now - stats_at)
                 self.frame_ms = 1000.0 * (now - stats_at) / frames
-                alpha = np.frombuffer(self.frame_fbo.read(components=4, dtype="f4"), np.float32)[3::4]
+                alpha = np.frombuffer(self.frame.fbo.read(components=4, dtype="f4"), np.float32)[3::4]
                 self.tested_mean = float(alpha.mean()) if alpha.size else 0.0
                 frames, stats_at = 0, now
         if self.recorded is not None:
