@@ -12,10 +12,15 @@ import moderngl
 import numpy as np
 
 from aerotrace import camera, context, domains, gpu, reference, scene
+from aerotrace.errors import UserError
 from aerotrace.maps import aerodrome
 
 SIZES = ((1280, 720), (1920, 1080))
-MODES = ("smooth", "paper")
+MODES = ("smooth", "paper", "default")       # default: what render does (smooth, far field on)
+VIEWS = ("overhead", "approach", "taxi", "grazing", "empty")
+# The targets on llvmpipe: "default" against the raster plane's trilinear frame.
+DEFAULT_VS_TRILINEAR = {"approach": 2.0, "overhead": 2.0, "grazing": 2.5, "taxi": 5.0, "empty": 1.0}
+VIEWER_FPS = {"approach": 30.0, "tower": 30.0, "overhead": 30.0, "taxi": 20.0}
 SCALING = (10_000, 100_000, 1_000_000, 4_000_000)
 THRESHOLD, FAR_END = aerodrome.THRESHOLD_09L, aerodrome.THRESHOLD_27R     # of the bundled aerodrome
 TAXI_EYE = (THRESHOLD[0] + aerodrome.TURN_OFF - aerodrome.FILLET_RADIUS - 100.0,
@@ -23,14 +28,17 @@ TAXI_EYE = (THRESHOLD[0] + aerodrome.TURN_OFF - aerodrome.FILLET_RADIUS - 100.0,
 
 
 def standard_views(sc):
-    """Overhead, final approach (3 degrees, 1 km out), taxiing at 3 m, grazing to the horizon."""
+    """Overhead, final approach (3 degrees, 1 km out), taxiing at 3 m, grazing
+    to the horizon, and empty: sky and bare ground beyond the map, nothing listed."""
     lo, hi = sc.table.bounds()
     taxi = camera.Camera(eye=(TAXI_EYE[0], TAXI_EYE[1], 3.0), look_at=(TAXI_EYE[0] - 100.0, TAXI_EYE[1], 0.0),
                          fov=60.0)
     grazing = camera.Camera(eye=(THRESHOLD[0] + 100.0, THRESHOLD[1] - 30.0, 2.0),
                             look_at=(THRESHOLD[0] + 3100.0, THRESHOLD[1] - 30.0, 2.0), fov=50.0)
+    centre = (lo + hi) / 2
+    empty = camera.Camera(eye=(centre[0], lo[1] - 2000.0, 30.0), look_at=(centre[0], lo[1] - 6000.0, 0.0), fov=50.0)
     return {"overhead": camera.top_down(lo, hi), "approach": camera.approach(THRESHOLD, FAR_END, distance=1000.0),
-            "taxi": taxi, "grazing": grazing}
+            "taxi": taxi, "grazing": grazing, "empty": empty}
 
 
 class Timer:
@@ -184,7 +192,7 @@ def scaling_table(base, wanted):
 
 # ------------------------------------------------------------------ far field
 
-FAR_VARIANTS = (("paper", "paper", False), ("smooth", "smooth", False), ("smooth+far field", "smooth", True))
+FAR_VARIANTS = (("paper", "paper", False), ("smooth", "smooth", False), ("default", "smooth", True))
 FAR_STEP = 2.0            # metres the camera moves per frame: 60 m/s at 30 frames a second
 FAR_REFERENCE = 16        # the reference's supersampling per pixel side
 
@@ -239,9 +247,44 @@ def far_field_runs(renderer, timer, quick, out):
     return rows
 
 
+# ------------------------------------------------------------------ the window
+
+VIEWER_PATHS = {"approach": 1, "taxi": 2, "tower": 3, "overhead": 4}    # the window's viewpoint keys
+
+
+def viewer_runs(sc, out, size=(1280, 720), seconds=8.0):
+    """The window's frame rates: from each viewpoint a replayed flight forward
+    (flightpath.forward_from), vsync off, dynamic resolution on, measured by
+    ``aerotrace view --replay PATH --exit-at-end --stats`` in a process of its
+    own (a window's GLX context and the bench's EGL one do not mix in one
+    process).  Needs a display (Xvfb will do)."""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from aerotrace.window.flightpath import forward_from
+    from aerotrace.window.viewpoints import viewpoints
+    views = viewpoints(sc, size[0] / size[1])
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        for name, key in VIEWER_PATHS.items():
+            path, stats = Path(folder) / f"{name}.path.json", Path(folder) / f"{name}.json"
+            path.write_text(forward_from(views[key], seconds).to_json())
+            res = subprocess.run([sys.executable, "-m", "aerotrace", "view", "--size", f"{size[0]}x{size[1]}",
+                                  "--replay", str(path), "--exit-at-end", "--stats", str(stats), "--no-vsync"],
+                                 capture_output=True, text=True)
+            if res.returncode != 0:
+                raise UserError(f"the window did not run: {res.stderr.strip().splitlines()[-1]}")
+            rows.append({"view": name, "size": list(size), **json.loads(stats.read_text())})
+            r = rows[-1]
+            out(f"  window, {name}: {r['fps']:.1f} fps, p50 {r['ms_p50']:.1f} ms, resolution x{r['scale_mean']:.2f}")
+    return rows
+
+
 # ------------------------------------------------------------------ the run
 
-def run(quick=False, backend="egl", out=print):
+def run(quick=False, backend="egl", out=print, viewer=False):
     frames = 3 if quick else 9
     ctx = context.create(backend)
     device = f"{context.renderer_name(ctx)} ({ctx.info.get('GL_VERSION', '')})"
@@ -262,25 +305,30 @@ def run(quick=False, backend="egl", out=print):
         target = timer.target(size)
         fbo = target.fbo
         # Software anisotropic filtering of a 16384^2 texture can take seconds a frame: few frames, once.
-        raster_ms = {view: timer.ms(lambda: raster.draw(fbo, cam, size), frames=2) for view, cam in views.items()}
+        # (The empty view has no anisotropic row: against sky and bare ground it takes seconds and says nothing.)
+        raster_ms = {view: timer.ms(lambda: raster.draw(fbo, cam, size), frames=2) for view, cam in views.items()
+                     if view != "empty"}
         # The rest in interleaved rounds.
         kinds = {"flat": lambda cam: flat.draw(fbo, size),
                  "raster_trilinear": lambda cam: raster.draw(fbo, cam, size, anisotropy=1.0),
-                 **{mode: (lambda cam, mode=mode: renderer.draw(target, cam, size, mode)) for mode in MODES}}
+                 **{mode: (lambda cam, mode=mode: draw_mode(renderer, target, cam, size, mode)) for mode in MODES}}
         ms = timer.rounds({(view, kind): (lambda cam=cam, draw=draw: draw(cam)) for view, cam in views.items()
                            for kind, draw in kinds.items()}, 1 if quick else 3)
         for view, cam in views.items():
             flat_ms, trilinear_ms = ms[view, "flat"], ms[view, "raster_trilinear"]
             results.append({"view": view, "size": list(size), "mode": "flat", "ms": flat_ms})
-            results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms[view]})
+            if view in raster_ms:
+                results.append({"view": view, "size": list(size), "mode": "raster", "ms": raster_ms[view]})
             results.append({"view": view, "size": list(size), "mode": "raster_trilinear", "ms": trilinear_ms})
             for mode in MODES:
-                renderer.draw(target, cam, size, mode)
+                draw_mode(renderer, target, cam, size, mode)
                 results.append({"view": view, "size": list(size), "mode": mode, "ms": ms[view, mode],
-                                "vs_flat": ms[view, mode] / flat_ms, "vs_raster": ms[view, mode] / raster_ms[view],
+                                "vs_flat": ms[view, mode] / flat_ms,
+                                **({"vs_raster": ms[view, mode] / raster_ms[view]} if view in raster_ms else {}),
                                 "vs_raster_trilinear": ms[view, mode] / trilinear_ms, **tested_stats(fbo)})
-            out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms[view]:.1f} ms "
-                f"(trilinear {trilinear_ms:.1f}), smooth {ms[view, 'smooth']:.1f} ms, paper {ms[view, 'paper']:.1f} ms")
+            out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms.get(view, float('nan')):.1f} ms "
+                f"(trilinear {trilinear_ms:.1f}), smooth {ms[view, 'smooth']:.1f} ms, paper {ms[view, 'paper']:.1f} ms, "
+                f"default {ms[view, 'default']:.1f} ms")
     # Brute force, on a small map: the aerodrome cut down near the approach.
     small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400)
     small_grid = domains.build(small)
@@ -320,10 +368,20 @@ def run(quick=False, backend="egl", out=print):
               "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
               "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
               "results": results, "scaling": scaling, "farfield": farfield}
+    if viewer:
+        report["viewer"] = viewer_runs(sc, out, seconds=3.0 if quick else 8.0)
     report["targets"] = targets(report)
     for line in table_lines(report, brute):
         out(line)
     return report
+
+
+def draw_mode(renderer, target, cam, size, mode):
+    """A frame of a bench mode: smooth or paper alone, or default (smooth with the far field, as render draws)."""
+    if mode == "default":
+        renderer.draw(target, cam, size, "smooth", far_field=True)
+    else:
+        renderer.draw(target, cam, size, mode)
 
 
 def _find(results, **match):
@@ -334,9 +392,12 @@ def targets(report):
     """The performance targets, each with its figure and whether it is met."""
     res, size = report["results"], [1280, 720]
     out = []
-    for view in ("approach", "taxi"):
-        ratio = _find(res, view=view, size=size, mode="smooth")["vs_raster"]
-        out.append({"target": f"smooth <= 2x raster, {view}, 1280x720", "value": ratio, "met": ratio <= 2.0})
+    for view, limit in DEFAULT_VS_TRILINEAR.items():
+        row = next((r for r in res if r["view"] == view and r["size"] == size and r["mode"] == "default"), None)
+        if row is not None:
+            ratio = row["vs_raster_trilinear"]
+            out.append({"target": f"default <= {limit:g}x raster trilinear, {view}, 1280x720", "value": ratio,
+                        "met": ratio <= limit})
     sc = report["scaling"]
     if len(sc) >= 2:
         ratio = sc[-1]["ms"] / sc[0]["ms"]
@@ -348,14 +409,15 @@ def targets(report):
                     "value": million[0]["build_s"], "met": million[0]["build_s"] < 3.0})
     far = {r["variant"]: r for r in report.get("farfield", [])}
     if far:
-        with_it, without = far["smooth+far field"], far["smooth"]
-        ratio = with_it["flicker"] / with_it["reference_flicker"]
-        out.append({"target": "far field: flicker <= 1.5x the 16x16 reference's", "value": ratio, "met": ratio <= 1.5})
-        out.append({"target": "far field: mean error < 2% of full scale", "value": with_it["mean_error"],
-                    "met": with_it["mean_error"] < 0.02})
-        cost = with_it["ms"] / without["ms"]
-        out.append({"target": "far field: frame time < 1.5x smooth without it, approach 1280x720", "value": cost,
-                    "met": cost < 1.5})
+        default = far["default"]
+        ratio = default["flicker"] / default["reference_flicker"]
+        out.append({"target": "default: flicker <= 1.5x the 16x16 reference's", "value": ratio, "met": ratio <= 1.5})
+        out.append({"target": "default: mean error < 2% of full scale", "value": default["mean_error"],
+                    "met": default["mean_error"] < 0.02})
+    for row in report.get("viewer", []):
+        limit = VIEWER_FPS[row["view"]]
+        out.append({"target": f"window >= {limit:g} fps, {row['view']}, {row['size'][0]}x{row['size'][1]}",
+                    "value": row["fps"], "met": row["fps"] >= limit})
     worst = max(s["bytes_per_segment"] for s in sc) if sc else None
     if worst is not None:
         out.append({"target": "GPU memory <= 48 bytes per segment, grid included", "value": worst,
@@ -365,17 +427,17 @@ def targets(report):
 
 def table_lines(report, brute):
     lines = ["", f"{'view':<10} {'size':>10} {'flat':>8} {'raster':>8} {'trilin':>8} {'smooth':>8} {'paper':>8} "
-                 f"{'sm/flat':>8} {'sm/rast':>8} {'sm/tril':>8} {'tested mean/p99/max':>20}"]
+                 f"{'default':>8} {'def/tril':>8} {'sm/tril':>8} {'tested mean/p99/max':>20}"]
     res = report["results"]
     for size in sorted({tuple(r["size"]) for r in res}):
-        for view in ("overhead", "approach", "taxi", "grazing"):
+        for view in VIEWS:
             rows = {r["mode"]: r for r in res if r["view"] == view and tuple(r["size"]) == size}
             if "smooth" not in rows:
                 continue
-            s = rows["smooth"]
-            lines.append(f"{view:<10} {size[0]:>5}x{size[1]:<4} {rows['flat']['ms']:8.1f} {rows['raster']['ms']:8.1f} "
+            s, d = rows["smooth"], rows.get("default", rows["smooth"])
+            lines.append(f"{view:<10} {size[0]:>5}x{size[1]:<4} {rows['flat']['ms']:8.1f} {rows.get('raster', {}).get('ms', float('nan')):8.1f} "
                          f"{rows['raster_trilinear']['ms']:8.1f} {s['ms']:8.1f} {rows['paper']['ms']:8.1f} "
-                         f"{s['vs_flat']:8.1f} {s['vs_raster']:8.2f} {s['vs_raster_trilinear']:8.2f} "
+                         f"{d['ms']:8.1f} {d['vs_raster_trilinear']:8.2f} {s['vs_raster_trilinear']:8.2f} "
                          f"{s['tested_mean']:8.2f}/{s['tested_p99']:.0f}/{s['tested_max']:.0f}")
     lines.append("(milliseconds per frame, median; raster: 16x anisotropic, trilin: trilinear only)")
     lines.append("")
@@ -395,6 +457,11 @@ def table_lines(report, brute):
                          f"{r['flicker'] / r['reference_flicker']:6.2f} {r['mean_error']:7.4f} {r['ms']:7.1f}")
         lines.append("(flicker: mean |frame - previous| over the far half of the ground, sRGB 0..1; "
                      "error: mean |frame - 16x16 reference|)")
+        lines.append("")
+    for row in report.get("viewer", []):
+        lines.append(f"window, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
+                     f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}")
+    if report.get("viewer"):
         lines.append("")
     for t in report["targets"]:
         lines.append(f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}")

@@ -133,6 +133,10 @@ def parser():
     v.add_argument("--exit-at-end", action="store_true", help="with --replay: quit when the path ends")
     v.add_argument("--capture-at-end", metavar="FILE.png", help="save the window's last frame as presented")
     v.add_argument("--no-osd", action="store_true", help="start with the on-screen display hidden")
+    v.add_argument("--stats", metavar="FILE.json", help="write frame statistics of the flight at exit (frames, fps, "
+                                                        "ms_p50, ms_p95, scale_mean)")
+    v.add_argument("--full-resolution", action="store_true",
+                   help="always trace at the window's resolution (no lower resolution while moving)")
 
     fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames (and a video)",
                         parents=[picture, backend, force],
@@ -153,6 +157,8 @@ def parser():
                                    "frame time, grid build time and GPU memory for maps of 10 k to 4 M segments.")
     b.add_argument("--quick", action="store_true", help="one size, few frames, small maps (a check that it works)")
     b.add_argument("--json", metavar="FILE", help="also write every figure to a JSON file")
+    b.add_argument("--viewer", action="store_true",
+                   help="also time the window on replayed flights from its four viewpoints (needs a display)")
 
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file", parents=[force],
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
@@ -255,14 +261,15 @@ def render(args):
 
 def view(args):
     from aerotrace.window.viewer import Viewer     # GLFW is loaded only for the window
-    for path in (args.record, args.capture_at_end):
+    for path in (args.record, args.capture_at_end, args.stats):
         if path and Path(path).exists() and not args.force:
             raise UserError(f"{path} exists; pass --force to overwrite it")
     replay = FlightPath.load(args.replay) if args.replay else None
     sc = scene.load(args.map, args.airport)
     viewer = Viewer(sc, size=args.size, vsync=not args.no_vsync, samples=args.samples, shot_scale=args.shot_scale,
                     shots=args.shots, replay=replay, record=args.record, exit_at_end=args.exit_at_end,
-                    osd=not args.no_osd, capture=args.capture_at_end)
+                    osd=not args.no_osd, capture=args.capture_at_end, stats=args.stats,
+                    dynamic=not args.full_resolution)
     return viewer.run()
 
 
@@ -309,7 +316,8 @@ def run_bench(args):
     from aerotrace import bench
     if args.json:
         _check_output(args.json, args.force, ".json")
-    report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True))
+    report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True),
+                       viewer=args.viewer)
     if args.json:
         bench.write_json(report, args.json)
         print(f"{args.json}: every figure")

@@ -1,9 +1,14 @@
 #version 330 core
 // The viewer's last step: the traced frame (linear RGB, segments tested in
-// alpha; app/gpu.py Renderer.draw) to the window, sRGB-encoded, or as a heat
-// map of the segments tested per pixel.
+// alpha; app/gpu/__init__.py Renderer.draw) to the window, sRGB-encoded, or as
+// a heat map of the segments tested per pixel.  The frame may be traced at a
+// lower resolution into the lower-left `traced` pixels of the texture (the
+// dynamic resolution of a moving camera): it is upscaled bilinearly, and at
+// full resolution every window pixel reads its own texel's centre.
 
 uniform sampler2D frame;
+uniform vec2 traced;         // pixels traced
+uniform vec2 screen;         // window pixels
 uniform bool heat;
 uniform float heat_max;      // segments tested shown at the top of the scale
 
@@ -25,6 +30,7 @@ vec3 heat_ramp(float x) {
 }
 
 void main() {
-    vec4 texel = texelFetch(frame, ivec2(gl_FragCoord.xy), 0);
+    vec2 at = clamp(gl_FragCoord.xy * (traced / screen), vec2(0.5), traced - 0.5);
+    vec4 texel = texture(frame, at / vec2(textureSize(frame, 0)));
     colour = vec4(heat ? heat_ramp(texel.a / heat_max) : linear_to_srgb(texel.rgb), 1.0);
 }

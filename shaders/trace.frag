@@ -488,33 +488,42 @@ void main() {
     frag = vec4(finish(px, colour), float(tested));
 }
 #elif PASS == 1
-// The base pass: the picture without lines (sky, ground, far field), the
-// ground colour and its weight in the picture for the trace pass, and the
-// depth that sends a pixel to the trace pass (TRACE_DEPTH) where its list
-// holds anything.
+// The base pass: the picture without lines or far field (sky and ground), the
+// ground colour and its weight in the picture for the later passes, and the
+// depth that routes the pixel to them: TRACE_DEPTH where its list holds
+// anything, FAR_DEPTH where the far field takes part, FAR_TRACE_DEPTH where
+// both do, 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
-    frag = vec4(finish(px, ground), 0.0);
-    under = vec4(ground, px.ground * (1.0 - px.far));
+    frag = vec4(mix(sky, ground, px.ground), 0.0);
+    under = vec4(ground, px.ground);
     bool listed = px.listed && (list_head(px.cell) & COUNT_MASK) != 0u;
-    gl_FragDepth = listed ? TRACE_DEPTH : 1.0;
+    bool far = px.far > 0.0;
+    gl_FragDepth = listed ? (far ? FAR_TRACE_DEPTH : TRACE_DEPTH) : (far ? FAR_DEPTH : 1.0);
 }
 #else
-// The trace pass: drawn at TRACE_DEPTH with the depth test EQUAL, so only
-// blocks of pixels with a list run it.  It adds what the lines change to the
-// base pass's picture: weight x (traced colour - ground), blended additively.
+// The later passes, each drawn at its depth with the depth test EQUAL, so only
+// blocks with pixels of its kind run it.  Each adds what it changes to the
+// base pass's picture (blended additively): the lines' colour over the
+// ground, the far field's share, or both, times the ground's weight.
 uniform sampler2D base_under;
 
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     vec4 under = texelFetch(base_under, ivec2(gl_FragCoord.xy), 0);
-    int tested;
+    vec3 change = vec3(0.0);
+    int tested = 0;
+#if PASS == 2
     vec3 colour = shade_domain(px.cell, px.listed, px.traced, under.rgb, px.p0, px.pos, px.jx, px.jy, tested);
-    frag = vec4(under.a * (colour - under.rgb), float(tested));
+    change = (1.0 - px.far) * (colour - under.rgb);
+#endif
+#if FAR_FIELD
+    change += px.far * (far_field(px.pos, px.jx, px.jy) - under.rgb);
+#endif
+    frag = vec4(under.a * change, float(tested));
 }
 #endif
-
 #endif   // BAKE

@@ -38,26 +38,49 @@ def test_scaling_sizes(base):
 def test_standard_views_are_valid(base):
     sc = scene.load()
     views = bench.standard_views(sc)
-    assert set(views) == {"overhead", "approach", "taxi", "grazing"}
+    assert set(views) == set(bench.VIEWS)
     for cam in views.values():
         cam.validate()
     assert views["taxi"].eye[2] == 3.0
+    from aerotrace import reference
+    _, _, p0, _, _ = reference.hit_points(views["empty"], 64, 36)      # nothing listed anywhere in view
+    ground = np.isfinite(p0).all(axis=-1)
+    cells = sc.grid.cell_of(p0[ground])
+    on = (cells >= 0).all(axis=1) & (cells < sc.grid.shape).all(axis=1)
+    assert ground.any() and (sc.grid.count[cells[on, 1] * sc.grid.shape[0] + cells[on, 0]] == 0).all()
 
 
 def test_targets_and_table():
     res = []
-    for view in ("overhead", "approach", "taxi", "grazing"):
+    ratios = {"overhead": 1.5, "approach": 3.0, "taxi": 4.0, "grazing": 2.4, "empty": 1.2}   # default / trilinear
+    for view in bench.VIEWS:
         for mode, ms in (("flat", 1.0), ("raster", 10.0), ("raster_trilinear", 5.0), ("paper", 8.0)):
             res.append({"view": view, "size": [1280, 720], "mode": mode, "ms": ms})
-        res.append({"view": view, "size": [1280, 720], "mode": "smooth", "ms": 25.0, "vs_flat": 25.0,
-                    "vs_raster": 2.5, "vs_raster_trilinear": 5.0, "tested_mean": 1.0, "tested_p99": 5.0,
-                    "tested_max": 9.0})
+        for mode, ms in (("smooth", 25.0), ("default", 5.0 * ratios[view])):
+            res.append({"view": view, "size": [1280, 720], "mode": mode, "ms": ms, "vs_flat": ms,
+                        "vs_raster": ms / 10.0, "vs_raster_trilinear": ms / 5.0, "tested_mean": 1.0,
+                        "tested_p99": 5.0, "tested_max": 9.0})
     scaling = [{"segments": 10_000, "ms": 30.0, "taxi_ms": 50.0, "build_s": 0.01, "gpu_bytes": 400_000,
                 "bytes_per_segment": 40.0},
                {"segments": 1_000_000, "ms": 33.0, "taxi_ms": 52.0, "build_s": 2.5, "gpu_bytes": 40_000_000,
                 "bytes_per_segment": 40.0}]
-    report = {"results": res, "scaling": scaling}
+    farfield = [{"variant": "default", "flicker": 0.001, "reference_flicker": 0.002, "mean_error": 0.01, "ms": 20.0}]
+    viewer = [{"view": "taxi", "size": [1280, 720], "frames": 100, "fps": 19.0, "ms_p50": 50.0, "ms_p95": 60.0,
+               "scale_mean": 0.5}]
+    report = {"results": res, "scaling": scaling, "farfield": farfield, "viewer": viewer}
     report["targets"] = bench.targets(report)
-    assert [t["met"] for t in report["targets"]] == [False, False, True, True, True]
+    met = {t["target"]: t["met"] for t in report["targets"]}
+    assert met == {"default <= 2x raster trilinear, approach, 1280x720": False,
+                   "default <= 2x raster trilinear, overhead, 1280x720": True,
+                   "default <= 2.5x raster trilinear, grazing, 1280x720": True,
+                   "default <= 5x raster trilinear, taxi, 1280x720": True,
+                   "default <= 1x raster trilinear, empty, 1280x720": False,
+                   "frame time at 1000000 segments <= 1.3x that at 10000": True,
+                   "grid build for 1000000 segments < 3 s": True,
+                   "default: flicker <= 1.5x the 16x16 reference's": True,
+                   "default: mean error < 2% of full scale": True,
+                   "window >= 20 fps, taxi, 1280x720": False,
+                   "GPU memory <= 48 bytes per segment, grid included": True}
     lines = bench.table_lines(report, [("approach", 400, 10.0, 1000.0)])
     assert any("100.0x" in line for line in lines) and any("MISSED" in line for line in lines)
+    assert any(line.startswith("empty") for line in lines) and any("window, taxi" in line for line in lines)

@@ -104,3 +104,33 @@ def test_bad_paths(tmp_path, text, words):
     path.write_text(text)
     with pytest.raises(UserError, match=words):
         FlightPath.load(path)
+
+
+def test_dynamic_resolution_holds_the_budget_and_refines_at_rest():
+    from aerotrace.window import resolution
+    r = resolution.Resolution(target_fps=30.0)
+    budget = 1000.0 / 30.0
+    scale = 1.0
+    for _ in range(20):                     # a frame costs 4x the budget at full resolution
+        ms = 4 * budget * scale ** 2
+        scale = r.next(ms, scale, moving=True)
+    assert 0.4 <= scale <= 0.5              # sqrt(0.9 / 4) = 0.47, in steps of 1/16
+    assert scale % resolution.STEP == 0
+    assert r.next(4 * budget * scale ** 2, scale, moving=False) == 1.0     # at rest: the full picture
+    for _ in range(50):                     # a frame far over budget even at the smallest scale
+        scale = r.next(50 * budget, scale, moving=True)
+    assert scale == resolution.MIN_SCALE
+    for _ in range(50):                     # a cheap frame: back to full resolution
+        scale = r.next(0.1 * budget, scale, moving=True)
+    assert scale == 1.0
+    assert resolution.traced_size((1280, 720), 0.5) == (640, 360)
+    assert resolution.traced_size((3, 3), 0.25) == (1, 1)
+
+
+def test_forward_from_a_viewpoint_moves_on_and_turns():
+    from aerotrace.camera import Camera
+    from aerotrace.window.flightpath import forward_from
+    path = forward_from(Camera(eye=(0.0, 0.0, 10.0), look_at=(100.0, 0.0, 0.0)), seconds=2.0)
+    start, end = path.at(0.0), path.at(2.0)
+    assert path.duration == 2.0 and end.position[0] > start.position[0] + 10.0
+    assert abs(((end.heading - start.heading + 180) % 360 - 180) - 4.0) < 1e-6

@@ -181,3 +181,18 @@ def test_flyover_video_is_the_frames(tmp_path, size):
     again = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out, "--video", video],
                            capture_output=True, text=True, timeout=300)
     assert again.returncode == 2 and "--force" in again.stderr
+
+
+def test_view_stats_of_a_replayed_flight(display, tmp_path):
+    """--stats: frame statistics of the replayed part; the frames shown while
+    moving may be traced at a lower resolution, the last one is full."""
+    _, path = short_path(tmp_path)
+    stats, shot = tmp_path / "stats.json", tmp_path / "last.png"
+    res = view(display, "--replay", path, "--exit-at-end", "--stats", stats, "--no-vsync", "--capture-at-end", shot)
+    assert res.returncode == 0, res.stderr
+    info = json.loads(stats.read_text())
+    assert set(info) == {"frames", "fps", "ms_p50", "ms_p95", "scale_mean"}
+    assert info["frames"] >= 2 and info["fps"] > 0 and 0 < info["ms_p50"] <= info["ms_p95"]
+    assert 0.25 <= info["scale_mean"] <= 1.0
+    again = view(display, "--replay", path, "--exit-at-end", "--stats", stats)
+    assert again.returncode == 2 and "--force" in again.stderr

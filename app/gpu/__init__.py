@@ -13,8 +13,8 @@ from aerotrace import context
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import Passes, Target
-from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, shader_source
+from aerotrace.gpu.passes import FAR_DEPTH, FAR_TRACE_DEPTH, TRACE_DEPTH, Passes, Target
+from aerotrace.gpu.programs import BASE, FAR, MODES, TRACE, Programs, bind, shader_source
 from aerotrace.image import Frame
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
@@ -82,8 +82,12 @@ class Renderer:
         if single or show_grid or brute_force:
             passes = Passes(self.ctx, single=self.programs.get(mode, show_grid, brute_force, layout))
         else:
-            passes = Passes(self.ctx, base=self.programs.get(mode, far_field=layout, frame_pass=BASE),
-                            trace=self.programs.get(mode, frame_pass=TRACE))
+            get = self.programs.get
+            later = [(get(mode, frame_pass=TRACE), TRACE_DEPTH)]
+            if layout is not None:
+                later += [(get(mode, far_field=layout, frame_pass=TRACE), FAR_TRACE_DEPTH),
+                          (get(mode, far_field=layout, frame_pass=FAR), FAR_DEPTH)]
+            passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE), later=later)
         passes.set_camera(self.packed, camera.validate(), width, height)
         bind(self.textures, far[0] if far else None)
         return passes

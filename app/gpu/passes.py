@@ -16,7 +16,10 @@ one pass (PASS 0), and so does a draw into a plain framebuffer.
 
 import moderngl
 
-TRACE_DEPTH = 0.5          # the window depth of fullscreen.vert's triangle (clip z = 0)
+# Window depths the base pass writes, each a later pass's (fullscreen.vert's pass_depth).
+TRACE_DEPTH = 0.25         # the cell lists something
+FAR_TRACE_DEPTH = 0.5      # ... and the far field takes part
+FAR_DEPTH = 0.75           # the far field takes part, nothing listed (or the far field takes all)
 UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's
 
 
@@ -50,16 +53,17 @@ class Target:
 
 
 class Passes:
-    """The variants that draw one frame: a single pass, or a base and a trace pass."""
+    """The variants that draw one frame: a single pass, or a base pass and
+    the later passes, each (variant, depth)."""
 
-    def __init__(self, ctx, single=None, base=None, trace=None):
-        self.ctx, self.single, self.base, self.trace = ctx, single, base, trace
-        if trace is not None:
-            trace.set("base_under", UNDER_UNIT)
+    def __init__(self, ctx, single=None, base=None, later=()):
+        self.ctx, self.single, self.base, self.later = ctx, single, base, list(later)
+        for variant, depth in self.later:
+            variant.set("base_under", UNDER_UNIT)
 
     @property
     def variants(self):
-        return [v for v in (self.single, self.base, self.trace) if v is not None]
+        return [v for v in (self.single, self.base) if v is not None] + [v for v, _ in self.later]
 
     def set_camera(self, packed, camera, width, height):
         for variant in self.variants:
@@ -82,6 +86,8 @@ class Passes:
         target.fbo.depth_mask = False
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
-        self.trace.draw(target.fbo, x0, y0, width, height)
+        for variant, depth in self.later:
+            variant.set("pass_depth", depth)
+            variant.draw(target.fbo, x0, y0, width, height)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         target.fbo.depth_mask = True

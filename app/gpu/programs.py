@@ -9,11 +9,12 @@ import numpy as np
 
 from aerotrace.domains import GRID_COLOR
 from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
-from aerotrace.gpu.passes import TRACE_DEPTH
+from aerotrace.gpu import passes
 from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
-SINGLE, BASE, TRACE = 0, 1, 2      # shaders/trace.frag PASS: one pass, or the frame's two (gpu/passes.py)
+# shaders/trace.frag PASS: one pass, or the frame's base pass, trace pass and far-field pass (gpu/passes.py)
+SINGLE, BASE, TRACE, FAR = 0, 1, 2, 3
 FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
 
 
@@ -102,12 +103,13 @@ class Programs:
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
         blends in the pyramid, bake is the pyramid's own top-down pass;
-        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes)."""
+        frame_pass SINGLE, BASE, TRACE or FAR (aerotrace.gpu.passes)."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass)
         if key not in self._variants:
             defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
                        "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake),
-                       "PASS": frame_pass, "TRACE_DEPTH": TRACE_DEPTH}
+                       "PASS": frame_pass, "TRACE_DEPTH": passes.TRACE_DEPTH,
+                       "FAR_TRACE_DEPTH": passes.FAR_TRACE_DEPTH, "FAR_DEPTH": passes.FAR_DEPTH}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(farfield=FAR_FIELD_UNIT, far_texel=far_field.texel,

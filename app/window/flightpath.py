@@ -15,7 +15,7 @@ import numpy as np
 
 from aerotrace import mapfile
 from aerotrace.errors import UserError
-from aerotrace.window.flight import Flight
+from aerotrace.window.flight import MOUSE_DEGREES, Flight, Inputs
 from aerotrace.maps import aerodrome
 
 FORMAT = "aerotrace-path/1"
@@ -125,4 +125,16 @@ def approach_and_taxi(dt=0.5):
         heading = legs[k][3] + ((legs[k + 1][3] - legs[k][3] + 180) % 360 - 180) * f
         pitch = -3.0 if p[2] > eye + 0.5 else -2.0
         path.record(t, Flight(position=tuple(p), heading=heading % 360, pitch=pitch, fov=50.0))
+    return path
+
+
+def forward_from(camera, seconds=8.0, dt=0.25, turn=2.0):
+    """A flight from a camera holding W (forward at the height-scaled speed)
+    and turning slowly, `turn` degrees per second: a viewpoint's path for
+    timing the window while it moves."""
+    flight = Flight.from_camera(camera)
+    path = FlightPath()
+    for k in range(int(round(seconds / dt)) + 1):
+        path.record(k * dt, flight)
+        flight = flight.step(dt, Inputs(forward=1.0, look_dx=-turn * dt / MOUSE_DEGREES))
     return path

@@ -8,6 +8,7 @@ sRGB-encoded (or as a heat map) with the on-screen display over it.
 Screenshots go through the renderer's tiled offscreen path.
 """
 
+import json
 import os
 import time
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ from aerotrace import gpu, image
 from aerotrace.errors import UserError
 from aerotrace.window.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
+from aerotrace.window.resolution import Resolution, traced_size
 from aerotrace.window.viewpoints import viewpoints
 
 HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
@@ -54,7 +56,8 @@ class Display:
 
 class Viewer:
     def __init__(self, sc, size=(1280, 720), vsync=True, samples=1, shot_scale=1, shots="screenshots",
-                 replay=None, record=None, exit_at_end=False, osd=True, capture=None, title="aerotrace"):
+                 replay=None, record=None, exit_at_end=False, osd=True, capture=None, title="aerotrace", stats=None,
+                 dynamic=True):
         self.sc = sc
         self.samples, self.shot_scale, self.shots = samples, shot_scale, Path(shots)
         self.replay, self.record_path, self.exit_at_end, self.capture = replay, record, exit_at_end, capture
@@ -67,6 +70,10 @@ class Viewer:
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
         self.frame = None          # the renderer's gpu.Target, at the window's size
+        self.resolution = Resolution() if dynamic else None
+        self.scale = 1.0           # linear resolution of the frame being drawn
+        self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
+        self.stats_path, self.frame_log = stats, []      # (ms, scale) per frame shown
         self.display = Display(osd=osd)
         # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
         self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
@@ -133,19 +140,30 @@ class Viewer:
             if self.frame is not None:
                 self.frame.release()
             self.frame = self.renderer.target(size)
+            self.frame.picture.filter = (moderngl.LINEAR, moderngl.LINEAR)    # upscaled when traced smaller
+            self._drawn = None
         return self.frame
 
     def draw(self):
+        """Trace the current view (unless the picture already shows it) at the
+        current scale and present it."""
         size = self.size()
         if min(size) <= 0:                 # minimised
             return
         target = self._frame_target(size)
         d = self.display
-        self.renderer.draw(target, self.flight.camera(), size, d.mode, d.grid, far_field=d.far_field)
+        cam = self.flight.camera()
+        traced = traced_size(size, self.scale)
+        shown = (cam, d.mode, d.grid, d.far_field, traced)
+        if shown != self._drawn:
+            self.renderer.draw(target, cam, traced, d.mode, d.grid, far_field=d.far_field)
+            self._drawn = shown
         self.ctx.screen.use()
         self.ctx.viewport = (0, 0, *size)
         target.picture.use(0)
         self.present["frame"].value = 0
+        self.present["traced"].value = tuple(float(v) for v in traced)
+        self.present["screen"].value = tuple(float(v) for v in size)
         self.present["heat"].value = d.heat
         self.present["heat_max"].value = HEAT_MAX
         self.present_vao.render(moderngl.TRIANGLES, vertices=3)
@@ -156,7 +174,7 @@ class Viewer:
     def osd_lines(self):
         f, d = self.flight, self.display
         x, y, z = f.position
-        lines = [f"{self.fps:5.1f} fps  {self.frame_ms:6.1f} ms",
+        lines = [f"{self.fps:5.1f} fps  {self.frame_ms:6.1f} ms  resolution x{self.scale:.2f}",
                  f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
                  f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
                  f"{d.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
@@ -181,8 +199,15 @@ class Viewer:
         return png
 
     def run(self):
+        # The first frame compiles the shaders and bakes the far field: a
+        # replay's clock starts once it is on screen.
+        if self.replay is not None:
+            self.flight = self.replay.at(0.0)
+        self.draw()
+        glfw.swap_buffers(self.window)
         start = last = stats_at = time.perf_counter()
         frames = 0
+        dt, previous = 0.0, None
         while not glfw.window_should_close(self.window):
             glfw.poll_events()
             now = time.perf_counter()
@@ -197,6 +222,14 @@ class Viewer:
                 self.flight = self.flight.step(dt, self.inputs())
             if self.recorded is not None:
                 self.recorded.record(now - start, self.flight)
+            if previous is not None:
+                self.frame_log.append((1000.0 * dt, self.scale))
+            cam = self.flight.camera()
+            # The last frame of a replay is the picture at rest: full resolution.
+            moving = cam != previous and not glfw.window_should_close(self.window)
+            if self.resolution is not None:
+                self.scale = self.resolution.next(1000.0 * dt, self.scale, moving and previous is not None)
+            previous = cam
             self.draw()
             if glfw.window_should_close(self.window) and self.capture:
                 self.save_capture(self.capture)
@@ -211,6 +244,8 @@ class Viewer:
                 frames, stats_at = 0, now
         if self.recorded is not None:
             Path(self.record_path).write_text(self.recorded.to_json() + "\n")
+        if self.stats_path:
+            Path(self.stats_path).write_text(json.dumps(frame_stats(self.frame_log)) + "\n")
         glfw.destroy_window(self.window)
         glfw.terminate()
         return 0
@@ -220,6 +255,15 @@ class Viewer:
         w, h = self.size()
         pixels = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
         image.save_png(path, pixels.reshape(h, w, 3)[::-1])
+
+
+def frame_stats(log):
+    """Statistics of a flight's frames from (ms, scale) per frame shown."""
+    if not log:
+        return {"frames": 0, "fps": 0.0, "ms_p50": 0.0, "ms_p95": 0.0, "scale_mean": 0.0}
+    ms = np.array([m for m, _ in log])
+    return {"frames": len(log), "fps": float(len(log) / (ms.sum() / 1000.0)), "ms_p50": float(np.percentile(ms, 50)),
+            "ms_p95": float(np.percentile(ms, 95)), "scale_mean": float(np.mean([s for _, s in log]))}
 
 
 def _key_name(key):
