@@ -49,7 +49,9 @@ def fig3_scene():
     normals = np.stack([np.cos(th) / a, np.sin(th) / b], axis=1)
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     chords = _line(m.polylines[0].points, 0.02, CHORD_COLOR, corner_angle=0.0)
-    return scene.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]))
+    # Domains of 0.5 m: the dense true curve (720 points) stays a few dozen segments a domain.
+    return scene.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]),
+                          cell_size=0.5)
 
 
 def fig4_scene():

@@ -60,6 +60,12 @@ vec3 curve_offset(vec2 c, float h, float x) {
                 mix(arc_bend(c.x, x), arc_bend(c.y, x), t) + (s2 - s1) / h);
 }
 
+// Y'(x) alone (curve_offset's second component, without Y'').
+float curve_slope(vec2 c, float h, float x) {
+    float t = x / (2.0 * h) + 0.5;
+    return mix(arc_slope(c.x, x), arc_slope(c.y, x), t) + (arc_offset(c.y, h, x) - arc_offset(c.x, h, x)) / (2.0 * h);
+}
+
 // Arc length of the curve from x = -h to x: 5-point Gauss-Legendre of
 // sqrt(1 + Y'^2), the rule app.geometry.arc_length defines dashes by.
 float arc_length(vec2 c, float h, float x) {
@@ -67,7 +73,7 @@ float arc_length(vec2 c, float h, float x) {
     const float gw[5] = float[5](0.2369268851, 0.4786286705, 0.5688888889, 0.4786286705, 0.2369268851);
     float mid = 0.5 * (x - h), half_len = 0.5 * (x + h), total = 0.0;
     for (int i = 0; i < 5; ++i) {
-        float slope = curve_offset(c, h, mid + half_len * gx[i]).y;
+        float slope = curve_slope(c, h, mid + half_len * gx[i]);
         total += gw[i] * sqrt(1.0 + slope * slope);
     }
     return total * half_len;
@@ -78,18 +84,28 @@ float bulge(vec2 c, float h) {
     return max(abs(arc_offset(c.x, h, 0.0)), abs(arc_offset(c.y, h, 0.0)));
 }
 
-// The point of the curve piece (x in [-h, h]) closest to (x0, y0): Newton on
-// the derivative of the squared distance, from the foot point.  Returns
-// (x, Y(x)) in the chord frame.
-vec2 closest_on_curve(vec2 c, float h, vec2 q) {
+// The point of the curve piece (x in [-h, h]) closest to q: Newton on the
+// derivative of the squared distance, from the foot point, at most
+// NEWTON_STEPS steps and none once a step moves x by less than NEWTON_DONE
+// of the chord (a straight segment stops at once: its foot point is exact).
+// A SIMD rasterizer then runs a block's largest step count, not always three.
+// Returns (x, Y(x), Y'(x)) in the chord frame.
+const int NEWTON_STEPS = 3;
+const float NEWTON_DONE = 1e-6;
+
+vec3 closest_on_curve(vec2 c, float h, vec2 q) {
     float x = clamp(q.x, -h, h);
-    for (int i = 0; i < 3; ++i) {
-        vec3 y = curve_offset(c, h, x);
+    vec3 y = curve_offset(c, h, x);
+    for (int i = 0; i < NEWTON_STEPS; ++i) {
         float g = (x - q.x) + (y.x - q.y) * y.y;
         float gp = 1.0 + y.y * y.y + (y.x - q.y) * y.z;
-        x = clamp(x - g / max(gp, 1.0 + y.y * y.y) , -h, h);
+        float next = clamp(x - g / max(gp, 1.0 + y.y * y.y), -h, h);
+        bool done = abs(next - x) <= NEWTON_DONE * h;
+        x = next;
+        y = curve_offset(c, h, x);
+        if (done) break;
     }
-    return vec2(x, curve_offset(c, h, x).x);
+    return vec3(x, y.xy);
 }
 
 // (24)-(25) smooth: the fraction of a pixel's footprint, of width fw across

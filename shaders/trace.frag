@@ -181,11 +181,13 @@ Hit paper_hit(Segment s, vec2 p0, Style st) {
     vec2 c = reference_circles(s.alpha, f.h);
     float w_guide = abs(q.y - curve_offset(c, f.h, q.x).x);  // (24), along the guide line (17)
     hit.dist = min(min(length(p0 - s.p1), length(p0 - s.p2)), w_guide);   // pr2 (10), pr3
+#if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float period = dot(st.dash, vec4(1.0));
         float m = mod(s.s0 + arc_length(c, f.h, q.x) + st.phase, period);
         hit.factor = float(m < st.dash.x || (m >= st.dash.x + st.dash.y && m < period - st.dash.w));
     }
+#endif
     return hit;
 }
 
@@ -209,34 +211,40 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
-    vec2 near = closest_on_curve(c, f.h, q);
+    vec3 closest = closest_on_curve(c, f.h, q);
+    vec2 near = closest.xy;
     float dist = length(q - near);
-    vec2 tangent = normalize(vec2(1.0, curve_offset(c, f.h, near.x).y));
+    vec2 tangent = normalize(vec2(1.0, closest.z));
     vec2 across = dist > 1e-7 ? (q - near) / dist : vec2(-tangent.y, tangent.x);
-    if (st.cap != CAP_ROUND) {
-        for (int e = 0; e < 2; ++e) {
-            if ((s.flags & (e == 0 ? START_IS_END : END_IS_END)) == 0) continue;
-            float side = e == 0 ? -1.0 : 1.0;
-            vec2 end = vec2(side * f.h, 0.0);
-            vec2 out_dir = side * normalize(vec2(1.0, curve_offset(c, f.h, end.x).y));
-            float limit = st.cap == CAP_SQUARE ? w : 0.0;
-            if (st.cap == CAP_SQUARE) {
-                float d_ext = to_piece(q, end, end + w * out_dir);
-                if (d_ext < dist) {
-                    dist = d_ext;
-                    across = vec2(-out_dir.y, out_dir.x);
-                }
+#if TRACE_STYLED
+    // Butt and square caps at the free ends: a loop over the ends that need
+    // one, so a block of segments without any runs its body once, masked.
+    int ends = st.cap != CAP_ROUND ? s.flags : 0;
+    for (int e = 0; (ends >> e) != 0; ++e) {
+        if ((ends & (e == 0 ? START_IS_END : END_IS_END)) == 0) continue;
+        float side = e == 0 ? -1.0 : 1.0;
+        vec2 end = vec2(side * f.h, 0.0);
+        vec2 out_dir = side * normalize(vec2(1.0, curve_offset(c, f.h, end.x).y));
+        float limit = st.cap == CAP_SQUARE ? w : 0.0;
+        if (st.cap == CAP_SQUARE) {
+            float d_ext = to_piece(q, end, end + w * out_dir);
+            if (d_ext < dist) {
+                dist = d_ext;
+                across = vec2(-out_dir.y, out_dir.x);
             }
-            float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * aa_margin);
-            hit.factor *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
         }
+        float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * aa_margin);
+        hit.factor *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
     }
+#endif
     hit.dist = dist;
     hit.fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * aa_margin);
+#if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float fw_s = max(footprint(jxc, jyc, tangent), 1e-6);
         hit.factor *= dash_coverage(s.s0 + arc_length(c, f.h, near.x) + st.phase, st.dash, fw_s);
     }
+#endif
     return hit;
 }
 
@@ -283,11 +291,13 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
 vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
+#if TRACE_AREAS
     if (st.kind != LINE) {
         bool inside = inside_fill(g.winding, st.kind);
         float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
         return mix(colour, st.line.rgb * surface_variation(st.surface, pos, jx, jy), cover * st.line.a);
     }
+#endif
     Hit hit = g.best;
     vec2 cover;
     if (paper_mode) {
@@ -301,7 +311,8 @@ vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
     return mix(colour, st.line.rgb, cover.y * st.line.a);
 }
 
-// A cell's list2 head: the offset << COUNT_BITS | count texel (0: nothing listed).
+// A cell's list2 head: the offset << COUNT_BITS | styled << STYLED_SHIFT |
+// count texel (0: nothing listed).
 uint list_head(ivec2 cell) {
     const int in_block = (1 << BLOCK_SHIFT) - 1;
     uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
@@ -309,6 +320,20 @@ uint list_head(ivec2 cell) {
     return block == EMPTY_BLOCK ? 0u
          : texelFetch(cells, texel(int(block) + ((cell.y & in_block) << BLOCK_SHIFT) + (cell.x & in_block),
                                    shift_cells), 0).x;
+}
+
+// Entry m of a list from its first (the brute-force baseline: every line segment).
+uint list_entry(int first, int m) {
+#if BRUTE_FORCE
+    return uint(line_start + m);
+#else
+    return texelFetch(indices, texel(first + m, shift_indices), 0).x;
+#endif
+}
+
+// The polyline a segment belongs to (half of load_segment's second texel).
+int segment_polyline(int k) {
+    return int(texelFetch(segments, texel(SEGMENT_TEXELS * k + 1, shift_segments), 0).y >> FLAG_BITS);
 }
 
 // Draw-order compositing over the cell's list, from the ground colour up.
@@ -327,34 +352,37 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     first = 0;
     count = traced ? segment_count - line_start : 0;
 #endif
-    Group g;
-    g.polyline = -1;
-    for (int m = 0; m < count; ++m) {
-#if BRUTE_FORCE
-        uint entry = uint(line_start + m);
-#else
-        uint entry = texelFetch(indices, texel(first + m, shift_indices), 0).x;
+    // One group (a polyline, or an area from its marker) per outer iteration,
+    // its entries in the inner loop: a SIMD rasterizer runs every branch of a
+    // loop body, so laying a group and loading its style happen once a group,
+    // not once an entry.
+    int m = 0;
+    while (m < count) {
+        uint entry = list_entry(first, m);
+        bool marker = TRACE_AREAS == 1 && entry >= MARKER;
+        int head = int(entry & SEGMENT_MASK);
+        Group g = start_group(marker ? int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK)
+                                     : segment_polyline(marker ? 0 : head));
+        g.winding = marker ? (int(entry & WINDING_MASK) << 24) >> 24 : 0;     // sign-extend the int8
+        m += int(marker);
+        for (; m < count; ++m) {
+            entry = list_entry(first, m);
+            if (TRACE_AREAS == 1 && entry >= MARKER) break;  // the next area's marker
+            Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
+            if (s.polyline != g.polyline) break;             // the next polyline
+#if TRACE_AREAS
+            if (g.st.kind != LINE) {
+                fill_edge(g, s, entry, p0, jx, jy);
+                continue;
+            }
 #endif
-        if (entry >= MARKER) {
-            colour = lay(colour, g, pos, jx, jy);
-            g = start_group(int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK));
-            g.winding = (int(entry & WINDING_MASK) << 24) >> 24;     // sign-extend the int8
-            continue;
-        }
-        Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
-        if (s.polyline != g.polyline) {
-            colour = lay(colour, g, pos, jx, jy);
-            g = start_group(s.polyline);
-        }
-        if (g.st.kind != LINE) {
-            fill_edge(g, s, entry, p0, jx, jy);
-        } else {
             Hit hit = paper_mode ? paper_hit(s, p0, g.st) : smooth_hit(s, p0, g.st, jx, jy);
             if (hit.dist < g.best.dist) g.best = hit;
         }
+        colour = lay(colour, g, pos, jx, jy);
     }
     tested = count;
-    return lay(colour, g, pos, jx, jy);
+    return colour;
 }
 
 // The ground under the lines: the background with its surface variation (a
@@ -374,7 +402,7 @@ float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
 uniform sampler2D farfield;
 uniform float far_texel;       // metres per texel of the pyramid's base
 uniform vec2 far_extent;       // metres the pyramid covers from the grid's origin
-const int MAX_TAPS = 16;
+const int MAX_TAPS = 4;        // along the long axis; beyond, the taps' level blurs across it
 
 // The footprint's average colour from the pyramid: a few trilinear taps along
 // the footprint's long axis, each at the level of its short one (anisotropic
@@ -500,9 +528,13 @@ void main() {
     vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
     frag = vec4(mix(sky, ground, px.ground), 0.0);
     under = vec4(ground, px.ground);
-    bool listed = px.listed && (list_head(px.cell) & COUNT_MASK) != 0u;
+    uint head = list_head(px.cell);
+    bool listed = px.listed && (head & COUNT_MASK) != 0u;
     bool far = px.far > 0.0;
-    gl_FragDepth = listed ? (far ? FAR_TRACE_DEPTH : TRACE_DEPTH) : (far ? FAR_DEPTH : 1.0);
+    // Cells with dashes or caps go to the trace variant that has their code.
+    uint cell_class = ((head >> STYLED_SHIFT) & 1u) * uint(CLASS_STYLED);
+    float trace_depth = far ? FAR_TRACE_DEPTH : CLASS_DEPTH * float(1u + cell_class);
+    gl_FragDepth = listed ? trace_depth : (far ? FAR_DEPTH : 1.0);
 }
 #else
 // The later passes, each drawn at its depth with the depth test EQUAL, so only

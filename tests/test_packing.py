@@ -53,6 +53,10 @@ def test_cells_decode_to_the_grids_lists(packed):
             assert count == grid.count[c]
             got = [int(fetch(p.indices, first + m)) for m in range(count)]
             assert got == grid.index[grid.offset[c]:grid.offset[c] + count].tolist()
+            t = sc.table
+            lines = [t.polyline[e & d["SEGMENT_MASK"]] for e in got if e < d["MARKER"]]
+            styled = any(t.kind[q] == d["LINE"] and (t.dash[q, 0] > 0 or t.cap[q] != d["CAP_ROUND"]) for q in lines)
+            assert (head >> d["STYLED_SHIFT"]) & 1 == styled
 
 
 def test_list_entries_decode_to_segments_and_markers(packed):

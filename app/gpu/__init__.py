@@ -12,10 +12,15 @@ import numpy as np
 from aerotrace import context
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
-from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import FAR_DEPTH, FAR_TRACE_DEPTH, TRACE_DEPTH, Passes, Target
+from aerotrace.gpu.packing import CLASS_AREAS, CLASS_STYLED, PackedScene, pack_scene, wrap_rows
+from aerotrace.gpu.passes import FAR_DEPTH, FAR_TRACE_DEPTH, Passes, Target, class_depth
 from aerotrace.gpu.programs import BASE, FAR, MODES, TRACE, Programs, bind, shader_source
 from aerotrace.image import Frame
+
+# The trace passes by cell class: lines with dashes or caps apart (their code
+# is the costliest per entry); areas stay with the rest (cheaper to carry
+# than another pass over the frame).
+TRACE_CLASSES = (0, CLASS_STYLED)
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
 
@@ -83,7 +88,7 @@ class Renderer:
             passes = Passes(self.ctx, single=self.programs.get(mode, show_grid, brute_force, layout))
         else:
             get = self.programs.get
-            later = [(get(mode, frame_pass=TRACE), TRACE_DEPTH)]
+            later = [(get(mode, frame_pass=TRACE, cell_class=k | CLASS_AREAS), class_depth(k)) for k in TRACE_CLASSES]
             if layout is not None:
                 later += [(get(mode, far_field=layout, frame_pass=TRACE), FAR_TRACE_DEPTH),
                           (get(mode, far_field=layout, frame_pass=FAR), FAR_DEPTH)]

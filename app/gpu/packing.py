@@ -17,8 +17,9 @@ WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texel
 BLOCK_SHIFT = 3
 BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
 EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
-COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | count
-MAX_LIST = (1 << COUNT_BITS) - 1        # candidates a cell may list
+COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT | count
+STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
+MAX_LIST = (1 << STYLED_SHIFT) - 1      # candidates a cell may list
 MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
 SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
 FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
@@ -27,6 +28,7 @@ ANCHOR_BITS = 16           # attributes .z: anchor cell i | j << ANCHOR_BITS
 STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
 STYLE_TEXELS = 5
 TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
+CLASS_AREAS, CLASS_STYLED = 1, 2     # what a trace variant holds code for (areas; dashes and caps)
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,7 @@ class PackedScene:
 
     @property
     def nbytes(self):
-        return sum(a.nbytes for a in (self.blocks, self.cells, self.indices, self.segments, self.styles))
+        return sum(getattr(self, name).nbytes for name in TEXTURES)
 
 
 def wrap_rows(items, max_size):
@@ -72,10 +74,24 @@ def shift_of(array):
     return int(array.shape[1]).bit_length() - 1
 
 
-def _pack_cells(grid):
+def styled_cells(table, grid):
+    """Per cell, whether it lists a line with dashes or butt or square caps
+    (the costliest code per entry): the frame's trace passes are compiled
+    with and without that code (gpu/passes.py)."""
+    entries = grid.index.astype(np.int64)
+    marker = entries >= domains.MARKER
+    polyline = table.polyline[np.where(marker, 0, entries & domains.SEGMENT_MASK)]
+    line = ~marker & (table.kind[polyline] == segment_table.LINE)
+    styled = line & ((table.dash[polyline, 0] > 0) | (table.cap[polyline] != segment_table.CAPS["round"]))
+    out = np.zeros(grid.cells, dtype=np.uint32)
+    np.bitwise_or.at(out, np.repeat(np.arange(grid.cells), grid.count), styled.astype(np.uint32))
+    return out
+
+
+def _pack_cells(grid, styled):
     """The two-level cell table: (blocks, cells, blocks per row).  Blocks of
     8 x 8 cells with nothing listed cost one texel; the others hold their 64
-    cells, each one texel offset << 8 | count."""
+    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count."""
     if grid.count.max(initial=0) > MAX_LIST:
         raise UserError(f"a domain lists {int(grid.count.max())} segments (at most {MAX_LIST}); "
                         f"choose a smaller --cell-size")
@@ -84,7 +100,8 @@ def _pack_cells(grid):
     nx, ny = grid.shape
     nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
     entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
-    entry[:ny, :nx] = ((grid.offset.astype(np.uint32) << COUNT_BITS) | grid.count.astype(np.uint32)).reshape(ny, nx)
+    entry[:ny, :nx] = ((grid.offset.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT)
+                       | grid.count.astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
     used = (tiles & MAX_LIST).any(axis=1)
@@ -94,7 +111,7 @@ def _pack_cells(grid):
 
 
 def pack_scene(table, grid, max_size=16384):
-    """Segment table + domain grid -> the five textures' contents."""
+    """Segment table + domain grid -> the textures' contents (TEXTURES)."""
     nx, ny = grid.shape
     mid = (table.p1 + table.p2) / 2
     anchor = np.clip(grid.cell_of(mid), 0, [nx - 1, ny - 1])
@@ -116,7 +133,7 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, STYLE_DASH] = table.dash
     styles[:, STYLE_REST] = np.stack([table.dash_phase, table.cap, table.kind, table.surface], axis=1)
     styles = styles.reshape(-1, 4)
-    blocks, cells, nbx = _pack_cells(grid)
+    blocks, cells, nbx = _pack_cells(grid, styled_cells(table, grid))
     return PackedScene(
         blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
         indices=wrap_rows(grid.index, max_size),
@@ -137,6 +154,7 @@ def shader_defines():
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
         "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,
+        "STYLED_SHIFT": STYLED_SHIFT, "CLASS_STYLED": CLASS_STYLED,
         "MARKER": u(domains.MARKER), "SEGMENT_MASK": u(domains.SEGMENT_MASK), "LEFT_BIT": u(domains.LEFT_BIT),
         "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
         "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),

@@ -16,10 +16,15 @@ one pass (PASS 0), and so does a draw into a plain framebuffer.
 
 import moderngl
 
-# Window depths the base pass writes, each a later pass's (fullscreen.vert's pass_depth).
-TRACE_DEPTH = 0.25         # the cell lists something
-FAR_TRACE_DEPTH = 0.5      # ... and the far field takes part
-FAR_DEPTH = 0.75           # the far field takes part, nothing listed (or the far field takes all)
+# Window depths the base pass writes, each a later pass's (fullscreen.vert's
+# pass_depth); multiples of 1/16, exact in float and alike in both paths.
+CLASS_DEPTH = 1 / 16       # the cell lists something: CLASS_DEPTH * (1 + its class, packing.CLASS_*)
+FAR_TRACE_DEPTH = 8 / 16   # ... and the far field takes part
+FAR_DEPTH = 12 / 16        # the far field takes part, nothing listed (or the far field takes all)
+
+
+def class_depth(cell_class):
+    return CLASS_DEPTH * (1 + cell_class)
 UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's
 
 
