@@ -85,25 +85,26 @@ float bulge(vec2 c, float h) {
 }
 
 // The point of the curve piece (x in [-h, h]) closest to q: Newton on the
-// derivative of the squared distance, from the foot point, at most
-// NEWTON_STEPS steps and none once a step moves x by less than NEWTON_DONE
-// of the chord (a straight segment stops at once: its foot point is exact).
-// A SIMD rasterizer then runs a block's largest step count, not always three.
-// Returns (x, Y(x), Y'(x)) in the chord frame.
+// derivative of the squared distance, from the foot point.  Where the curve
+// is straight to within NEWTON_DONE over the distance that matters (the
+// offset of a curve of curvature k from its tangent is k d^2 / 2), the foot
+// point is already the answer to that accuracy and no step is taken: the
+// step count is data-dependent, so a block of straight segments on a SIMD
+// rasterizer runs one masked step instead of NEWTON_STEPS.  Returns
+// (x, Y(x), Y'(x)) in the chord frame.
 const int NEWTON_STEPS = 3;
-const float NEWTON_DONE = 1e-6;
+const float NEWTON_DONE = 1e-5;    // metres
 
-vec3 closest_on_curve(vec2 c, float h, vec2 q) {
+vec3 closest_on_curve(vec2 c, float h, vec2 q, float reach) {
     float x = clamp(q.x, -h, h);
     vec3 y = curve_offset(c, h, x);
-    for (int i = 0; i < NEWTON_STEPS; ++i) {
+    float k = max(abs(c.x), abs(c.y));
+    int steps = 0.5 * k * reach * reach > NEWTON_DONE ? NEWTON_STEPS : 0;
+    for (int i = 0; i < steps; ++i) {
         float g = (x - q.x) + (y.x - q.y) * y.y;
         float gp = 1.0 + y.y * y.y + (y.x - q.y) * y.z;
-        float next = clamp(x - g / max(gp, 1.0 + y.y * y.y), -h, h);
-        bool done = abs(next - x) <= NEWTON_DONE * h;
-        x = next;
+        x = clamp(x - g / max(gp, 1.0 + y.y * y.y), -h, h);
         y = curve_offset(c, h, x);
-        if (done) break;
     }
     return vec3(x, y.xy);
 }

@@ -13,7 +13,9 @@
 //                    side), block b = by * nbx + bx: the first of its 64
 //                    texels in `cells`, or EMPTY_BLOCK
 //   cells    R32UI    per non-empty block, its cells row by row:
-//                    offset << COUNT_BITS | count into indices (list2)
+//                    offset << COUNT_BITS | styled << STYLED_SHIFT | count
+//                    into indices (list2); styled: the cell lists a line with
+//                    dashes or caps (its trace variant has their code)
 //   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
 //                    number (SEGMENT_MASK, bits 0-27; for an area's edge,
 //                    LEFT_BIT 30: the cell's reference point r is left of its
@@ -211,7 +213,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
-    vec3 closest = closest_on_curve(c, f.h, q);
+    vec3 closest = closest_on_curve(c, f.h, q, reach);
     vec2 near = closest.xy;
     float dist = length(q - near);
     vec2 tangent = normalize(vec2(1.0, closest.z));
@@ -518,9 +520,9 @@ void main() {
 #elif PASS == 1
 // The base pass: the picture without lines or far field (sky and ground), the
 // ground colour and its weight in the picture for the later passes, and the
-// depth that routes the pixel to them: TRACE_DEPTH where its list holds
-// anything, FAR_DEPTH where the far field takes part, FAR_TRACE_DEPTH where
-// both do, 1 where the base pass is all.
+// depth that routes the pixel to them: CLASS_DEPTH x (1 + the cell's class)
+// where its list holds anything, FAR_DEPTH where the far field takes part,
+// FAR_TRACE_DEPTH where both do, 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {

@@ -155,3 +155,30 @@ def test_guide_distance_is_at_least_true_distance(tilt):
     p0 = g.curve_points(p1, p2, v1, v2, t) + n * rng.uniform(-0.5, 0.5, (500, 1))
     true, _ = g.true_distance(p0, p1, p2, v1, v2)
     assert np.all(g.guide_distance(p0, p1, p2, v1, v2) >= true - 1e-9)
+
+
+def test_first_order_distance_where_the_shader_skips_newton():
+    """The shader takes the foot point's first-order distance |q.y - Y| /
+    sqrt(1 + Y'^2) without Newton steps where k reach^2 / 2 <= 1e-5 m
+    (method.glsl, closest_on_curve): there it is within that bound of the
+    true distance, for points within reach of the chord."""
+    rng = np.random.default_rng(7)
+    n = 400
+    length = rng.uniform(0.2, 6.0, n)
+    reach = rng.uniform(0.05, 0.8, n)
+    k_max = 2e-5 / reach ** 2                          # curvature at the bound
+    p1 = np.zeros((n, 2))
+    p2 = np.stack([length, np.zeros(n)], axis=1)
+    # Normals tilted so that the reference circles' curvature stays under k_max.
+    tilt = np.arcsin(np.clip(rng.uniform(-1, 1, (n, 2)) * k_max[:, None] * length[:, None] / 2, -1, 1))
+    v1 = np.stack([np.sin(tilt[:, 0]), np.cos(tilt[:, 0])], axis=1)
+    v2 = np.stack([-np.sin(tilt[:, 1]), np.cos(tilt[:, 1])], axis=1)
+    c1, c2, h = g.circle_curvatures(p1, p2, v1, v2)
+    assert (np.maximum(abs(c1), abs(c2)) * reach ** 2 / 2 <= 1e-5 + 1e-12).all()
+    x = rng.uniform(0.0, 1.0, n) * length
+    y = rng.uniform(-1, 1, n) * reach
+    p0 = np.stack([x, y], axis=1)
+    xc = x - h                                          # chord frame: origin at the midpoint
+    first = np.abs(y - g.curve_offset(c1, c2, h, xc)) / np.sqrt(1 + g.curve_slope(c1, c2, h, xc) ** 2)
+    true, _ = g.true_distance(p0, p1, p2, v1, v2)
+    assert np.abs(first - true).max() <= 1e-5

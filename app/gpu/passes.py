@@ -4,11 +4,12 @@ On a SIMD software rasterizer (llvmpipe) every pixel of a block runs all the
 straight-line code and the first iteration of every loop, whatever its list
 holds; only a block that fails an early depth test skips the shader.  So a
 frame is a *base pass* that draws what needs no list (sky, ground and its
-surface, the far field) and writes the depth TRACE_DEPTH where a pixel's cell
-lists something, then a *trace pass* drawn at that depth with the depth test
-EQUAL: blocks with nothing listed never run it.  The trace pass reads the
-base pass's ground colour and adds what the lines change, blended
-additively (shaders/trace.frag, PASS 1 and 2).
+surface) and writes a depth that says what else a pixel needs: a trace of
+its cell's class (class_depth), the far field (FAR_DEPTH) or both
+(FAR_TRACE_DEPTH).  Each later pass is drawn at its depth with the depth test
+EQUAL, so blocks with none of its pixels never run it; it reads the base
+pass's ground colour and adds what it changes, blended additively
+(shaders/trace.frag, PASS 1 to 3).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
