@@ -518,46 +518,37 @@ void main() {
     frag = vec4(finish(px, colour), float(tested));
 }
 #elif PASS == 1
-// The base pass: the picture without lines or far field (sky and ground), the
-// ground colour and its weight in the picture for the later passes, and the
+// The base pass: the picture without lines (sky, ground, the far field), the
+// ground colour and its weight in the picture for the trace passes, and the
 // depth that routes the pixel to them: CLASS_DEPTH x (1 + the cell's class)
-// where its list holds anything, FAR_DEPTH where the far field takes part,
-// FAR_TRACE_DEPTH where both do, 1 where the base pass is all.
+// where its list holds anything, 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
-    frag = vec4(mix(sky, ground, px.ground), 0.0);
-    under = vec4(ground, px.ground);
+    frag = vec4(finish(px, ground), 0.0);
+    under = vec4(ground, px.ground * (1.0 - px.far));
     uint head = list_head(px.cell);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
-    bool far = px.far > 0.0;
     // Cells with dashes or caps go to the trace variant that has their code.
     uint cell_class = ((head >> STYLED_SHIFT) & 1u) * uint(CLASS_STYLED);
-    float trace_depth = far ? FAR_TRACE_DEPTH : CLASS_DEPTH * float(1u + cell_class);
-    gl_FragDepth = listed ? trace_depth : (far ? FAR_DEPTH : 1.0);
+    gl_FragDepth = listed ? CLASS_DEPTH * float(1u + cell_class) : 1.0;
 }
 #else
-// The later passes, each drawn at its depth with the depth test EQUAL, so only
-// blocks with pixels of its kind run it.  Each adds what it changes to the
-// base pass's picture (blended additively): the lines' colour over the
-// ground, the far field's share, or both, times the ground's weight.
+// A trace pass, drawn at its class's depth with the depth test EQUAL, so only
+// blocks with pixels of that class run it.  It adds what the lines change to
+// the base pass's picture, blended additively: the weight of the ground in
+// the picture (the far field's share and the sky's taken off) times the
+// traced colour minus the ground.
 uniform sampler2D base_under;
 
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     vec4 under = texelFetch(base_under, ivec2(gl_FragCoord.xy), 0);
-    vec3 change = vec3(0.0);
-    int tested = 0;
-#if PASS == 2
+    int tested;
     vec3 colour = shade_domain(px.cell, px.listed, px.traced, under.rgb, px.p0, px.pos, px.jx, px.jy, tested);
-    change = (1.0 - px.far) * (colour - under.rgb);
-#endif
-#if FAR_FIELD
-    change += px.far * (far_field(px.pos, px.jx, px.jy) - under.rgb);
-#endif
-    frag = vec4(under.a * change, float(tested));
+    frag = vec4(under.a * (colour - under.rgb), float(tested));
 }
 #endif
 #endif   // BAKE

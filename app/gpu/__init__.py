@@ -13,8 +13,8 @@ from aerotrace import context
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import CLASS_AREAS, CLASS_STYLED, PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import FAR_DEPTH, FAR_TRACE_DEPTH, Passes, Target, class_depth
-from aerotrace.gpu.programs import BASE, FAR, MODES, TRACE, Programs, bind, shader_source
+from aerotrace.gpu.passes import Passes, Target, class_depth
+from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, shader_source
 from aerotrace.image import Frame
 
 # The trace passes by cell class: lines with dashes or caps apart (their code
@@ -89,9 +89,6 @@ class Renderer:
         else:
             get = self.programs.get
             later = [(get(mode, frame_pass=TRACE, cell_class=k | CLASS_AREAS), class_depth(k)) for k in TRACE_CLASSES]
-            if layout is not None:
-                later += [(get(mode, far_field=layout, frame_pass=TRACE), FAR_TRACE_DEPTH),
-                          (get(mode, far_field=layout, frame_pass=FAR), FAR_DEPTH)]
             passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE), later=later)
         passes.set_camera(self.packed, camera.validate(), width, height)
         bind(self.textures, far[0] if far else None)

@@ -4,12 +4,12 @@ On a SIMD software rasterizer (llvmpipe) every pixel of a block runs all the
 straight-line code and the first iteration of every loop, whatever its list
 holds; only a block that fails an early depth test skips the shader.  So a
 frame is a *base pass* that draws what needs no list (sky, ground and its
-surface) and writes a depth that says what else a pixel needs: a trace of
-its cell's class (class_depth), the far field (FAR_DEPTH) or both
-(FAR_TRACE_DEPTH).  Each later pass is drawn at its depth with the depth test
-EQUAL, so blocks with none of its pixels never run it; it reads the base
-pass's ground colour and adds what it changes, blended additively
-(shaders/trace.frag, PASS 1 to 3).
+surface, the far field) and writes a depth that says which trace a pixel
+needs: the one of its cell's class (class_depth), or none.  Each trace pass
+is drawn at its depth with the depth test EQUAL, so blocks with none of its
+pixels never run it; it reads the base pass's ground colour and weight and
+adds what the lines change, blended additively (shaders/trace.frag, PASS 1
+and 2).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
@@ -17,11 +17,9 @@ one pass (PASS 0), and so does a draw into a plain framebuffer.
 
 import moderngl
 
-# Window depths the base pass writes, each a later pass's (fullscreen.vert's
+# Window depths the base pass writes, each a trace pass's (fullscreen.vert's
 # pass_depth); multiples of 1/16, exact in float and alike in both paths.
 CLASS_DEPTH = 1 / 16       # the cell lists something: CLASS_DEPTH * (1 + its class, packing.CLASS_*)
-FAR_TRACE_DEPTH = 8 / 16   # ... and the far field takes part
-FAR_DEPTH = 12 / 16        # the far field takes part, nothing listed (or the far field takes all)
 
 
 def class_depth(cell_class):

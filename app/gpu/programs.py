@@ -13,8 +13,8 @@ from aerotrace.gpu import passes
 from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
-# shaders/trace.frag PASS: one pass, or the frame's base pass, trace pass and far-field pass (gpu/passes.py)
-SINGLE, BASE, TRACE, FAR = 0, 1, 2, 3
+# shaders/trace.frag PASS: one pass, or the frame's base pass and trace passes (gpu/passes.py)
+SINGLE, BASE, TRACE = 0, 1, 2
 ALL_CLASSES = CLASS_AREAS | CLASS_STYLED   # the general trace: any list
 FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
 
@@ -105,14 +105,13 @@ class Programs:
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
         blends in the pyramid, bake is the pyramid's own top-down pass;
-        frame_pass SINGLE, BASE, TRACE or FAR (aerotrace.gpu.passes), and a
+        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes), and a
         trace pass holds only the code its cells' class needs (packing.CLASS_*)."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, cell_class)
         if key not in self._variants:
             defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
                        "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake),
                        "PASS": frame_pass, "CLASS_DEPTH": repr(passes.CLASS_DEPTH),
-                       "FAR_TRACE_DEPTH": repr(passes.FAR_TRACE_DEPTH), "FAR_DEPTH": repr(passes.FAR_DEPTH),
                        "TRACE_AREAS": int(bool(cell_class & CLASS_AREAS)),
                        "TRACE_STYLED": int(bool(cell_class & CLASS_STYLED))}
             uniforms = dict(self._uniforms)
