@@ -239,8 +239,11 @@ class Viewer:
                 self.ctx.finish()
                 self.fps = frames / (now - stats_at)
                 self.frame_ms = 1000.0 * (now - stats_at) / frames
-                alpha = np.frombuffer(self.frame.fbo.read(components=4, dtype="f4"), np.float32)[3::4]
-                self.tested_mean = float(alpha.mean()) if alpha.size else 0.0
+                if self._drawn is not None:       # (nothing traced while minimised)
+                    traced = self._drawn[-1]      # the part of the target the last frame traced
+                    alpha = np.frombuffer(self.frame.fbo.read((0, 0, *traced), components=4, dtype="f4"),
+                                          np.float32)[3::4]
+                    self.tested_mean = float(alpha.mean())
                 frames, stats_at = 0, now
         if self.recorded is not None:
             Path(self.record_path).write_text(self.recorded.to_json() + "\n")
