@@ -293,13 +293,11 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
 vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
-#if TRACE_AREAS
     if (st.kind != LINE) {
         bool inside = inside_fill(g.winding, st.kind);
         float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
         return mix(colour, st.line.rgb * surface_variation(st.surface, pos, jx, jy), cover * st.line.a);
     }
-#endif
     Hit hit = g.best;
     vec2 cover;
     if (paper_mode) {
@@ -361,7 +359,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     int m = 0;
     while (m < count) {
         uint entry = list_entry(first, m);
-        bool marker = TRACE_AREAS == 1 && entry >= MARKER;
+        bool marker = entry >= MARKER;
         int head = int(entry & SEGMENT_MASK);
         Group g = start_group(marker ? int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK)
                                      : segment_polyline(marker ? 0 : head));
@@ -369,15 +367,13 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
         m += int(marker);
         for (; m < count; ++m) {
             entry = list_entry(first, m);
-            if (TRACE_AREAS == 1 && entry >= MARKER) break;  // the next area's marker
+            if (entry >= MARKER) break;                      // the next area's marker
             Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
             if (s.polyline != g.polyline) break;             // the next polyline
-#if TRACE_AREAS
             if (g.st.kind != LINE) {
                 fill_edge(g, s, entry, p0, jx, jy);
                 continue;
             }
-#endif
             Hit hit = paper_mode ? paper_hit(s, p0, g.st) : smooth_hit(s, p0, g.st, jx, jy);
             if (hit.dist < g.best.dist) g.best = hit;
         }
@@ -520,8 +516,9 @@ void main() {
 #elif PASS == 1
 // The base pass: the picture without lines (sky, ground, the far field), the
 // ground colour and its weight in the picture for the trace passes, and the
-// depth that routes the pixel to them: CLASS_DEPTH x (1 + the cell's class)
-// where its list holds anything, 1 where the base pass is all.
+// depth that routes the pixel to them: TRACE_DEPTH where its list holds
+// anything, twice that where it lists a dashed or capped line (the trace
+// variant with that code), 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {
@@ -532,12 +529,11 @@ void main() {
     uint head = list_head(px.cell);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
     // Cells with dashes or caps go to the trace variant that has their code.
-    uint cell_class = ((head >> STYLED_SHIFT) & 1u) * uint(CLASS_STYLED);
-    gl_FragDepth = listed ? CLASS_DEPTH * float(1u + cell_class) : 1.0;
+    gl_FragDepth = listed ? TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u)) : 1.0;
 }
 #else
-// A trace pass, drawn at its class's depth with the depth test EQUAL, so only
-// blocks with pixels of that class run it.  It adds what the lines change to
+// A trace pass, drawn at its depth with the depth test EQUAL, so only blocks
+// with pixels routed to it run it.  It adds what the lines change to
 // the base pass's picture, blended additively: the weight of the ground in
 // the picture (the far field's share and the sky's taken off) times the
 // traced colour minus the ground.

@@ -12,15 +12,10 @@ import numpy as np
 from aerotrace import context
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
-from aerotrace.gpu.packing import CLASS_AREAS, CLASS_STYLED, PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import Passes, Target, class_depth
+from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
+from aerotrace.gpu.passes import Passes, Target, trace_depth
 from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, shader_source
 from aerotrace.image import Frame
-
-# The trace passes by cell class: lines with dashes or caps apart (their code
-# is the costliest per entry); areas stay with the rest (cheaper to carry
-# than another pass over the frame).
-TRACE_CLASSES = (0, CLASS_STYLED)
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
 
@@ -79,8 +74,9 @@ class Renderer:
 
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False):
         """The passes of a frame with their camera set and textures bound: a
-        base and a trace pass, or one pass for the grid view, brute force and
-        plain framebuffers.  The far field (smooth mode) is resolved first:
+        base pass and the trace passes of cells without and with dashes or
+        caps, or one pass for the grid view, brute force and plain
+        framebuffers.  The far field (smooth mode) is resolved first:
         its bake on first use is a pass of its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
         layout = far[1] if far else None
@@ -88,7 +84,7 @@ class Renderer:
             passes = Passes(self.ctx, single=self.programs.get(mode, show_grid, brute_force, layout))
         else:
             get = self.programs.get
-            later = [(get(mode, frame_pass=TRACE, cell_class=k | CLASS_AREAS), class_depth(k)) for k in TRACE_CLASSES]
+            later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)]
             passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE), later=later)
         passes.set_camera(self.packed, camera.validate(), width, height)
         bind(self.textures, far[0] if far else None)

@@ -28,7 +28,6 @@ ANCHOR_BITS = 16           # attributes .z: anchor cell i | j << ANCHOR_BITS
 STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
 STYLE_TEXELS = 5
 TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
-CLASS_AREAS, CLASS_STYLED = 1, 2     # what a trace variant holds code for (areas; dashes and caps)
 
 
 @dataclass(frozen=True)
@@ -154,7 +153,7 @@ def shader_defines():
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
         "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,
-        "STYLED_SHIFT": STYLED_SHIFT, "CLASS_STYLED": CLASS_STYLED,
+        "STYLED_SHIFT": STYLED_SHIFT,
         "MARKER": u(domains.MARKER), "SEGMENT_MASK": u(domains.SEGMENT_MASK), "LEFT_BIT": u(domains.LEFT_BIT),
         "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
         "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),

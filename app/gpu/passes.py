@@ -5,7 +5,8 @@ straight-line code and the first iteration of every loop, whatever its list
 holds; only a block that fails an early depth test skips the shader.  So a
 frame is a *base pass* that draws what needs no list (sky, ground and its
 surface, the far field) and writes a depth that says which trace a pixel
-needs: the one of its cell's class (class_depth), or none.  Each trace pass
+needs: the one with or without the code of dashes and caps (trace_depth), or
+none.  Each trace pass
 is drawn at its depth with the depth test EQUAL, so blocks with none of its
 pixels never run it; it reads the base pass's ground colour and weight and
 adds what the lines change, blended additively (shaders/trace.frag, PASS 1
@@ -18,12 +19,14 @@ one pass (PASS 0), and so does a draw into a plain framebuffer.
 import moderngl
 
 # Window depths the base pass writes, each a trace pass's (fullscreen.vert's
-# pass_depth); multiples of 1/16, exact in float and alike in both paths.
-CLASS_DEPTH = 1 / 16       # the cell lists something: CLASS_DEPTH * (1 + its class, packing.CLASS_*)
+# pass_depth): TRACE_DEPTH where the cell lists something, twice that where it
+# lists a dashed or capped line (packing.STYLED_SHIFT); exact in float and
+# alike in both paths.
+TRACE_DEPTH = 1 / 16
 
 
-def class_depth(cell_class):
-    return CLASS_DEPTH * (1 + cell_class)
+def trace_depth(styled):
+    return TRACE_DEPTH * (1 + int(styled))
 UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's
 
 

@@ -8,14 +8,13 @@ import moderngl
 import numpy as np
 
 from aerotrace.domains import GRID_COLOR
-from aerotrace.gpu.packing import CLASS_AREAS, CLASS_STYLED, TEXTURES, shader_defines, shift_of
+from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
 from aerotrace.gpu import passes
 from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 # shaders/trace.frag PASS: one pass, or the frame's base pass and trace passes (gpu/passes.py)
 SINGLE, BASE, TRACE = 0, 1, 2
-ALL_CLASSES = CLASS_AREAS | CLASS_STYLED   # the general trace: any list
 FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
 
 
@@ -101,19 +100,18 @@ class Programs:
             line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
-            cell_class=ALL_CLASSES):
+            styled=True):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
         blends in the pyramid, bake is the pyramid's own top-down pass;
-        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes), and a
-        trace pass holds only the code its cells' class needs (packing.CLASS_*)."""
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, cell_class)
+        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes); styled=False
+        leaves out the code of dashes and caps (for cells that list none)."""
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled))
         if key not in self._variants:
             defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
                        "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake),
-                       "PASS": frame_pass, "CLASS_DEPTH": repr(passes.CLASS_DEPTH),
-                       "TRACE_AREAS": int(bool(cell_class & CLASS_AREAS)),
-                       "TRACE_STYLED": int(bool(cell_class & CLASS_STYLED))}
+                       "PASS": frame_pass, "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
+                       "TRACE_STYLED": int(bool(styled))}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(farfield=FAR_FIELD_UNIT, far_texel=far_field.texel,
