@@ -68,13 +68,20 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _option_groups():
-    """The options commands share, each written once: argparse parents."""
-    backend, force, picture = (argparse.ArgumentParser(add_help=False) for _ in range(3))
+    """The options commands share, each written once: argparse parents, and
+    a maker of the picture options (a parent's actions are shared by every
+    parser made from it, so each command's default size needs its own)."""
+    backend, force = (argparse.ArgumentParser(add_help=False) for _ in range(2))
     backend.add_argument("--backend", choices=context.BACKENDS, default="egl",
                          help="headless OpenGL: egl (default) or osmesa")
     force.add_argument("--force", action="store_true", help="overwrite existing output files")
-    picture.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH",
-                         help="image size in pixels (default 1280x720)")
+    return backend, force, _picture_options
+
+
+def _picture_options(size=(1280, 720)):
+    picture = argparse.ArgumentParser(add_help=False)
+    picture.add_argument("--size", type=_size, default=size, metavar="WxH",
+                         help=f"image size in pixels (default {size[0]}x{size[1]})")
     picture.add_argument("--mode", choices=gpu.MODES, default="smooth",
                          help="smooth: anti-aliased, round joins, true distance (default); paper: the binary "
                               "predicates (25)")
@@ -83,7 +90,7 @@ def _option_groups():
     picture.add_argument("--no-far-field", dest="far_field", action="store_false",
                          help="smooth mode without the far-field pyramid (it averages pixels that span metres "
                               "of the plane)")
-    return backend, force, picture
+    return picture
 
 
 def _add_source(p):
@@ -100,7 +107,7 @@ def parser():
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     backend, force, picture = _option_groups()
 
-    r = sub.add_parser("render", help="render a map to a PNG file", parents=[picture, backend, force],
+    r = sub.add_parser("render", help="render a map to a PNG file", parents=[picture(), backend, force],
                        description="Render a map (default: the bundled demo map) to a PNG file.")
     _add_source(r)
     r.add_argument("--out", required=True, help="PNG file to write")
@@ -139,7 +146,7 @@ def parser():
                    help="always trace at the window's resolution (no lower resolution while moving)")
 
     fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames (and a video)",
-                        parents=[picture, backend, force],
+                        parents=[picture((640, 360)), backend, force],
                         description="Render a flight path headless to numbered PNG frames, an animated image "
                                     "and, with --video, an H.264 MP4.")
     fo.add_argument("path", help="flight path (aerotrace-path/1 JSON), e.g. the bundled approach-taxi.path.json")
@@ -148,7 +155,6 @@ def parser():
     fo.add_argument("--fps", type=_positive, default=10.0, help="frames per second of flight (default 10)")
     fo.add_argument("--no-animation", action="store_true", help="no animated image (frames and any video only)")
     fo.add_argument("--video", metavar="FILE.mp4", help="also encode the frames as an H.264 MP4 at --fps")
-    fo.set_defaults(size=(640, 360))
 
     b = sub.add_parser("bench", help="frame times against baselines, and scaling with map size",
                        parents=[backend, force],
@@ -181,10 +187,10 @@ def parser():
                    help="vertex spacing of lines (default 0.5)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
 
-    f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4", parents=[picture, backend, force],
+    f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
+                       parents=[picture((900, 900)), backend, force],
                        description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
     f.add_argument("--out", required=True, help="folder to write into (created if missing)")
-    f.set_defaults(size=(900, 900))
     return top
 
 

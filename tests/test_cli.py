@@ -255,3 +255,13 @@ def test_a_large_render_streams_in_bounded_memory(tmp_path):
         img.draft("RGB", (800, 600))
         small = np.asarray(img.reduce(10))
     assert small.std() > 1          # a picture, not a blank
+
+
+def test_each_command_keeps_its_own_default_size():
+    """Shared option groups must not share defaults: render 1280x720, flyover 640x360, figures 900x900."""
+    from aerotrace.cli import parser
+    p = parser()
+    assert p.parse_args(["render", "--out", "x.png"]).size == (1280, 720)
+    assert p.parse_args(["flyover", "path.json", "--out", "f"]).size == (640, 360)
+    assert p.parse_args(["figures", "--out", "f"]).size == (900, 900)
+    assert p.parse_args(["render", "--out", "x.png", "--size", "64x36"]).size == (64, 36)
