@@ -14,7 +14,7 @@ from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
 from aerotrace.gpu.passes import Passes, Target, trace_depth
-from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, shader_source
+from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
 from aerotrace.image import Frame
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
@@ -86,7 +86,7 @@ class Renderer:
             get = self.programs.get
             later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)]
             passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE), later=later)
-        passes.set_camera(self.packed, camera.validate(), width, height)
+        passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)
         return passes
 

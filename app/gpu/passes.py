@@ -27,6 +27,8 @@ TRACE_DEPTH = 1 / 16
 
 def trace_depth(styled):
     return TRACE_DEPTH * (1 + int(styled))
+
+
 UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's
 
 
@@ -72,9 +74,10 @@ class Passes:
     def variants(self):
         return [v for v in (self.single, self.base) if v is not None] + [v for v, _ in self.later]
 
-    def set_camera(self, packed, camera, width, height):
+    def set_uniforms(self, uniforms):
+        """The same uniforms (a camera's, once computed) on every variant."""
         for variant in self.variants:
-            variant.set_camera(packed, camera, width, height)
+            variant.set_all(uniforms)
 
     def draw(self, target, x0, y0, width, height):
         """The block of width x height pixels whose lower-left pixel is (x0, y0)

@@ -29,6 +29,18 @@ def shader_source(name, defines=None):
     return text
 
 
+def camera_uniforms(packed, camera, width, height):
+    """A camera's uniforms for a whole image of width x height pixels: rays,
+    and the eye relative to its cell's corner (float32 stays exact far from
+    the map's origin)."""
+    dir00, ddx, ddy = camera.rays(width, height)
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    eye_cell = np.floor((eye[:2] - packed.origin) / packed.cell_size)
+    local = eye[:2] - (packed.origin + eye_cell * packed.cell_size)
+    return {"eye_cell": tuple(int(c) for c in eye_cell), "eye_local": (float(local[0]), float(local[1]), float(eye[2])),
+            "dir00": tuple(dir00), "ddx": tuple(ddx), "ddy": tuple(ddy)}
+
+
 def set_uniform(program, name, value):
     if name in program:   # the compiler may drop an unused uniform
         program[name].value = value
@@ -50,25 +62,14 @@ class Variant:
         self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
                                    fragment_shader=shader_source("trace.frag", defines))
         self.vao = ctx.vertex_array(self.program, [])
-        for name, value in uniforms.items():
-            self.set(name, value)
+        self.set_all(uniforms)
 
     def set(self, name, value):
         set_uniform(self.program, name, value)
 
-    def set_camera(self, packed, camera, width, height):
-        """A camera's uniforms for a whole image of width x height pixels: rays,
-        and the eye relative to its cell's corner (float32 stays exact far
-        from the map's origin)."""
-        dir00, ddx, ddy = camera.rays(width, height)
-        eye = np.asarray(camera.eye, dtype=np.float64)
-        eye_cell = np.floor((eye[:2] - packed.origin) / packed.cell_size)
-        local = eye[:2] - (packed.origin + eye_cell * packed.cell_size)
-        self.set("eye_cell", tuple(int(c) for c in eye_cell))
-        self.set("eye_local", (float(local[0]), float(local[1]), float(eye[2])))
-        self.set("dir00", tuple(dir00))
-        self.set("ddx", tuple(ddx))
-        self.set("ddy", tuple(ddy))
+    def set_all(self, uniforms):
+        for name, value in uniforms.items():
+            self.set(name, value)
 
     def draw(self, fbo, x0, y0, width, height):
         """One pass over a width x height block whose lower-left pixel is (x0, y0) of the image."""
