@@ -187,6 +187,20 @@ def parser():
                    help="vertex spacing of lines (default 0.5)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
 
+    w = sub.add_parser("export-web", help="write a static site that flies over a map in a web browser (WebGL2)",
+                       parents=[backend, force],
+                       description="Write a static site (the page, its shaders, the packed textures and the far "
+                                   "field) that flies over a map in a browser with WebGL2; serve it with "
+                                   "aerotrace serve.")
+    _add_source(w)
+    w.add_argument("--out", required=True, metavar="DIR", help="folder to write the site into (created if missing)")
+
+    s = sub.add_parser("serve", help="serve an exported site on 127.0.0.1",
+                       description="Serve a site written by export-web on 127.0.0.1 (a browser does not let a "
+                                   "file:// page fetch its data); Ctrl-C stops it.")
+    s.add_argument("site", metavar="DIR", help="the folder export-web wrote")
+    s.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0 picks a free one)")
+
     f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
                        parents=[picture((900, 900)), backend, force],
                        description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
@@ -214,7 +228,8 @@ def main(argv=None):
     try:
         return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
                 "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
-                "flyover": flyover, "bench": run_bench}[args.command](args)
+                "flyover": flyover, "bench": run_bench, "export-web": export_web,
+                "serve": serve}[args.command](args)
     except UserError as exc:
         print(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
@@ -315,6 +330,35 @@ def flyover(args):
             first.save(animation, save_all=True, append_images=frames, duration=round(1000 / args.fps), loop=0)
         print(animation)
     print(f"{folder}: {count} frames of {args.size[0]}x{args.size[1]}, {path.duration:.1f} s of flight")
+    return 0
+
+
+def export_web(args):
+    from aerotrace.web import site
+    out = site.check_folder(args.out, args.force)
+    sc = scene.load(args.map, args.airport)
+    start = time.perf_counter()
+    doc = site.export_site(sc, context.create(args.backend), out)
+    size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    far = "far field {0}x{1}".format(*doc["far_field"]["size"]) if doc["far_field"] else "no far field (grid too large)"
+    print(f"{out}: {doc['name']}, {doc['segments']} segments, {doc['grid'][0]}x{doc['grid'][1]} domains, {far}; "
+          f"{size / 1e6:.1f} MB in {time.perf_counter() - start:.1f} s; serve it with: aerotrace serve {out}")
+    return 0
+
+
+def serve(args):
+    from aerotrace.web import site
+    if not 0 <= args.port <= 65535:
+        raise UserError(f"--port must be 0 to 65535, got {args.port}")
+    httpd = site.server(args.site, args.port)
+    host, port = httpd.server_address[:2]
+    print(f"serving {args.site} at http://{host}:{port}/ (Ctrl-C stops)", flush=True)
+    try:
+        httpd.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        httpd.server_close()
     return 0
 
 

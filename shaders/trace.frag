@@ -69,7 +69,7 @@ uniform vec4 grid_color;
 uniform vec2 ref_point;        // the cells' reference point, metres from a cell's corner
 uniform int ground_surface;    // the background's surface variation
 
-out vec4 frag;   // linear RGB; alpha = number of segments tested
+layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
 // FAR_FIELD and BAKE before this file), so neither a GPU nor a software
@@ -374,7 +374,11 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
                 fill_edge(g, s, entry, p0, jx, jy);
                 continue;
             }
-            Hit hit = paper_mode ? paper_hit(s, p0, g.st) : smooth_hit(s, p0, g.st, jx, jy);
+#if PAPER_MODE   // (GLSL ES allows no ?: of structures)
+            Hit hit = paper_hit(s, p0, g.st);
+#else
+            Hit hit = smooth_hit(s, p0, g.st, jx, jy);
+#endif
             if (hit.dist < g.best.dist) g.best = hit;
         }
         colour = lay(colour, g, pos, jx, jy);

@@ -10,6 +10,7 @@ import moderngl
 import numpy as np
 
 from aerotrace import context
+from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
@@ -66,6 +67,14 @@ class Renderer:
         """The far-field pyramid as (texture, layout), baked on first call;
         None where the grid is too large for one texture."""
         return self._far.get()
+
+    @_current
+    def far_field_levels(self, max_size):
+        """(layout, levels) of the far-field pyramid for a texture limit of
+        max_size (farfield.layout and FarField.levels), for the web export;
+        None where the grid is too large for one texture."""
+        grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+        return None if grid_layout is None else (grid_layout, self._far.levels(grid_layout))
 
     @_current
     def bake(self, layout):

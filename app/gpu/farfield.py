@@ -110,8 +110,12 @@ class FarField:
             out[height - top - len(rgb):height - top] = rgb[::-1]
         return out
 
+    def levels(self, grid_layout):
+        """The pyramid's levels, linear RGB (``pyramid`` of the bake)."""
+        return pyramid(self.bake(grid_layout), self.background, grid_layout)
+
     def _texture(self, grid_layout):
-        levels = pyramid(self.bake(grid_layout), self.background, grid_layout)
+        levels = self.levels(grid_layout)
         base = levels[0]
         texture = self.ctx.texture((base.shape[1], base.shape[0]), 4, encode(base), internal_format=GL_SRGB8_ALPHA8)
         texture.build_mipmaps(0, len(levels) - 1)

@@ -83,6 +83,35 @@ class Variant:
         self.program.release()
 
 
+def scene_uniforms(packed, table):
+    """The uniforms of one packed scene that every variant shares (the web
+    export writes the same into its manifest)."""
+    uniforms = {f"shift_{name}": shift_of(getattr(packed, name)) for name in TEXTURES}
+    uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
+    uniforms.update(
+        blocks_per_row=packed.blocks_per_row, grid_shape=tuple(packed.grid_shape), cell_size=packed.cell_size,
+        aa_margin=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
+        background=tuple(table.background), ground_surface=int(table.ground), sky=tuple(table.sky),
+        grid_color=GRID_COLOR, segment_count=len(table),
+        line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
+    return uniforms
+
+
+def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
+                    frame_pass=SINGLE, styled=True):
+    """The #defines that select one variant of trace.frag (beside the
+    scene's shader_defines)."""
+    return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
+            "FAR_FIELD": int(bool(far_field)), "BAKE": int(bake), "PASS": frame_pass,
+            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled))}
+
+
+def far_field_uniforms(layout):
+    """The far-field pyramid's uniforms for a farfield.Layout."""
+    return {"farfield": FAR_FIELD_UNIT, "far_texel": layout.texel,
+            "far_extent": tuple(float(v) * layout.texel for v in layout.size)}
+
+
 class Programs:
     """The variants of one packed scene, compiled on first use.  Nothing is
     made current: every pass names its variant, so work done lazily in
@@ -91,14 +120,7 @@ class Programs:
     def __init__(self, ctx, packed, table):
         self.ctx = ctx
         self._variants = {}
-        self._uniforms = {f"shift_{name}": shift_of(getattr(packed, name)) for name in TEXTURES}
-        self._uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
-        self._uniforms.update(
-            blocks_per_row=packed.blocks_per_row, grid_shape=packed.grid_shape, cell_size=packed.cell_size,
-            aa_margin=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
-            background=tuple(table.background), ground_surface=int(table.ground), sky=tuple(table.sky),
-            grid_color=GRID_COLOR, segment_count=len(table),
-            line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
+        self._uniforms = scene_uniforms(packed, table)
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
             styled=True):
@@ -109,14 +131,11 @@ class Programs:
         leaves out the code of dashes and caps (for cells that list none)."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled))
         if key not in self._variants:
-            defines = {**shader_defines(), "PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid),
-                       "BRUTE_FORCE": int(brute_force), "FAR_FIELD": int(far_field is not None), "BAKE": int(bake),
-                       "PASS": frame_pass, "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
-                       "TRACE_STYLED": int(bool(styled))}
+            defines = {**shader_defines(), **variant_defines(mode, show_grid, brute_force, far_field is not None,
+                                                             bake, frame_pass, styled)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
-                uniforms.update(farfield=FAR_FIELD_UNIT, far_texel=far_field.texel,
-                                far_extent=tuple(float(v) * far_field.texel for v in far_field.size))
+                uniforms.update(far_field_uniforms(far_field))
             self._variants[key] = Variant(self.ctx, defines, uniforms)
         return self._variants[key]
 

@@ -1,0 +1,186 @@
+"""The web viewer: a static site that flies over one scene in a browser
+(WebGL2), from the same shaders and packed textures as the desktop.
+
+``export_site`` writes the page (index.html and viewer.js of this package), the trace shaders assembled from shaders/ with a GLSL ES
+3.00 preamble in place of ``#version 330 core`` (the scene's #defines and
+the method are those of the desktop; the page adds only each variant's
+selection #defines, listed in the manifest), the packed textures as
+little-endian binary files, the far-field pyramid as one lossless PNG per
+level, and manifest.json that says how they fit together (docs/web.md).
+``serve`` serves such a folder on 127.0.0.1: a browser does not let a
+``file://`` page fetch its data.
+"""
+
+import functools
+import http.server
+import json
+import shutil
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from aerotrace import camera as camera_mod
+from aerotrace import gpu
+from aerotrace.errors import UserError
+from aerotrace.gpu import farfield, packing, passes, programs
+from aerotrace.window import flight, resolution, viewer, viewpoints
+
+FORMAT = "aerotrace-web/1"
+PAGE_FILES = ("index.html", "viewer.js")
+# The preamble of every exported shader: GLSL ES 3.00 has no default
+# precision for float in fragment shaders, nor for integer samplers.
+ES_PREAMBLE = "\n".join([
+    "#version 300 es",
+    "precision highp float;",
+    "precision highp int;",
+    "precision highp sampler2D;",
+    "precision highp usampler2D;",
+])
+SHADERS = ("trace.frag", "fullscreen.vert", "present.frag")
+# The browser's texture limit is only known in the page; the far field is
+# exported for textures up to this side (WebGL2 guarantees 2048, common
+# hardware and SwiftShader give 8192 or more).
+FAR_FIELD_SIDE = farfield.MAX_SIDE
+
+
+def es_source(name, defines=None):
+    """A shader as the desktop assembles it, for GLSL ES 3.00."""
+    text = gpu.shader_source(name, defines)
+    head, rest = text.split("\n", 1)
+    if head.strip() != "#version 330 core":
+        raise ValueError(f"{name}: expected '#version 330 core' as its first line, got {head!r}")
+    return ES_PREAMBLE + "\n" + rest
+
+
+def variants(far_field):
+    """The trace variants the page draws with, by name: their selection
+    #defines (programs.variant_defines), chosen as Renderer._prepare does."""
+    out = {}
+    for mode in gpu.MODES:
+        fars = (False, True) if far_field and mode == "smooth" else (False,)
+        for far in fars:
+            suffix = "-far" if far else ""
+            out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE)
+            out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
+            out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # no float blending
+        for styled in (False, True):
+            out[f"{mode}-trace{'-styled' if styled else ''}"] = programs.variant_defines(
+                mode, frame_pass=programs.TRACE, styled=styled)
+    return out
+
+
+def _camera_entry(cam):
+    return {"eye": list(map(float, cam.eye)), "look_at": list(map(float, cam.look_at)),
+            "up": list(map(float, cam.up)), "fov": float(cam.fov)}
+
+
+def _write_far_field(renderer, folder):
+    """The pyramid's levels as sRGB PNG files (rows bottom-up, as the GL
+    texture's), or None where the grid is too large for the pyramid."""
+    got = renderer.far_field_levels(FAR_FIELD_SIDE)
+    if got is None:
+        return None
+    layout, levels = got
+    files = []
+    for k, level in enumerate(levels):
+        rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
+        name = f"far-{k}.png"
+        Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(folder / name, optimize=False, compress_level=6)
+        files.append(name)
+    return {"levels": files, "size": list(layout.size),
+            "uniforms": {k: v for k, v in programs.far_field_uniforms(layout).items() if k != "farfield"}}
+
+
+def _textures(packed, folder):
+    """The packed arrays as little-endian binary files, flat in item order:
+    the page wraps their rows to its own texture limit (packing.wrap_rows)."""
+    out = {}
+    for name in packing.TEXTURES:
+        array = getattr(packed, name)
+        components = 1 if array.ndim == 2 else array.shape[2]
+        dtype = {np.dtype(np.uint32): "u32", np.dtype(np.float32): "f32"}[array.dtype]
+        items = array.shape[0] * array.shape[1]
+        (folder / f"{name}.bin").write_bytes(np.ascontiguousarray(array).astype(array.dtype.newbyteorder("<")).tobytes())
+        out[name] = {"file": f"{name}.bin", "type": dtype, "components": components, "items": items,
+                     "width": int(array.shape[1])}
+    return out
+
+
+def manifest(sc, renderer, textures, far):
+    """What the page needs besides the files: the scene's uniforms, the
+    variants, the views, and the viewer's keys and constants (the desktop's
+    tables, so the two viewers cannot drift apart)."""
+    packed = renderer.packed
+    uniforms = {k: v for k, v in programs.scene_uniforms(packed, sc.table).items()
+                if not k.startswith("shift_") and k not in packing.TEXTURES}
+    views = viewpoints.viewpoints(sc)
+    return {
+        "format": FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
+        "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
+        "far_field": far, "variants": variants(far is not None), "trace_depth": passes.TRACE_DEPTH,
+        "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
+        "camera_format": camera_mod.FORMAT,
+        "keys": {"move": [list(row[:3]) for row in flight.MOVE_KEYS],
+                 "actions": [[key, list(action)] for key, action, _ in flight.ACTION_KEYS if action],
+                 "help": flight.help_lines()},
+        "flight": {"mouse_degrees": flight.MOUSE_DEGREES, "fast": flight.FAST, "scroll_step": flight.SCROLL_STEP,
+                   "min_height": flight.MIN_HEIGHT, "max_height": flight.MAX_HEIGHT, "max_pitch": flight.MAX_PITCH},
+        "resolution": {"target_fps": resolution.TARGET_FPS, "min_scale": resolution.MIN_SCALE,
+                       "step": resolution.STEP, "headroom": resolution.HEADROOM, "smoothing": resolution.SMOOTHING},
+        "heat_max": viewer.HEAT_MAX,
+    }
+
+
+def check_folder(out, force):
+    """The export's folder: new, empty, or (with force) an earlier export."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise UserError(f"{out} is not empty; pass --force to overwrite the site in it")
+    if not out.parent.is_dir():
+        raise UserError(f"{out.parent}: no such folder")
+    return out
+
+
+def export_site(sc, ctx, out):
+    """Write the site for scene sc into the folder out (check_folder first);
+    ctx: a GL context, for the far field's bake.  Returns the manifest."""
+    out = Path(out)
+    out.mkdir(exist_ok=True)
+    (out / "shaders").mkdir(exist_ok=True)
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    try:
+        for name in PAGE_FILES:
+            shutil.copyfile(resources.files("aerotrace.web").joinpath(name), out / name)
+        scene_defines = packing.shader_defines()
+        for name in SHADERS:
+            defines = scene_defines if name == "trace.frag" else None
+            (out / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
+        doc = manifest(sc, renderer, _textures(renderer.packed, out), _write_far_field(renderer, out))
+    finally:
+        renderer.release()
+    (out / "manifest.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    return doc
+
+
+class _Handler(http.server.SimpleHTTPRequestHandler):
+    extensions_map = {**http.server.SimpleHTTPRequestHandler.extensions_map, ".js": "text/javascript",
+                      ".bin": "application/octet-stream", ".frag": "text/plain", ".vert": "text/plain"}
+
+    def log_message(self, format, *args):      # one quiet server: errors only
+        if args and str(args[1]).startswith(("4", "5")):
+            super().log_message(format, *args)
+
+
+def server(folder, port=8000, host="127.0.0.1"):
+    """An HTTP server of an exported site (not yet serving)."""
+    folder = Path(folder)
+    if not (folder / "manifest.json").is_file():
+        raise UserError(f"{folder}: not an exported site (no manifest.json; make one with aerotrace export-web)")
+    try:
+        return http.server.ThreadingHTTPServer((host, port), functools.partial(_Handler, directory=str(folder)))
+    except OSError as exc:
+        raise UserError(f"cannot serve on {host}:{port}: {exc.strerror or exc}") from None
