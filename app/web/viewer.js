@@ -410,8 +410,8 @@ function osdLines(cam) {
     `${display.paper ? "paper" : "smooth"} mode   ${testedMean.toFixed(2)} segments tested per pixel` +
       (display.far_field && !display.paper ? (farTexture ? "   [far field]" : "   [far field: too large for this browser]") : "") +
       (display.grid ? "   [grid]" : "") + (display.heat ? "   [heat]" : ""),
-    `${manifest.name}   WebGL2: ${api.renderer}   F1 help  F2 hide`];
-  return display.help ? lines.concat(manifest.keys.help) : lines;
+    `${manifest.name}   F1 help  F2 hide`];
+  return display.help ? lines.concat([`WebGL2 on ${api.renderer}`], manifest.keys.help) : lines;
 }
 
 function resize() {

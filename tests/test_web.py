@@ -1,0 +1,304 @@
+"""The web viewer: the export (always), and the page in a real browser
+(Debian's chromium, headless, WebGL2 on SwiftShader, through Playwright)
+against the desktop renderer on EGL, pixel by pixel."""
+
+import json
+import shutil
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+from aerotrace import camera, gpu, image, reference, scene
+from aerotrace.gpu import packing, programs
+from aerotrace.web import browser, site
+from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference
+
+SIZE = (320, 180)
+SMOOTH_LEVELS, SMOOTH_MEAN = 3, 0.3     # smooth mode: every channel within 3 levels, mean under 0.3
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "aerotrace", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+# ------------------------------------------------------------ the export
+
+@pytest.fixture(scope="module")
+def exports(tmp_path_factory, ctx):
+    """name -> (scene, folder) of exported sites, made on first use."""
+    made = {}
+
+    def get(name, source=None, doc=None):
+        if name not in made:
+            folder = tmp_path_factory.mktemp(f"site-{name}")
+            if doc is not None:
+                source = folder.parent / f"{name}.json"
+                source.write_text(json.dumps(doc))
+            sc = scene.load(None if source is None else str(source))
+            site.export_site(sc, ctx, folder / "site")
+            made[name] = (sc, folder / "site")
+        return made[name]
+    return get
+
+
+def test_export_writes_the_packed_scene_and_es_shaders(exports):
+    sc, folder = exports("styled", doc=STYLED)
+    doc = json.loads((folder / "manifest.json").read_text())
+    assert doc["format"] == site.FORMAT and doc["segments"] == len(sc.table)
+    packed = packing.pack_scene(sc.table, sc.grid)
+    for name in packing.TEXTURES:
+        info, array = doc["textures"][name], getattr(packed, name)
+        data = np.fromfile(folder / info["file"], dtype="<u4" if info["type"] == "u32" else "<f4")
+        assert info["items"] * info["components"] == data.size == array.size
+        assert np.array_equal(data.view(array.dtype).reshape(array.shape), array)
+    want = programs.scene_uniforms(packed, sc.table)
+    assert all(list(np.atleast_1d(v)) == list(np.atleast_1d(want[k])) for k, v in doc["uniforms"].items())
+    for name in site.SHADERS:
+        text = (folder / "shaders" / name).read_text()
+        assert text.startswith("#version 300 es\n") and "#version 330" not in text and "#include" not in text
+    assert all(f"#define {k} " in (folder / "shaders" / "trace.frag").read_text() for k in packing.shader_defines())
+    assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
+                                                                         frame_pass=programs.BASE)
+    far = doc["far_field"]
+    levels = [image.load_png(folder / f) for f in far["levels"]]
+    assert levels[0].shape[:2] == tuple(far["size"][::-1])
+    assert all(b.shape[0] * 2 == a.shape[0] for a, b in zip(levels, levels[1:]))
+
+
+@pytest.mark.skipif(shutil.which("glslangValidator") is None, reason="glslangValidator (glslang-tools) is absent")
+def test_every_variant_compiles_as_glsl_es(exports, tmp_path):
+    """Each variant the page may draw with, as the page assembles it, is
+    valid GLSL ES 3.00 (the browser tests compile only those they use)."""
+    _, folder = exports("styled", doc=STYLED)
+    doc = json.loads((folder / "manifest.json").read_text())
+    trace = (folder / "shaders" / "trace.frag").read_text()
+    head, rest = trace.split("\n", 1)
+    for name, defines in doc["variants"].items():
+        path = tmp_path / f"{name}.frag"
+        path.write_text("\n".join([head, *(f"#define {k} {v}" for k, v in defines.items()), rest]))
+        res = subprocess.run(["glslangValidator", str(path)], capture_output=True, text=True)
+        assert res.returncode == 0, f"{name}: {res.stdout}"
+    for name in ("fullscreen.vert", "present.frag"):
+        res = subprocess.run(["glslangValidator", str(folder / "shaders" / name)], capture_output=True, text=True)
+        assert res.returncode == 0, res.stdout
+
+
+def test_export_and_serve_commands(tmp_path):
+    out = tmp_path / "site"
+    res = _cli("export-web", "--out", out)
+    assert res.returncode == 0, res.stderr
+    assert "aerotrace serve" in res.stdout and (out / "manifest.json").is_file()
+    again = _cli("export-web", "--out", out)
+    assert again.returncode == 2 and "--force" in again.stderr and len(again.stderr.splitlines()) == 1
+    assert _cli("serve", tmp_path).returncode == 2          # not a site
+    server = subprocess.Popen([sys.executable, "-m", "aerotrace", "serve", out, "--port", "0"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        url = line.split(" at ")[1].split()[0]
+        assert url.startswith("http://127.0.0.1:")
+        with urllib.request.urlopen(url + "manifest.json", timeout=30) as reply:
+            assert json.load(reply)["format"] == site.FORMAT
+        with urllib.request.urlopen(url + "viewer.js", timeout=30) as reply:
+            assert reply.headers["Content-Type"].startswith("text/javascript")
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+# ------------------------------------------------------------ the page in Chromium
+
+needs_browser = pytest.mark.skipif(browser.missing() is not None, reason=str(browser.missing()))
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    from playwright.sync_api import sync_playwright
+    with sync_playwright() as p:
+        b = browser.launch(p)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def served(exports):
+    """name -> (scene, url) of a served site."""
+    servers = {}
+
+    def get(name, **how):
+        if name not in servers:
+            sc, folder = exports(name, **how)
+            servers[name] = (sc, browser.Served(folder))
+        sc, server = servers[name]
+        return sc, server.url
+    yield get
+    for _, server in servers.values():
+        server.close()
+
+
+@pytest.fixture(scope="module")
+def desktop(ctx):
+    """scene -> its renderer on EGL (what aerotrace render draws with), made on first use."""
+    made = {}
+    yield lambda sc: made.setdefault(id(sc), gpu.Renderer(ctx, sc.table, sc.grid))
+    for renderer in made.values():
+        renderer.release()
+
+
+@pytest.fixture
+def page(chromium):
+    context = chromium.new_context(viewport={"width": SIZE[0], "height": SIZE[1]}, accept_downloads=True)
+    pg = context.new_page()
+    yield pg
+    context.close()
+
+
+def _maps():
+    maps = [("bundled", {}, "view 1"), ("bundled", {}, "view 2"), ("bundled", {}, "view 4"),
+            ("styled", {"doc": STYLED}, "oblique"), ("styled", {"doc": STYLED}, "low"),
+            ("filled", {"doc": FILLED}, "grazing")]
+    eddm = SHARED_DATA / "xplane" / "EDDM.apt.dat"
+    if eddm.exists():
+        maps.append(("eddm", {"source": eddm}, "map"))
+    return maps
+
+
+def _camera(sc, name, served_url):
+    if name.startswith("view "):
+        views = json.loads(urllib.request.urlopen(served_url + "manifest.json", timeout=30).read())["views"]
+        return camera.Camera(**{k: tuple(v) if isinstance(v, list) else v for k, v in views[name[5:]].items()})
+    return sc.default_camera() if name == "map" else CAMERAS[name]
+
+
+def _compare(name, got, want, mode, sc=None, cam=None):
+    """The page's canvas against the desktop's picture; a failure leaves both and a diff in tests/out/web."""
+    diff = difference(got, want)
+    if mode == "paper":
+        bad = diff > 1
+        if bad.any():
+            bad &= reference.paper_edge_margin(sc.table, sc.grid, cam, got.shape[1::-1]) >= EDGE
+        ok, what = not bad.any(), f"{int(bad.sum())} pixels away from edges differ by more than 1 level"
+    else:
+        ok = diff.max() <= SMOOTH_LEVELS and diff.mean() < SMOOTH_MEAN
+        what = f"largest difference {int(diff.max())} levels, mean {diff.mean():.3f}"
+    if not ok:
+        folder = OUT / "web"
+        folder.mkdir(parents=True, exist_ok=True)
+        for suffix, pixels in (("page", got), ("desktop", want), ("diff", diff_picture(got, want))):
+            image.save_png(folder / f"{name}.{suffix}.png", pixels)
+        pytest.fail(f"{name}: {what}; see {folder / name}.*.png")
+
+
+@needs_browser
+@pytest.mark.parametrize("mode", ["smooth", "paper"])
+@pytest.mark.parametrize("name, how, view", _maps(), ids=lambda v: v if isinstance(v, str) else "")
+def test_page_draws_what_render_draws(served, desktop, page, name, how, view, mode):
+    """The canvas at rest, camera from the URL, equals aerotrace render of the
+    same camera and size (smooth: the far field included, as render's
+    default; paper: all but pixels within EDGE of an edge)."""
+    sc, url = served(name, **how)
+    cam = _camera(sc, view, url)
+    error = browser.open_view(page, url + browser.query(cam, mode=mode, osd=0))
+    assert error is None, error
+    got = browser.canvas_pixels(page)
+    assert got.shape[:2] == SIZE[::-1]
+    want = desktop(sc).render(cam, SIZE, mode, far_field=True).srgb8()
+    _compare(f"{name}-{view.replace(' ', '')}-{mode}", got, want, mode, sc, cam)
+
+
+@needs_browser
+def test_keys_move_the_camera_and_toggle_the_display(served, page):
+    sc, url = served("bundled")
+    assert browser.open_view(page, url) is None
+    doc = json.loads(urllib.request.urlopen(url + "manifest.json", timeout=30).read())
+    cam = lambda: page.evaluate("window.aerotrace.camera()")
+    assert cam() == doc["camera"]
+    page.keyboard.press("Digit2")
+    assert cam() == doc["views"]["2"]
+    start = cam()
+    page.keyboard.down("KeyW")
+    page.wait_for_timeout(600)
+    page.keyboard.up("KeyW")
+    moved = cam()
+    step = np.subtract(moved["eye"], start["eye"])
+    ahead = np.subtract(start["look_at"], start["eye"])[:2]
+    assert np.linalg.norm(step[:2]) > 0.5 and np.dot(step[:2], ahead) > 0.99 * np.linalg.norm(step[:2]) * np.linalg.norm(ahead)
+    page.keyboard.down("KeyE")
+    page.wait_for_timeout(400)
+    page.keyboard.up("KeyE")
+    assert cam()["eye"][2] > moved["eye"][2]
+    for key, flag in (("KeyP", "paper"), ("KeyG", "grid"), ("KeyH", "heat"), ("F1", "help")):
+        before = page.evaluate(f"window.aerotrace.display.{flag}")
+        page.keyboard.press(key)
+        assert page.evaluate(f"window.aerotrace.display.{flag}") is (not before)
+    help_line = next(line for line in doc["keys"]["help"] if "move forward" in line)
+    page.wait_for_function("line => document.getElementById('osd').textContent.includes(line)", arg=help_line,
+                           timeout=30_000)
+    page.wait_for_function(browser.AT_REST, timeout=120_000)
+    # Once at rest the full-resolution frame is shown.
+    assert page.evaluate("window.aerotrace.tracedSize") == list(SIZE)
+
+
+@needs_browser
+def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
+    """The screenshot button's PNG and camera JSON: render --camera draws the same picture."""
+    sc, url = served("styled", doc=STYLED)
+    cam = CAMERAS["oblique"]
+    assert browser.open_view(page, url + browser.query(cam)) is None
+    page.keyboard.down("KeyD")           # fly a little, so the camera is the flight's, not the URL's
+    page.wait_for_timeout(300)
+    page.keyboard.up("KeyD")
+    page.wait_for_function(browser.AT_REST, timeout=120_000)
+    downloads = []
+    page.on("download", downloads.append)
+    page.click("#shot")
+    for _ in range(600):
+        if len(downloads) == 2:
+            break
+        page.wait_for_timeout(100)
+    files = {}
+    for download in downloads:
+        path = files[download.suggested_filename.rsplit(".", 1)[1]] = tmp_path / download.suggested_filename
+        download.save_as(path)
+    assert sorted(files) == ["json", "png"]
+    shot = json.loads(files["json"].read_text())
+    assert shot["format"] == camera.FORMAT and shot["eye"] != list(cam.eye)
+    source = tmp_path / "styled.json"
+    source.write_text(json.dumps(STYLED))
+    out = tmp_path / "again.png"
+    res = _cli("render", source, "--camera", files["json"], "--size", f"{SIZE[0]}x{SIZE[1]}", "--out", out)
+    assert res.returncode == 0, res.stderr
+    _compare("screenshot", image.load_png(files["png"]), image.load_png(out), "smooth")
+
+
+@needs_browser
+def test_a_map_too_large_for_the_browser_says_so(served, page):
+    _, url = served("bundled")
+    page.goto(url + "?max_texture=256")
+    page.wait_for_function(browser.READY, timeout=120_000)
+    message = page.evaluate("window.aerotrace.error")
+    assert message and "too large for this browser's textures" in message and "256 x 256" in message
+    assert page.is_visible("#message") and page.inner_text("#message") == message
+
+
+@needs_browser
+def test_page_screenshot_for_the_readme(served, chromium):
+    """The page as a person sees it (display on), kept in tests/out/web for the README."""
+    _, url = served("bundled")
+    context = chromium.new_context(viewport={"width": 960, "height": 540})
+    try:
+        pg = context.new_page()
+        assert browser.open_view(pg, url + "?osd=1") is None
+        pg.keyboard.press("Digit1")
+        pg.wait_for_function(browser.AT_REST, timeout=120_000)
+        time.sleep(1.2)                  # two readings of the frame rate on the display
+        (OUT / "web").mkdir(parents=True, exist_ok=True)
+        pg.screenshot(path=str(OUT / "web" / "page.png"))
+        assert "fps" in pg.inner_text("#osd")
+    finally:
+        context.close()
