@@ -282,9 +282,50 @@ def viewer_runs(sc, out, size=(1280, 720), seconds=8.0):
     return rows
 
 
+def web_runs(sc, ctx, out, size=(1280, 720), seconds=8.0):
+    """The web viewer's frame rates on the same flights as viewer_runs: the
+    exported site in headless Chromium (WebGL2 on SwiftShader where there is
+    no GPU), each path replayed by the page (?replay=), dynamic resolution on."""
+    import tempfile
+    from pathlib import Path
+
+    from aerotrace.web import browser, site
+    from aerotrace.window.flightpath import forward_from
+    from aerotrace.window.viewpoints import viewpoints
+    why = browser.missing()
+    if why:
+        raise UserError(f"bench --web: {why}")
+    from playwright.sync_api import sync_playwright
+    views = viewpoints(sc, size[0] / size[1])
+    rows = []
+    with tempfile.TemporaryDirectory() as folder, sync_playwright() as p:
+        site.export_site(sc, ctx, Path(folder))
+        for name, key in VIEWER_PATHS.items():
+            (Path(folder) / f"{name}.path.json").write_text(forward_from(views[key], seconds).to_json())
+        served, chromium = browser.Served(folder), browser.launch(p)
+        try:
+            page = chromium.new_page(viewport={"width": size[0], "height": size[1]})
+            for name in VIEWER_PATHS:
+                page.goto(f"{served.url}?replay={name}.path.json")
+                page.wait_for_function("window.aerotrace.error || window.aerotrace.replayDone",
+                                       timeout=int(1000 * (seconds + 300)))
+                error = page.evaluate("window.aerotrace.error")
+                if error:
+                    raise UserError(f"bench --web: the page says: {error}")
+                rows.append({"view": name, "size": list(size), "renderer": page.evaluate("window.aerotrace.renderer"),
+                             **page.evaluate("window.aerotrace.stats()")})
+                r = rows[-1]
+                out(f"  web page, {name}: {r['fps']:.1f} fps, p50 {r['ms_p50']:.1f} ms, "
+                    f"resolution x{r['scale_mean']:.2f}")
+        finally:
+            chromium.close()
+            served.close()
+    return rows
+
+
 # ------------------------------------------------------------------ the run
 
-def run(quick=False, backend="egl", out=print, viewer=False):
+def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     frames = 3 if quick else 9
     ctx = context.create(backend)
     device = f"{context.renderer_name(ctx)} ({ctx.info.get('GL_VERSION', '')})"
@@ -370,6 +411,8 @@ def run(quick=False, backend="egl", out=print, viewer=False):
               "results": results, "scaling": scaling, "farfield": farfield}
     if viewer:
         report["viewer"] = viewer_runs(sc, out, seconds=3.0 if quick else 8.0)
+    if web:
+        report["web"] = web_runs(sc, ctx, out, seconds=3.0 if quick else 8.0)
     report["targets"] = targets(report)
     for line in table_lines(report, brute):
         out(line)
@@ -462,6 +505,12 @@ def table_lines(report, brute):
         lines.append(f"window, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
                      f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}")
     if report.get("viewer"):
+        lines.append("")
+    for row in report.get("web", []):
+        lines.append(f"web page, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
+                     f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}")
+    if report.get("web"):
+        lines.append(f"(web page: {report['web'][0]['renderer']})")
         lines.append("")
     for t in report["targets"]:
         lines.append(f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}")

@@ -165,6 +165,9 @@ def parser():
     b.add_argument("--json", metavar="FILE", help="also write every figure to a JSON file")
     b.add_argument("--viewer", action="store_true",
                    help="also time the window on replayed flights from its four viewpoints (needs a display)")
+    b.add_argument("--web", action="store_true",
+                   help="also time the web page on the same flights in headless Chromium (needs chromium and "
+                        "playwright)")
 
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file", parents=[force],
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
@@ -367,7 +370,7 @@ def run_bench(args):
     if args.json:
         _check_output(args.json, args.force, ".json")
     report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True),
-                       viewer=args.viewer)
+                       viewer=args.viewer, web=args.web)
     if args.json:
         bench.write_json(report, args.json)
         print(f"{args.json}: every figure")

@@ -212,6 +212,42 @@ def test_page_draws_what_render_draws(served, desktop, page, name, how, view, mo
 
 
 @needs_browser
+@pytest.mark.parametrize("view", ["view 2", "view 4"])
+def test_classed_passes_draw_the_same(served, desktop, page, view):
+    """passes=classed draws the desktop's base and trace passes (float blending): the same picture."""
+    sc, url = served("bundled")
+    cam = _camera(sc, view, url)
+    assert browser.open_view(page, url + browser.query(cam, passes="classed", osd=0)) is None
+    want = desktop(sc).render(cam, SIZE, far_field=True).srgb8()
+    _compare(f"classed-{view.replace(' ', '')}", browser.canvas_pixels(page), want, "smooth")
+
+
+@needs_browser
+def test_mouse_looks_the_window_resizes_and_the_address_keeps_the_view(served, page):
+    sc, url = served("styled", doc=STYLED)
+    assert browser.open_view(page, url + browser.query(CAMERAS["oblique"])) is None
+    heading = lambda c: np.degrees(np.arctan2(c["look_at"][1] - c["eye"][1], c["look_at"][0] - c["eye"][0]))
+    before = page.evaluate("window.aerotrace.camera()")
+    page.mouse.move(100, 90)
+    page.mouse.down()
+    page.mouse.move(150, 90, steps=5)        # 50 pixels right: turn right
+    page.mouse.up()
+    page.wait_for_function(browser.AT_REST, timeout=120_000)
+    after = page.evaluate("window.aerotrace.camera()")
+    turned = (heading(before) - heading(after)) % 360
+    assert 0 < turned < 30 and after["eye"] == before["eye"]
+    page.set_viewport_size({"width": 200, "height": 150})
+    page.wait_for_function("window.aerotrace.rest && window.aerotrace.tracedSize[0] === 200", timeout=120_000)
+    assert page.evaluate("window.aerotrace.tracedSize") == [200, 150]
+    # The address now holds the view: opening it shows the same camera.
+    link = page.url
+    assert "eye=" in link and "look_at=" in link
+    page.goto("about:blank")
+    assert browser.open_view(page, link) is None
+    assert page.evaluate("window.aerotrace.camera()") == after
+
+
+@needs_browser
 def test_keys_move_the_camera_and_toggle_the_display(served, page):
     sc, url = served("bundled")
     assert browser.open_view(page, url) is None

@@ -127,7 +127,7 @@ def manifest(sc, renderer, textures, far):
                  "help": flight.help_lines()},
         "flight": {"mouse_degrees": flight.MOUSE_DEGREES, "fast": flight.FAST, "scroll_step": flight.SCROLL_STEP,
                    "min_height": flight.MIN_HEIGHT, "max_height": flight.MAX_HEIGHT, "max_pitch": flight.MAX_PITCH},
-        "resolution": {"target_fps": resolution.TARGET_FPS, "min_scale": resolution.MIN_SCALE,
+        "resolution": {"target_fps": resolution.TARGET_FPS, "min_scale": resolution.WEB_MIN_SCALE,
                        "step": resolution.STEP, "headroom": resolution.HEADROOM, "smoothing": resolution.SMOOTHING},
         "heat_max": viewer.HEAT_MAX,
     }

@@ -8,12 +8,15 @@
 // camera, and draws a frame in the desktop's passes (aerotrace/gpu/passes.py):
 // a base pass that writes a depth routing each pixel to the trace pass it
 // needs, the trace passes drawn with the depth test EQUAL and added
-// (additive blend into RGBA32F: EXT_float_blend; without it one pass does
-// all), then the present pass (sRGB) into the canvas.
+// (additive blend into RGBA32F: EXT_float_blend), or in one pass (the
+// default, see start), then the present pass (sRGB) into the canvas.
 //
 // The URL sets the view: ?eye=x,y,z&look_at=x,y,z&up=x,y,z&fov=deg&mode=
-// smooth|paper&far_field=0|1&osd=0; max_texture=N lowers the texture limit
-// (to try a map against a smaller GPU's).
+// smooth|paper&far_field=0|1&osd=0, and the page keeps its address so while
+// the camera rests (copy it to share the view).  max_texture=N lowers the
+// texture limit (to try a map against a smaller GPU's); passes=classed draws
+// in the desktop's classed passes; replay=FILE flies a flight path
+// (aerotrace-path/1, as view --replay) from the site's folder, once.
 
 const params = new URLSearchParams(location.search);
 const canvas = document.getElementById("view");
@@ -127,6 +130,30 @@ function flightStep(f, dt, inp) {
   return { ...moved, position: pos };
 }
 
+// A flight path's flight at time t (FlightPath.at: linear between samples,
+// heading the short way round).
+function pathAt(samples, t) {
+  t = clamp(t, samples[0].t, samples[samples.length - 1].t);
+  let k = 0;
+  while (k < samples.length - 2 && samples[k + 1].t <= t) ++k;
+  const a = samples[k], b = samples[Math.min(k + 1, samples.length - 1)];
+  const f = b.t === a.t ? 0 : (t - a.t) / (b.t - a.t);
+  const turn = ((b.heading - a.heading + 180) % 360 + 360) % 360 - 180;
+  const fov = (s) => (s.fov === undefined ? 45 : s.fov);
+  return { position: a.eye.map((p, i) => p + (b.eye[i] - p) * f), heading: ((a.heading + turn * f) % 360 + 360) % 360,
+           pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: fov(a) + (fov(b) - fov(a)) * f };
+}
+
+async function loadPath(name) {
+  const doc = await (await fetchOk(name)).json();
+  const samples = doc && doc.samples;
+  if (doc.format !== "aerotrace-path/1" || !Array.isArray(samples) || !samples.length ||
+      !samples.every((s) => Number.isFinite(s.t) && Array.isArray(s.eye) && s.eye.length === 3)) {
+    throw new PageError(`${name}: not a flight path (format aerotrace-path/1 with samples of t, eye, heading, pitch)`);
+  }
+  return samples;
+}
+
 // ------------------------------------------------------------ dynamic resolution (aerotrace/window/resolution.py)
 class Resolution {
   constructor(k) { this.k = k; this.scale = 1; this.wanted = 1; }
@@ -142,7 +169,7 @@ class Resolution {
 }
 
 // ------------------------------------------------------------ GL set-up
-let gl, manifest, maxTexture, floatBlend, shaders = {};
+let gl, manifest, maxTexture, classed, shaders = {};
 
 async function fetchOk(name) {
   const response = await fetch(name);
@@ -323,7 +350,7 @@ function trace(cam, width, height, d) {
   const suffix = far ? "-far" : "";
   const uniforms = { ...cameraUniforms(cam, width, height), tile_origin: [0, 0] };
   bindTextures(far);
-  if (d.grid || !floatBlend) {          // one pass (the grid view, or no float blending)
+  if (d.grid || !classed) {             // one pass (the grid view, and by default)
     const p = variant(`${mode}-${d.grid ? "grid" : "single"}${suffix}`);
     p.setAll(uniforms);
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
@@ -382,7 +409,8 @@ function keyName(event) {
 
 const actions = {
   quit: () => document.exitPointerLock(),
-  capture: () => (document.pointerLockElement ? document.exitPointerLock() : canvas.requestPointerLock()),
+  capture: () => (document.pointerLockElement ? document.exitPointerLock()
+                                              : Promise.resolve(canvas.requestPointerLock()).catch(() => {})),
   reset: () => { fixed = checkCamera(manifest.camera); },
   view: (k) => { fixed = checkCamera(manifest.views[String(k)]); },
   toggle: (name) => { display[name] = !display[name]; },
@@ -438,9 +466,24 @@ function draw(scale) {
   }
   presentFrame(traced, display);
   api.rest = scale === 1 && shown === drawn;
+  if (api.rest) keepAddress(cam);
   api.tracedSize = traced;
   osd.hidden = !display.osd;
   if (display.osd) osd.textContent = osdLines(cam).join("\n");
+}
+
+// The view in the address bar, so that a link shows it again.
+let address = null;
+function keepAddress(cam) {
+  const view = new URLSearchParams(params);
+  for (const key of ["eye", "look_at", "up"]) view.set(key, cam[key].join(","));
+  view.set("fov", String(cam.fov));
+  view.set("mode", display.paper ? "paper" : "smooth");
+  const text = `?${view.toString().replace(/%2C/g, ",")}`;
+  if (text !== address) {
+    address = text;
+    history.replaceState(null, "", text);
+  }
 }
 
 // The segments tested per pixel, read back from the picture's alpha now and then.
@@ -497,34 +540,50 @@ function listen() {
   });
   window.addEventListener("keyup", (event) => held.delete(keyName(event)));
   window.addEventListener("blur", () => held.clear());
-  canvas.addEventListener("click", () => { if (!document.pointerLockElement) canvas.requestPointerLock(); });
+  // Mouse look with the pointer locked (a click locks it), or while a button
+  // is held where the browser refuses the lock.
+  let dragging = false;
+  canvas.addEventListener("mousedown", () => { dragging = true; });
+  window.addEventListener("mouseup", () => { dragging = false; });
+  canvas.addEventListener("click", () => {
+    if (!document.pointerLockElement) Promise.resolve(canvas.requestPointerLock()).catch(() => {});
+  });
   document.addEventListener("mousemove", (event) => {
-    if (document.pointerLockElement === canvas) { look[0] += event.movementX; look[1] += event.movementY; }
+    if (document.pointerLockElement === canvas || dragging) { look[0] += event.movementX; look[1] += event.movementY; }
   });
   canvas.addEventListener("wheel", (event) => { event.preventDefault(); scroll += event.deltaY < 0 ? 1 : -1; }, { passive: false });
   document.getElementById("shot").addEventListener("click", screenshot);
   window.addEventListener("resize", () => { drawn = null; });
 }
 
-function loop() {
-  let last = performance.now(), statsAt = last, frames = 0;
+function loop(replay) {
+  let last = performance.now(), statsAt = last, frames = 0, replayStart = null;
   const tick = (now) => {
     const dt = (now - last) / 1000;
     last = now;
     const inp = inputs();
-    // A shown camera (the URL's, a viewpoint's) stays exact until the user moves or looks.
-    if (inp.forward || inp.right || inp.up || inp.look_dx || inp.look_dy) {
+    let ending = false;
+    if (replay && !api.replayDone) {
+      // The clock starts with the first frame on screen; the last frame is drawn at rest.
+      if (replayStart === null) { replayStart = now; frameLog = []; previous = null; }
+      const duration = replay[replay.length - 1].t, t = Math.min((now - replayStart) / 1000, duration);
+      ending = t >= duration;
+      flight = pathAt(replay, t);
+      fixed = null;
+    } else if (inp.forward || inp.right || inp.up || inp.look_dx || inp.look_dy) {
+      // A shown camera (the URL's, a viewpoint's) stays exact until the user moves or looks.
       if (fixed) { flight = flightFrom(fixed, flight.speed); fixed = null; }
       flight = flightStep(flight, dt, inp);
     } else if (inp.scroll) {
       flight = { ...flight, speed: flight.speed * Math.pow(manifest.flight.scroll_step, inp.scroll) };
     }
     const cam = currentCamera();
-    const moving = previous !== null && !sameCamera(cam, previous);
-    if (previous !== null) frameLog.push([1000 * dt, resolution.scale]);
+    const moving = previous !== null && !sameCamera(cam, previous) && !ending;
+    if (previous !== null && !api.replayDone) frameLog.push([1000 * dt, resolution.scale]);
     const scale = params.get("dynamic") === "0" ? 1 : resolution.next(1000 * dt, resolution.scale, moving);
     previous = cam;
     draw(scale);
+    if (ending) api.replayDone = true;
     api.frames += 1;
     frames += 1;
     if (now - statsAt >= 500) {
@@ -543,7 +602,10 @@ async function start() {
   gl = canvas.getContext("webgl2", { antialias: false, alpha: false, depth: false, preserveDrawingBuffer: true });
   if (!gl) throw new PageError("This browser has no WebGL2; the aerotrace viewer needs it.");
   if (!gl.getExtension("EXT_color_buffer_float")) throw new PageError("This browser's WebGL2 cannot draw into float textures (EXT_color_buffer_float), which the trace needs.");
-  floatBlend = !!gl.getExtension("EXT_float_blend");
+  // One pass by default: on SwiftShader the classed passes cost about twice
+  // as much (its early depth test does not skip the trace passes' blocks);
+  // passes=classed draws the desktop's passes (docs/web.md has the figures).
+  classed = !!gl.getExtension("EXT_float_blend") && params.get("passes") === "classed";
   const info = gl.getExtension("WEBGL_debug_renderer_info");
   api.renderer = info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
   maxTexture = gl.getParameter(gl.MAX_TEXTURE_SIZE);
@@ -562,6 +624,7 @@ async function start() {
   if (manifest.far_field) farTexture = await farFieldTexture(manifest.far_field);
   present = new Program("present.frag", {}, "present.frag");
   resolution = new Resolution(manifest.resolution);
+  const replay = params.has("replay") ? await loadPath(params.get("replay")) : null;
   const urlCamera = cameraFromUrl();
   fixed = checkCamera(urlCamera || manifest.camera);
   flight = flightFrom(fixed);
@@ -582,7 +645,7 @@ async function start() {
     for (let i = 0; i < data.length; i += 0x8000) text += String.fromCharCode.apply(null, data.subarray(i, i + 0x8000));
     return { width: canvas.width, height: canvas.height, rgba: btoa(text) };
   };
-  loop();
+  loop(replay);
 }
 
 start().catch((error) => {

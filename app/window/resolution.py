@@ -14,6 +14,10 @@ from dataclasses import dataclass
 
 TARGET_FPS = 30.0
 MIN_SCALE = 0.25
+# The web page's floor: a browser on software WebGL (SwiftShader) traces
+# about twenty times slower than llvmpipe, and at MIN_SCALE still draws
+# under 20 frames a second (docs/web.md).
+WEB_MIN_SCALE = 0.125
 STEP = 1 / 16            # scales are multiples of this
 HEADROOM = 0.9           # aim this far under the budget (frame times jitter)
 SMOOTHING = 0.5          # share of the way to the new scale taken each frame
