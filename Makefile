@@ -7,11 +7,13 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 # Mesa's EGL, OSMesa and GLX (software OpenGL 4.5 through llvmpipe), the X11
-# libraries GLFW loads, Xvfb for the viewer's tests, and Python's venv.
+# libraries GLFW loads, Xvfb for the viewer's tests, Chromium (WebGL2 on
+# SwiftShader) and glslang for the web viewer's tests, and Python's venv.
 DEBS   := python3 python3-venv python3-pip libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 \
-          libgl1 libglx-mesa0 xvfb libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6
+          libgl1 libglx-mesa0 xvfb libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6 \
+          chromium fonts-liberation glslang-tools
 
-.PHONY: setup system render figures test clean
+.PHONY: setup system render figures web test clean
 
 setup: $(STAMP)
 
@@ -35,6 +37,11 @@ render: setup
 
 figures: setup
 	$(VENV)/bin/aerotrace figures --out out/figures --samples 2 --force
+
+# The bundled aerodrome as a site for the browser, served on 127.0.0.1:8000.
+web: setup
+	$(VENV)/bin/aerotrace export-web --out out/web --force
+	$(VENV)/bin/aerotrace serve out/web
 
 test: setup
 	$(PY) -m pytest
