@@ -91,6 +91,13 @@ float octave(vec2 pos, float wave, float amplitude, float fp, int seed) {
     return fade == 0.0 ? 0.0 : amplitude * fade * (2.0 * value_noise(pos / wave + vec2(float(seed) * 17.0, 0.0)) - 1.0);
 }
 
+// Concrete's slab joints at pos, box filtered over the footprint.
+float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
+    vec2 to_joint = abs(pos - SLAB * floor(pos / SLAB + 0.5));
+    vec2 fw = vec2(abs(jx.x) + abs(jy.x), abs(jx.y) + abs(jy.y)) + 1e-6;
+    return max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
+}
+
 // Brightness factor of a surface at pos (metres from the grid's origin) for a
 // footprint of fp metres; concrete adds slab joints, box filtered.
 // The octaves of each surface are app/surfaces.py OCTAVES, as expressions.
@@ -101,11 +108,7 @@ float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
     if (surface == SURFACE_ASPHALT) {
         v = ASPHALT_OCTAVES;
     } else if (surface == SURFACE_CONCRETE) {
-        v = CONCRETE_OCTAVES;
-        vec2 to_joint = abs(pos - SLAB * floor(pos / SLAB + 0.5));
-        vec2 fw = vec2(abs(jx.x) + abs(jy.x), abs(jx.y) + abs(jy.y)) + 1e-6;
-        float joint = max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
-        v -= JOINT_DARKEN * joint;
+        v = CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy);
     } else {
         v = GRASS_OCTAVES;
     }

@@ -67,7 +67,6 @@ uniform vec3 background;
 uniform vec3 sky;
 uniform vec4 grid_color;
 uniform vec2 ref_point;        // the cells' reference point, metres from a cell's corner
-uniform int ground_surface;    // the background's surface variation
 
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
@@ -390,7 +389,10 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
 // The ground under the lines: the background with its surface variation (a
 // pixel whose centre misses the plane, at the horizon, shows its mean).
 vec3 ground_colour(bool traced, vec2 pos, vec2 jx, vec2 jy) {
-    return background * (traced ? surface_variation(ground_surface, pos, jx, jy) : 1.0);
+    // The ground's surface is a constant of the scene's variants (GROUND_SURFACE),
+    // so only its branch of surface_variation is compiled: a SIMD rasterizer
+    // runs every branch of a runtime choice.
+    return background * (traced ? surface_variation(GROUND_SURFACE, pos, jx, jy) : 1.0);
 }
 
 // Domain borders drawn about 1.5 pixels wide (Fig. 1, and the viewer's grid view).
@@ -409,13 +411,20 @@ const int MAX_TAPS = 4;        // along the long axis; beyond, the taps' level b
 // The footprint's average colour from the pyramid: a few trilinear taps along
 // the footprint's long axis, each at the level of its short one (anisotropic
 // filtering by hand, the same on every driver).
-vec3 far_field(vec2 pos, vec2 jx, vec2 jy) {
+vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight) {
     float lx = length(jx), ly = length(jy);
     vec2 major = lx > ly ? jx : jy;
     float long_side = max(lx, ly), short_side = min(lx, ly);
     // Taps closer than a base texel would add nothing the texture's own
     // bilinear filter does not.
     int taps = int(clamp(ceil(long_side / max(short_side, far_texel)), 1.0, float(MAX_TAPS)));
+    // No taps where the far field takes nothing or the footprint lies off
+    // the map (all background): a loop of no trips costs one masked body,
+    // a loop of n trips n + 1 (llvmpipe).
+    vec2 half_box = 0.5 * (abs(jx) + abs(jy));
+    bool off_map = any(lessThan(pos + half_box, vec2(0.0))) || any(greaterThanEqual(pos - half_box, far_extent));
+    if (weight <= 0.0 || off_map) taps = 0;
+    if (taps == 0) return background;
     float lod = log2(max(short_side, long_side / float(taps)) / far_texel);
     vec3 sum = vec3(0.0);
     for (int k = 0; k < taps; ++k) {
@@ -502,7 +511,7 @@ Pixel pixel_of(vec2 pixel) {
 // the sky above the horizon.
 vec3 finish(Pixel px, vec3 colour) {
 #if FAR_FIELD
-    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy), px.far);
+    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy, px.far), px.far);
 #endif
     if (show_grid && px.listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(px.p0, px.jx, px.jy));
     return mix(sky, colour, px.ground);

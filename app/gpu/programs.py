@@ -91,10 +91,16 @@ def scene_uniforms(packed, table):
     uniforms.update(
         blocks_per_row=packed.blocks_per_row, grid_shape=tuple(packed.grid_shape), cell_size=packed.cell_size,
         aa_margin=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
-        background=tuple(table.background), ground_surface=int(table.ground), sky=tuple(table.sky),
+        background=tuple(table.background), sky=tuple(table.sky),
         grid_color=GRID_COLOR, segment_count=len(table),
         line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
     return uniforms
+
+
+def scene_defines(table):
+    """The #defines of one scene: its ground's surface (ground_colour in
+    trace.frag compiles only that surface's code)."""
+    return {"GROUND_SURFACE": int(table.ground)}
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
@@ -121,6 +127,7 @@ class Programs:
         self.ctx = ctx
         self._variants = {}
         self._uniforms = scene_uniforms(packed, table)
+        self._defines = {**shader_defines(), **scene_defines(table)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
             styled=True):
@@ -131,7 +138,7 @@ class Programs:
         leaves out the code of dashes and caps (for cells that list none)."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled))
         if key not in self._variants:
-            defines = {**shader_defines(), **variant_defines(mode, show_grid, brute_force, far_field is not None,
+            defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
                                                              bake, frame_pass, styled)}
             uniforms = dict(self._uniforms)
             if far_field is not None:

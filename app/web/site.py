@@ -155,7 +155,7 @@ def export_site(sc, ctx, out):
     try:
         for name in PAGE_FILES:
             shutil.copyfile(resources.files("aerotrace.web").joinpath(name), out / name)
-        scene_defines = packing.shader_defines()
+        scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table)}
         for name in SHADERS:
             defines = scene_defines if name == "trace.frag" else None
             (out / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
