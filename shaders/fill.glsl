@@ -98,19 +98,18 @@ float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
     return max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
 }
 
-// Brightness factor of a surface at pos (metres from the grid's origin) for a
-// footprint of fp metres; concrete adds slab joints, box filtered.
-// The octaves of each surface are app/surfaces.py OCTAVES, as expressions.
-float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
-    if (surface == SURFACE_PLAIN) return 1.0;
+// Brightness factors at pos (metres from the grid's origin) for a footprint
+// of fp metres, one per surface code (plain, asphalt, concrete, grass);
+// concrete adds slab joints, box filtered.  The octaves of each surface are
+// app/surfaces.py OCTAVES, as expressions.  A pixel's list computes them once
+// for all its areas: a SIMD rasterizer would run every surface's branch for
+// each area otherwise.
+vec4 surface_factors(vec2 pos, vec2 jx, vec2 jy) {
     float fp = max(length(jx), length(jy));
-    float v;
-    if (surface == SURFACE_ASPHALT) {
-        v = ASPHALT_OCTAVES;
-    } else if (surface == SURFACE_CONCRETE) {
-        v = CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy);
-    } else {
-        v = GRASS_OCTAVES;
-    }
-    return 1.0 + v;
+    return 1.0 + vec4(0.0, ASPHALT_OCTAVES, CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy), GRASS_OCTAVES);
+}
+
+// The factor of one surface (a constant code compiles to its branch alone).
+float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
+    return surface_factors(pos, jx, jy)[surface];
 }

@@ -289,13 +289,13 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
 // Lay a group over what is below it: an area's fill (with its surface
 // variation), or a line's border then line, each with the coverage of its
 // ring at the nearest segment's distance.
-vec3 lay(vec3 colour, Group g, vec2 pos, vec2 jx, vec2 jy) {
+vec3 lay(vec3 colour, Group g, vec4 factors) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
     if (st.kind != LINE) {
         bool inside = inside_fill(g.winding, st.kind);
         float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
-        return mix(colour, st.line.rgb * surface_variation(st.surface, pos, jx, jy), cover * st.line.a);
+        return mix(colour, st.line.rgb * factors[st.surface], cover * st.line.a);
     }
     Hit hit = g.best;
     vec2 cover;
@@ -355,6 +355,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     // its entries in the inner loop: a SIMD rasterizer runs every branch of a
     // loop body, so laying a group and loading its style happen once a group,
     // not once an entry.
+    vec4 factors = surface_factors(pos, jx, jy);
     int m = 0;
     while (m < count) {
         uint entry = list_entry(first, m);
@@ -380,7 +381,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
 #endif
             if (hit.dist < g.best.dist) g.best = hit;
         }
-        colour = lay(colour, g, pos, jx, jy);
+        colour = lay(colour, g, factors);
     }
     tested = count;
     return colour;
