@@ -436,10 +436,13 @@ function osdLines(cam) {
     `x ${n(x, 9)}  y ${n(y, 9)}  height ${n(z, 7)} m`,
     `heading ${n(((90 - f.heading) % 360 + 360) % 360, 5)}  pitch ${n(f.pitch, 5)}  speed x${f.speed.toFixed(2)}`,
     `${display.paper ? "paper" : "smooth"} mode   ${testedMean.toFixed(2)} segments tested per pixel` +
-      (display.far_field && !display.paper ? (farTexture ? "   [far field]" : "   [far field: too large for this browser]") : "") +
+      (display.far_field && !display.paper ? (farTexture ? "   [far field]" : manifest.far_field
+        ? "   [far field: too large for this browser's textures]" : "   [far field: none, the grid is too large]") : "") +
       (display.grid ? "   [grid]" : "") + (display.heat ? "   [heat]" : ""),
     `${manifest.name}   F1 help  F2 hide`];
-  return display.help ? lines.concat([`WebGL2 on ${api.renderer}`], manifest.keys.help) : lines;
+  const page = ["In this page: F12 or the Screenshot button downloads the PNG and its camera JSON;",
+                "Esc or C releases the mouse; a click captures it; the address holds the view."];
+  return display.help ? lines.concat([`WebGL2 on ${api.renderer}`], manifest.keys.help, page) : lines;
 }
 
 function resize() {
