@@ -206,7 +206,7 @@ def test_page_draws_what_render_draws(served, desktop, page, name, how, view, mo
     error = browser.open_view(page, url + browser.query(cam, mode=mode, osd=0))
     assert error is None, error
     got = browser.canvas_pixels(page)
-    assert got.shape[:2] == SIZE[::-1]
+    assert got.shape[:2] == SIZE[::-1] and page.is_hidden("#osd")
     want = desktop(sc).render(cam, SIZE, mode, far_field=True).srgb8()
     _compare(f"{name}-{view.replace(' ', '')}-{mode}", got, want, mode, sc, cam)
 
@@ -310,6 +310,29 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
     res = _cli("render", source, "--camera", files["json"], "--size", f"{SIZE[0]}x{SIZE[1]}", "--out", out)
     assert res.returncode == 0, res.stderr
     _compare("screenshot", image.load_png(files["png"]), image.load_png(out), "smooth")
+
+
+@needs_browser
+def test_replay_flies_a_path_to_its_end(served, exports, page):
+    """?replay= flies a flight path once, as view --replay does; the frames of
+    the flight are counted, and its last frame is drawn at rest."""
+    from aerotrace.window.flightpath import FlightPath, forward_from
+    sc, url = served("styled", doc=STYLED)
+    _, folder = exports("styled", doc=STYLED)
+    (folder / "short.path.json").write_text(forward_from(CAMERAS["oblique"], seconds=1.5).to_json())
+    path = FlightPath.load(folder / "short.path.json")        # as written (rounded)
+    page.goto(url + "?replay=short.path.json&osd=0")
+    page.wait_for_function("window.aerotrace.error || window.aerotrace.replayDone", timeout=120_000)
+    assert page.evaluate("window.aerotrace.error") is None
+    stats = page.evaluate("window.aerotrace.stats()")
+    assert stats["frames"] >= 3 and 0 < stats["scale_mean"] <= 1 and stats["fps"] > 0
+    end = path.at(path.duration).camera()
+    got = page.evaluate("window.aerotrace.camera()")
+    assert np.allclose(got["eye"], end.eye, atol=1e-6) and np.allclose(got["look_at"], end.look_at, atol=1e-6)
+    page.wait_for_function(browser.AT_REST, timeout=120_000)
+    page.goto(url + "?replay=missing.path.json")
+    page.wait_for_function(browser.READY, timeout=120_000)
+    assert "missing.path.json: 404" in page.evaluate("window.aerotrace.error")
 
 
 @needs_browser
