@@ -139,7 +139,8 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     wheel = next(tmp_path.glob("aerotrace-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     for needed in ("aerotrace/shaders/trace.frag", "aerotrace/shaders/method.glsl", "aerotrace/shaders/fullscreen.vert",
-                   "aerotrace/data/demo.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py"):
+                   "aerotrace/data/demo.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py",
+                   "aerotrace/web/index.html", "aerotrace/web/viewer.js"):
         assert needed in names
     site = tmp_path / "site"
     res = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--target", site,
@@ -151,6 +152,11 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     res = subprocess.run([sys.executable, "-m", "aerotrace", "render", "--out", out, "--size", "48x27"],
                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert res.returncode == 0, res.stderr
+    web = tmp_path / "web"          # the page ships too
+    res = subprocess.run([sys.executable, "-m", "aerotrace", "export-web", site / "aerotrace" / "data" / "fig1.json",
+                          "--out", web], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert (web / "viewer.js").is_file() and (web / "shaders" / "trace.frag").is_file()
     where = subprocess.run([sys.executable, "-c", "import aerotrace; print(aerotrace.__file__)"], capture_output=True,
                            text=True, cwd=tmp_path, env=env).stdout
     assert where.startswith(str(site))
