@@ -170,9 +170,9 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
     extensions_map = {**http.server.SimpleHTTPRequestHandler.extensions_map, ".js": "text/javascript",
                       ".bin": "application/octet-stream", ".frag": "text/plain", ".vert": "text/plain"}
 
-    def log_message(self, format, *args):      # one quiet server: errors only
-        if args and str(args[1]).startswith(("4", "5")):
-            super().log_message(format, *args)
+    def log_request(self, code="-", size="-"):     # a quiet server: failed requests only
+        if str(getattr(code, "value", code)).startswith(("4", "5")):
+            super().log_request(code, size)
 
 
 def server(folder, port=8000, host="127.0.0.1"):
