@@ -535,10 +535,10 @@ function screenshot() {
 function listen() {
   window.addEventListener("keydown", (event) => {
     const name = keyName(event);
-    if (/^F\d+$/.test(name) || name === "ESCAPE") event.preventDefault();
+    const action = manifest.keys.actions.find(([key]) => key === name);
+    if (action && /^F\d+$/.test(name)) event.preventDefault();     // the viewer's F keys, not the browser's
     if (event.repeat) return;
     held.add(name);
-    const action = manifest.keys.actions.find(([key]) => key === name);
     if (action) actions[action[1][0]](...action[1].slice(1));
   });
   window.addEventListener("keyup", (event) => held.delete(keyName(event)));
