@@ -346,6 +346,20 @@ def test_a_map_too_large_for_the_browser_says_so(served, page):
 
 
 @needs_browser
+def test_a_browser_without_webgl2_is_told(served, chromium):
+    _, url = served("styled", doc=STYLED)
+    b = chromium.browser_type.launch(executable_path=browser.executable(), headless=True,
+                                     args=[*browser.FLAGS, "--disable-webgl", "--disable-3d-apis"])
+    try:
+        pg = b.new_page()
+        pg.goto(url)
+        pg.wait_for_function(browser.READY, timeout=120_000)
+        assert "no WebGL2" in pg.evaluate("window.aerotrace.error") and pg.is_visible("#message")
+    finally:
+        b.close()
+
+
+@needs_browser
 def test_page_screenshot_for_the_readme(served, chromium):
     """The page as a person sees it (display on), kept in tests/out/web for the README."""
     _, url = served("bundled")
