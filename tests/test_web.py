@@ -336,6 +336,18 @@ def test_replay_flies_a_path_to_its_end(served, exports, page):
 
 
 @needs_browser
+def test_a_pyramid_too_large_starts_at_a_level_that_fits(served, desktop, page):
+    """With textures of at most 2048 texels the 3840-wide pyramid starts at its
+    level 1 (a coarser far field, the same picture at this distance)."""
+    sc, url = served("bundled")
+    cam = _camera(sc, "view 4", url)
+    assert browser.open_view(page, url + browser.query(cam, osd=0, max_texture=2048)) is None
+    assert page.evaluate("window.aerotrace.farFirstLevel") == 1
+    diff = difference(browser.canvas_pixels(page), desktop(sc).render(cam, SIZE, far_field=True).srgb8())
+    assert diff.mean() < 1.0 and np.percentile(diff, 99) <= 8, (diff.mean(), np.percentile(diff, 99))
+
+
+@needs_browser
 def test_a_map_too_large_for_the_browser_says_so(served, page):
     _, url = served("bundled")
     page.goto(url + "?max_texture=256")

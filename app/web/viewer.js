@@ -263,18 +263,25 @@ function nearest(filter = gl.NEAREST) {
 }
 
 // The far-field pyramid: one sRGB PNG per level, rows bottom-up as uploaded.
+// Where its base does not fit the texture limit, the pyramid starts at the
+// first level that does (each level is the exact average of the one below,
+// so that is the pyramid of a coarser bake: its texel is 2^first times larger).
 async function farFieldTexture(far) {
-  const [w, h] = far.size;
+  let first = 0;
+  while (first < far.levels.length - 1 && Math.max(...far.size) >> first > maxTexture) ++first;
+  const [w, h] = far.size.map((v) => v >> first);
   if (Math.max(w, h) > maxTexture) return null;
+  farUniforms = { ...far.uniforms, far_texel: far.uniforms.far_texel * 2 ** first, farfield: FAR_FIELD_UNIT };
+  api.farFirstLevel = first;
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
-  gl.texStorage2D(gl.TEXTURE_2D, far.levels.length, gl.SRGB8_ALPHA8, w, h);
+  gl.texStorage2D(gl.TEXTURE_2D, far.levels.length - first, gl.SRGB8_ALPHA8, w, h);
   gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
-  for (let level = 0; level < far.levels.length; ++level) {
+  for (let level = first; level < far.levels.length; ++level) {
     const blob = await (await fetchOk(far.levels[level])).blob();
     const bitmap = await createImageBitmap(blob, { premultiplyAlpha: "none", colorSpaceConversion: "none" });
     gl.bindTexture(gl.TEXTURE_2D, tex);
-    gl.texSubImage2D(gl.TEXTURE_2D, level, 0, 0, bitmap.width, bitmap.height, gl.RGBA, gl.UNSIGNED_BYTE, bitmap);
+    gl.texSubImage2D(gl.TEXTURE_2D, level - first, 0, 0, bitmap.width, bitmap.height, gl.RGBA, gl.UNSIGNED_BYTE, bitmap);
     bitmap.close();
   }
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
@@ -286,13 +293,13 @@ async function farFieldTexture(far) {
 
 // ------------------------------------------------------------ the frame (aerotrace/gpu/passes.py)
 const FAR_FIELD_UNIT = 5, UNDER_UNIT = 7;
-let textures, farTexture = null, sceneUniforms, programs = {}, present, target = null;
+let textures, farTexture = null, farUniforms = null, sceneUniforms, programs = {}, present, target = null;
 
 function variant(name) {
   if (!programs[name]) {
     const p = new Program("trace.frag", manifest.variants[name], `trace.frag (${name})`);
     p.setAll(sceneUniforms);
-    if (name.endsWith("-far")) p.setAll({ ...manifest.far_field.uniforms, farfield: FAR_FIELD_UNIT });
+    if (name.endsWith("-far")) p.setAll(farUniforms);
     programs[name] = p;
   }
   return programs[name];
@@ -436,7 +443,7 @@ function osdLines(cam) {
     `x ${n(x, 9)}  y ${n(y, 9)}  height ${n(z, 7)} m`,
     `heading ${n(((90 - f.heading) % 360 + 360) % 360, 5)}  pitch ${n(f.pitch, 5)}  speed x${f.speed.toFixed(2)}`,
     `${display.paper ? "paper" : "smooth"} mode   ${testedMean.toFixed(2)} segments tested per pixel` +
-      (display.far_field && !display.paper ? (farTexture ? "   [far field]" : manifest.far_field
+      (display.far_field && !display.paper ? (farTexture ? `   [far field${api.farFirstLevel ? ` from level ${api.farFirstLevel}` : ""}]` : manifest.far_field
         ? "   [far field: too large for this browser's textures]" : "   [far field: none, the grid is too large]") : "") +
       (display.grid ? "   [grid]" : "") + (display.heat ? "   [heat]" : ""),
     `${manifest.name}   F1 help  F2 hide`];
