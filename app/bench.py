@@ -252,6 +252,20 @@ def far_field_runs(renderer, timer, quick, out):
 VIEWER_PATHS = {"approach": 1, "taxi": 2, "tower": 3, "overhead": 4}    # the window's viewpoint keys
 
 
+def write_flights(sc, folder, size, seconds):
+    """The timed flights, one from each viewpoint forward
+    (flightpath.forward_from), as NAME.path.json files in folder: name -> path."""
+    from pathlib import Path
+
+    from aerotrace.window.flightpath import forward_from
+    from aerotrace.window.viewpoints import viewpoints
+    views = viewpoints(sc, size[0] / size[1])
+    paths = {name: Path(folder) / f"{name}.path.json" for name in VIEWER_PATHS}
+    for name, key in VIEWER_PATHS.items():
+        paths[name].write_text(forward_from(views[key], seconds).to_json())
+    return paths
+
+
 def viewer_runs(sc, out, size=(1280, 720), seconds=8.0):
     """The window's frame rates: from each viewpoint a replayed flight forward
     (flightpath.forward_from), vsync off, dynamic resolution on, measured by
@@ -263,14 +277,10 @@ def viewer_runs(sc, out, size=(1280, 720), seconds=8.0):
     import tempfile
     from pathlib import Path
 
-    from aerotrace.window.flightpath import forward_from
-    from aerotrace.window.viewpoints import viewpoints
-    views = viewpoints(sc, size[0] / size[1])
     rows = []
     with tempfile.TemporaryDirectory() as folder:
-        for name, key in VIEWER_PATHS.items():
-            path, stats = Path(folder) / f"{name}.path.json", Path(folder) / f"{name}.json"
-            path.write_text(forward_from(views[key], seconds).to_json())
+        for name, path in write_flights(sc, folder, size, seconds).items():
+            stats = Path(folder) / f"{name}.json"
             res = subprocess.run([sys.executable, "-m", "aerotrace", "view", "--size", f"{size[0]}x{size[1]}",
                                   "--replay", str(path), "--exit-at-end", "--stats", str(stats), "--no-vsync"],
                                  capture_output=True, text=True)
@@ -290,18 +300,14 @@ def web_runs(sc, ctx, out, size=(1280, 720), seconds=8.0):
     from pathlib import Path
 
     from aerotrace.web import browser, site
-    from aerotrace.window.flightpath import forward_from
-    from aerotrace.window.viewpoints import viewpoints
     why = browser.missing()
     if why:
         raise UserError(f"bench --web: {why}")
     from playwright.sync_api import sync_playwright
-    views = viewpoints(sc, size[0] / size[1])
     rows = []
     with tempfile.TemporaryDirectory() as folder, sync_playwright() as p:
         site.export_site(sc, ctx, Path(folder))
-        for name, key in VIEWER_PATHS.items():
-            (Path(folder) / f"{name}.path.json").write_text(forward_from(views[key], seconds).to_json())
+        write_flights(sc, folder, size, seconds)
         served, chromium = browser.Served(folder), browser.launch(p)
         try:
             page = chromium.new_page(viewport={"width": size[0], "height": size[1]})

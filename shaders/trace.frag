@@ -71,8 +71,9 @@ uniform vec2 ref_point;        // the cells' reference point, metres from a cell
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
-// FAR_FIELD and BAKE before this file), so neither a GPU nor a software
-// rasterizer pays for what a variant does not use.
+// FAR_FIELD, BAKE, PASS and TRACE_STYLED before this file, and the scene's
+// GROUND_SURFACE), so neither a GPU nor a software rasterizer pays for what
+// a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
 const bool show_grid = SHOW_GRID == 1;
 

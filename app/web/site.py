@@ -64,7 +64,7 @@ def variants(far_field):
             suffix = "-far" if far else ""
             out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE)
             out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
-            out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # no float blending
+            out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # the default
         for styled in (False, True):
             out[f"{mode}-trace{'-styled' if styled else ''}"] = programs.variant_defines(
                 mode, frame_pass=programs.TRACE, styled=styled)

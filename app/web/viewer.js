@@ -251,11 +251,12 @@ function wrapTexture(name, info, buffer) {
   gl.bindTexture(gl.TEXTURE_2D, tex);
   gl.texStorage2D(gl.TEXTURE_2D, 1, internal, width, rows);
   gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, width, rows, format, info.type === "u32" ? gl.UNSIGNED_INT : gl.FLOAT, padded);
-  nearest();
+  sampling();
   return { tex, shift: Math.log2(width) };
 }
 
-function nearest(filter = gl.NEAREST) {
+// A bound texture's filter (both ways) and edge clamping.
+function sampling(filter = gl.NEAREST) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, filter);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, filter);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
@@ -312,7 +313,7 @@ class Target {
       const tex = gl.createTexture();
       gl.bindTexture(gl.TEXTURE_2D, tex);
       gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, width, height);
-      nearest(filter);
+      sampling(filter);
       return tex;
     };
     this.picture = texture(gl.getExtension("OES_texture_float_linear") ? gl.LINEAR : gl.NEAREST);   // upscaled
@@ -645,7 +646,6 @@ async function start() {
   api.ready = true;
   api.camera = () => currentCamera();
   api.stats = () => frameStats(frameLog);
-  api.resetStats = () => { frameLog = []; };
   api.display = display;
   api.pixels = () => {       // the canvas as presented: RGBA rows bottom-up, base64
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
