@@ -331,9 +331,17 @@ uint list_entry(int first, int m) {
 #endif
 }
 
-// The polyline a segment belongs to (half of load_segment's second texel).
-int segment_polyline(int k) {
-    return int(texelFetch(segments, texel(SEGMENT_TEXELS * k + 1, shift_segments), 0).y >> FLAG_BITS);
+// The segment an entry names (0 for a fill marker, whose bits name none).
+int entry_segment(uint entry) {
+    return entry >= MARKER ? 0 : int(entry & SEGMENT_MASK);
+}
+
+// Entry m of a list of count and its segment, loaded ahead of the loop's
+// test: true while it continues the group of `polyline`.
+bool next_entry(int first, int m, int count, ivec2 cell, int polyline, inout uint entry, inout Segment s) {
+    entry = list_entry(first, max(min(m, count - 1), 0));
+    s = load_segment(entry_segment(entry), cell);
+    return m < count && entry < MARKER && s.polyline == polyline;
 }
 
 // Draw-order compositing over the cell's list, from the ground colour up.
@@ -352,38 +360,41 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     first = 0;
     count = traced ? segment_count - line_start : 0;
 #endif
-    // One group (a polyline, or an area from its marker) per outer iteration,
-    // its entries in the inner loop: a SIMD rasterizer runs every branch of a
+    // One group (a polyline, or an area from its marker) per outer trip, its
+    // entries in the inner loop: a SIMD rasterizer runs every branch of a
     // loop body, so laying a group and loading its style happen once a group,
-    // not once an entry.
+    // not once an entry.  Both loops test at their end, and each entry's
+    // successor is loaded before the test: a loop runs its body while any
+    // pixel of the block stays in it, so a test at the top costs one body
+    // more than the trip count (llvmpipe), a test at the end none.
     vec4 factors = surface_factors(pos, jx, jy);
     int m = 0;
-    while (m < count) {
-        uint entry = list_entry(first, m);
+    uint entry = list_entry(first, 0);
+    Segment s = load_segment(entry_segment(entry), cell);
+    if (count > 0) do {
         bool marker = entry >= MARKER;
-        int head = int(entry & SEGMENT_MASK);
-        Group g = start_group(marker ? int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK)
-                                     : segment_polyline(marker ? 0 : head));
+        Group g = start_group(marker ? int((entry >> MARKER_SHIFT) & MARKER_POLYLINE_MASK) : s.polyline);
         g.winding = marker ? (int(entry & WINDING_MASK) << 24) >> 24 : 0;     // sign-extend the int8
-        m += int(marker);
-        for (; m < count; ++m) {
-            entry = list_entry(first, m);
-            if (entry >= MARKER) break;                      // the next area's marker
-            Segment s = load_segment(int(entry & SEGMENT_MASK), cell);
-            if (s.polyline != g.polyline) break;             // the next polyline
-            if (g.st.kind != LINE) {
-                fill_edge(g, s, entry, p0, jx, jy);
-                continue;
-            }
+        // An area's edges follow its marker (none where it covers the whole cell).
+        bool more = true;
+        if (marker) more = next_entry(first, ++m, count, cell, g.polyline, entry, s);
+        do {
+            if (more) {
+                if (g.st.kind != LINE) {
+                    fill_edge(g, s, entry, p0, jx, jy);
+                } else {
 #if PAPER_MODE   // (GLSL ES allows no ?: of structures)
-            Hit hit = paper_hit(s, p0, g.st);
+                    Hit hit = paper_hit(s, p0, g.st);
 #else
-            Hit hit = smooth_hit(s, p0, g.st, jx, jy);
+                    Hit hit = smooth_hit(s, p0, g.st, jx, jy);
 #endif
-            if (hit.dist < g.best.dist) g.best = hit;
-        }
+                    if (hit.dist < g.best.dist) g.best = hit;
+                }
+                more = next_entry(first, ++m, count, cell, g.polyline, entry, s);
+            }
+        } while (more);
         colour = lay(colour, g, factors);
-    }
+    } while (m < count);
     tested = count;
     return colour;
 }
@@ -421,19 +432,20 @@ vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight) {
     // bilinear filter does not.
     int taps = int(clamp(ceil(long_side / max(short_side, far_texel)), 1.0, float(MAX_TAPS)));
     // No taps where the far field takes nothing or the footprint lies off
-    // the map (all background): a loop of no trips costs one masked body,
-    // a loop of n trips n + 1 (llvmpipe).
+    // the map (all background): the loop below then runs one masked body
+    // (llvmpipe runs a loop's body at least once), and n taps n bodies.
     vec2 half_box = 0.5 * (abs(jx) + abs(jy));
     bool off_map = any(lessThan(pos + half_box, vec2(0.0))) || any(greaterThanEqual(pos - half_box, far_extent));
     if (weight <= 0.0 || off_map) taps = 0;
     if (taps == 0) return background;
     float lod = log2(max(short_side, long_side / float(taps)) / far_texel);
     vec3 sum = vec3(0.0);
-    for (int k = 0; k < taps; ++k) {
+    int k = 0;
+    do {   // tested at the end (shade_domain says why)
         vec2 x = pos + major * ((float(k) + 0.5) / float(taps) - 0.5);
         bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
         sum += on_map ? textureLod(farfield, x / far_extent, lod).rgb : background;
-    }
+    } while (++k < taps);
     return sum / float(taps);
 }
 
