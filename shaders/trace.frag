@@ -71,7 +71,7 @@ uniform vec2 ref_point;        // the cells' reference point, metres from a cell
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
-// FAR_FIELD, BAKE, PASS and TRACE_STYLED before this file, and the scene's
+// FAR_FIELD, FAR_TAPS, BAKE, PASS and TRACE_STYLED before this file, and the scene's
 // GROUND_SURFACE), so neither a GPU nor a software rasterizer pays for what
 // a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
@@ -423,19 +423,29 @@ const int MAX_TAPS = 4;        // along the long axis; beyond, the taps' level b
 
 // The footprint's average colour from the pyramid: a few trilinear taps along
 // the footprint's long axis, each at the level of its short one (anisotropic
-// filtering by hand, the same on every driver).
-vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight) {
+// filtering by hand, the same on every driver).  `dist` is the hit point's
+// distance from the point below the eye: the footprint, a first-order
+// estimate, outgrows it only next to the horizon, where it would reach
+// behind the eye; its long side is kept within dist there (the pixel's true
+// footprint never reaches behind the eye), so the taps stay in front of it
+// (app/visibility.py relies on this to leave out the taps of a frame that
+// cannot reach the map).
+vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight, float dist) {
+#if FAR_TAPS
     float lx = length(jx), ly = length(jy);
-    vec2 major = lx > ly ? jx : jy;
-    float long_side = max(lx, ly), short_side = min(lx, ly);
+    float long_side = max(lx, ly);
+    float shrink = min(1.0, dist / max(long_side, 1e-30));
+    vec2 major = (lx > ly ? jx : jy) * shrink;
+    long_side *= shrink;
+    float short_side = min(min(lx, ly), long_side);
     // Taps closer than a base texel would add nothing the texture's own
     // bilinear filter does not.
     int taps = int(clamp(ceil(long_side / max(short_side, far_texel)), 1.0, float(MAX_TAPS)));
-    // No taps where the far field takes nothing or the footprint lies off
-    // the map (all background): the loop below then runs one masked body
-    // (llvmpipe runs a loop's body at least once), and n taps n bodies.
-    vec2 half_box = 0.5 * (abs(jx) + abs(jy));
-    bool off_map = any(lessThan(pos + half_box, vec2(0.0))) || any(greaterThanEqual(pos - half_box, far_extent));
+    // No taps where the far field takes nothing or all taps lie off the map
+    // (all background): the loop below then runs one masked body (llvmpipe
+    // runs a loop's body at least once), and n taps n bodies.
+    vec2 half_span = 0.5 * abs(major);
+    bool off_map = any(lessThan(pos + half_span, vec2(0.0))) || any(greaterThanEqual(pos - half_span, far_extent));
     if (weight <= 0.0 || off_map) taps = 0;
     if (taps == 0) return background;
     float lod = log2(max(short_side, long_side / float(taps)) / far_texel);
@@ -447,6 +457,10 @@ vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight) {
         sum += on_map ? textureLod(farfield, x / far_extent, lod).rgb : background;
     } while (++k < taps);
     return sum / float(taps);
+#else
+    // A frame whose taps cannot reach the map (FAR_TAPS 0) takes the background.
+    return background;
+#endif
 }
 
 // How much of the far field a footprint takes, by its long side: none while
@@ -485,6 +499,7 @@ struct Pixel {
     vec2 pos;        // the hit point from the grid's origin
     vec2 jx, jy;     // its footprint: steps per pixel right and up
     float far;       // how much the far field takes (0 without it)
+    float dist;      // the hit point's distance from the point below the eye
 };
 
 Pixel pixel_of(vec2 pixel) {
@@ -511,6 +526,7 @@ Pixel pixel_of(vec2 pixel) {
     px.jx = hits ? hit_step(v, ddx, t) : vec2(0.0);
     px.jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
     px.pos = rel + vec2(eye_cell) * cell_size;                // p0 from the grid's origin
+    px.dist = length(v.xy) * t;
     px.far = 0.0;
 #if FAR_FIELD
     // Where the far field takes all, the trace is skipped (its list left empty).
@@ -525,7 +541,7 @@ Pixel pixel_of(vec2 pixel) {
 // the sky above the horizon.
 vec3 finish(Pixel px, vec3 colour) {
 #if FAR_FIELD
-    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy, px.far), px.far);
+    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy, px.far, px.dist), px.far);
 #endif
     if (show_grid && px.listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(px.p0, px.jx, px.jy));
     return mix(sky, colour, px.ground);
@@ -539,6 +555,14 @@ void main() {
     vec3 colour = shade_domain(px.cell, px.listed, px.traced, ground_colour(px.traced, px.pos, px.jx, px.jy),
                                px.p0, px.pos, px.jx, px.jy, tested);
     frag = vec4(finish(px, colour), float(tested));
+}
+#elif PASS == 3
+// A frame in which no pixel can be traced (app/visibility.py: the camera
+// sees none of the grid, or the far field takes all of what it sees): sky,
+// ground and the far field in one pass, with neither lists nor passes after.
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
+    frag = vec4(finish(px, ground_colour(px.traced, px.pos, px.jx, px.jy)), 0.0);
 }
 #elif PASS == 1
 // The base pass: the picture without lines (sky, ground, the far field), the

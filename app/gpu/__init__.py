@@ -9,13 +9,13 @@ import functools
 import moderngl
 import numpy as np
 
-from aerotrace import context
+from aerotrace import context, visibility
 from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
 from aerotrace.gpu.passes import Passes, Target, trace_depth
-from aerotrace.gpu.programs import BASE, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
+from aerotrace.gpu.programs import BASE, GROUND, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
 from aerotrace.image import Frame
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
@@ -85,19 +85,36 @@ class Renderer:
         """The passes of a frame with their camera set and textures bound: a
         base pass and the trace passes of cells without and with dashes or
         caps, or one pass for the grid view, brute force and plain
-        framebuffers.  The far field (smooth mode) is resolved first:
-        its bake on first use is a pass of its own."""
+        framebuffers; the ground alone where no pixel can be traced, and the
+        far field without taps where none can reach the map (``needs``).
+        The far field (smooth mode) is resolved first: its bake on first use
+        is a pass of its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
         layout = far[1] if far else None
-        if single or show_grid or brute_force:
-            passes = Passes(self.ctx, single=self.programs.get(mode, show_grid, brute_force, layout))
+        get = self.programs.get
+        if show_grid or brute_force:
+            passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
-            get = self.programs.get
-            later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)]
-            passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE), later=later)
+            need = self.needs(camera, width, height, layout)
+            if not need.trace:
+                passes = Passes(self.ctx, single=get(mode, far_field=layout, frame_pass=GROUND, taps=need.taps))
+            elif single:
+                passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=need.taps))
+            else:
+                later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)]
+                passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE, taps=need.taps),
+                                later=later)
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)
         return passes
+
+    def needs(self, camera, width, height, layout=None):
+        """visibility.needs of a camera's image of this scene's grid, with
+        the far field of a farfield.Layout."""
+        p = self.packed
+        grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
+        far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
+        return visibility.needs(camera, width, height, grid_box, p.aa_margin, far_box)
 
     @_current
     def target(self, size):

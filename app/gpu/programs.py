@@ -13,8 +13,9 @@ from aerotrace.gpu import passes
 from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
-# shaders/trace.frag PASS: one pass, or the frame's base pass and trace passes (gpu/passes.py)
-SINGLE, BASE, TRACE = 0, 1, 2
+# shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
+# the ground alone (a frame that traces nothing, app/visibility.py)
+SINGLE, BASE, TRACE, GROUND = 0, 1, 2, 3
 FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
 
 
@@ -104,11 +105,12 @@ def scene_defines(table):
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
-                    frame_pass=SINGLE, styled=True):
+                    frame_pass=SINGLE, styled=True, taps=True):
     """The #defines that select one variant of trace.frag (beside the
-    scene's shader_defines)."""
+    scene's shader_defines); taps=False: the far field without its taps, for
+    a frame whose taps cannot reach the map."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
-            "FAR_FIELD": int(bool(far_field)), "BAKE": int(bake), "PASS": frame_pass,
+            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass,
             "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled))}
 
 
@@ -130,16 +132,17 @@ class Programs:
         self._defines = {**shader_defines(), **scene_defines(table)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
-            styled=True):
+            styled=True, taps=True):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
-        blends in the pyramid, bake is the pyramid's own top-down pass;
-        frame_pass SINGLE, BASE or TRACE (aerotrace.gpu.passes); styled=False
+        blends in the pyramid (taps=False: a frame whose taps cannot reach
+        the map), bake is the pyramid's own top-down pass; frame_pass
+        SINGLE, BASE, TRACE (aerotrace.gpu.passes) or GROUND; styled=False
         leaves out the code of dashes and caps (for cells that list none)."""
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled))
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled), bool(taps))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             bake, frame_pass, styled)}
+                                                             bake, frame_pass, styled, taps)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))

@@ -1,0 +1,140 @@
+"""What of the map a camera's image can show, bounded on the CPU before a
+frame is drawn, so that the frame leaves out what no pixel can need: the
+trace passes where no pixel can be traced (the camera sees none of the grid,
+or the far field takes all it sees), the far field's taps where none can
+reach the map.  A SIMD software rasterizer runs such code for every pixel
+whether it is needed or not (docs/performance.md).
+
+Both answers are bounds that hold for every pixel of the image, never
+samples of some pixels: a pass is left out only where no pixel can need it,
+so the picture is the same with and without these answers.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# trace.frag far_weight: the far field takes all of a pixel whose footprint's
+# long side is at least FAR_ALL aa_margin (so the pixel is not traced).
+FAR_ALL = 4.0
+SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
+TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
+
+
+@dataclass(frozen=True)
+class Needs:
+    trace: bool        # some pixel can walk a list: the base pass and trace passes
+    taps: bool         # some far-field tap can fall on the map
+
+
+def _rays(camera, width, height):
+    """The image's corner rays in order around it, and dir00, ddx, ddy."""
+    dir00, ddx, ddy = (np.asarray(a, float) for a in camera.rays(width, height))
+    corners = [dir00, dir00 + width * ddx, dir00 + width * ddx + height * ddy, dir00 + height * ddy]
+    return corners, dir00, ddx, ddy
+
+
+def _clip(polygon, side):
+    """Sutherland-Hodgman: the part of a convex polygon where side(p) >= 0."""
+    out = []
+    for p, q in zip(polygon, polygon[1:] + polygon[:1]):
+        sp, sq = side(p), side(q)
+        if sp >= 0:
+            out.append(p)
+        if (sp >= 0) != (sq >= 0):
+            out.append(p + (q - p) * (sp / (sp - sq)))
+    return out
+
+
+def visible_part(camera, width, height, lo, hi):
+    """The part of the rectangle lo..hi of the plane z = 0 inside the image's
+    frustum (the four planes through the eye and the image's edges), as a
+    convex polygon of 3-D points; empty where the image shows none of it."""
+    eye = np.asarray(camera.eye, float)
+    corners, *_ = _rays(camera, width, height)
+    inside = sum(corners)
+    polygon = [np.array([x, y, 0.0]) for x, y in ((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1]))]
+    for a, b in zip(corners, corners[1:] + corners[:1]):
+        normal = np.cross(a, b)
+        normal = normal if normal @ inside > 0 else -normal
+        polygon = _clip(polygon, lambda p: float((p - eye) @ normal))
+        if not polygon:
+            break
+    return polygon
+
+
+def least_footprint(camera, width, height, polygon):
+    """A lower bound of the long side of the footprint (trace.frag's jx, jy)
+    of every pixel whose hit point lies in a polygon of the plane.  The sides
+    span a parallelogram of area t^2 |det(ddx, ddy, v)| / |v_z| (the pixel's
+    solid angle times the squared distance, over the cosine of incidence);
+    det(ddx, ddy, v) = det(ddx, ddy, dir00) = K for every ray, the rays'
+    forward component is 1 so t is the depth d along the view, and
+    |v_z| = h / d: the long side is at least sqrt(area) = sqrt(K d^3 / h),
+    least at the polygon's vertex of least depth."""
+    _, dir00, ddx, ddy = _rays(camera, width, height)
+    eye = np.asarray(camera.eye, float)
+    forward = camera.basis()[0]
+    k = abs(float(np.cross(ddx, ddy) @ dir00))
+    depth = min(float((p - eye) @ forward) for p in polygon)
+    return math.sqrt(k * max(depth, 0.0) ** 3 / eye[2])
+
+
+def _arc(directions):
+    """(centre angle, half width) of the directions' arc, or None where they
+    are not all within less than a half turn of their mean."""
+    d = np.asarray(directions, float)
+    mean = d.sum(axis=0)
+    if np.hypot(*mean) == 0.0 or np.any(d @ mean <= 0.0):
+        return None
+    angles = np.arctan2(mean[0] * d[:, 1] - mean[1] * d[:, 0], d @ mean)
+    centre = math.atan2(mean[1], mean[0]) + 0.5 * (angles.min() + angles.max())
+    return centre, 0.5 * (angles.max() - angles.min())
+
+
+def ground_directions(camera, width, height):
+    """The horizontal directions from the eye of every hit point of the
+    image, as an arc (centre, half width); None where they may go all round
+    (the image shows the point below the eye), an empty list where no ray
+    goes down.  The rays that go down are the cone of the corner rays below
+    the horizon and the horizon crossings of the image's edges."""
+    corners, *_ = _rays(camera, width, height)
+    generators = []
+    for a, b in zip(corners, corners[1:] + corners[:1]):
+        if a[2] < 0.0:
+            generators.append(a[:2])
+        if (a[2] < 0.0) != (b[2] < 0.0):
+            generators.append((a + (b - a) * (a[2] / (a[2] - b[2])))[:2])
+    return _arc(generators) if generators else []
+
+
+def taps_can_reach(camera, width, height, lo, hi):
+    """Whether a far-field tap of some pixel can fall on the rectangle lo..hi
+    of the plane.  trace.frag keeps a footprint's long side within the hit
+    point's distance from below the eye, so a pixel's taps, and the box its
+    test for the map spans, lie within half that distance of its hit point:
+    within 30 degrees (asin 1/2) of its direction from the eye."""
+    eye = np.asarray(camera.eye, float)[:2]
+    if np.all(eye >= lo) and np.all(eye <= hi):
+        return True
+    seen = ground_directions(camera, width, height)
+    if seen == []:
+        return False
+    rect = _arc([np.array([x, y]) - eye for x in (lo[0], hi[0]) for y in (lo[1], hi[1])])
+    if seen is None or rect is None:
+        return True
+    apart = abs((seen[0] - rect[0] + math.pi) % (2.0 * math.pi) - math.pi)
+    return apart <= seen[1] + rect[1] + TAP_CONE
+
+
+def needs(camera, width, height, grid_box, aa_margin, far_box=None):
+    """What a frame of width x height pixels needs: trace, some pixel whose
+    hit point lies on the grid (the rectangle grid_box = (lo, hi)) and that
+    the far field (on where far_box, its pyramid's rectangle, is given) does
+    not take all of; taps, some far-field tap that can fall on far_box."""
+    polygon = visible_part(camera, width, height, *grid_box)
+    trace = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
+                               < FAR_ALL * aa_margin * (1.0 + SAFETY))
+    taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
+    return Needs(trace=trace, taps=taps)

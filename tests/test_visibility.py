@@ -1,0 +1,128 @@
+"""What a camera can see of the map: the bounds that let a frame leave out
+its trace passes and far-field taps hold at every pixel, and a frame drawn
+with them is the frame drawn without them."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings, strategies as st
+
+from aerotrace import gpu, mapfile, reference, scene, visibility
+from aerotrace.camera import Camera
+from aerotrace.errors import UserError
+
+LO, HI = np.array([0.0, -30.0]), np.array([600.0, 30.0])
+SIZES = [(96, 54), (64, 64), (120, 40)]
+
+cameras = st.builds(
+    lambda ex, ey, ez, lx, ly, lz, fov: Camera(eye=(ex, ey, ez), look_at=(lx, ly, lz), fov=fov),
+    st.floats(-400, 1000), st.floats(-400, 400), st.floats(0.5, 3000),
+    st.floats(-3000, 3000), st.floats(-3000, 3000), st.floats(-50, 50), st.floats(10, 100))
+
+
+def valid(camera):
+    try:
+        return camera.validate()
+    except UserError:
+        return None
+
+
+def pixels(camera, size):
+    """Per pixel, as trace.frag's pixel_of: hits, hit point, footprint's long
+    side, and its distance from below the eye."""
+    _, t0, p0, jx, jy = reference.hit_points(camera, *size)
+    hits = np.isfinite(t0)
+    lx, ly = np.linalg.norm(jx, axis=-1), np.linalg.norm(jy, axis=-1)
+    major = np.where((lx > ly)[..., None], jx, jy)
+    dist = np.linalg.norm(p0 - np.asarray(camera.eye[:2]), axis=-1)
+    return hits, p0, np.maximum(lx, ly), major, dist
+
+
+@settings(max_examples=150, deadline=None)
+@given(cameras, st.sampled_from(SIZES))
+def test_the_visible_part_and_least_footprint_hold_at_every_pixel(camera, size):
+    camera = valid(camera)
+    assume(camera is not None)
+    hits, p0, long_side, _, _ = pixels(camera, size)
+    on = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1)
+    polygon = visibility.visible_part(camera, *size, LO, HI)
+    if not polygon:
+        assert not on.any()
+        return
+    for p in polygon:   # on the plane, inside the rectangle
+        assert abs(p[2]) < 1e-9 and np.all(p[:2] >= LO - 1e-6) and np.all(p[:2] <= HI + 1e-6)
+    if on.any():
+        assert long_side[on].min() >= visibility.least_footprint(camera, *size, polygon) * (1 - 1e-9)
+
+
+def test_least_footprint_is_exact_straight_down():
+    """Below a camera looking straight down the footprint is a square of
+    h * 2 tan(fov / 2) / height metres: the bound's closed form there."""
+    camera = Camera(eye=(300, 0, 120), look_at=(300, 0, 0), up=(0, 1, 0), fov=40).validate()
+    size = (64, 48)
+    polygon = visibility.visible_part(camera, *size, LO, HI)
+    side = 120 * 2 * math.tan(math.radians(20)) / 48
+    assert visibility.least_footprint(camera, *size, polygon) == pytest.approx(side, rel=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(cameras, st.sampled_from(SIZES))
+def test_no_tap_falls_on_the_map_where_none_can_reach_it(camera, size):
+    """trace.frag's test for the map (the box of the taps' span, the long
+    side kept within the distance from below the eye) fails at every pixel
+    of a frame whose taps visibility says cannot reach the map."""
+    camera = valid(camera)
+    assume(camera is not None)
+    hits, p0, long_side, major, dist = pixels(camera, size)
+    half = 0.5 * np.abs(major) * np.minimum(1.0, dist / np.maximum(long_side, 1e-30))[..., None]
+    reaches = hits & ~(np.any(p0 + half < LO, axis=-1) | np.any(p0 - half >= HI, axis=-1))
+    if not visibility.taps_can_reach(camera, *size, LO, HI):
+        assert not reaches.any()
+
+
+def test_taps_reach_the_map_ahead_and_not_the_one_behind():
+    ahead = Camera(eye=(300, -500, 30), look_at=(300, 0, 0)).validate()
+    behind = Camera(eye=(300, -500, 30), look_at=(300, -5000, 0)).validate()
+    assert visibility.taps_can_reach(ahead, 96, 54, LO, HI)
+    assert not visibility.taps_can_reach(behind, 96, 54, LO, HI)
+    sky = Camera(eye=(300, -500, 30), look_at=(300, 0, 600)).validate()
+    assert not visibility.taps_can_reach(sky, 96, 54, LO, HI)
+    above = Camera(eye=(300, 0, 30), look_at=(300, -5000, 0)).validate()
+    assert visibility.taps_can_reach(above, 96, 54, LO, HI)
+
+
+STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+           "areas": [{"rings": [[[0, -30], [600, -30], [600, 30], [0, 30]]], "surface": "asphalt"}],
+           "polylines": [{"points": [[x, -25], [x, 25]], "width": 0.6, "color": "#ffffff", "cap": "butt"}
+                         for x in range(10, 600, 7)]
+           + [{"points": [[0, 0], [600, 0]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"}]}
+
+FRAMES = {   # camera, what its 160 x 90 frame needs
+    "looking away": (Camera(eye=(300, -400, 30), look_at=(300, -5000, 0), fov=50), visibility.Needs(False, False)),
+    "high above": (Camera(eye=(300, 0, 3000), look_at=(300, 0, 0), up=(0, 1, 0), fov=40),
+                   visibility.Needs(False, True)),
+    "low": (Camera(eye=(-20, -10, 3), look_at=(100, 0, 0)), visibility.Needs(True, True)),
+}
+
+
+@pytest.fixture(scope="module")
+def stripes(ctx):
+    sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
+    return gpu.Renderer(ctx, sc.table, sc.grid)
+
+
+@pytest.mark.parametrize("name", FRAMES)
+@pytest.mark.parametrize("mode", ["smooth", "paper"])
+def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch, name, mode):
+    camera, expected = FRAMES[name]
+    size = (160, 90)
+    far_field = mode == "smooth"
+    layout = stripes.far_field()[1] if far_field else None
+    need = stripes.needs(camera, *size, layout)
+    assert need == (expected if far_field else visibility.Needs(expected.trace or name == "high above", False))
+    planned = stripes.render(camera, size, mode, far_field=far_field)
+    monkeypatch.setattr(gpu.Renderer, "needs", lambda *args, **kwargs: visibility.Needs(True, True))
+    full = stripes.render(camera, size, mode, far_field=far_field)
+    assert np.array_equal(planned.rgb, full.rgb)
+    assert np.array_equal(planned.tested, full.tested)
