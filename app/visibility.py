@@ -1,13 +1,15 @@
 """What of the map a camera's image can show, bounded on the CPU before a
 frame is drawn, so that the frame leaves out what no pixel can need: the
-trace passes where no pixel can be traced (the camera sees none of the grid,
-or the far field takes all it sees), the far field's taps where none can
-reach the map.  A SIMD software rasterizer runs such code for every pixel
-whether it is needed or not (docs/performance.md).
+base and trace passes in rows where no pixel can be traced (the camera sees
+none of the grid there, or the far field takes all it sees), the far field's
+taps in rows where it takes nothing and in frames where no tap can reach the
+map.  A SIMD software rasterizer runs such code for every pixel whether it
+is needed or not (docs/performance.md); one scissored pass costs in
+proportion to its rows.
 
-Both answers are bounds that hold for every pixel of the image, never
-samples of some pixels: a pass is left out only where no pixel can need it,
-so the picture is the same with and without these answers.
+Every answer is a bound that holds for every pixel, never a sample of some
+pixels: code is left out only where no pixel can need it, so the picture is
+the same with and without the plan.
 """
 
 import math
@@ -20,12 +22,27 @@ import numpy as np
 FAR_ALL = 4.0
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
+TILE = 16              # pixels: the side of the squares whose rays are bounded together
 
 
 @dataclass(frozen=True)
-class Needs:
-    trace: bool        # some pixel can walk a list: the base pass and trace passes
-    taps: bool         # some far-field tap can fall on the map
+class Band:
+    """Image rows first .. end - 1 (bottom-up) and what they need."""
+    first: int
+    end: int
+    base: bool         # the base pass, with the trace passes after it (within the trace rows)
+    far: bool          # the far field's taps: some pixel may take part of the far field
+
+
+@dataclass(frozen=True)
+class Plan:
+    bands: tuple       # every row of the image in one band, bottom first
+
+    @property
+    def trace_rows(self):
+        """(first, end) of the rows the trace passes cover, or None."""
+        rows = [(b.first, b.end) for b in self.bands if b.base]
+        return (rows[0][0], rows[-1][1]) if rows else None
 
 
 def _rays(camera, width, height):
@@ -128,13 +145,66 @@ def taps_can_reach(camera, width, height, lo, hi):
     return apart <= seen[1] + rect[1] + TAP_CONE
 
 
-def needs(camera, width, height, grid_box, aa_margin, far_box=None):
-    """What a frame of width x height pixels needs: trace, some pixel whose
-    hit point lies on the grid (the rectangle grid_box = (lo, hi)) and that
-    the far field (on where far_box, its pyramid's rectangle, is given) does
-    not take all of; taps, some far-field tap that can fall on far_box."""
-    polygon = visible_part(camera, width, height, *grid_box)
-    trace = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
-                               < FAR_ALL * aa_margin * (1.0 + SAFETY))
+def tile_bounds(camera, width, height):
+    """Per square of TILE x TILE pixels (an array of tile rows, bottom-up, by
+    tile columns), bounds over its pixel centres' rays v (trace.frag's
+    pixel_of): hits, some ray goes down; below, all do; least and most, the
+    footprint's long side at least and at most (least_footprint's bound at
+    the steepest ray; t = h / |v_z| and |step| <= t (|d_xy| + |v_xy| |d_z| /
+    |v_z|), inf unless below); lo and hi, the box of the hit points where
+    below (the corner rays' hits: the square's hit points are their convex
+    hull)."""
+    _, dir00, ddx, ddy = _rays(camera, width, height)
+    eye = np.asarray(camera.eye, float)
+    first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
+    xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
+    ys = np.stack([first_y + 0.5, np.minimum(first_y + TILE, height) - 0.5])      # (2, ny)
+    v = (dir00 + xs[None, :, None, :, None] * ddx + ys[:, None, :, None, None] * ddy)   # (2, 2, ny, nx, 3)
+    v = v.reshape(4, len(first_y), len(first_x), 3)
+    vz = v[..., 2]
+    hits, below = vz.min(axis=0) < 0.0, vz.max(axis=0) < 0.0
+    k = abs(float(np.cross(ddx, ddy) @ dir00))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steep = np.where(hits, -vz.min(axis=0), np.nan)
+        least = np.where(hits, eye[2] * math.sqrt(k) / steep ** 1.5, np.inf)
+        shallow = np.where(below, -vz.max(axis=0), 1.0)
+        reach = np.hypot(v[..., 0], v[..., 1]).max(axis=0)
+        step_xy = max(np.hypot(*ddx[:2]), np.hypot(*ddy[:2]))
+        step_z = max(abs(ddx[2]), abs(ddy[2]))
+        most = np.where(below, eye[2] / shallow * (step_xy + reach * step_z / shallow), np.inf)
+        hit = eye[:2] + v[..., :2] * (eye[2] / np.where(below, -vz, 1.0))[..., None]
+    return {"hits": hits, "below": below, "least": least, "most": most,
+            "lo": hit.min(axis=0), "hi": hit.max(axis=0)}
+
+
+def plan(camera, width, height, grid_box, aa_margin, far_box=None):
+    """The rows of a frame of width x height pixels in bands (Plan): base,
+    the rows from the first to the last that hold a square where some pixel
+    may hit the grid (the rectangle grid_box = (lo, hi)) and the far field
+    (on where far_box, its pyramid's rectangle, is given) may not take all;
+    far, rows that hold a square where the far field may take part, in a
+    frame where some tap can fall on far_box."""
+    lo, hi = (np.asarray(a, float) for a in grid_box)
+    polygon = visible_part(camera, width, height, lo, hi)
+    frame_traced = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
+                                      < FAR_ALL * aa_margin * (1.0 + SAFETY))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
-    return Needs(trace=trace, taps=taps)
+    tiles = tile_bounds(camera, width, height)
+    on_grid = ~tiles["below"] | (np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1))
+    traced = frame_traced & tiles["hits"] & on_grid
+    if far_box is not None:
+        traced &= tiles["least"] < FAR_ALL * aa_margin * (1.0 + SAFETY)
+    far = taps & tiles["hits"] & (tiles["most"] > 2.0 * aa_margin * (1.0 - SAFETY))
+    rows = np.flatnonzero(traced.any(axis=1))
+    base = np.zeros(len(traced), bool)
+    if len(rows):
+        base[rows[0]:rows[-1] + 1] = True
+    far_rows = far.any(axis=1)
+    bands = []
+    for r in range(len(base)):
+        first, end = r * TILE, min((r + 1) * TILE, height)
+        if bands and (bands[-1].base, bands[-1].far) == (base[r], far_rows[r]):
+            bands[-1] = Band(bands[-1].first, end, bands[-1].base, bands[-1].far)
+        else:
+            bands.append(Band(first, end, bool(base[r]), bool(far_rows[r])))
+    return Plan(bands=tuple(bands))

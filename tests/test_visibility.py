@@ -98,11 +98,38 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
                          for x in range(10, 600, 7)]
            + [{"points": [[0, 0], [600, 0]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"}]}
 
-FRAMES = {   # camera, what its 160 x 90 frame needs
-    "looking away": (Camera(eye=(300, -400, 30), look_at=(300, -5000, 0), fov=50), visibility.Needs(False, False)),
-    "high above": (Camera(eye=(300, 0, 3000), look_at=(300, 0, 0), up=(0, 1, 0), fov=40),
-                   visibility.Needs(False, True)),
-    "low": (Camera(eye=(-20, -10, 3), look_at=(100, 0, 0)), visibility.Needs(True, True)),
+@settings(max_examples=150, deadline=None)
+@given(cameras, st.sampled_from(SIZES), st.booleans())
+def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field):
+    """Every pixel that trace.frag would trace lies in the base pass's rows,
+    every pixel that the far field takes part of (in a frame whose taps can
+    reach the map) in rows with the taps."""
+    camera = valid(camera)
+    assume(camera is not None)
+    aa_margin = 0.5
+    far_box = (LO - 40.0, HI + 40.0) if far_field else None
+    plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box)
+    rows = np.arange(size[1])
+    base = np.zeros(size[1], bool)
+    far = np.zeros(size[1], bool)
+    assert [b.first for b in plan.bands] == [0] + [b.end for b in plan.bands[:-1]] and plan.bands[-1].end == size[1]
+    for band in plan.bands:
+        base[band.first:band.end] = band.base
+        far[band.first:band.end] = band.far
+    hits, p0, long_side, _, _ = pixels(camera, size)
+    weight = np.where(hits, np.clip(long_side / (2 * aa_margin) - 1, 0, 1), 0) if far_field else np.zeros(hits.shape)
+    traced = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1) & (weight < 1)
+    assert base[rows[traced.any(axis=1)]].all()
+    if far_field and visibility.taps_can_reach(camera, *size, *far_box):
+        assert far[rows[(weight > 0).any(axis=1)]].all()
+    else:
+        assert not far.any()
+
+
+FRAMES = {   # camera, and whether its 160 x 90 frame has rows for the base pass and for the far field's taps
+    "looking away": (Camera(eye=(300, -400, 30), look_at=(300, -5000, 0), fov=50), False, False),
+    "high above": (Camera(eye=(300, 0, 3000), look_at=(300, 0, 0), up=(0, 1, 0), fov=40), False, True),
+    "low": (Camera(eye=(-20, -10, 3), look_at=(100, 0, 0)), True, True),
 }
 
 
@@ -115,14 +142,29 @@ def stripes(ctx):
 @pytest.mark.parametrize("name", FRAMES)
 @pytest.mark.parametrize("mode", ["smooth", "paper"])
 def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch, name, mode):
-    camera, expected = FRAMES[name]
+    """The planned frame against one that runs the base pass, the trace
+    passes and (smooth) the far field's taps over every row."""
+    camera, base, far = FRAMES[name]
     size = (160, 90)
     far_field = mode == "smooth"
-    layout = stripes.far_field()[1] if far_field else None
-    need = stripes.needs(camera, *size, layout)
-    assert need == (expected if far_field else visibility.Needs(expected.trace or name == "high above", False))
+    plan = stripes.plan(camera, *size, stripes.far_field()[1] if far_field else None)
+    assert any(b.base for b in plan.bands) == (base or (name == "high above" and not far_field))
+    assert any(b.far for b in plan.bands) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
-    monkeypatch.setattr(gpu.Renderer, "needs", lambda *args, **kwargs: visibility.Needs(True, True))
+    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, layout=None: visibility.Plan(
+        bands=(visibility.Band(0, height, True, layout is not None),)))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)
+
+
+def test_a_frame_in_bands_is_the_same_tile_by_tile(ctx, stripes):
+    """The bands' scissors follow each offscreen tile (48 pixels: tiles that
+    cut bands and squares alike)."""
+    camera, _, _ = FRAMES["low"]
+    size = (160, 90)
+    plan = stripes.plan(camera, *size, stripes.far_field()[1])
+    assert len(plan.bands) > 2 and any(b.base for b in plan.bands) and not all(b.base for b in plan.bands)
+    tiled = gpu.Renderer(ctx, stripes.table, stripes.grid, tile=48)
+    assert np.array_equal(tiled.render(camera, size, far_field=True).rgb, stripes.render(camera, size, far_field=True).rgb)
+    tiled.release()

@@ -85,8 +85,8 @@ class Renderer:
         """The passes of a frame with their camera set and textures bound: a
         base pass and the trace passes of cells without and with dashes or
         caps, or one pass for the grid view, brute force and plain
-        framebuffers; the ground alone where no pixel can be traced, and the
-        far field without taps where none can reach the map (``needs``).
+        framebuffers; in bands of rows (``plan``): the ground alone where no
+        pixel can be traced, the far field without taps where none is needed.
         The far field (smooth mode) is resolved first: its bake on first use
         is a pass of its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
@@ -95,26 +95,27 @@ class Renderer:
         if show_grid or brute_force:
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
-            need = self.needs(camera, width, height, layout)
-            if not need.trace:
-                passes = Passes(self.ctx, single=get(mode, far_field=layout, frame_pass=GROUND, taps=need.taps))
-            elif single:
-                passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=need.taps))
+            plan = self.plan(camera, width, height, layout)
+            if single and plan.trace_rows is not None:
+                passes = Passes(self.ctx, single=get(mode, far_field=layout,
+                                                     taps=any(band.far for band in plan.bands)))
             else:
-                later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)]
-                passes = Passes(self.ctx, base=get(mode, far_field=layout, frame_pass=BASE, taps=need.taps),
-                                later=later)
+                bands = [(get(mode, far_field=layout, frame_pass=BASE if band.base else GROUND, taps=band.far),
+                          band.first, band.end, band.base) for band in plan.bands]
+                later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)
+                         if plan.trace_rows is not None]
+                passes = Passes(self.ctx, bands=bands, later=later)
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)
         return passes
 
-    def needs(self, camera, width, height, layout=None):
-        """visibility.needs of a camera's image of this scene's grid, with
+    def plan(self, camera, width, height, layout=None):
+        """visibility.plan of a camera's image of this scene's grid, with
         the far field of a farfield.Layout."""
         p = self.packed
         grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
-        return visibility.needs(camera, width, height, grid_box, p.aa_margin, far_box)
+        return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box)
 
     @_current
     def target(self, size):

@@ -2,15 +2,17 @@
 
 On a SIMD software rasterizer (llvmpipe) every pixel of a block runs all the
 straight-line code and the first iteration of every loop, whatever its list
-holds; only a block that fails an early depth test skips the shader.  So a
-frame is a *base pass* that draws what needs no list (sky, ground and its
-surface, the far field) and writes a depth that says which trace a pixel
-needs: the one with or without the code of dashes and caps (trace_depth), or
-none.  Each trace pass
-is drawn at its depth with the depth test EQUAL, so blocks with none of its
-pixels never run it; it reads the base pass's ground colour and weight and
-adds what the lines change, blended additively (shaders/trace.frag, PASS 1
-and 2).
+holds; only a block that fails an early depth test, or lies outside the
+scissor, skips the shader.  So a frame is drawn in bands of rows
+(aerotrace.visibility.Plan): rows where no pixel can be traced by the
+*ground pass* (sky, ground and its surface, the far field: PASS 3), the
+others by a *base pass* that draws the same and writes a depth that says
+which trace a pixel needs: the one with or without the code of dashes and
+caps (trace_depth), or none (PASS 1); each band with or without the far
+field's taps.  Each trace pass is drawn over the base pass's rows at its
+depth with the depth test EQUAL, so blocks with none of its pixels never run
+it; it reads the base pass's ground colour and weight and adds what the
+lines change, blended additively (PASS 2).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
@@ -62,17 +64,20 @@ class Target:
 
 
 class Passes:
-    """The variants that draw one frame: a single pass, or a base pass and
-    the later passes, each (variant, depth)."""
+    """The variants that draw one frame: a single pass over every row, or
+    bands of rows each drawn by the ground pass or the base pass
+    (visibility.Plan), and the later passes, each (variant, depth), over the
+    base pass's rows."""
 
-    def __init__(self, ctx, single=None, base=None, later=()):
-        self.ctx, self.single, self.base, self.later = ctx, single, base, list(later)
+    def __init__(self, ctx, single=None, bands=(), later=()):
+        self.ctx, self.single, self.bands, self.later = ctx, single, list(bands), list(later)
         for variant, depth in self.later:
             variant.set("base_under", UNDER_UNIT)
 
     @property
     def variants(self):
-        return [v for v in (self.single, self.base) if v is not None] + [v for v, _ in self.later]
+        return list({id(v): v for v in [self.single] + [v for v, *_ in self.bands] + [v for v, _ in self.later]
+                     if v is not None}.values())
 
     def set_uniforms(self, uniforms):
         """The same uniforms (a camera's, once computed) on every variant."""
@@ -82,22 +87,41 @@ class Passes:
     def draw(self, target, x0, y0, width, height):
         """The block of width x height pixels whose lower-left pixel is (x0, y0)
         of the image, into the lower-left corner of a Target (or, in one
-        pass, of any framebuffer).  GL state is left as found: depth test and
-        blending off."""
+        pass, of any framebuffer).  GL state is left as found: depth test,
+        blending and scissors off."""
         if self.single is not None:
             self.single.draw(target.fbo if isinstance(target, Target) else target, x0, y0, width, height)
             return
         ctx = self.ctx
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.depth_func = "1"                     # the base pass writes every pixel's depth
-        self.base.draw(target.base, x0, y0, width, height)
+        traced = None
+        for variant, first, end, base in self.bands:
+            rows = (max(first - y0, 0), min(end - y0, height))
+            if rows[0] >= rows[1]:
+                continue
+            if base:
+                traced = rows if traced is None else (traced[0], rows[1])
+                ctx.enable(moderngl.DEPTH_TEST)
+                ctx.depth_func = "1"                 # the base pass writes every pixel's depth
+            fbo = target.base if base else target.fbo if isinstance(target, Target) else target
+            self._scissored(variant, fbo, rows, x0, y0, width, height)
+            ctx.disable(moderngl.DEPTH_TEST)
+        if traced is None:
+            return
         target.under.use(UNDER_UNIT)
+        ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "=="
         target.fbo.depth_mask = False
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
         for variant, depth in self.later:
             variant.set("pass_depth", depth)
-            variant.draw(target.fbo, x0, y0, width, height)
+            self._scissored(variant, target.fbo, traced, x0, y0, width, height)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         target.fbo.depth_mask = True
+
+    @staticmethod
+    def _scissored(variant, fbo, rows, x0, y0, width, height):
+        """A pass over rows (first, end) of the block only."""
+        fbo.scissor = None if rows == (0, height) else (0, rows[0], width, rows[1] - rows[0])
+        variant.draw(fbo, x0, y0, width, height)
+        fbo.scissor = None
