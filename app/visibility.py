@@ -1,11 +1,13 @@
 """What of the map a camera's image can show, bounded on the CPU before a
-frame is drawn, so that the frame leaves out what no pixel can need: the
-base and trace passes in rows where no pixel can be traced (the camera sees
-none of the grid there, or the far field takes all it sees), the far field's
-taps in rows where it takes nothing and in frames where no tap can reach the
-map.  A SIMD software rasterizer runs such code for every pixel whether it
-is needed or not (docs/performance.md); one scissored pass costs in
-proportion to its rows.
+frame is drawn, so that the frame leaves out what no pixel can need
+(aerotrace.gpu.passes): in squares of the image where no pixel sees any
+ground, all but a clear to the sky's colour; where none can be traced (the
+camera sees no listed cell of the grid there, or the far field takes all it
+sees), the base and trace passes; where the far field takes nothing, and in
+frames where no tap can reach the map, the far field's taps.  A SIMD
+software rasterizer runs such code for every pixel whether it is needed or
+not (docs/performance.md); a scissored pass costs in proportion to its
+pixels.
 
 Every answer is a bound that holds for every pixel, never a sample of some
 pixels: code is left out only where no pixel can need it, so the picture is
@@ -22,27 +24,61 @@ import numpy as np
 FAR_ALL = 4.0
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
-TILE = 16              # pixels: the side of the squares whose rays are bounded together
+TILE = 32              # pixels: the side of the squares whose rays are bounded together
+SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
 
 
 @dataclass(frozen=True)
-class Band:
-    """Image rows first .. end - 1 (bottom-up) and what they need."""
-    first: int
-    end: int
-    base: bool         # the base pass, with the trace passes after it (within the trace rows)
-    far: bool          # the far field's taps: some pixel may take part of the far field
+class Rect:
+    """Pixels x0 .. x1 - 1 of rows y0 .. y1 - 1 (bottom-up) and what draws
+    them: SKY (a clear to the sky's colour), GROUND (the ground pass) or BASE
+    (the base pass, with the trace passes after it); far, with the far
+    field's taps (some pixel may take part of the far field)."""
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+    kind: str
+    far: bool
 
 
 @dataclass(frozen=True)
 class Plan:
-    bands: tuple       # every row of the image in one band, bottom first
+    rects: tuple       # the image in rectangles, each pixel in one
 
     @property
-    def trace_rows(self):
-        """(first, end) of the rows the trace passes cover, or None."""
-        rows = [(b.first, b.end) for b in self.bands if b.base]
-        return (rows[0][0], rows[-1][1]) if rows else None
+    def trace_box(self):
+        """(x0, y0, x1, y1) around the BASE rectangles, or None."""
+        base = [r for r in self.rects if r.kind == BASE]
+        if not base:
+            return None
+        return (min(r.x0 for r in base), min(r.y0 for r in base), max(r.x1 for r in base), max(r.y1 for r in base))
+
+
+class Occupancy:
+    """Which blocks of 8 x 8 cells of a grid list anything, as a summed-area
+    table: whether a box of the plane can hold a listed cell, in four
+    lookups (blocks keep it small for grids of millions of cells)."""
+
+    def __init__(self, grid, block=8):
+        nx, ny = grid.shape
+        listed = (np.asarray(grid.count).reshape(ny, nx) > 0)
+        nby, nbx = -(-ny // block), -(-nx // block)
+        padded = np.zeros((nby * block, nbx * block), bool)
+        padded[:ny, :nx] = listed
+        blocks = padded.reshape(nby, block, nbx, block).any(axis=(1, 3))
+        self.table = np.zeros((nby + 1, nbx + 1), np.int64)
+        self.table[1:, 1:] = blocks.cumsum(axis=0).cumsum(axis=1)
+        self.origin, self.side, self.shape = np.asarray(grid.origin, float), grid.cell_size * block, (nbx, nby)
+
+    def any(self, lo, hi):
+        """Per box (lo, hi: (..., 2) map coordinates), whether it meets a block that lists anything."""
+        first = np.clip(np.floor((lo - self.origin) / self.side), 0, self.shape).astype(np.int64)
+        end = np.clip(np.floor((hi - self.origin) / self.side) + 1, 0, self.shape).astype(np.int64)
+        t = self.table
+        count = t[end[..., 1], end[..., 0]] - t[first[..., 1], end[..., 0]] - t[end[..., 1], first[..., 0]] \
+            + t[first[..., 1], first[..., 0]]
+        return (count > 0) & np.all(end > first, axis=-1)
 
 
 def _rays(camera, width, height):
@@ -173,38 +209,63 @@ def tile_bounds(camera, width, height):
         step_z = max(abs(ddx[2]), abs(ddy[2]))
         most = np.where(below, eye[2] / shallow * (step_xy + reach * step_z / shallow), np.inf)
         hit = eye[:2] + v[..., :2] * (eye[2] / np.where(below, -vz, 1.0))[..., None]
-    return {"hits": hits, "below": below, "least": least, "most": most,
+    return {"hits": hits, "below": below, "least": least, "most": most, "lowest": vz.min(axis=0),
             "lo": hit.min(axis=0), "hi": hit.max(axis=0)}
 
 
-def plan(camera, width, height, grid_box, aa_margin, far_box=None):
-    """The rows of a frame of width x height pixels in bands (Plan): base,
-    the rows from the first to the last that hold a square where some pixel
-    may hit the grid (the rectangle grid_box = (lo, hi)) and the far field
-    (on where far_box, its pyramid's rectangle, is given) may not take all;
-    far, rows that hold a square where the far field may take part, in a
-    frame where some tap can fall on far_box."""
+def sky_above(camera, width, height, paper):
+    """The least ray z of a pixel with any ground in it, with float32's
+    rounding on the GPU: trace.frag's pixel_of gives a pixel ground
+    clamp(0.5 - v_z / spread) (smooth) or v_z < 0 (paper)."""
+    _, dir00, ddx, ddy = _rays(camera, width, height)
+    scale = 1e-5 * (abs(dir00[2]) + width * abs(ddx[2]) + height * abs(ddy[2]))
+    spread = max(abs(ddx[2]) + abs(ddy[2]), 1e-12)
+    return (0.0 if paper else 0.5 * spread * (1.0 + SAFETY)) + scale
+
+
+def _rects(kind, far):
+    """Tiles of equal (kind, far) merged: runs along each tile row, then
+    equal runs of consecutive rows, as (column, row, end column, end row, kind, far)."""
+    runs, open_runs = [], {}
+    for row in range(kind.shape[0]):
+        cols = kind.shape[1]
+        start = 0
+        current = {}
+        for col in range(1, cols + 1):
+            if col == cols or (kind[row, col], far[row, col]) != (kind[row, start], far[row, start]):
+                key = (start, col, kind[row, start], bool(far[row, start]))
+                first = open_runs.pop(key, row)
+                current[key] = first
+                start = col
+        runs += [(c0, r0, c1, row, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
+        open_runs = current
+    runs += [(c0, r0, c1, kind.shape[0], k, f) for (c0, c1, k, f), r0 in open_runs.items()]
+    return runs
+
+
+def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False):
+    """The image of width x height pixels in rectangles (Plan), square by
+    square: BASE where some pixel may hit a listed cell of the grid (the
+    rectangle grid_box = (lo, hi); occupancy, an Occupancy, says which
+    boxes of it can list anything) that the far field (on where far_box,
+    its pyramid's rectangle, is given) may not take all of; SKY where no
+    pixel has any ground; GROUND elsewhere.  far: some pixel may take part of
+    the far field, in a frame where some tap can fall on far_box."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     polygon = visible_part(camera, width, height, lo, hi)
     frame_traced = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
                                       < FAR_ALL * aa_margin * (1.0 + SAFETY))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
     tiles = tile_bounds(camera, width, height)
-    on_grid = ~tiles["below"] | (np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1))
-    traced = frame_traced & tiles["hits"] & on_grid
+    on_grid = np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1)
+    if occupancy is not None:
+        on_grid &= occupancy.any(tiles["lo"], tiles["hi"])
+    traced = frame_traced & tiles["hits"] & (~tiles["below"] | on_grid)
     if far_box is not None:
         traced &= tiles["least"] < FAR_ALL * aa_margin * (1.0 + SAFETY)
     far = taps & tiles["hits"] & (tiles["most"] > 2.0 * aa_margin * (1.0 - SAFETY))
-    rows = np.flatnonzero(traced.any(axis=1))
-    base = np.zeros(len(traced), bool)
-    if len(rows):
-        base[rows[0]:rows[-1] + 1] = True
-    far_rows = far.any(axis=1)
-    bands = []
-    for r in range(len(base)):
-        first, end = r * TILE, min((r + 1) * TILE, height)
-        if bands and (bands[-1].base, bands[-1].far) == (base[r], far_rows[r]):
-            bands[-1] = Band(bands[-1].first, end, bands[-1].base, bands[-1].far)
-        else:
-            bands.append(Band(first, end, bool(base[r]), bool(far_rows[r])))
-    return Plan(bands=tuple(bands))
+    sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
+    kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
+    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f)
+             for c0, r0, c1, r1, k, f in _rects(kind, far)]
+    return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))))

@@ -98,32 +98,47 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
                          for x in range(10, 600, 7)]
            + [{"points": [[0, 0], [600, 0]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"}]}
 
+class Occupied:
+    """An Occupancy-like stand-in: cells listed only in x < 300."""
+
+    def any(self, lo, hi):
+        return lo[..., 0] < 300.0
+
+
 @settings(max_examples=150, deadline=None)
-@given(cameras, st.sampled_from(SIZES), st.booleans())
-def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field):
-    """Every pixel that trace.frag would trace lies in the base pass's rows,
+@given(cameras, st.sampled_from(SIZES), st.booleans(), st.booleans(), st.booleans())
+def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, paper, occupied):
+    """Every pixel that trace.frag would trace lies in a BASE rectangle,
     every pixel that the far field takes part of (in a frame whose taps can
-    reach the map) in rows with the taps."""
+    reach the map) in one with the taps, every pixel with some ground in
+    one that is not SKY; the rectangles tile the image."""
     camera = valid(camera)
     assume(camera is not None)
     aa_margin = 0.5
     far_box = (LO - 40.0, HI + 40.0) if far_field else None
-    plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box)
-    rows = np.arange(size[1])
-    base = np.zeros(size[1], bool)
-    far = np.zeros(size[1], bool)
-    assert [b.first for b in plan.bands] == [0] + [b.end for b in plan.bands[:-1]] and plan.bands[-1].end == size[1]
-    for band in plan.bands:
-        base[band.first:band.end] = band.base
-        far[band.first:band.end] = band.far
+    plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box, Occupied() if occupied else None, paper)
+    kind = np.full(size[::-1], "", dtype=object)
+    far = np.zeros(size[::-1], bool)
+    for r in plan.rects:
+        assert (kind[r.y0:r.y1, r.x0:r.x1] == "").all()
+        kind[r.y0:r.y1, r.x0:r.x1] = r.kind
+        far[r.y0:r.y1, r.x0:r.x1] = r.far
+    assert (kind != "").all()
+    v, t0, p0, jx, jy = reference.hit_points(camera, *size)
     hits, p0, long_side, _, _ = pixels(camera, size)
     weight = np.where(hits, np.clip(long_side / (2 * aa_margin) - 1, 0, 1), 0) if far_field else np.zeros(hits.shape)
     traced = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1) & (weight < 1)
-    assert base[rows[traced.any(axis=1)]].all()
+    if occupied:
+        traced &= p0[..., 0] < 300.0
+    assert (kind[traced] == visibility.BASE).all()
     if far_field and visibility.taps_can_reach(camera, *size, *far_box):
-        assert far[rows[(weight > 0).any(axis=1)]].all()
+        assert far[weight > 0].all()
     else:
         assert not far.any()
+    _, dir00, ddx, ddy = visibility._rays(camera, *size)
+    spread = abs(ddx[2]) + abs(ddy[2])
+    ground = v[..., 2] < 0 if paper else np.clip(0.5 - v[..., 2] / spread, 0, 1) > 0
+    assert (kind[ground] != visibility.SKY).all()
 
 
 FRAMES = {   # camera, and whether its 160 x 90 frame has rows for the base pass and for the far field's taps
@@ -143,28 +158,38 @@ def stripes(ctx):
 @pytest.mark.parametrize("mode", ["smooth", "paper"])
 def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch, name, mode):
     """The planned frame against one that runs the base pass, the trace
-    passes and (smooth) the far field's taps over every row."""
+    passes and (smooth) the far field's taps over every pixel."""
     camera, base, far = FRAMES[name]
     size = (160, 90)
     far_field = mode == "smooth"
-    plan = stripes.plan(camera, *size, stripes.far_field()[1] if far_field else None)
-    assert any(b.base for b in plan.bands) == (base or (name == "high above" and not far_field))
-    assert any(b.far for b in plan.bands) == (far and far_field)
+    plan = stripes.plan(camera, *size, mode, stripes.far_field()[1] if far_field else None)
+    assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
+    assert any(r.far for r in plan.rects) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
-    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, layout=None: visibility.Plan(
-        bands=(visibility.Band(0, height, True, layout is not None),)))
+    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None:
+                        visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
+                                                               layout is not None),)))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)
+    if base:
+        assert full.tested.max() > 0     # the trace passes ran
 
 
-def test_a_frame_in_bands_is_the_same_tile_by_tile(ctx, stripes):
-    """The bands' scissors follow each offscreen tile (48 pixels: tiles that
-    cut bands and squares alike)."""
+def test_a_planned_frame_is_the_same_tile_by_tile(ctx, stripes):
+    """The rectangles' scissors follow each offscreen tile (48 pixels: tiles
+    that cut rectangles and squares alike)."""
     camera, _, _ = FRAMES["low"]
-    size = (160, 90)
-    plan = stripes.plan(camera, *size, stripes.far_field()[1])
-    assert len(plan.bands) > 2 and any(b.base for b in plan.bands) and not all(b.base for b in plan.bands)
+    size = (320, 180)
+    plan = stripes.plan(camera, *size, "smooth", stripes.far_field()[1])
+    assert {r.kind for r in plan.rects} == {visibility.SKY, visibility.GROUND, visibility.BASE}
     tiled = gpu.Renderer(ctx, stripes.table, stripes.grid, tile=48)
     assert np.array_equal(tiled.render(camera, size, far_field=True).rgb, stripes.render(camera, size, far_field=True).rgb)
     tiled.release()
+
+
+def test_occupancy_finds_the_listed_blocks(stripes):
+    """Boxes over listed cells meet a listed block, boxes beside the map none."""
+    occupancy = visibility.Occupancy(stripes.grid)
+    lo = np.array([[100.0, -5.0], [100.0, 200.0], [-500.0, -5.0], [590.0, 25.0]])
+    assert list(occupancy.any(lo, lo + 2.0)) == [True, False, False, True]

@@ -57,6 +57,7 @@ class Renderer:
         self.programs = Programs(ctx, p, table)
         self.offscreen = Offscreen(ctx, tile)
         self._far = FarField(ctx, grid, table.background, self.programs, self.offscreen, self.textures)
+        self._occupancy = visibility.Occupancy(grid)
 
     @property
     def tile(self):
@@ -85,8 +86,9 @@ class Renderer:
         """The passes of a frame with their camera set and textures bound: a
         base pass and the trace passes of cells without and with dashes or
         caps, or one pass for the grid view, brute force and plain
-        framebuffers; in bands of rows (``plan``): the ground alone where no
-        pixel can be traced, the far field without taps where none is needed.
+        framebuffers; in rectangles (``plan``): the sky alone where no pixel
+        sees the ground, the ground alone where none can be traced, the far
+        field without taps where none is needed.
         The far field (smooth mode) is resolved first: its bake on first use
         is a pass of its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
@@ -95,27 +97,29 @@ class Renderer:
         if show_grid or brute_force:
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
-            plan = self.plan(camera, width, height, layout)
-            if single and plan.trace_rows is not None:
-                passes = Passes(self.ctx, single=get(mode, far_field=layout,
-                                                     taps=any(band.far for band in plan.bands)))
+            plan = self.plan(camera, width, height, mode, layout)
+            if single and plan.trace_box is not None:
+                passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=any(r.far for r in plan.rects)))
             else:
-                bands = [(get(mode, far_field=layout, frame_pass=BASE if band.base else GROUND, taps=band.far),
-                          band.first, band.end, band.base) for band in plan.bands]
+                passes_of = {visibility.GROUND: GROUND, visibility.BASE: BASE}
+                rects = [(None if r.kind == visibility.SKY
+                          else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far),
+                          r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
                 later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)
-                         if plan.trace_rows is not None]
-                passes = Passes(self.ctx, bands=bands, later=later)
+                         if plan.trace_box is not None]
+                passes = Passes(self.ctx, rects=rects, later=later, sky=tuple(self.table.sky))
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)
         return passes
 
-    def plan(self, camera, width, height, layout=None):
-        """visibility.plan of a camera's image of this scene's grid, with
-        the far field of a farfield.Layout."""
+    def plan(self, camera, width, height, mode="smooth", layout=None):
+        """visibility.plan of a camera's image of this scene's grid in a
+        mode, with the far field of a farfield.Layout."""
         p = self.packed
         grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
-        return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box)
+        return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box, self._occupancy,
+                               paper=mode == "paper")
 
     @_current
     def target(self, size):

@@ -3,16 +3,17 @@
 On a SIMD software rasterizer (llvmpipe) every pixel of a block runs all the
 straight-line code and the first iteration of every loop, whatever its list
 holds; only a block that fails an early depth test, or lies outside the
-scissor, skips the shader.  So a frame is drawn in bands of rows
-(aerotrace.visibility.Plan): rows where no pixel can be traced by the
-*ground pass* (sky, ground and its surface, the far field: PASS 3), the
-others by a *base pass* that draws the same and writes a depth that says
-which trace a pixel needs: the one with or without the code of dashes and
-caps (trace_depth), or none (PASS 1); each band with or without the far
-field's taps.  Each trace pass is drawn over the base pass's rows at its
-depth with the depth test EQUAL, so blocks with none of its pixels never run
-it; it reads the base pass's ground colour and weight and adds what the
-lines change, blended additively (PASS 2).
+scissor, skips the shader.  So a frame is drawn in rectangles
+(aerotrace.visibility.Plan): where no pixel has any ground, a clear to the
+sky's colour; where no pixel can be traced, the *ground pass* (sky, ground
+and its surface, the far field: PASS 3); elsewhere a *base pass* that draws
+the same and writes a depth that says which trace a pixel needs: the one
+with or without the code of dashes and caps (trace_depth), or none (PASS 1);
+each with or without the far field's taps.  Each trace pass is drawn over
+the box of the base pass's rectangles at its depth with the depth test
+EQUAL, so blocks with none of its pixels never run it; it reads the base
+pass's ground colour and weight and adds what the lines change, blended
+additively (PASS 2).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
@@ -64,19 +65,20 @@ class Target:
 
 
 class Passes:
-    """The variants that draw one frame: a single pass over every row, or
-    bands of rows each drawn by the ground pass or the base pass
-    (visibility.Plan), and the later passes, each (variant, depth), over the
-    base pass's rows."""
+    """The variants that draw one frame: a single pass over the whole image,
+    or rectangles of it (visibility.Plan) each cleared to the sky's colour
+    (variant None), or drawn by the ground pass or the base pass, and the
+    later passes, each (variant, depth), over the box of the base pass's
+    rectangles."""
 
-    def __init__(self, ctx, single=None, bands=(), later=()):
-        self.ctx, self.single, self.bands, self.later = ctx, single, list(bands), list(later)
+    def __init__(self, ctx, single=None, rects=(), later=(), sky=(0.0, 0.0, 0.0)):
+        self.ctx, self.single, self.rects, self.later, self.sky = ctx, single, list(rects), list(later), sky
         for variant, depth in self.later:
             variant.set("base_under", UNDER_UNIT)
 
     @property
     def variants(self):
-        return list({id(v): v for v in [self.single] + [v for v, *_ in self.bands] + [v for v, _ in self.later]
+        return list({id(v): v for v in [self.single] + [v for v, *_ in self.rects] + [v for v, _ in self.later]
                      if v is not None}.values())
 
     def set_uniforms(self, uniforms):
@@ -86,25 +88,36 @@ class Passes:
 
     def draw(self, target, x0, y0, width, height):
         """The block of width x height pixels whose lower-left pixel is (x0, y0)
-        of the image, into the lower-left corner of a Target (or, in one
-        pass, of any framebuffer).  GL state is left as found: depth test,
-        blending and scissors off."""
+        of the image, into the lower-left corner of a Target (or, without
+        trace passes, of any framebuffer).  GL state is left as found: depth
+        test, blending and scissors off."""
+        plain = not isinstance(target, Target)
         if self.single is not None:
-            self.single.draw(target.fbo if isinstance(target, Target) else target, x0, y0, width, height)
+            self.single.draw(target if plain else target.fbo, x0, y0, width, height)
             return
         ctx = self.ctx
-        traced = None
-        for variant, first, end, base in self.bands:
-            rows = (max(first - y0, 0), min(end - y0, height))
-            if rows[0] >= rows[1]:
+        box = lambda r: _within((r[0] - x0, r[1] - y0, r[2] - x0, r[3] - y0), width, height)
+        traced = _bounding([box(r[1:5]) for r in self.rects if r[5]])
+        if traced is not None:       # depth 1 (no trace) wherever the base pass does not write it
+            target.base.color_mask = ((False,) * 4,) * 2
+            target.base.clear(depth=1.0, viewport=_viewport(traced))
+            target.base.color_mask = ((True,) * 4,) * 2
+        fbo = target if plain else target.fbo
+        for variant, *rect, base in self.rects:
+            rect = box(rect)
+            if rect is None:
                 continue
-            if base:
-                traced = rows if traced is None else (traced[0], rows[1])
+            if variant is None:
+                fbo.depth_mask = False
+                fbo.clear(*self.sky, 0.0, viewport=_viewport(rect))
+                fbo.depth_mask = True
+            elif base:
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.depth_func = "1"                 # the base pass writes every pixel's depth
-            fbo = target.base if base else target.fbo if isinstance(target, Target) else target
-            self._scissored(variant, fbo, rows, x0, y0, width, height)
-            ctx.disable(moderngl.DEPTH_TEST)
+                _scissored(variant, target.base, rect, x0, y0, width, height)
+                ctx.disable(moderngl.DEPTH_TEST)
+            else:
+                _scissored(variant, fbo, rect, x0, y0, width, height)
         if traced is None:
             return
         target.under.use(UNDER_UNIT)
@@ -115,13 +128,30 @@ class Passes:
         ctx.blend_func = moderngl.ONE, moderngl.ONE
         for variant, depth in self.later:
             variant.set("pass_depth", depth)
-            self._scissored(variant, target.fbo, traced, x0, y0, width, height)
+            _scissored(variant, target.fbo, traced, x0, y0, width, height)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         target.fbo.depth_mask = True
 
-    @staticmethod
-    def _scissored(variant, fbo, rows, x0, y0, width, height):
-        """A pass over rows (first, end) of the block only."""
-        fbo.scissor = None if rows == (0, height) else (0, rows[0], width, rows[1] - rows[0])
-        variant.draw(fbo, x0, y0, width, height)
-        fbo.scissor = None
+
+def _within(rect, width, height):
+    """(x0, y0, x1, y1) cut to a width x height block, or None if nothing is left."""
+    x0, y0, x1, y1 = max(rect[0], 0), max(rect[1], 0), min(rect[2], width), min(rect[3], height)
+    return (x0, y0, x1, y1) if x0 < x1 and y0 < y1 else None
+
+
+def _bounding(rects):
+    rects = [r for r in rects if r is not None]
+    if not rects:
+        return None
+    return min(r[0] for r in rects), min(r[1] for r in rects), max(r[2] for r in rects), max(r[3] for r in rects)
+
+
+def _viewport(rect):
+    return rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]
+
+
+def _scissored(variant, fbo, rect, x0, y0, width, height):
+    """A pass over one rectangle (x0, y0, x1, y1) of the block only."""
+    fbo.scissor = None if rect == (0, 0, width, height) else _viewport(rect)
+    variant.draw(fbo, x0, y0, width, height)
+    fbo.scissor = None
