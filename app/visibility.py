@@ -45,6 +45,7 @@ class Rect:
 @dataclass(frozen=True)
 class Plan:
     rects: tuple       # the image in rectangles, each pixel in one
+    layers: tuple = ()     # per occupancy layer, whether a BASE rectangle may meet it
 
     @property
     def trace_box(self):
@@ -56,29 +57,26 @@ class Plan:
 
 
 class Occupancy:
-    """Which blocks of 8 x 8 cells of a grid list anything, as a summed-area
-    table: whether a box of the plane can hold a listed cell, in four
-    lookups (blocks keep it small for grids of millions of cells)."""
+    """What blocks of a grid list, as summed-area tables: whether a box of
+    the plane can meet a block with each of some layers (for a frame, the
+    trace classes of gpu.passes), in four lookups a layer; blocks keep them
+    small for grids of millions of cells."""
 
-    def __init__(self, grid, block=8):
-        nx, ny = grid.shape
-        listed = (np.asarray(grid.count).reshape(ny, nx) > 0)
-        nby, nbx = -(-ny // block), -(-nx // block)
-        padded = np.zeros((nby * block, nbx * block), bool)
-        padded[:ny, :nx] = listed
-        blocks = padded.reshape(nby, block, nbx, block).any(axis=(1, 3))
-        self.table = np.zeros((nby + 1, nbx + 1), np.int64)
-        self.table[1:, 1:] = blocks.cumsum(axis=0).cumsum(axis=1)
-        self.origin, self.side, self.shape = np.asarray(grid.origin, float), grid.cell_size * block, (nbx, nby)
+    def __init__(self, layers, origin, side):
+        """layers: (blocks down, blocks across, L) bool; the blocks' origin and side, metres."""
+        nby, nbx, count = layers.shape
+        self.table = np.zeros((nby + 1, nbx + 1, count), np.int64)
+        self.table[1:, 1:] = layers.cumsum(axis=0).cumsum(axis=1)
+        self.origin, self.side, self.shape = np.asarray(origin, float), float(side), (nbx, nby)
 
     def any(self, lo, hi):
-        """Per box (lo, hi: (..., 2) map coordinates), whether it meets a block that lists anything."""
+        """Per box (lo, hi: (..., 2) map coordinates), whether it meets a block of each layer: (..., L)."""
         first = np.clip(np.floor((lo - self.origin) / self.side), 0, self.shape).astype(np.int64)
         end = np.clip(np.floor((hi - self.origin) / self.side) + 1, 0, self.shape).astype(np.int64)
         t = self.table
         count = t[end[..., 1], end[..., 0]] - t[first[..., 1], end[..., 0]] - t[end[..., 1], first[..., 0]] \
             + t[first[..., 1], first[..., 0]]
-        return (count > 0) & np.all(end > first, axis=-1)
+        return (count > 0) & np.all(end > first, axis=-1)[..., None]
 
 
 def _rays(camera, width, height):
@@ -246,11 +244,12 @@ def _rects(kind, far):
 def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False):
     """The image of width x height pixels in rectangles (Plan), square by
     square: BASE where some pixel may hit a listed cell of the grid (the
-    rectangle grid_box = (lo, hi); occupancy, an Occupancy, says which
-    boxes of it can list anything) that the far field (on where far_box,
+    rectangle grid_box = (lo, hi); occupancy, an Occupancy whose layers
+    together hold every listed block, says which boxes can list anything) that the far field (on where far_box,
     its pyramid's rectangle, is given) may not take all of; SKY where no
     pixel has any ground; GROUND elsewhere.  far: some pixel may take part of
-    the far field, in a frame where some tap can fall on far_box."""
+    the far field, in a frame where some tap can fall on far_box.  The
+    plan's layers: which of the occupancy's layers the BASE squares meet."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     polygon = visible_part(camera, width, height, lo, hi)
     frame_traced = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
@@ -258,8 +257,10 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
     tiles = tile_bounds(camera, width, height)
     on_grid = np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1)
-    if occupancy is not None:
-        on_grid &= occupancy.any(tiles["lo"], tiles["hi"])
+    layers = None
+    if occupancy is not None:      # a square that is not all below the horizon may meet any
+        layers = occupancy.any(tiles["lo"], tiles["hi"]) | ~tiles["below"][..., None]
+        on_grid &= layers.any(axis=-1)
     traced = frame_traced & tiles["hits"] & (~tiles["below"] | on_grid)
     if far_box is not None:
         traced &= tiles["least"] < FAR_ALL * aa_margin * (1.0 + SAFETY)
@@ -268,4 +269,7 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f)
              for c0, r0, c1, r1, k, f in _rects(kind, far)]
-    return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))))
+    base = kind == BASE
+    met = () if layers is None else tuple(bool(v) for v in (layers[base].any(axis=0) if base.any()
+                                                            else np.zeros(layers.shape[-1], bool)))
+    return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)

@@ -11,7 +11,9 @@
 // integer division, which a SIMD software rasterizer pays for lane by lane.
 //   blocks   R32UI    the grid in blocks of 8 x 8 cells (1 << BLOCK_SHIFT a
 //                    side), block b = by * nbx + bx: the first of its 64
-//                    texels in `cells`, or EMPTY_BLOCK
+//                    texels in `cells`, | CURVED_BLOCK where a cell of it
+//                    lists a curved segment (its trace variant has the
+//                    curve's code), or EMPTY_BLOCK
 //   cells    R32UI    per non-empty block, its cells row by row:
 //                    offset << COUNT_BITS | styled << STYLED_SHIFT | count
 //                    into indices (list2); styled: the cell lists a line with
@@ -71,7 +73,7 @@ uniform vec2 ref_point;        // the cells' reference point, metres from a cell
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
-// FAR_FIELD, FAR_TAPS, BAKE, PASS and TRACE_STYLED before this file, and the scene's
+// FAR_FIELD, FAR_TAPS, BAKE, PASS, TRACE_STYLED and TRACE_CURVED before this file, and the scene's
 // GROUND_SURFACE), so neither a GPU nor a software rasterizer pays for what
 // a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
@@ -159,6 +161,51 @@ vec2 to_chord(Chord f, vec2 v) {
     return vec2(dot(v, f.u), dot(v, f.n));
 }
 
+// The curve in the chord frame (method.glsl), or in a straight variant
+// (TRACE_CURVED 0: blocks whose segments all have the chord's normals) the
+// chord itself, written out: no compiler folds the curve's code away from
+// zero angles (0 * x is not 0 for every float x), and a SIMD rasterizer
+// would run all of it.
+vec2 circles(Segment s, Chord f) {
+#if TRACE_CURVED
+    return reference_circles(s.alpha, f.h);
+#else
+    return vec2(0.0);
+#endif
+}
+
+vec3 offset_at(vec2 c, float h, float x) {
+#if TRACE_CURVED
+    return curve_offset(c, h, x);
+#else
+    return vec3(0.0);
+#endif
+}
+
+float length_to(vec2 c, float h, float x) {
+#if TRACE_CURVED
+    return arc_length(c, h, x);
+#else
+    return x + h;
+#endif
+}
+
+float bulge_of(vec2 c, float h) {
+#if TRACE_CURVED
+    return bulge(c, h);
+#else
+    return 0.0;
+#endif
+}
+
+vec3 closest_point(vec2 c, float h, vec2 q, float reach) {
+#if TRACE_CURVED
+    return closest_on_curve(c, h, q, reach);
+#else
+    return vec3(clamp(q.x, -h, h), 0.0, 0.0);
+#endif
+}
+
 // What one segment says about the pixel: the distance that decides its
 // coverage, the footprint across the line there, and the factor of its caps
 // and dashes.  A polyline takes the segment nearest the pixel, so rings
@@ -180,13 +227,13 @@ Hit paper_hit(Segment s, vec2 p0, Style st) {
     if (!interpolation_region(p0, s.p1, s.p2)) return hit;   // pr1 (2), (6)-(9)
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);                        // foot point at x = q.x (15)-(16)
-    vec2 c = reference_circles(s.alpha, f.h);
-    float w_guide = abs(q.y - curve_offset(c, f.h, q.x).x);  // (24), along the guide line (17)
+    vec2 c = circles(s, f);
+    float w_guide = abs(q.y - offset_at(c, f.h, q.x).x);  // (24), along the guide line (17)
     hit.dist = min(min(length(p0 - s.p1), length(p0 - s.p2)), w_guide);   // pr2 (10), pr3
 #if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float period = dot(st.dash, vec4(1.0));
-        float m = mod(s.s0 + arc_length(c, f.h, q.x) + st.phase, period);
+        float m = mod(s.s0 + length_to(c, f.h, q.x) + st.phase, period);
         hit.factor = float(m < st.dash.x || (m >= st.dash.x + st.dash.y && m < period - st.dash.w));
     }
 #endif
@@ -207,13 +254,13 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     Hit hit = Hit(FAR, 1.0, 1.0);
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
-    vec2 c = reference_circles(s.alpha, f.h);
+    vec2 c = circles(s, f);
     float w = max(st.rings.y, st.rings.w);                   // outer radius
-    float reach = bulge(c, f.h) + (w + aa_margin) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
+    float reach = bulge_of(c, f.h) + (w + aa_margin) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
-    vec3 closest = closest_on_curve(c, f.h, q, reach);
+    vec3 closest = closest_point(c, f.h, q, reach);
     vec2 near = closest.xy;
     float dist = length(q - near);
     vec2 tangent = normalize(vec2(1.0, closest.z));
@@ -226,7 +273,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
         if ((ends & (e == 0 ? START_IS_END : END_IS_END)) == 0) continue;
         float side = e == 0 ? -1.0 : 1.0;
         vec2 end = vec2(side * f.h, 0.0);
-        vec2 out_dir = side * normalize(vec2(1.0, curve_offset(c, f.h, end.x).y));
+        vec2 out_dir = side * normalize(vec2(1.0, offset_at(c, f.h, end.x).y));
         float limit = st.cap == CAP_SQUARE ? w : 0.0;
         if (st.cap == CAP_SQUARE) {
             float d_ext = to_piece(q, end, end + w * out_dir);
@@ -244,7 +291,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
 #if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float fw_s = max(footprint(jxc, jyc, tangent), 1e-6);
-        hit.factor *= dash_coverage(s.s0 + arc_length(c, f.h, near.x) + st.phase, st.dash, fw_s);
+        hit.factor *= dash_coverage(s.s0 + length_to(c, f.h, near.x) + st.phase, st.dash, fw_s);
     }
 #endif
     return hit;
@@ -273,10 +320,10 @@ Group start_group(int polyline) {
 void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) {
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
-    vec2 c = reference_circles(s.alpha, f.h);
+    vec2 c = circles(s, f);
     bool r_left = (entry & LEFT_BIT) != 0u;
     int r_lens = int((entry >> LENS_SHIFT) & 3u) - 1;
-    vec2 ys = curve_offset(c, f.h, clamp(q.x, -f.h, f.h)).xy;
+    vec2 ys = offset_at(c, f.h, clamp(q.x, -f.h, f.h)).xy;
     g.winding += path_crossing(ref_point, r_left, p0, q.y >= 0.0, s.p1, s.p2) + lens(q, ys.x, f.h) - r_lens;
     if (!paper_mode) {
         vec3 d = edge_distance(q, ys, f.h);
@@ -312,14 +359,15 @@ vec3 lay(vec3 colour, Group g, vec4 factors) {
 }
 
 // A cell's list2 head: the offset << COUNT_BITS | styled << STYLED_SHIFT |
-// count texel (0: nothing listed).
-uint list_head(ivec2 cell) {
+// count texel (0: nothing listed); curved: its block lists a curved segment.
+uint list_head(ivec2 cell, out bool curved) {
     const int in_block = (1 << BLOCK_SHIFT) - 1;
     uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
                                           shift_blocks), 0).x;
+    curved = block != EMPTY_BLOCK && (block & CURVED_BLOCK) != 0u;
     return block == EMPTY_BLOCK ? 0u
-         : texelFetch(cells, texel(int(block) + ((cell.y & in_block) << BLOCK_SHIFT) + (cell.x & in_block),
-                                   shift_cells), 0).x;
+         : texelFetch(cells, texel(int(block & ~CURVED_BLOCK) + ((cell.y & in_block) << BLOCK_SHIFT)
+                                   + (cell.x & in_block), shift_cells), 0).x;
 }
 
 // Entry m of a list from its first (the brute-force baseline: every line segment).
@@ -351,7 +399,8 @@ bool next_entry(int first, int m, int count, ivec2 cell, int polyline, inout uin
 // where the pixel misses the plane or the far field replaces the trace.
 vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
                   out int tested) {
-    uint head = list_head(cell);
+    bool curved;
+    uint head = list_head(cell, curved);
     int first = int(head >> COUNT_BITS);
     int count = listed ? int(head & COUNT_MASK) : 0;
 #if BRUTE_FORCE
@@ -568,8 +617,9 @@ void main() {
 // The base pass: the picture without lines (sky, ground, the far field), the
 // ground colour and its weight in the picture for the trace passes, and the
 // depth that routes the pixel to them: TRACE_DEPTH where its list holds
-// anything, twice that where it lists a dashed or capped line (the trace
-// variant with that code), 1 where the base pass is all.
+// anything, one more where it lists a dashed or capped line and two more
+// where its block lists a curved segment (the trace variants with that
+// code), 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {
@@ -577,10 +627,12 @@ void main() {
     vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
     frag = vec4(finish(px, ground), 0.0);
     under = vec4(ground, px.ground * (1.0 - px.far));
-    uint head = list_head(px.cell);
+    bool curved;
+    uint head = list_head(px.cell, curved);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
-    // Cells with dashes or caps go to the trace variant that has their code.
-    gl_FragDepth = listed ? TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u)) : 1.0;
+    // Cells with dashes or caps, and cells of blocks with curved segments, go
+    // to the trace variants that have their code (passes.trace_depth).
+    gl_FragDepth = listed ? TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved)) : 1.0;
 }
 #else
 // A trace pass, drawn at its depth with the depth test EQUAL, so only blocks

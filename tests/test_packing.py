@@ -43,9 +43,21 @@ def test_cells_decode_to_the_grids_lists(packed):
     grid = sc.grid
     nx, ny = grid.shape
     side = (1 << d["BLOCK_SHIFT"]) - 1
+    t = sc.table
+    bent = {}      # block -> whether a cell of it lists a curved segment
+    for j in range(ny):
+        for i in range(nx):
+            c = j * nx + i
+            segments = [e & d["SEGMENT_MASK"] for e in grid.index[grid.offset[c]:grid.offset[c] + grid.count[c]]
+                        if e < d["MARKER"]]
+            key = (j >> d["BLOCK_SHIFT"], i >> d["BLOCK_SHIFT"])
+            bent[key] = bent.get(key, False) or any((t.alpha[s] != 0).any() for s in segments)
     for j in range(ny):
         for i in range(nx):
             block = int(fetch(p.blocks, (j >> d["BLOCK_SHIFT"]) * p.blocks_per_row + (i >> d["BLOCK_SHIFT"])))
+            if block != d["EMPTY_BLOCK"]:
+                assert bool(block & d["CURVED_BLOCK"]) == bent[j >> d["BLOCK_SHIFT"], i >> d["BLOCK_SHIFT"]]
+                block &= ~d["CURVED_BLOCK"]
             head = 0 if block == d["EMPTY_BLOCK"] else int(
                 fetch(p.cells, block + ((j & side) << d["BLOCK_SHIFT"]) + (i & side)))
             first, count = head >> d["COUNT_BITS"], head & d["COUNT_MASK"]
@@ -53,7 +65,6 @@ def test_cells_decode_to_the_grids_lists(packed):
             assert count == grid.count[c]
             got = [int(fetch(p.indices, first + m)) for m in range(count)]
             assert got == grid.index[grid.offset[c]:grid.offset[c] + count].tolist()
-            t = sc.table
             lines = [t.polyline[e & d["SEGMENT_MASK"]] for e in got if e < d["MARKER"]]
             styled = any(t.kind[q] == d["LINE"] and (t.dash[q, 0] > 0 or t.cap[q] != d["CAP_ROUND"]) for q in lines)
             assert (head >> d["STYLED_SHIFT"]) & 1 == styled

@@ -102,7 +102,7 @@ class Occupied:
     """An Occupancy-like stand-in: cells listed only in x < 300."""
 
     def any(self, lo, hi):
-        return lo[..., 0] < 300.0
+        return (lo[..., 0] < 300.0)[..., None]
 
 
 @settings(max_examples=150, deadline=None)
@@ -168,7 +168,7 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     planned = stripes.render(camera, size, mode, far_field=far_field)
     monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None:
                         visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
-                                                               layout is not None),)))
+                                                               layout is not None),), layers=(True,) * 4))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)
@@ -188,8 +188,14 @@ def test_a_planned_frame_is_the_same_tile_by_tile(ctx, stripes):
     tiled.release()
 
 
-def test_occupancy_finds_the_listed_blocks(stripes):
-    """Boxes over listed cells meet a listed block, boxes beside the map none."""
-    occupancy = visibility.Occupancy(stripes.grid)
+def test_occupancy_finds_the_listed_blocks_by_class(stripes):
+    """Boxes over listed cells meet a listed block of their classes (the
+    stripes' butt caps and dashes are styled, their segments straight),
+    boxes beside the map none."""
+    p = stripes.packed
+    occupancy = visibility.Occupancy(p.block_classes, p.origin, p.cell_size * 8)
     lo = np.array([[100.0, -5.0], [100.0, 200.0], [-500.0, -5.0], [590.0, 25.0]])
-    assert list(occupancy.any(lo, lo + 2.0)) == [True, False, False, True]
+    met = occupancy.any(lo, lo + 2.0)
+    assert list(met.any(axis=-1)) == [True, False, False, True]
+    assert not met[:, 2:].any()                          # nothing curved
+    assert met[0, 1]                                     # styled, straight

@@ -13,8 +13,8 @@ from aerotrace import context, visibility
 from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
-from aerotrace.gpu.packing import PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import Passes, Target, trace_depth
+from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
+from aerotrace.gpu.passes import TRACE_CLASSES, Passes, Target, trace_depth
 from aerotrace.gpu.programs import BASE, GROUND, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
 from aerotrace.image import Frame
 
@@ -57,7 +57,7 @@ class Renderer:
         self.programs = Programs(ctx, p, table)
         self.offscreen = Offscreen(ctx, tile)
         self._far = FarField(ctx, grid, table.background, self.programs, self.offscreen, self.textures)
-        self._occupancy = visibility.Occupancy(grid)
+        self._occupancy = visibility.Occupancy(p.block_classes, p.origin, p.cell_size * BLOCK)
 
     @property
     def tile(self):
@@ -85,7 +85,7 @@ class Renderer:
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False):
         """The passes of a frame with their camera set and textures bound: a
         base pass and the trace passes of cells without and with dashes or
-        caps, or one pass for the grid view, brute force and plain
+        caps and of blocks without and with curved segments, or one pass for the grid view, brute force and plain
         framebuffers; in rectangles (``plan``): the sky alone where no pixel
         sees the ground, the ground alone where none can be traced, the far
         field without taps where none is needed.
@@ -105,8 +105,8 @@ class Renderer:
                 rects = [(None if r.kind == visibility.SKY
                           else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far),
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
-                later = [(get(mode, frame_pass=TRACE, styled=styled), trace_depth(styled)) for styled in (False, True)
-                         if plan.trace_box is not None]
+                later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
+                         for (styled, curved), met in zip(TRACE_CLASSES, plan.layers) if met]
                 passes = Passes(self.ctx, rects=rects, later=later, sky=tuple(self.table.sky))
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)

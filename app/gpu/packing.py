@@ -17,6 +17,7 @@ WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texel
 BLOCK_SHIFT = 3
 BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
 EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
+CURVED_BLOCK = 1 << 31     # a block texel's bit: its cells list a curved segment (curved_cells)
 COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT | count
 STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
 MAX_LIST = (1 << STYLED_SHIFT) - 1      # candidates a cell may list
@@ -34,7 +35,7 @@ TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-u
 class PackedScene:
     """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
 
-    blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells, or EMPTY_BLOCK
+    blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells | CURVED_BLOCK, or EMPTY_BLOCK
     cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | count, 64 per non-empty block
     indices: np.ndarray    # (rows, width) uint32
     segments: np.ndarray   # (rows, width, 4) uint32
@@ -45,6 +46,8 @@ class PackedScene:
     origin: np.ndarray
     aa_margin: float
     reference: tuple        # the cells' reference point, cell units
+    block_classes: np.ndarray   # (nby, nbx, 4) bool: the trace classes a block's cells hold (not a texture:
+                                # passes.TRACE_CLASSES order, styled + 2 curved), for visibility.Occupancy
 
     @property
     def nbytes(self):
@@ -87,10 +90,28 @@ def styled_cells(table, grid):
     return out
 
 
-def _pack_cells(grid, styled):
-    """The two-level cell table: (blocks, cells, blocks per row).  Blocks of
+def curved_cells(table, grid):
+    """Per cell, whether it lists a segment (a line's or an area's edge)
+    whose normals are not both its chord's (packed angles not both 0): the
+    frame's trace passes are compiled with and without the curve's code
+    (gpu/passes.py), and a cell whose block lists only straight segments
+    takes the pass without."""
+    entries = grid.index.astype(np.int64)
+    marker = entries >= domains.MARKER
+    segment = np.where(marker, 0, entries & domains.SEGMENT_MASK)
+    curved = ~marker & np.any(table.alpha[segment] != 0, axis=1)
+    out = np.zeros(grid.cells, dtype=np.uint32)
+    np.bitwise_or.at(out, np.repeat(np.arange(grid.cells), grid.count), curved.astype(np.uint32))
+    return out
+
+
+def _pack_cells(grid, styled, curved):
+    """The two-level cell table: (blocks, cells, blocks per row, the trace
+    classes each block holds).  Blocks of
     8 x 8 cells with nothing listed cost one texel; the others hold their 64
-    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count."""
+    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count,
+    and their block's texel says where, with CURVED_BLOCK where one of them
+    lists a curved segment."""
     if grid.count.max(initial=0) > MAX_LIST:
         raise UserError(f"a domain lists {int(grid.count.max())} segments (at most {MAX_LIST}); "
                         f"choose a smaller --cell-size")
@@ -104,9 +125,16 @@ def _pack_cells(grid, styled):
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
     used = (tiles & MAX_LIST).any(axis=1)
+    bent = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=bool)
+    bent[:ny, :nx] = curved.reshape(ny, nx) > 0
+    bent = bent.reshape(nby, BLOCK, nbx, BLOCK).any(axis=(1, 3)).reshape(-1)
     blocks = np.full(nby * nbx, EMPTY_BLOCK, dtype=np.uint32)
-    blocks[used] = np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)
-    return blocks, tiles[used].reshape(-1), nbx
+    blocks[used] = (np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)) | np.where(bent[used], CURVED_BLOCK, 0)
+    listed = (tiles & MAX_LIST) > 0
+    dashed = (tiles >> STYLED_SHIFT) & 1 > 0
+    plain, styled_ = (listed & ~dashed).any(axis=1), (listed & dashed).any(axis=1)
+    classes = np.stack([plain & ~bent, styled_ & ~bent, plain & bent, styled_ & bent], axis=1).reshape(nby, nbx, 4)
+    return blocks, tiles[used].reshape(-1), nbx, classes
 
 
 def pack_scene(table, grid, max_size=16384):
@@ -132,14 +160,14 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, STYLE_DASH] = table.dash
     styles[:, STYLE_REST] = np.stack([table.dash_phase, table.cap, table.kind, table.surface], axis=1)
     styles = styles.reshape(-1, 4)
-    blocks, cells, nbx = _pack_cells(grid, styled_cells(table, grid))
+    blocks, cells, nbx, classes = _pack_cells(grid, styled_cells(table, grid), curved_cells(table, grid))
     return PackedScene(
         blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
         indices=wrap_rows(grid.index, max_size),
         segments=wrap_rows(segments, max_size),
         styles=wrap_rows(styles, max_size),
         grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin,
-        reference=grid.reference)
+        reference=grid.reference, block_classes=classes)
 
 
 def shader_defines():
@@ -148,7 +176,8 @@ def shader_defines():
     octaves = {code: " + ".join(f"octave(pos, {wave!r}, {amp!r}, fp, {seed})" for wave, amp, seed in table)
                for code, table in surfaces.OCTAVES.items()}
     return {
-        "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "COUNT_BITS": COUNT_BITS,
+        "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "CURVED_BLOCK": u(CURVED_BLOCK),
+        "COUNT_BITS": COUNT_BITS,
         "COUNT_MASK": u(MAX_LIST), "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,

@@ -22,14 +22,16 @@ one pass (PASS 0), and so does a draw into a plain framebuffer.
 import moderngl
 
 # Window depths the base pass writes, each a trace pass's (fullscreen.vert's
-# pass_depth): TRACE_DEPTH where the cell lists something, twice that where it
-# lists a dashed or capped line (packing.STYLED_SHIFT); exact in float and
+# pass_depth): TRACE_DEPTH where the cell lists something, one more where it
+# lists a dashed or capped line (packing.STYLED_SHIFT), two more where its
+# block lists a curved segment (packing.CURVED_BLOCK); exact in float and
 # alike in both paths.
 TRACE_DEPTH = 1 / 16
+TRACE_CLASSES = [(styled, curved) for curved in (False, True) for styled in (False, True)]
 
 
-def trace_depth(styled):
-    return TRACE_DEPTH * (1 + int(styled))
+def trace_depth(styled, curved):
+    return TRACE_DEPTH * (1 + int(styled) + 2 * int(curved))
 
 
 UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's

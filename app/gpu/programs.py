@@ -105,13 +105,15 @@ def scene_defines(table):
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
-                    frame_pass=SINGLE, styled=True, taps=True):
+                    frame_pass=SINGLE, styled=True, taps=True, curved=True):
     """The #defines that select one variant of trace.frag (beside the
     scene's shader_defines); taps=False: the far field without its taps, for
-    a frame whose taps cannot reach the map."""
+    a frame whose taps cannot reach the map; curved=False: a trace for
+    blocks whose segments are all straight."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
             "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass,
-            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled))}
+            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled)),
+            "TRACE_CURVED": int(bool(curved))}
 
 
 def far_field_uniforms(layout):
@@ -132,17 +134,19 @@ class Programs:
         self._defines = {**shader_defines(), **scene_defines(table)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
-            styled=True, taps=True):
+            styled=True, taps=True, curved=True):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
         blends in the pyramid (taps=False: a frame whose taps cannot reach
         the map), bake is the pyramid's own top-down pass; frame_pass
         SINGLE, BASE, TRACE (aerotrace.gpu.passes) or GROUND; styled=False
-        leaves out the code of dashes and caps (for cells that list none)."""
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled), bool(taps))
+        leaves out the code of dashes and caps (for cells that list none),
+        curved=False the curve's (for blocks of straight segments)."""
+        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled), bool(taps),
+               bool(curved))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             bake, frame_pass, styled, taps)}
+                                                             bake, frame_pass, styled, taps, curved)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))

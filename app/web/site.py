@@ -65,9 +65,9 @@ def variants(far_field):
             out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE)
             out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
             out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # the default
-        for styled in (False, True):
-            out[f"{mode}-trace{'-styled' if styled else ''}"] = programs.variant_defines(
-                mode, frame_pass=programs.TRACE, styled=styled)
+        for styled, curved in passes.TRACE_CLASSES:
+            out[f"{mode}-trace{'-styled' if styled else ''}{'-curved' if curved else ''}"] = programs.variant_defines(
+                mode, frame_pass=programs.TRACE, styled=styled, curved=curved)
     return out
 
 
@@ -120,6 +120,7 @@ def manifest(sc, renderer, textures, far):
         "format": FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
         "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
         "far_field": far, "variants": variants(far is not None), "trace_depth": passes.TRACE_DEPTH,
+        "trace_classes": passes.TRACE_CLASSES,
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
         "camera_format": camera_mod.FORMAT,
         "keys": {"move": [list(row[:3]) for row in flight.MOVE_KEYS],

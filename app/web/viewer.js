@@ -379,9 +379,10 @@ function trace(cam, width, height, d) {
   gl.depthMask(false);
   gl.enable(gl.BLEND);
   gl.blendFunc(gl.ONE, gl.ONE);
-  for (const styled of [false, true]) {
-    const p = variant(`${mode}-trace${styled ? "-styled" : ""}`);
-    p.setAll({ ...uniforms, base_under: UNDER_UNIT, pass_depth: manifest.trace_depth * (1 + Number(styled)) });
+  for (const [styled, curved] of manifest.trace_classes) {   // passes.trace_depth
+    const p = variant(`${mode}-trace${styled ? "-styled" : ""}${curved ? "-curved" : ""}`);
+    p.setAll({ ...uniforms, base_under: UNDER_UNIT,
+               pass_depth: manifest.trace_depth * (1 + Number(styled) + 2 * Number(curved)) });
     p.draw(width, height);
   }
   gl.disable(gl.BLEND);
