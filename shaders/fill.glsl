@@ -109,6 +109,15 @@ vec4 surface_factors(vec2 pos, vec2 jx, vec2 jy) {
     return 1.0 + vec4(0.0, ASPHALT_OCTAVES, CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy), GRASS_OCTAVES);
 }
 
+// surface_factors for the surfaces the scene's areas use (AREA_SURFACES, a
+// bit per surface code, programs.scene_defines); the others stay 1, and a
+// constant choice compiles to the octaves of the used ones alone.
+vec4 area_factors(vec2 pos, vec2 jx, vec2 jy) {
+    vec4 all_ = surface_factors(pos, jx, jy);
+    return vec4((AREA_SURFACES & 1) != 0 ? all_.x : 1.0, (AREA_SURFACES & 2) != 0 ? all_.y : 1.0,
+                (AREA_SURFACES & 4) != 0 ? all_.z : 1.0, (AREA_SURFACES & 8) != 0 ? all_.w : 1.0);
+}
+
 // The factor of one surface (a constant code compiles to its branch alone).
 float surface_variation(int surface, vec2 pos, vec2 jx, vec2 jy) {
     return surface_factors(pos, jx, jy)[surface];

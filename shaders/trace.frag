@@ -9,8 +9,8 @@
 // row-wrapped at a power-of-two width, 1 << shift texels (a uniform per
 // texture), so item k sits at texel (k & mask, k >> shift): shifts, not
 // integer division, which a SIMD software rasterizer pays for lane by lane.
-//   blocks   R32UI    the grid in blocks of 8 x 8 cells (1 << BLOCK_SHIFT a
-//                    side), block b = by * nbx + bx: the first of its 64
+//   blocks   R32UI    the grid in blocks of 4 x 4 cells (1 << BLOCK_SHIFT a
+//                    side), block b = by * nbx + bx: the first of its 16
 //                    texels in `cells`, | CURVED_BLOCK where a cell of it
 //                    lists a curved segment (its trace variant has the
 //                    curve's code), or EMPTY_BLOCK
@@ -74,7 +74,7 @@ layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments 
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
 // FAR_FIELD, FAR_TAPS, BAKE, PASS, TRACE_STYLED and TRACE_CURVED before this file, and the scene's
-// GROUND_SURFACE), so neither a GPU nor a software rasterizer pays for what
+// GROUND_SURFACE and AREA_SURFACES), so neither a GPU nor a software rasterizer pays for what
 // a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
 const bool show_grid = SHOW_GRID == 1;
@@ -416,7 +416,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     // successor is loaded before the test: a loop runs its body while any
     // pixel of the block stays in it, so a test at the top costs one body
     // more than the trip count (llvmpipe), a test at the end none.
-    vec4 factors = surface_factors(pos, jx, jy);
+    vec4 factors = area_factors(pos, jx, jy);
     int m = 0;
     uint entry = list_entry(first, 0);
     Segment s = load_segment(entry_segment(entry), cell);

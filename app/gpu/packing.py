@@ -14,7 +14,7 @@ from aerotrace import segments as segment_table
 from aerotrace.errors import UserError
 
 WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texels wide
-BLOCK_SHIFT = 3
+BLOCK_SHIFT = 2
 BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
 EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
 CURVED_BLOCK = 1 << 31     # a block texel's bit: its cells list a curved segment (curved_cells)
@@ -36,7 +36,7 @@ class PackedScene:
     """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
 
     blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells | CURVED_BLOCK, or EMPTY_BLOCK
-    cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | count, 64 per non-empty block
+    cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | styled | count, BLOCK^2 per non-empty block
     indices: np.ndarray    # (rows, width) uint32
     segments: np.ndarray   # (rows, width, 4) uint32
     styles: np.ndarray     # (rows, width, 4) float32
@@ -108,7 +108,7 @@ def curved_cells(table, grid):
 def _pack_cells(grid, styled, curved):
     """The two-level cell table: (blocks, cells, blocks per row, the trace
     classes each block holds).  Blocks of
-    8 x 8 cells with nothing listed cost one texel; the others hold their 64
+    BLOCK x BLOCK cells with nothing listed cost one texel; the others hold their BLOCK^2
     cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count,
     and their block's texel says where, with CURVED_BLOCK where one of them
     lists a curved segment."""

@@ -99,9 +99,11 @@ def scene_uniforms(packed, table):
 
 
 def scene_defines(table):
-    """The #defines of one scene: its ground's surface (ground_colour in
-    trace.frag compiles only that surface's code)."""
-    return {"GROUND_SURFACE": int(table.ground)}
+    """The #defines of one scene: its ground's surface and the surfaces its
+    areas use, a bit per code (trace.frag compiles only those surfaces'
+    code)."""
+    used = np.unique(table.surface[table.kind != LINE]).astype(int)
+    return {"GROUND_SURFACE": int(table.ground), "AREA_SURFACES": int(np.bitwise_or.reduce(1 << used, initial=0))}
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
