@@ -14,10 +14,13 @@ pixels: code is left out only where no pixel can need it, so the picture is
 the same with and without the plan.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from aerotrace.camera import Camera
 
 # trace.frag far_weight: the far field takes all of a pixel whose footprint's
 # long side is at least FAR_ALL aa_margin (so the pixel is not traced).
@@ -79,9 +82,22 @@ class Occupancy:
         return (count > 0) & np.all(end > first, axis=-1)[..., None]
 
 
+def _cross(a, b):
+    """The cross product of two 3-vectors (numpy's is slow for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _rays(camera, width, height):
     """The image's corner rays in order around it, and dir00, ddx, ddy."""
-    dir00, ddx, ddy = (np.asarray(a, float) for a in camera.rays(width, height))
+    return _camera_rays(tuple(map(float, camera.eye)), tuple(map(float, camera.look_at)),
+                        tuple(map(float, camera.up)), float(camera.fov), int(width), int(height))
+
+
+@functools.lru_cache(maxsize=8)
+def _camera_rays(eye, look_at, up, fov, width, height):
+    """_rays, once per camera and size (a frame's plan asks several times,
+    and the camera's basis goes through pyrr)."""
+    dir00, ddx, ddy = (np.asarray(a, float) for a in Camera(eye, look_at, up, fov).rays(width, height))
     corners = [dir00, dir00 + width * ddx, dir00 + width * ddx + height * ddy, dir00 + height * ddy]
     return corners, dir00, ddx, ddy
 
@@ -107,7 +123,7 @@ def visible_part(camera, width, height, lo, hi):
     inside = sum(corners)
     polygon = [np.array([x, y, 0.0]) for x, y in ((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1]))]
     for a, b in zip(corners, corners[1:] + corners[:1]):
-        normal = np.cross(a, b)
+        normal = _cross(a, b)
         normal = normal if normal @ inside > 0 else -normal
         polygon = _clip(polygon, lambda p: float((p - eye) @ normal))
         if not polygon:
@@ -126,8 +142,9 @@ def least_footprint(camera, width, height, polygon):
     least at the polygon's vertex of least depth."""
     _, dir00, ddx, ddy = _rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
-    forward = camera.basis()[0]
-    k = abs(float(np.cross(ddx, ddy) @ dir00))
+    forward = _cross(ddy, ddx)
+    forward *= np.sign(forward @ dir00) / np.linalg.norm(forward)     # the view axis: rays' forward component 1
+    k = abs(float(_cross(ddx, ddy) @ dir00))
     depth = min(float((p - eye) @ forward) for p in polygon)
     return math.sqrt(k * max(depth, 0.0) ** 3 / eye[2])
 
@@ -197,7 +214,7 @@ def tile_bounds(camera, width, height):
     v = v.reshape(4, len(first_y), len(first_x), 3)
     vz = v[..., 2]
     hits, below = vz.min(axis=0) < 0.0, vz.max(axis=0) < 0.0
-    k = abs(float(np.cross(ddx, ddy) @ dir00))
+    k = abs(float(_cross(ddx, ddy) @ dir00))
     with np.errstate(divide="ignore", invalid="ignore"):
         steep = np.where(hits, -vz.min(axis=0), np.nan)
         least = np.where(hits, eye[2] * math.sqrt(k) / steep ** 1.5, np.inf)
@@ -224,21 +241,18 @@ def sky_above(camera, width, height, paper):
 def _rects(kind, far):
     """Tiles of equal (kind, far) merged: runs along each tile row, then
     equal runs of consecutive rows, as (column, row, end column, end row, kind, far)."""
-    runs, open_runs = [], {}
-    for row in range(kind.shape[0]):
-        cols = kind.shape[1]
-        start = 0
+    code = np.unique(kind, return_inverse=True)[1].reshape(kind.shape) * 2 + far
+    rows, cols = code.shape
+    out, open_runs = [], {}
+    for row in range(rows):
+        starts = [0] + (np.flatnonzero(code[row, 1:] != code[row, :-1]) + 1).tolist()
         current = {}
-        for col in range(1, cols + 1):
-            if col == cols or (kind[row, col], far[row, col]) != (kind[row, start], far[row, start]):
-                key = (start, col, kind[row, start], bool(far[row, start]))
-                first = open_runs.pop(key, row)
-                current[key] = first
-                start = col
-        runs += [(c0, r0, c1, row, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
+        for c0, c1 in zip(starts, starts[1:] + [cols]):
+            key = (c0, c1, str(kind[row, c0]), bool(far[row, c0]))
+            current[key] = open_runs.pop(key, row)
+        out += [(c0, r0, c1, row, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
         open_runs = current
-    runs += [(c0, r0, c1, kind.shape[0], k, f) for (c0, c1, k, f), r0 in open_runs.items()]
-    return runs
+    return out + [(c0, r0, c1, rows, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
 
 
 def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False):
