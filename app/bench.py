@@ -157,10 +157,16 @@ def _take(table, polylines_kept):
     return replace(table, polyline=renumber[table.polyline[keep]].astype(np.int32), **fields)
 
 
-def crop(table, centre, segments_wanted):
-    """The polylines nearest a point, until they hold about segments_wanted segments."""
-    first = np.unique(table.polyline, return_index=True)[1]
-    dist = np.linalg.norm(table.p1[first] - centre, axis=1)
+def crop(table, centre, segments_wanted, passing=False):
+    """The polylines nearest a point, by their first vertex (passing: by
+    their nearest, so that all that pass by it come first, long ones too),
+    until they hold about segments_wanted segments."""
+    if passing:
+        dist = np.full(len(table.color), np.inf)
+        for end in (table.p1, table.p2):
+            np.minimum.at(dist, table.polyline, np.linalg.norm(end - centre, axis=1))
+    else:
+        dist = np.linalg.norm(table.p1[np.unique(table.polyline, return_index=True)[1]] - centre, axis=1)
     order = np.argsort(dist)
     counts = np.bincount(table.polyline, minlength=len(table.color))[order]
     k = int(np.searchsorted(np.cumsum(counts), segments_wanted)) + 1
@@ -180,14 +186,28 @@ def tiled(table, nx, ny, gap=200.0):
                    **{name: cat(name) for name in PER_SEGMENT[2:] + PER_POLYLINE})
 
 
+SCALING_CENTRE = THRESHOLD + np.array([600.0, 0.0])     # the scaling maps' common ground
+SCALING_BOX = np.array([64.0, 36.0])                     # half the scaling view, metres
+
+
 def scaling_table(base, wanted):
-    """A table of about `wanted` segments at the aerodrome's local density, holding the approach area."""
-    if wanted <= len(base):
-        return crop(base, THRESHOLD + np.array([600.0, 0.0]), wanted)
-    # The near-square tiling whose size comes closest to the one wanted.
-    shapes = [(nx, ny) for nx in range(1, 11) for ny in range(nx - 1, nx + 1) if ny >= 1]
-    nx, ny = min(shapes, key=lambda s: abs(s[0] * s[1] * len(base) - wanted))
-    return tiled(base, nx, ny)
+    """About `wanted` segments at the aerodrome's local density: the
+    SCALING[0] segments around SCALING_CENTRE (crop), and for more, copies
+    of them side by side, the first where it was: the same map in
+    scaling_view, more map beyond it."""
+    local = crop(base, SCALING_CENTRE, SCALING[0], passing=True)
+    copies = max(1, round(wanted / len(local)))
+    shapes = [(nx, ny) for ny in range(1, 65) for nx in range(ny, 129)]
+    nx, ny = min(shapes, key=lambda s: (abs(s[0] * s[1] - copies), s[0] - s[1]))
+    return tiled(local, nx, ny)
+
+
+def scaling_view():
+    """Top down on SCALING_CENTRE: every scaling map shows the same picture
+    there, so their frame times differ by the map's size alone (a view that
+    also sees beyond the smallest map shows more of the larger ones, and a
+    frame costs what it shows)."""
+    return camera.top_down(SCALING_CENTRE - SCALING_BOX, SCALING_CENTRE + SCALING_BOX)
 
 
 # ------------------------------------------------------------------ far field
@@ -398,17 +418,24 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     for wanted in SCALING[:2] if quick else SCALING:
         table = scaling_table(sc.table, wanted)
         start = time.perf_counter()
-        grid = domains.build(table)
+        grid = domains.build(table, cell_size=sc.grid.cell_size)     # the aerodrome's cells, aligned in every map
         build_s = time.perf_counter() - start
         renderers.append(gpu.Renderer(ctx, table, grid))
         scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].packed.nbytes,
                         "bytes_per_segment": renderers[-1].packed.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})
-    times = timer.rounds({(k, view): (lambda r=r, view=view: r.draw(target, views[view], size, "smooth"))
-                          for k, r in enumerate(renderers) for view in ("approach", "taxi")}, 2 if quick else 3)
+    scale_views = {"close": scaling_view(), "approach": views["approach"], "taxi": views["taxi"]}
+    pictures = []
+    for r in renderers:
+        r.draw(target, scale_views["close"], size, "smooth")
+        pictures.append(target.fbo.read(components=4, dtype="f4"))
+    times = timer.rounds({(k, view): (lambda r=r, cam=cam: r.draw(target, cam, size, "smooth"))
+                          for k, r in enumerate(renderers) for view, cam in scale_views.items()}, 2 if quick else 3)
     for k, (row, r) in enumerate(zip(scaling, renderers)):
-        row["ms"], row["taxi_ms"] = times[k, "approach"], times[k, "taxi"]
-        out(f"  {row['segments']} segments: approach {row['ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
+        row["ms"], row["approach_ms"], row["taxi_ms"] = times[k, "close"], times[k, "approach"], times[k, "taxi"]
+        row["same_picture"] = pictures[k] == pictures[0]
+        out(f"  {row['segments']} segments: close {row['ms']:.1f} ms (picture {'the same' if row['same_picture'] else 'DIFFERS'}), "
+            f"approach {row['approach_ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
             f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
@@ -450,8 +477,9 @@ def targets(report):
     sc = report["scaling"]
     if len(sc) >= 2:
         ratio = sc[-1]["ms"] / sc[0]["ms"]
-        out.append({"target": f"frame time at {sc[-1]['segments']} segments <= 1.3x that at {sc[0]['segments']}",
-                    "value": ratio, "met": ratio <= 1.3})
+        out.append({"target": f"frame time at {sc[-1]['segments']} segments <= 1.3x that at {sc[0]['segments']} "
+                              "(the same picture)", "value": ratio,
+                    "met": ratio <= 1.3 and all(s.get("same_picture", True) for s in sc)})
     million = [s for s in sc if 900_000 <= s["segments"] <= 1_500_000]
     if million:
         out.append({"target": f"grid build for {million[0]['segments']} segments < 3 s",
@@ -494,10 +522,11 @@ def table_lines(report, brute):
         lines.append(f"brute force, {view}, {n} segments: {brute_ms:.1f} ms against {grid_ms:.1f} ms with the grid "
                      f"({brute_ms / grid_ms:.1f}x)")
     lines.append("")
-    lines.append(f"{'segments':>10} {'approach ms':>12} {'taxi ms':>8} {'build s':>8} {'GPU MB':>8} {'B/segment':>10}")
+    lines.append(f"{'segments':>10} {'close ms':>9} {'approach ms':>12} {'taxi ms':>8} {'build s':>8} {'GPU MB':>8} "
+                 f"{'B/segment':>10}")
     for s in report["scaling"]:
-        lines.append(f"{s['segments']:>10} {s['ms']:12.1f} {s['taxi_ms']:8.1f} {s['build_s']:8.2f} "
-                     f"{s['gpu_bytes'] / 2 ** 20:8.1f} {s['bytes_per_segment']:10.1f}")
+        lines.append(f"{s['segments']:>10} {s['ms']:9.1f} {s['approach_ms']:12.1f} {s['taxi_ms']:8.1f} "
+                     f"{s['build_s']:8.2f} {s['gpu_bytes'] / 2 ** 20:8.1f} {s['bytes_per_segment']:10.1f}")
     lines.append("")
     if report.get("farfield"):
         lines.append(f"{'far field':<18} {'flicker':>8} {'ref':>8} {'ratio':>6} {'error':>7} {'ms':>7}")

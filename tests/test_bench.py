@@ -13,8 +13,9 @@ def base():
 
 
 def test_crop_keeps_local_density(base):
-    small = bench.crop(base, bench.THRESHOLD + [600.0, 0.0], 10_000)
-    assert 10_000 <= len(small) < 12_000
+    small = bench.crop(base, bench.SCALING_CENTRE, 10_000, passing=True)
+    longest = np.bincount(base.polyline).max()
+    assert 10_000 <= len(small) < 10_000 + longest
     # Every polyline kept whole, renumbered 0..P-1, in draw order.
     assert np.array_equal(np.unique(small.polyline), np.arange(len(small.color)))
     assert np.all(np.diff(small.polyline) >= 0)
@@ -30,9 +31,19 @@ def test_tiles_repeat_the_map(base):
     assert tiled.polyline[len(base)] == len(base.color)
 
 
-def test_scaling_sizes(base):
-    assert abs(len(bench.scaling_table(base, 100_000)) - 100_000) < 5_000
-    assert abs(len(bench.scaling_table(base, 1_000_000)) - 1_000_000) < 0.1 * 1_000_000
+def test_scaling_maps_hold_the_same_map_in_view(ctx, base):
+    """The scaling maps: copies of one crop, the first where it was, about
+    the sizes asked for; the scaling view shows the same picture in each."""
+    small = bench.scaling_table(base, 10_000)
+    assert abs(len(bench.scaling_table(base, 100_000)) - 100_000) < 0.1 * 100_000
+    big = bench.scaling_table(base, 1_000_000)
+    assert abs(len(big) - 1_000_000) < 0.1 * 1_000_000 and len(big) % len(small) == 0
+    assert np.array_equal(big.p1[:len(small)], small.p1)
+    cell = scene.load().grid.cell_size
+    pictures = [gpu.Renderer(ctx, t, domains.build(t, cell_size=cell)).render(bench.scaling_view(), (160, 90))
+                for t in (small, big)]
+    assert pictures[0].tested.max() > 0
+    assert np.array_equal(pictures[0].rgb, pictures[1].rgb)
 
 
 def test_standard_views_are_valid(base):
@@ -60,10 +71,10 @@ def test_targets_and_table():
             res.append({"view": view, "size": [1280, 720], "mode": mode, "ms": ms, "vs_flat": ms,
                         "vs_raster": ms / 10.0, "vs_raster_trilinear": ms / 5.0, "tested_mean": 1.0,
                         "tested_p99": 5.0, "tested_max": 9.0})
-    scaling = [{"segments": 10_000, "ms": 30.0, "taxi_ms": 50.0, "build_s": 0.01, "gpu_bytes": 400_000,
-                "bytes_per_segment": 40.0},
-               {"segments": 1_000_000, "ms": 33.0, "taxi_ms": 52.0, "build_s": 2.5, "gpu_bytes": 40_000_000,
-                "bytes_per_segment": 40.0}]
+    scaling = [{"segments": 10_000, "ms": 30.0, "approach_ms": 20.0, "taxi_ms": 50.0, "build_s": 0.01,
+                "gpu_bytes": 400_000, "bytes_per_segment": 40.0, "same_picture": True},
+               {"segments": 1_000_000, "ms": 33.0, "approach_ms": 21.0, "taxi_ms": 52.0, "build_s": 2.5,
+                "gpu_bytes": 40_000_000, "bytes_per_segment": 40.0, "same_picture": True}]
     farfield = [{"variant": "default", "flicker": 0.001, "reference_flicker": 0.002, "mean_error": 0.01, "ms": 20.0}]
     viewer = [{"view": "taxi", "size": [1280, 720], "frames": 100, "fps": 19.0, "ms_p50": 50.0, "ms_p95": 60.0,
                "scale_mean": 0.5}]
@@ -75,7 +86,7 @@ def test_targets_and_table():
                    "default <= 2.5x raster trilinear, grazing, 1280x720": True,
                    "default <= 5x raster trilinear, taxi, 1280x720": True,
                    "default <= 1x raster trilinear, empty, 1280x720": False,
-                   "frame time at 1000000 segments <= 1.3x that at 10000": True,
+                   "frame time at 1000000 segments <= 1.3x that at 10000 (the same picture)": True,
                    "grid build for 1000000 segments < 3 s": True,
                    "default: flicker <= 1.5x the 16x16 reference's": True,
                    "default: mean error < 2% of full scale": True,
