@@ -35,9 +35,9 @@ def test_scaling_maps_hold_the_same_map_in_view(ctx, base):
     """The scaling maps: copies of one crop, the first where it was, about
     the sizes asked for; the scaling view shows the same picture in each."""
     small = bench.scaling_table(base, 10_000)
-    assert abs(len(bench.scaling_table(base, 100_000)) - 100_000) < 0.1 * 100_000
-    big = bench.scaling_table(base, 1_000_000)
-    assert abs(len(big) - 1_000_000) < 0.1 * 1_000_000 and len(big) % len(small) == 0
+    assert abs(len(bench.scaling_table(base, 1_000_000)) - 1_000_000) < 0.1 * 1_000_000
+    big = bench.scaling_table(base, 100_000)
+    assert abs(len(big) - 100_000) < 0.1 * 100_000 and len(big) % len(small) == 0
     assert np.array_equal(big.p1[:len(small)], small.p1)
     cell = scene.load().grid.cell_size
     pictures = [gpu.Renderer(ctx, t, domains.build(t, cell_size=cell)).render(bench.scaling_view(), (160, 90))
