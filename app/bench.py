@@ -434,7 +434,8 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     for k, (row, r) in enumerate(zip(scaling, renderers)):
         row["ms"], row["approach_ms"], row["taxi_ms"] = times[k, "close"], times[k, "approach"], times[k, "taxi"]
         row["same_picture"] = pictures[k] == pictures[0]
-        out(f"  {row['segments']} segments: close {row['ms']:.1f} ms (picture {'the same' if row['same_picture'] else 'DIFFERS'}), "
+        same = "the same" if row["same_picture"] else "DIFFERS"
+        out(f"  {row['segments']} segments: close {row['ms']:.1f} ms (picture {same}), "
             f"approach {row['approach_ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
             f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()

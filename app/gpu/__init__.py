@@ -83,14 +83,15 @@ class Renderer:
         return self._far.bake(layout)
 
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False):
-        """The passes of a frame with their camera set and textures bound: a
-        base pass and the trace passes of cells without and with dashes or
-        caps and of blocks without and with curved segments, or one pass for the grid view, brute force and plain
-        framebuffers; in rectangles (``plan``): the sky alone where no pixel
-        sees the ground, the ground alone where none can be traced, the far
-        field without taps where none is needed.
-        The far field (smooth mode) is resolved first: its bake on first use
-        is a pass of its own."""
+        """The passes of a frame with their camera set and textures bound: in
+        rectangles (``plan``), the sky alone where no pixel sees the ground,
+        the ground alone where none can be traced, elsewhere a base pass and
+        the trace passes of the classes there (cells without and with dashes
+        or caps, blocks without and with curved segments), the far field's
+        taps only where it may take part; or one pass for the grid view,
+        brute force and plain framebuffers that need a trace.  The far field
+        (smooth mode) is resolved first: its bake on first use is a pass of
+        its own."""
         far = self._far.get() if far_field and mode == "smooth" else None
         layout = far[1] if far else None
         get = self.programs.get
@@ -107,7 +108,8 @@ class Renderer:
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
                 later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
                          for (styled, curved), met in zip(TRACE_CLASSES, plan.layers) if met]
-                passes = Passes(self.ctx, rects=rects, later=later, sky=tuple(self.table.sky))
+                passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
+                                sky=tuple(self.table.sky))
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
         bind(self.textures, far[0] if far else None)
         return passes

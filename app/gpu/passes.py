@@ -70,11 +70,12 @@ class Passes:
     """The variants that draw one frame: a single pass over the whole image,
     or rectangles of it (visibility.Plan) each cleared to the sky's colour
     (variant None), or drawn by the ground pass or the base pass, and the
-    later passes, each (variant, depth), over the box of the base pass's
-    rectangles."""
+    later passes, each (variant, depth), over trace_box, the box of the base
+    pass's rectangles (x0, y0, x1, y1)."""
 
-    def __init__(self, ctx, single=None, rects=(), later=(), sky=(0.0, 0.0, 0.0)):
+    def __init__(self, ctx, single=None, rects=(), trace_box=None, later=(), sky=(0.0, 0.0, 0.0)):
         self.ctx, self.single, self.rects, self.later, self.sky = ctx, single, list(rects), list(later), sky
+        self.trace_box = trace_box
         for variant, depth in self.later:
             variant.set("base_under", UNDER_UNIT)
 
@@ -99,7 +100,7 @@ class Passes:
             return
         ctx = self.ctx
         box = lambda r: _within((r[0] - x0, r[1] - y0, r[2] - x0, r[3] - y0), width, height)
-        traced = _bounding([box(r[1:5]) for r in self.rects if r[5]])
+        traced = None if self.trace_box is None else box(self.trace_box)
         if traced is not None:       # depth 1 (no trace) wherever the base pass does not write it
             target.base.color_mask = ((False,) * 4,) * 2
             target.base.clear(depth=1.0, viewport=_viewport(traced))
@@ -139,13 +140,6 @@ def _within(rect, width, height):
     """(x0, y0, x1, y1) cut to a width x height block, or None if nothing is left."""
     x0, y0, x1, y1 = max(rect[0], 0), max(rect[1], 0), min(rect[2], width), min(rect[3], height)
     return (x0, y0, x1, y1) if x0 < x1 and y0 < y1 else None
-
-
-def _bounding(rects):
-    rects = [r for r in rects if r is not None]
-    if not rects:
-        return None
-    return min(r[0] for r in rects), min(r[1] for r in rects), max(r[2] for r in rects), max(r[3] for r in rects)
 
 
 def _viewport(rect):
