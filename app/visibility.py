@@ -48,7 +48,7 @@ class Rect:
 @dataclass(frozen=True)
 class Plan:
     rects: tuple       # the image in rectangles, each pixel in one
-    layers: tuple = ()     # per occupancy layer, whether a BASE rectangle may meet it
+    layers: tuple = None   # per occupancy layer, whether a BASE rectangle may meet it (None: no occupancy, any)
 
     @property
     def trace_box(self):
@@ -284,6 +284,6 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f)
              for c0, r0, c1, r1, k, f in _rects(kind, far)]
     base = kind == BASE
-    met = () if layers is None else tuple(bool(v) for v in (layers[base].any(axis=0) if base.any()
-                                                            else np.zeros(layers.shape[-1], bool)))
+    met = None if layers is None else tuple(bool(v) for v in (layers[base].any(axis=0) if base.any()
+                                                              else np.zeros(layers.shape[-1], bool)))
     return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)

@@ -168,7 +168,7 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     planned = stripes.render(camera, size, mode, far_field=far_field)
     monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None:
                         visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
-                                                               layout is not None),), layers=(True,) * 4))
+                                                               layout is not None),)))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)

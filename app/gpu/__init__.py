@@ -106,8 +106,9 @@ class Renderer:
                 rects = [(None if r.kind == visibility.SKY
                           else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far),
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
+                met = plan.layers if plan.layers is not None else (True,) * len(TRACE_CLASSES)   # no occupancy: any
                 later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
-                         for (styled, curved), met in zip(TRACE_CLASSES, plan.layers) if met]
+                         for (styled, curved), m in zip(TRACE_CLASSES, met) if m and plan.trace_box is not None]
                 passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
                                 sky=tuple(self.table.sky))
         passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
