@@ -76,18 +76,29 @@ def shift_of(array):
     return int(array.shape[1]).bit_length() - 1
 
 
+def _entries(grid):
+    """The list entries' fill-marker flags and the segments they name (0 for a marker)."""
+    entries = grid.index.astype(np.int64)
+    marker = entries >= domains.MARKER
+    return marker, np.where(marker, 0, entries & domains.SEGMENT_MASK)
+
+
+def _any_per_cell(grid, per_entry):
+    """Per cell (uint32 0 or 1), whether any of its list entries is flagged."""
+    out = np.zeros(grid.cells, dtype=np.uint32)
+    np.bitwise_or.at(out, np.repeat(np.arange(grid.cells), grid.count), per_entry.astype(np.uint32))
+    return out
+
+
 def styled_cells(table, grid):
     """Per cell, whether it lists a line with dashes or butt or square caps
     (the costliest code per entry): the frame's trace passes are compiled
     with and without that code (gpu/passes.py)."""
-    entries = grid.index.astype(np.int64)
-    marker = entries >= domains.MARKER
-    polyline = table.polyline[np.where(marker, 0, entries & domains.SEGMENT_MASK)]
+    marker, segment = _entries(grid)
+    polyline = table.polyline[segment]
     line = ~marker & (table.kind[polyline] == segment_table.LINE)
-    styled = line & ((table.dash[polyline, 0] > 0) | (table.cap[polyline] != segment_table.CAPS["round"]))
-    out = np.zeros(grid.cells, dtype=np.uint32)
-    np.bitwise_or.at(out, np.repeat(np.arange(grid.cells), grid.count), styled.astype(np.uint32))
-    return out
+    return _any_per_cell(grid, line & ((table.dash[polyline, 0] > 0)
+                                       | (table.cap[polyline] != segment_table.CAPS["round"])))
 
 
 def curved_cells(table, grid):
@@ -96,13 +107,8 @@ def curved_cells(table, grid):
     frame's trace passes are compiled with and without the curve's code
     (gpu/passes.py), and a cell whose block lists only straight segments
     takes the pass without."""
-    entries = grid.index.astype(np.int64)
-    marker = entries >= domains.MARKER
-    segment = np.where(marker, 0, entries & domains.SEGMENT_MASK)
-    curved = ~marker & np.any(table.alpha[segment] != 0, axis=1)
-    out = np.zeros(grid.cells, dtype=np.uint32)
-    np.bitwise_or.at(out, np.repeat(np.arange(grid.cells), grid.count), curved.astype(np.uint32))
-    return out
+    marker, segment = _entries(grid)
+    return _any_per_cell(grid, ~marker & np.any(table.alpha[segment] != 0, axis=1))
 
 
 def _pack_cells(grid, styled, curved):
@@ -124,13 +130,13 @@ def _pack_cells(grid, styled, curved):
                        | grid.count.astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
-    used = (tiles & MAX_LIST).any(axis=1)
+    listed = (tiles & MAX_LIST) > 0
+    used = listed.any(axis=1)
     bent = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=bool)
     bent[:ny, :nx] = curved.reshape(ny, nx) > 0
     bent = bent.reshape(nby, BLOCK, nbx, BLOCK).any(axis=(1, 3)).reshape(-1)
     blocks = np.full(nby * nbx, EMPTY_BLOCK, dtype=np.uint32)
     blocks[used] = (np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)) | np.where(bent[used], CURVED_BLOCK, 0)
-    listed = (tiles & MAX_LIST) > 0
     dashed = (tiles >> STYLED_SHIFT) & 1 > 0
     plain, styled_ = (listed & ~dashed).any(axis=1), (listed & dashed).any(axis=1)
     classes = np.stack([plain & ~bent, styled_ & ~bent, plain & bent, styled_ & bent], axis=1).reshape(nby, nbx, 4)
