@@ -2,16 +2,27 @@
 camera into a numpy image, or keep a renderer for many frames.  Every fault
 raises ``aerotrace.Error`` with the message the command line prints."""
 
+import contextlib
+import os
+import threading
+
 import numpy as np
 
-from aerotrace import context, gpu
+from aerotrace import checks, context, gpu
 from aerotrace import scene as scene_mod
+from aerotrace.camera import Camera
 from aerotrace.color import to_srgb8
 from aerotrace.errors import UserError as Error
 from aerotrace.polylines import DEFAULT_CORNER_ANGLE, check_corner_angle
 
 MAX_SAMPLES = 16
 MAX_SIDE = 65536           # pixels a side of an image
+MIN_CELL_SIZE, MAX_CELL_SIZE = 0.01, 1000.0    # metres: beyond, float32 offsets in a cell lose the lines
+
+
+def check_cell_size(cell_size):
+    """A domain side in metres (None: chosen from the map)."""
+    return None if cell_size is None else checks.number(cell_size, "the cell size", MIN_CELL_SIZE, MAX_CELL_SIZE, unit=" m")
 
 
 def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_size=None):
@@ -19,45 +30,56 @@ def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_s
     apt.dat file (``airport`` picks the airport in it), OpenStreetMap data,
     an airport of the world by ICAO code (``airport`` alone; needs
     bluesky-navdata), or the bundled aerodrome when neither is given."""
-    check_corner_angle(corner_angle)
-    if cell_size is not None and not cell_size > 0:
-        raise Error(f"cell_size must be positive, got {cell_size!r}")
-    return scene_mod.load(None if source is None else str(source), airport, corner_angle=corner_angle,
+    corner_angle = check_corner_angle(corner_angle)
+    cell_size = check_cell_size(cell_size)
+    if source is not None and not isinstance(source, (str, os.PathLike)):
+        raise Error(f"source must be a path, got {source!r}")
+    if airport is not None and not isinstance(airport, str):
+        raise Error(f"airport must be an ICAO code, got {airport!r}")
+    return scene_mod.load(None if source is None else os.fspath(source), airport, corner_angle=corner_angle,
                           cell_size=cell_size)
 
 
 def check_size(size):
     """(width, height) of an image: whole numbers from 1 to MAX_SIDE."""
-    try:
-        width, height = (int(v) for v in size)
-    except (TypeError, ValueError):
-        raise Error(f"size must be (width, height), got {size!r}") from None
-    if not (1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE):
-        raise Error(f"width and height must be 1 to {MAX_SIDE}, got {width}x{height}")
-    return width, height
+    if isinstance(size, (str, bytes)) or not hasattr(size, "__len__") or len(size) != 2:
+        raise Error(f"size must be (width, height), got {size!r}")
+    return tuple(checks.whole(v, f"the image {side}", 1, MAX_SIDE) for side, v in zip(("width", "height"), size))
 
 
 def check_samples(samples):
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_SAMPLES:
-        raise Error(f"samples must be a whole number from 1 to {MAX_SAMPLES}, got {samples!r}")
-    return int(samples)
+    return checks.whole(samples, "samples", 1, MAX_SAMPLES)
 
 
 def check_mode(mode):
-    if mode not in gpu.MODES:
+    if not isinstance(mode, str) or mode not in gpu.MODES:
         raise Error(f"mode must be one of {', '.join(gpu.MODES)}, got {mode!r}")
     return mode
 
 
+def check_camera(camera):
+    if not isinstance(camera, Camera):
+        raise Error(f"camera must be an aerotrace.Camera, got {type(camera).__name__}")
+    return camera.validate()
+
+
 class Renderer:
     """A scene on its own headless GL context (``backend`` "egl" or
-    "osmesa"), for many frames; close it (or use it in a ``with`` block)
-    to free the GPU memory."""
+    "osmesa"), for many frames, from any thread: each render makes the
+    context current in its thread and releases it after, one render at a
+    time.  Close it (or use it in a ``with`` block) to free its memory."""
 
     def __init__(self, scene, backend="egl"):
         self.scene = scene if isinstance(scene, scene_mod.Scene) else load(scene)
+        self._lock = threading.Lock()
         self.ctx = context.create(backend)
-        self._gpu = gpu.Renderer(self.ctx, self.scene.table, self.scene.grid)
+        try:
+            self._gpu = gpu.Renderer(self.ctx, self.scene.table, self.scene.grid)
+        except BaseException:
+            context.release(self.ctx)
+            raise
+        finally:
+            context.release_current(self.ctx)
 
     def render(self, camera=None, *, size=(1280, 720), mode="smooth", samples=1, far_field=True):
         """The image as a (height, width, 3) uint8 array, sRGB, top row first;
@@ -65,13 +87,36 @@ class Renderer:
         rays per pixel; far_field (smooth mode) blends in the far-field
         pyramid where a pixel spans metres of the plane."""
         width, height = check_size(size)
-        camera = (camera or self.scene.default_camera(width / height)).validate()
-        strips = self._gpu.strips(camera, (width, height), check_mode(mode), check_samples(samples),
-                                  far_field=bool(far_field))
-        return np.concatenate([to_srgb8(rgb) for rgb, _ in strips])
+        camera = check_camera(self.scene.default_camera(width / height) if camera is None else camera)
+        mode, samples = check_mode(mode), check_samples(samples)
+        if not isinstance(far_field, bool):
+            raise Error(f"far_field must be True or False, got {far_field!r}")
+        with self._current():
+            strips = self._gpu.strips(camera, (width, height), mode, samples, far_field=far_field)
+            return np.concatenate([to_srgb8(rgb) for rgb, _ in strips])
+
+    @contextlib.contextmanager
+    def _current(self):
+        with self._lock:
+            if self._gpu is None:
+                raise Error("this Renderer is closed")
+            context.make_current(self.ctx)
+            try:
+                yield
+            finally:
+                context.release_current(self.ctx)
 
     def close(self):
-        self._gpu.release()
+        """Free the scene's GPU memory and the context (again: nothing)."""
+        with self._lock:
+            if self._gpu is None:
+                return
+            context.make_current(self.ctx)
+            try:
+                self._gpu.release()
+            finally:
+                self._gpu = None
+                context.release(self.ctx)
 
     def __enter__(self):
         return self

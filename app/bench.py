@@ -11,7 +11,7 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from aerotrace import camera, context, domains, gpu, reference, scene
+from aerotrace import camera, context, domains, gpu, reference, scene, staged
 from aerotrace.errors import UserError
 from aerotrace.maps import aerodrome
 
@@ -554,6 +554,5 @@ def table_lines(report, brute):
 
 
 def write_json(report, path):
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(report, f, indent=1)
+    staged.write_text(path, json.dumps(report, indent=1))
 

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from pyrr import Matrix44, vector
 
+from aerotrace import checks
 from aerotrace.errors import UserError
 
 FORMAT = "aerotrace-camera/1"
@@ -22,9 +23,7 @@ MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
 
 
 def check_fov(fov):
-    if not MIN_FOV <= fov <= MAX_FOV:
-        raise UserError(f"camera: the field of view must be between {MIN_FOV:g} and {MAX_FOV:g} degrees, got {fov:g}")
-    return fov
+    return checks.number(fov, "camera: the field of view", MIN_FOV, MAX_FOV, unit=" degrees")
 
 
 @dataclass(frozen=True)
@@ -35,18 +34,25 @@ class Camera:
     fov: float = 45.0          # vertical, degrees
 
     def validate(self):
-        eye, target = np.array(self.eye, float), np.array(self.look_at, float)
-        if not np.all(np.isfinite(np.concatenate([eye, target, self.up]))):
-            raise UserError("camera: eye, look-at and up must be finite")
+        """This camera checked (UserError on any fault), as floats with a unit up vector."""
+        eye = np.array(checks.vector(self.eye, "camera: the eye", limit=checks.MAX_COORDINATE))
+        target = np.array(checks.vector(self.look_at, "camera: the look-at point", limit=checks.MAX_COORDINATE))
+        up = np.array(checks.vector(self.up, "camera: the up vector"))
         if eye[2] <= 0:
             raise UserError(f"camera: the eye must be above the plane z = 0, got z = {eye[2]:g}")
-        check_fov(self.fov)
+        fov = check_fov(self.fov)
         f = target - eye
         if np.linalg.norm(f) == 0:
             raise UserError("camera: the look-at point equals the eye")
-        if np.linalg.norm(np.cross(f / np.linalg.norm(f), np.array(self.up, float))) < 1e-6:
+        scale = np.abs(up).max()
+        if scale == 0:
+            raise UserError("camera: the up vector is zero")
+        up = up / scale                        # (no overflow in its norm)
+        up /= np.linalg.norm(up)
+        if np.linalg.norm(np.cross(f / np.linalg.norm(f), up)) < 1e-6:
             raise UserError("camera: the up vector is parallel to the viewing direction (try --up 0,1,0)")
-        return self
+        return Camera(eye=tuple(map(float, eye)), look_at=tuple(map(float, target)), up=tuple(map(float, up)),
+                      fov=fov)
 
     def basis(self):
         """Unit forward, right and up vectors, from pyrr's look-at view matrix."""

@@ -7,9 +7,13 @@ status 2; nothing existing is overwritten unless --force says so.
 import argparse
 import contextlib
 import json
+import os
 import re
+import signal
 import sys
+import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +21,12 @@ from PIL import Image, features
 
 from aerotrace import camera as camera_mod
 from aerotrace.color import to_srgb8
-from aerotrace import api, context, figures, gpu, image, mapfile, polylines, scene
+from aerotrace import api, checks, context, figures, gpu, image, mapfile, polylines, scene, staged, terminal
 from aerotrace.window import flight
 from aerotrace.errors import UserError
 from aerotrace.video import VideoWriter
 from aerotrace.window.flightpath import FlightPath
-from aerotrace.maps import aerodrome, osm, sources
+from aerotrace.maps import aerodrome, sources, xplane
 
 def _vector(text):
     try:
@@ -48,15 +52,25 @@ def _checked(parse, check, expected):
     return convert
 
 
-def _positive_number(value):
-    if not value > 0:
-        raise UserError(f"must be positive, got {value:g}")
-    return value
+def _in_range(lo, hi, unit=" m"):
+    """A number check for options: finite, in (lo, hi] (lo excluded)."""
+    return lambda value: checks.number(value, "the value", hi=hi, above=lo, unit=unit)
 
+
+MAX_FPS = 1000.0           # flyover frames per second of flight
+MAX_FRAMES = 100_000       # a flyover of more frames needs --force
+MAX_SEED = 2 ** 32 - 1
 
 _size = _checked(lambda text: tuple(int(v) for v in text.lower().split("x", 1)), api.check_size, "WIDTHxHEIGHT")
 _samples = _checked(int, api.check_samples, "a whole number")
-_positive = _checked(float, _positive_number, "a number")
+_cell_size = _checked(float, api.check_cell_size, "a number")
+_fps = _checked(float, _in_range(0, MAX_FPS, " frames per second"), "a number")
+_tolerance = _checked(float, lambda v: checks.number(v, "the tolerance", xplane.MIN_TOLERANCE, checks.MAX_LENGTH,
+                                                     unit=" m"), "a number")
+_spacing = _checked(float, lambda v: checks.number(v, "the spacing", aerodrome.MIN_SPACING, aerodrome.MAX_SPACING,
+                                                   unit=" m"), "a number")
+_seed = _checked(int, lambda v: checks.whole(v, "the seed", 0, MAX_SEED), "a whole number")
+_port = _checked(int, lambda v: checks.whole(v, "the port", 0, 65535), "a whole number")
 _degrees = "a number of degrees"
 
 
@@ -118,8 +132,9 @@ def parser():
     r.add_argument("--fov", type=_checked(float, camera_mod.check_fov, _degrees), metavar="DEG",
                    help="vertical field of view, degrees (default 45)")
     r.add_argument("--grid", action="store_true", help="draw the domain grid over the image")
-    r.add_argument("--cell-size", type=_positive, metavar="M",
-                   help="domain size in metres (default: chosen from the map)")
+    r.add_argument("--cell-size", type=_cell_size, metavar="M",
+                   help=f"domain size in metres, {api.MIN_CELL_SIZE:g} to {api.MAX_CELL_SIZE:g} (default: chosen "
+                        f"from the map)")
     r.add_argument("--corner-angle", type=_checked(float, polylines.check_corner_angle, _degrees),
                    default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived "
@@ -152,7 +167,9 @@ def parser():
     fo.add_argument("path", help="flight path (aerotrace-path/1 JSON), e.g. the bundled approach-taxi.path.json")
     _add_source(fo)
     fo.add_argument("--out", required=True, help="folder for the frames (created if missing)")
-    fo.add_argument("--fps", type=_positive, default=10.0, help="frames per second of flight (default 10)")
+    fo.add_argument("--fps", type=_fps, default=10.0,
+                    help=f"frames per second of flight, up to {MAX_FPS:g} (default 10; more than {MAX_FRAMES:,} "
+                         f"frames need --force)")
     fo.add_argument("--no-animation", action="store_true", help="no animated image (frames and any video only)")
     fo.add_argument("--video", metavar="FILE.mp4", help="also encode the frames as an H.264 MP4 at --fps")
 
@@ -174,8 +191,9 @@ def parser():
                                    "installed, any airport by ICAO code) to a map file.")
     x.add_argument("apt", nargs="?", help="apt.dat file (latin-1); without it, the world's data by --icao")
     x.add_argument("--icao", help="the airport's ICAO code (default: the file's first airport)")
-    x.add_argument("--tolerance", type=_positive, default=0.01, metavar="M",
-                   help="largest distance of the rendered curve from the true bezier, metres (default 0.01)")
+    x.add_argument("--tolerance", type=_tolerance, default=0.01, metavar="M",
+                   help=f"largest distance of the rendered curve from the true bezier, metres "
+                        f"(default 0.01, at least {xplane.MIN_TOLERANCE:g})")
     x.add_argument("--out", required=True, help="map file to write (.json)")
 
     o = sub.add_parser("import-osm", help="convert OpenStreetMap data to a map file", parents=[force],
@@ -185,9 +203,10 @@ def parser():
 
     g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map", parents=[force],
                        description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
-    g.add_argument("--seed", type=int, default=1, help="varies entry positions and stands (default 1)")
-    g.add_argument("--spacing", type=_positive, default=0.5, metavar="M",
-                   help="vertex spacing of lines (default 0.5)")
+    g.add_argument("--seed", type=_seed, default=1, help="varies entry positions and stands (default 1)")
+    g.add_argument("--spacing", type=_spacing, default=0.5, metavar="M",
+                   help=f"vertex spacing of lines, {aerodrome.MIN_SPACING:g} to {aerodrome.MAX_SPACING:g} "
+                        f"(default 0.5)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
 
     w = sub.add_parser("export-web", help="write a static site that flies over a map in a web browser (WebGL2)",
@@ -202,7 +221,7 @@ def parser():
                        description="Serve a site written by export-web on 127.0.0.1 (a browser does not let a "
                                    "file:// page fetch its data); Ctrl-C stops it.")
     s.add_argument("site", metavar="DIR", help="the folder export-web wrote")
-    s.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0 picks a free one)")
+    s.add_argument("--port", type=_port, default=8000, help="TCP port (default 8000; 0 picks a free one)")
 
     f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
                        parents=[picture((900, 900)), backend, force],
@@ -226,16 +245,53 @@ def _negative_values(argv):
     return out
 
 
+class Stopped(BaseException):
+    """A signal that ends the command (SIGTERM), raised where the program
+    is so that staged outputs are dropped on the way out, as on Ctrl-C."""
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.status = 128 + signum
+
+
+def _stop(signum, frame):
+    raise Stopped(signum)
+
+
 def main(argv=None):
     args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(map(str, argv))))
-    try:
-        return {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
+    commands = {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
                 "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
-                "flyover": flyover, "bench": run_bench, "export-web": export_web,
-                "serve": serve}[args.command](args)
+                "flyover": flyover, "bench": run_bench, "export-web": export_web, "serve": serve}
+    handler = signal.signal(signal.SIGTERM, _stop) if threading.current_thread() is threading.main_thread() else None
+    try:
+        with warnings.catch_warnings():
+            # Every input is checked before numpy meets it; a floating-point
+            # warning that still comes is no message for the user.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return commands[args.command](args)
     except UserError as exc:
-        print(f"aerotrace: {exc}", file=sys.stderr)
+        say(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
+    except KeyboardInterrupt:
+        say("aerotrace: interrupted; no output was left half-written", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except Stopped as exc:
+        say(f"aerotrace: stopped by {exc}; no output was left half-written", file=sys.stderr)
+        return exc.status
+    except BrokenPipeError:
+        # The reader went away (``| head``): say nothing more, to nobody.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    finally:
+        if handler is not None:
+            signal.signal(signal.SIGTERM, handler)
+
+
+def say(text, file=None):
+    """A line for the terminal: text from inputs (names in an apt.dat or a
+    map, paths) may hold control characters, which are written escaped."""
+    print(terminal.printable(text), file=file or sys.stdout, flush=True)
 
 
 def _check_output(path, force, suffix=".png", makes=None):
@@ -244,7 +300,9 @@ def _check_output(path, force, suffix=".png", makes=None):
     path = Path(path)
     if path.suffix.lower() != suffix:
         raise UserError(f"{path}: the output must be a {suffix} file")
-    if path.exists() and not force:
+    if path.is_dir() and not path.is_symlink():
+        raise UserError(f"{path}: is a folder")
+    if os.path.lexists(path) and not force:
         raise UserError(f"{path} exists; pass --force to overwrite it")
     if not (path.parent.is_dir() or (makes is not None and path.parent == Path(makes))):
         raise UserError(f"{path.parent}: no such folder")
@@ -275,11 +333,11 @@ def render(args):
             tested += float(counts.sum(dtype=np.float64))
     seconds = time.perf_counter() - start
     w, h = args.size
-    print(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
-          f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {tested / (w * h):.2f} tested per pixel, "
-          f"{seconds:.2f} s on {context.renderer_name(ctx)}")
+    say(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
+        f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {tested / (w * h):.2f} tested per pixel, "
+        f"{seconds:.2f} s on {context.renderer_name(ctx)}")
     if args.far_field and args.mode == "smooth" and renderer.far_field() is None:
-        print("far field: off, the grid is too large for one texture (choose a larger --cell-size)")
+        say("far field: off, the grid is too large for one texture (choose a larger --cell-size)")
     return 0
 
 
@@ -304,35 +362,48 @@ def flyover(args):
         raise UserError(f"{folder} exists and is not a folder")
     video = _check_output(args.video, args.force, ".mp4", makes=folder) if args.video else None
     count = int(path.duration * args.fps) + 1
+    if count > MAX_FRAMES and not args.force:
+        raise UserError(f"{path.duration:g} s of flight at {args.fps:g} frames/s is {count:,} frames; pass --force "
+                        f"to render more than {MAX_FRAMES:,}")
     names = [folder / f"frame-{k:05d}.png" for k in range(count)]
     animation = folder / ("flyover.webp" if features.check("webp") else "flyover.png")
-    taken = [p for p in names + ([] if args.no_animation else [animation]) if p.exists()]
+    taken = [p for p in names + ([] if args.no_animation else [animation]) if os.path.lexists(p)]
     if taken and not args.force:
         raise UserError(f"{taken[0]} exists; pass --force to overwrite")
     sc = scene.load(args.map, args.airport)
     renderer = gpu.Renderer(context.create(args.backend), sc.table, sc.grid)
-    folder.mkdir(parents=True, exist_ok=True)
-    with contextlib.ExitStack() as stack:
-        encoder = stack.enter_context(VideoWriter(video, args.size, args.fps)) if video else None
-        start = time.perf_counter()
-        for k, name in enumerate(names):
-            cam = path.at(k / args.fps).camera()
-            pixels = renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8()
-            image.save_png(name, pixels)
-            if encoder:
-                encoder.write(pixels)
-            rate = (k + 1) / (time.perf_counter() - start)
-            print(f"\r[{'#' * int(30 * (k + 1) / count):<30}] {k + 1}/{count} frames, {rate:.1f} frames/s", end="",
-                  file=sys.stderr, flush=True)
-        print(file=sys.stderr)
+    with staged.writing(folder):
+        folder.mkdir(parents=True, exist_ok=True)
+    done = 0
+    try:
+        with contextlib.ExitStack() as stack:
+            encoder = stack.enter_context(VideoWriter(video, args.size, args.fps)) if video else None
+            start = time.perf_counter()
+            for k, name in enumerate(names):
+                cam = path.at(k / args.fps).camera()
+                pixels = renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8()
+                image.save_png(name, pixels)
+                done = k + 1
+                if encoder:
+                    encoder.write(pixels)
+                rate = done / (time.perf_counter() - start)
+                sys.stderr.write(f"\r[{'#' * int(30 * done / count):<30}] {done}/{count} frames, {rate:.1f} frames/s")
+                sys.stderr.flush()
+            sys.stderr.write("\n")
+    except (KeyboardInterrupt, Stopped):
+        sys.stderr.write("\n")
+        say(f"{folder}: {done} of {count} frames finished and kept (frame-00000.png to frame-{max(done - 1, 0):05d}"
+            f".png); no video or animation written", file=sys.stderr)
+        raise
     if video:
-        print(f"{video}: H.264, {count} frames at {args.fps:g} frames/s")
+        say(f"{video}: H.264, {count} frames at {args.fps:g} frames/s")
     if not args.no_animation:
         frames = (Image.open(p) for p in names[1:])
-        with Image.open(names[0]) as first:
-            first.save(animation, save_all=True, append_images=frames, duration=round(1000 / args.fps), loop=0)
-        print(animation)
-    print(f"{folder}: {count} frames of {args.size[0]}x{args.size[1]}, {path.duration:.1f} s of flight")
+        with Image.open(names[0]) as first, staged.StagedFile(animation) as part:
+            first.save(part.part, format=animation.suffix[1:].upper(), save_all=True, append_images=frames,
+                       duration=round(1000 / args.fps), loop=0)
+        say(animation)
+    say(f"{folder}: {count} frames of {args.size[0]}x{args.size[1]}, {path.duration:.1f} s of flight")
     return 0
 
 
@@ -344,18 +415,16 @@ def export_web(args):
     doc = site.export_site(sc, context.create(args.backend), out)
     size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
     far = "far field {0}x{1}".format(*doc["far_field"]["size"]) if doc["far_field"] else "no far field (grid too large)"
-    print(f"{out}: {doc['name']}, {doc['segments']} segments, {doc['grid'][0]}x{doc['grid'][1]} domains, {far}; "
-          f"{size / 1e6:.1f} MB in {time.perf_counter() - start:.1f} s; serve it with: aerotrace serve {out}")
+    say(f"{out}: {doc['name']}, {doc['segments']} segments, {doc['grid'][0]}x{doc['grid'][1]} domains, {far}; "
+        f"{size / 1e6:.1f} MB in {time.perf_counter() - start:.1f} s; serve it with: aerotrace serve {out}")
     return 0
 
 
 def serve(args):
     from aerotrace.web import site
-    if not 0 <= args.port <= 65535:
-        raise UserError(f"--port must be 0 to 65535, got {args.port}")
     httpd = site.server(args.site, args.port)
     host, port = httpd.server_address[:2]
-    print(f"serving {args.site} at http://{host}:{port}/ (Ctrl-C stops)", flush=True)
+    say(f"serving {args.site} at http://{host}:{port}/ (Ctrl-C stops)")
     try:
         httpd.serve_forever()
     except KeyboardInterrupt:
@@ -369,42 +438,45 @@ def run_bench(args):
     from aerotrace import bench
     if args.json:
         _check_output(args.json, args.force, ".json")
-    report = bench.run(quick=args.quick, backend=args.backend, out=lambda line: print(line, flush=True),
+    report = bench.run(quick=args.quick, backend=args.backend, out=say,
                        viewer=args.viewer, web=args.web)
     if args.json:
         bench.write_json(report, args.json)
-        print(f"{args.json}: every figure")
+        say(f"{args.json}: every figure")
     return 0
 
 
 def _write_map(out, doc):
-    with open(out, "w", encoding="utf-8") as f:
-        json.dump(doc, f, separators=(",", ":"))
+    staged.write_text(out, json.dumps(doc, separators=(",", ":"), allow_nan=False))
+
+
+def _dropped(report):
+    return f"; {report.dropped} degenerate features dropped (the loader refuses them)" if report.dropped else ""
 
 
 def import_xplane(args):
     out = _check_output(args.out, args.force, ".json")
     doc, rep = sources.xplane_doc(args.apt, args.icao, args.tolerance)
     _write_map(out, doc)
-    print(f"{out}: {doc['name']}: {rep.features} painted features, {rep.runways} runways, "
-          f"{rep.pavements} pavements ({rep.pavement_segments} edge segments), {rep.ramps} ramp starts; "
-          f"{rep.bezier_pieces} bezier pieces of {rep.pieces} -> {rep.segments} interpolated segments "
-          f"(straight chords would need {rep.chords}) at {args.tolerance:g} m; "
-          f"{len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
+    say(f"{out}: {doc['name']}: {rep.features} painted features, {rep.runways} runways, "
+        f"{rep.pavements} pavements ({rep.pavement_segments} edge segments), {rep.ramps} ramp starts; "
+        f"{rep.bezier_pieces} bezier pieces of {rep.pieces} -> {rep.segments} interpolated segments "
+        f"(straight chords would need {rep.chords}) at {args.tolerance:g} m; "
+        f"{len(doc['polylines'])} polylines{_dropped(rep)}; {rep.seconds:.2f} s")
     if rep.unknown_types:
-        print(f"line types drawn as solid yellow, not known: {rep.unknown_types}")
+        say(f"line types drawn as solid yellow, not known: {rep.unknown_types}")
     if rep.repaired:
-        print(f"{rep.repaired} lines had data normals failing the checks; their normals were derived")
+        say(f"{rep.repaired} lines had data normals failing the checks; their normals were derived")
     return 0
 
 
 def import_osm(args):
     out = _check_output(args.out, args.force, ".json")
-    doc, rep = osm.to_map(mapfile.read_json(args.osm), args.osm)
+    doc, rep = sources.osm_doc(mapfile.read_json(args.osm), args.osm)
     _write_map(out, doc)
-    print(f"{out}: {rep.taxiways} taxiway lines, {rep.runways} runways, {rep.holding_positions} holding positions "
-          f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.areas} pavement areas, "
-          f"{rep.bands} taxiway bands; {len(doc['polylines'])} polylines; {rep.seconds:.2f} s")
+    say(f"{out}: {rep.taxiways} taxiway lines, {rep.runways} runways, {rep.holding_positions} holding positions "
+        f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.areas} pavement areas, "
+        f"{rep.bands} taxiway bands; {len(doc['polylines'])} polylines{_dropped(rep)}; {rep.seconds:.2f} s")
     return 0
 
 
@@ -413,8 +485,8 @@ def generate_aerodrome(args):
     doc = aerodrome.generate(seed=args.seed, spacing=args.spacing)
     _write_map(out, doc)
     points = sum(len(p["points"]) for p in doc["polylines"])
-    print(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices, "
-          f"{len(doc['areas'])} pavement areas")
+    say(f"{out}: {doc['name']}, {len(doc['polylines'])} polylines, {points} vertices, "
+        f"{len(doc['areas'])} pavement areas")
     return 0
 
 
@@ -423,13 +495,14 @@ def write_figures(args):
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder} exists and is not a folder")
     names = [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in gpu.MODES]
-    taken = [n for n in names if (folder / n).exists()]
+    taken = [n for n in names if os.path.lexists(folder / n)]
     if taken and not args.force:
         raise UserError(f"{folder / taken[0]} exists; pass --force to overwrite")
-    folder.mkdir(parents=True, exist_ok=True)
+    with staged.writing(folder):
+        folder.mkdir(parents=True, exist_ok=True)
     ctx = context.create(args.backend)
     for path in figures.write_all(ctx, folder, args.size, args.samples):
-        print(path)
+        say(path)
     return 0
 
 

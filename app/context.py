@@ -35,10 +35,11 @@ def create(backend="egl"):
             raise UserError(f"cannot create an EGL context ({exc}); install Mesa's EGL "
                             f"(Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) or use --backend osmesa") from None
     elif backend == "osmesa":
-        ctx = moderngl.create_context(standalone=True, require=GL_VERSION, context=OSMesaLoader())
+        loader = OSMesaLoader()
+        ctx = moderngl.create_context(standalone=True, require=GL_VERSION, context=loader)
     else:
         raise UserError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
-    ctx.extra = {"backend": backend}
+    ctx.extra = {"backend": backend, **({"loader": loader} if backend == "osmesa" else {})}
     return ctx
 
 
@@ -55,6 +56,28 @@ def make_current(ctx):
             egl.eglMakeCurrent(display, None, None, None)
     if backend in BACKENDS:
         ctx.__enter__()
+
+
+def release_current(ctx):
+    """Leave no context from `create` current in this thread, so that
+    another thread may make it current (EGL refuses a context current
+    elsewhere)."""
+    backend = ctx.extra.get("backend") if isinstance(ctx.extra, dict) else None
+    if backend == "egl":
+        egl = _libegl()
+        display = egl.eglGetCurrentDisplay()
+        if display:
+            egl.eglMakeCurrent(display, None, None, None)
+    elif backend == "osmesa":
+        ctx.extra["loader"].release_current()
+
+
+def release(ctx):
+    """Free a context from `create` and what it holds."""
+    loader = ctx.extra.get("loader") if isinstance(ctx.extra, dict) else None
+    ctx.release()
+    if loader is not None:
+        loader.release()
 
 
 _EGL = []
@@ -105,6 +128,9 @@ class OSMesaLoader:
 
     def __exit__(self, *exc):
         pass
+
+    def release_current(self):
+        self._lib.OSMesaMakeCurrent(None, None, _GL_UNSIGNED_BYTE, 0, 0)
 
     def release(self):
         if self._ctx:

@@ -8,7 +8,7 @@ import numpy as np
 from PIL import Image
 
 from aerotrace.color import to_srgb8
-from aerotrace.staged import StagedFile
+from aerotrace.staged import StagedFile, writing
 
 
 @dataclass
@@ -31,14 +31,19 @@ class PngWriter(StagedFile):
     only when every row is in)."""
 
     def __init__(self, path, width, height):
-        super().__init__(path, ".part.png")
+        super().__init__(path, ".png")
         self.width, self.height = int(width), int(height)
         self._rows = 0
         self._above = np.zeros((self.width, 3), dtype=np.uint8)
         self._deflate = zlib.compressobj(6)
-        self._file = open(self.part, "wb")
-        self._file.write(b"\x89PNG\r\n\x1a\n")
-        self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
+        try:
+            with writing(self.path):
+                self._file = open(self.part, "wb")
+                self._file.write(b"\x89PNG\r\n\x1a\n")
+                self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
+        except BaseException:
+            self.abandon()
+            raise
 
     def write(self, rows):
         """The next (k, width, 3) uint8 rows."""
@@ -53,7 +58,8 @@ class PngWriter(StagedFile):
         lines[:, 1:] = up.reshape(len(rows), -1)
         self._above = rows[-1].copy()
         self._rows += len(rows)
-        self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
+        with writing(self.path):
+            self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
 
     def _finish(self):
         if self._rows != self.height:
@@ -64,7 +70,8 @@ class PngWriter(StagedFile):
         self._file.close()
 
     def _drop(self):
-        self._file.close()
+        if hasattr(self, "_file"):
+            self._file.close()
 
     def _chunk(self, tag, data):
         if data or tag != b"IDAT":

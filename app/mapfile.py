@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH
 from aerotrace.color import parse_hex
 from aerotrace import polylines
 from aerotrace.errors import MapError, UserError
@@ -24,10 +25,6 @@ DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
-# Magnitudes no map on Earth exceeds: coordinates (metres from the map's own
-# origin, half the Earth's circumference) and lengths (widths, dashes, gaps).
-MAX_COORDINATE = 2.0e7
-MAX_LENGTH = 1.0e4
 MAX_DEPTH = 64           # JSON nesting a map may use (it needs five levels)
 _MAP_KEYS = {"format", "name", "background", "ground", "sky", "camera", "polylines", "areas"}
 _CAMERA_KEYS = {"eye", "look_at", "up", "fov"}
@@ -121,16 +118,26 @@ def read_json(path):
     if depth > MAX_DEPTH:
         raise MapError(path, f"JSON nested {depth} levels deep (a map needs at most {MAX_DEPTH})")
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_int=_integer)
     except json.JSONDecodeError as exc:
         raise MapError(path, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
     return doc
 
 
+def _integer(text):
+    """A JSON integer; one of more digits than any valid value has becomes
+    the float it stands for (infinity past 1e308), which the checks refuse
+    by value, not with an overflow of their own."""
+    return int(text) if len(text) <= 18 else float(text)
+
+
 def _nesting(text):
     """The deepest bracket nesting of a JSON text, brackets in strings
     excluded: checked before decoding, which recurses once per level."""
-    outside = np.frombuffer(re.sub(r'"(?:[^"\\]|\\.)*"', "", text).encode("utf-8"), dtype=np.uint8)
+    # A string runs to its closing quote or, unterminated, to the end: every
+    # match succeeds where it starts, so the scan is linear in the text.
+    outside = np.frombuffer(re.sub(r'"(?:[^"\\]|\\.)*(?:"|\Z)', "", text, flags=re.S).encode("utf-8"),
+                            dtype=np.uint8)
     step = np.isin(outside, np.frombuffer(b"[{", np.uint8)).astype(np.int32) \
         - np.isin(outside, np.frombuffer(b"]}", np.uint8))
     depth = np.cumsum(step)
@@ -186,6 +193,11 @@ def camera_entry(value, source, allowed=_CAMERA_KEYS):
         out[key] = tuple(float(c) for c in v)
     if "fov" in value:
         out["fov"] = _number(value["fov"], source, "camera.fov", None, 180)
+    from aerotrace.camera import Camera          # (camera reads its files through this module)
+    try:
+        Camera(**out).validate()
+    except UserError as exc:
+        raise MapError(source, f'"camera": {exc}') from None
     return out
 
 

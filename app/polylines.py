@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace.errors import MapError, UserError
+from aerotrace import checks
+from aerotrace.errors import MapError
 from aerotrace.geometry import dot, norm, perp
 
 # Turns sharper than this (degrees) are corners: stand boxes and threshold bars
@@ -33,9 +34,7 @@ class Strand:
 
 
 def check_corner_angle(angle):
-    if not 0 <= angle <= MAX_CORNER_ANGLE:
-        raise UserError(f"the corner angle must be 0 to {MAX_CORNER_ANGLE:g} degrees, got {angle:g}")
-    return angle
+    return checks.number(angle, "the corner angle", 0, MAX_CORNER_ANGLE, unit=" degrees")
 
 
 def prepare(map_, corner_angle=DEFAULT_CORNER_ANGLE):

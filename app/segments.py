@@ -151,7 +151,10 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
         border=linear_rgba([none] * len(areas) + [pl.border_color if pl.border_width else none for pl in pls]).reshape(-1, 4),
         rings=np.array([none] * len(areas) + [rings_of(pl) for pl in pls], dtype=np.float64).reshape(-1, 4),
         dash=dash,
-        dash_phase=np.array([0.0] * len(areas) + [pl.dash_phase for pl in pls], dtype=np.float64),
+        # The phase within one period of its pattern (float64 here): the
+        # GPU's float32 keeps only a period's worth of it exact.
+        dash_phase=np.array([0.0] * len(areas) + [pl.dash_phase % sum(pl.dash) if pl.dash else 0.0 for pl in pls],
+                            dtype=np.float64),
         cap=np.array([0] * len(areas) + [CAPS[pl.cap] for pl in pls], dtype=np.int8),
         background=linear_rgba(map_.background)[:3],
         sky=linear_rgba(map_.sky)[:3],

@@ -1,32 +1,152 @@
-"""Output files written under a temporary name beside their target, which
-they replace only once complete: a fault mid-way (an exception in the
-``with`` block) leaves no partial file, and nothing the user has is touched
-before the new file is whole."""
+"""Outputs staged beside their target and swapped in only once complete.
 
+A file is written under a short temporary name in the target's folder
+(``.aerotrace-*.part…``: a legal name of 255 bytes leaves no room for a
+longer one) and renamed over the target when whole; a folder (a web site)
+is built beside the old one and exchanged with it in one rename.  A fault
+or an interrupt mid-way leaves what was there before and no temporary
+file; a fault of the output path is a ``UserError`` that names the path and
+the reason (the command line's one line, exit status 2).
+"""
+
+import contextlib
+import ctypes
+import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
+from aerotrace.errors import UserError
+
+PREFIX = ".aerotrace-"
+
+
+def output_error(path, exc):
+    """An OSError met writing `path` as the user's one line."""
+    reason = exc.strerror or str(exc)
+    if exc.errno == errno.EFBIG:
+        reason = "the file grew past the size this process may write (disk or limit full)"
+    return UserError(f"{path}: cannot write: {reason}")
+
+
+@contextlib.contextmanager
+def writing(path):
+    """OSErrors inside the block become the output's UserError."""
+    try:
+        yield
+    except OSError as exc:
+        raise output_error(path, exc) from None
+
+
+def check_target(path):
+    """A file output's target: it may exist as a file (or a link, which is
+    replaced, never followed), not as a folder; its folder must exist."""
+    path = Path(path)
+    if path.is_dir() and not path.is_symlink():
+        raise UserError(f"{path}: is a folder")
+    if not path.parent.is_dir():
+        raise UserError(f"{path.parent}: no such folder")
+    return path
+
 
 class StagedFile:
-    """Base of the writers: subclasses write to ``self.part`` and implement
-    ``_finish`` (write what remains, close) and ``_drop`` (close only)."""
+    """A file written to ``self.part`` and renamed over ``path`` on close.
+    Writers that open the file themselves take ``part`` by name (its suffix
+    ends in the target's, so a format is known by it); subclasses that keep
+    it open implement ``_finish`` (write what remains, close) and ``_drop``
+    (close only)."""
 
-    def __init__(self, path, suffix):
-        self.path = Path(path)
-        fd, self.part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=suffix, dir=self.path.parent)
-        os.close(fd)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self.part, 0o666 & ~umask)      # as an ordinary new file; mkstemp makes it private
+    def __init__(self, path, suffix=None):
+        self.path = check_target(path)
+        suffix = ".part" + (self.path.suffix if suffix is None else suffix)
+        with writing(self.path):
+            fd, self.part = tempfile.mkstemp(prefix=PREFIX, suffix=suffix, dir=self.path.parent)
+            os.close(fd)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.part, 0o666 & ~umask)      # as an ordinary new file; mkstemp makes it private
+
+    def _finish(self):
+        pass
+
+    def _drop(self):
+        pass
 
     def close(self):
-        self._finish()
-        os.replace(self.part, self.path)
+        try:
+            with writing(self.path):
+                self._finish()
+                os.replace(self.part, self.path)
+        except BaseException:
+            self._remove()
+            raise
 
     def abandon(self):
-        self._drop()
-        os.unlink(self.part)
+        try:
+            self._drop()
+        except OSError:
+            pass
+        finally:
+            self._remove()
+
+    def _remove(self):
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.part)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, trace):
+        if kind is None:
+            self.close()
+            return False
+        self.abandon()
+        if issubclass(kind, OSError) and value.filename in (None, self.part):
+            raise output_error(self.path, value) from None
+        return False
+
+
+def write_bytes(path, data):
+    """A whole file's bytes, staged."""
+    with StagedFile(path) as staged, writing(path), open(staged.part, "wb") as f:
+        f.write(data)
+
+
+def write_text(path, text):
+    write_bytes(path, text.encode("utf-8"))
+
+
+class StagedFolder:
+    """A folder built in ``self.part`` beside ``path`` and exchanged with
+    it on close: readers see the old folder or the new, never a mixture.
+    What stood at ``path`` (a folder, or a link: the link goes, its target
+    stays) is removed after the exchange."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise UserError(f"{self.path.parent}: no such folder")
+        with writing(self.path):
+            self.part = Path(tempfile.mkdtemp(prefix=PREFIX, suffix=".part", dir=self.path.parent))
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.part, 0o777 & ~umask)
+
+    def close(self):
+        try:
+            with writing(self.path):
+                if os.path.lexists(self.path):
+                    _exchange(self.part, self.path)
+                    _remove(self.part)             # now what stood at path
+                else:
+                    os.rename(self.part, self.path)
+        except BaseException:
+            self.abandon()
+            raise
+
+    def abandon(self):
+        _remove(self.part)
 
     def __enter__(self):
         return self
@@ -36,3 +156,37 @@ class StagedFile:
             self.close()
         else:
             self.abandon()
+            if issubclass(kind, OSError):
+                raise output_error(self.path, value) from None
+        return False
+
+
+def _remove(path):
+    """A folder and what it holds, or a link alone."""
+    if os.path.islink(path) or not os.path.isdir(path):
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+_RENAME_EXCHANGE = 2     # linux/fs.h
+_AT_FDCWD = -100
+
+
+def _exchange(a, b):
+    """Swap two names in one step (Linux renameat2 RENAME_EXCHANGE); where
+    the system or file system has none, two renames in a row."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    renameat2 = getattr(libc, "renameat2", None)
+    if renameat2 is not None:
+        if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+            return
+        code = ctypes.get_errno()
+        if code not in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+            raise OSError(code, os.strerror(code), str(b))
+    aside = Path(tempfile.mkdtemp(prefix=PREFIX, suffix=".old", dir=Path(b).parent))
+    os.rmdir(aside)
+    os.rename(b, aside)
+    os.rename(a, b)
+    os.rename(aside, a)

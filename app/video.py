@@ -18,10 +18,14 @@ class VideoWriter(StagedFile):
             import av
         except ImportError:
             raise UserError("--video needs PyAV: pip install av (or pip install 'aerotrace[video]')") from None
-        super().__init__(path, ".part.mp4")
+        super().__init__(path, ".mp4")
         self._av = av
         self.rate = Fraction(fps).limit_denominator(1001)
-        self.container = av.open(self.part, mode="w", format="mp4")
+        try:
+            self.container = av.open(self.part, mode="w", format="mp4")
+        except BaseException:
+            self.abandon()
+            raise
         self.stream = self.container.add_stream("libx264", rate=self.rate)
         self.stream.width, self.stream.height = size
         # 4:2:0 chroma needs even sides; odd sizes keep full chroma instead.
@@ -42,4 +46,5 @@ class VideoWriter(StagedFile):
         self.container.close()
 
     def _drop(self):
-        self.container.close()
+        if hasattr(self, "container"):
+            self.container.close()

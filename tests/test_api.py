@@ -46,7 +46,7 @@ def test_the_default_camera_is_the_maps_view():
 
 
 @pytest.mark.parametrize("call, words", [
-    (lambda: aerotrace.render(size=(0, 10)), "width and height must be 1 to 65536"),
+    (lambda: aerotrace.render(size=(0, 10)), "the image width must be a whole number from 1 to 65536"),
     (lambda: aerotrace.render(size=(10, 10), samples=17), "samples must be a whole number from 1 to 16"),
     (lambda: aerotrace.render(size=(10, 10), mode="sketch"), "mode must be one of smooth, paper"),
     (lambda: aerotrace.load(corner_angle=200), "the corner angle must be 0 to 180"),

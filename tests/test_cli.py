@@ -107,7 +107,7 @@ def test_bad_map_gives_its_message_and_status_2(tmp_path, content, where, words)
     (["render", "--out", "/no/such/dir/x.png"], "no such folder"),
     (["render", "--out", "x.png", "--eye", "0,0,-5"], "above the plane"),
     (["render", "--out", "x.png", "--eye", "0,0,5", "--look-at", "0,0,0"], "up vector is parallel"),
-    (["render", "--out", "x.png", "--size", "0x10"], "width and height"),
+    (["render", "--out", "x.png", "--size", "0x10"], "the image width"),
     (["render", "--out", "x.png", "--samples", "99"], "samples must be"),
     (["render", "--out", "x.png", "--camera", "/no/cam.json"], "no such file"),
 ])
@@ -200,7 +200,9 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--cell-size", "0.0001"], "domains of 0.0001 m (at most 33554432 domains"),
+    (["--cell-size", "0.0001"], "the cell size must be 0.01 to 1000 m, got 0.0001"),
+    (["--cell-size", "inf"], "the cell size must be finite"),
+    (["--cell-size", "1e6"], "the cell size must be 0.01 to 1000 m"),
     (["--corner-angle", "190"], "--corner-angle: the corner angle must be 0 to 180 degrees"),
     (["--corner-angle", "-5"], "--corner-angle: the corner angle must be 0 to 180 degrees"),
     (["--eye", "-5,-5"], "--eye: expected three numbers"),
@@ -248,8 +250,11 @@ def test_a_large_render_streams_in_bounded_memory(tmp_path):
     path = tmp_path / "small.json"
     path.write_text(json.dumps(MIXED))
     out = tmp_path / "large.png"
-    code = ("import resource, sys; from aerotrace.cli import main; status = main(sys.argv[1:]); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); sys.exit(status)")
+    # VmHWM is the peak of this process's own memory since its exec (ru_maxrss
+    # would carry the forking parent's, however large the test process grew).
+    code = ("import re, sys; from aerotrace.cli import main; status = main(sys.argv[1:]); "
+            "print(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read())[1], file=sys.stderr); "
+            "sys.exit(status)")
     res = subprocess.run([sys.executable, "-c", code, "render", str(path), "--out", str(out), "--size", "8000x6000",
                           "--eye", "12,-15,20", "--look-at", "12,4,0"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr

@@ -159,6 +159,9 @@ def _stands(y_lane, facing, x0, x1, spacing, out):
     return count
 
 
+MIN_SPACING, MAX_SPACING = 0.1, 100.0    # metres between written vertices
+
+
 def generate(seed=1, spacing=0.5):
     """The aerodrome as a map document (a dict in the aerotrace-map/1 format)."""
     rng = np.random.default_rng(seed)

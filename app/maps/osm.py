@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerotrace import camera, geometry, mapfile
+from aerotrace.checks import MAX_LENGTH
 from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps.paths import polyline, rectangle
@@ -51,6 +52,7 @@ class Report:
     areas: int = 0                # filled areas: polygons, multipolygons, runway rectangles
     bands: int = 0                # taxiway pavement bands
     seconds: float = 0.0
+    dropped: int = 0              # features the loader would refuse (sources.loadable)
     tags: dict = field(default_factory=dict)
 
 
@@ -251,11 +253,14 @@ def to_map(doc, source="<osm>"):
 
 
 def _width(tags, default):
+    """A width tag in metres; the default where it is missing, not a
+    number, or no width a pavement has (0, negative, infinite, beyond
+    mapfile's MAX_LENGTH)."""
     try:
         value = float(str(tags.get("width", "")).replace("m", "").strip())
-        return value if value > 0 else default
     except ValueError:
         return default
+    return value if 0 < value <= MAX_LENGTH else default
 
 
 def _holding(p, tags, taxi_lines, runway_lines):

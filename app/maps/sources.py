@@ -3,7 +3,7 @@
 
 from pathlib import Path
 
-from aerotrace import mapfile
+from aerotrace import mapfile, polylines
 from aerotrace.errors import MapError, UserError
 from aerotrace.maps import osm, world, xplane
 
@@ -19,7 +19,34 @@ def xplane_doc(path=None, icao=None, tolerance=xplane.TOLERANCE):
     airport = xplane.parse(lines, source, icao)
     if not any(n.line for f in airport.features for c in f["chains"] for n in c.nodes):
         raise MapError(source, f"airport {airport.icao} ({airport.name}) has no painted lines")
-    return xplane.to_map(airport, tolerance)
+    doc, report = xplane.to_map(airport, tolerance)
+    doc, report.dropped = loadable(doc, source)
+    return doc, report
+
+
+def osm_doc(doc, source):
+    """(map document, report) of OpenStreetMap data."""
+    doc, report = osm.to_map(doc, source)
+    doc, report.dropped = loadable(doc, source)
+    return doc, report
+
+
+def loadable(doc, source):
+    """(doc, dropped): an imported map document without the polylines and
+    areas the loader would refuse (too few points, a repeated vertex,
+    normals that fail their checks), so that what an importer writes
+    renders; the count of those dropped goes into its summary."""
+    kept = {"polylines": [], "areas": []}
+    empty = {**doc, "polylines": [], "areas": []}
+    for key, prepare in (("polylines", polylines.prepare), ("areas", polylines.prepare_areas)):
+        for item in doc.get(key, []):
+            try:
+                prepare(mapfile.from_dict({**empty, key: [item]}, source))
+            except MapError:
+                continue
+            kept[key].append(item)
+    dropped = len(doc.get("polylines", [])) + len(doc.get("areas", [])) - len(kept["polylines"]) - len(kept["areas"])
+    return {**doc, **kept}, dropped
 
 
 def load(path=None, icao=None):
@@ -29,7 +56,10 @@ def load(path=None, icao=None):
     if path is None or Path(path).suffix.lower() == ".dat":
         doc, _ = xplane_doc(path, icao)
         return mapfile.from_dict(doc, str(path or f"{world.PACKAGE}:{icao}"))
+    if icao is not None:
+        raise UserError(f"{path}: --airport picks an airport of an apt.dat file or of the world's data, "
+                        f"not of this map")
     doc = mapfile.read_json(path)
     if isinstance(doc, dict) and "format" not in doc and osm.recognises(doc):
-        doc, _ = osm.to_map(doc, str(path))
+        doc, _ = osm_doc(doc, str(path))
     return mapfile.from_dict(doc, str(path))

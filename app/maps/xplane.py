@@ -27,6 +27,7 @@ from aerotrace.maps.paths import polyline, rectangle
 from aerotrace.maps.projection import LocalProjection
 
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
+MIN_TOLERANCE = 1e-4     # metres: finer, the bezier pieces split without end (time and memory)
 MAX_LENGTH = 10_000.0     # metres: the longest runway width or overrun accepted
 NODE_ROWS = {111, 112, 113, 114, 115, 116}
 BEZIER_ROWS = {112, 114, 116}
@@ -162,9 +163,13 @@ def parse(lines, source, icao=None):
                         airport.datum = (_position(fields[2], "0")[0], lon)
                     else:
                         airport.datum = (lat, _position("0", fields[2])[1])
-        except (IndexError, ValueError) as exc:
-            raise MapError(source, f"line {number}: row {row}: {exc if str(exc) else 'malformed'}: {raw.strip()!r}") \
+        except IndexError:
+            raise MapError(source, f"line {number}: row {row}: too few fields ({len(fields)}): {raw.strip()!r}") \
                 from None
+        except ValueError as exc:
+            why = "a field is not a number" if str(exc).startswith(("invalid literal", "could not convert",
+                                                                    "Exceeds")) or not str(exc) else exc
+            raise MapError(source, f"line {number}: row {row}: {why}: {raw.strip()!r}") from None
     if airport is None:
         raise MapError(source, f"no airport {icao!r} in this file" if icao else "no airport in this file")
     if not ended:
@@ -230,6 +235,7 @@ class Report:
     pavement_segments: int = 0   # interpolated segments of the pavements' rings
     unknown_types: dict = field(default_factory=dict)
     repaired: int = 0          # lines whose data normals failed the checks (derived instead)
+    dropped: int = 0           # features the loader would refuse (sources.loadable)
     seconds: float = 0.0
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from PIL import Image
 
 from aerotrace import camera as camera_mod
-from aerotrace import gpu
+from aerotrace import gpu, staged
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
 from aerotrace.window import flight, resolution, viewer, viewpoints
@@ -134,36 +134,65 @@ def manifest(sc, renderer, textures, far):
     }
 
 
+def _earlier_export(folder):
+    """Whether a folder holds an export and nothing else: its manifest says
+    so and every name in it is one an export writes."""
+    try:
+        doc = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        return False
+    textures = doc.get("textures") if isinstance(doc.get("textures"), dict) else {}
+    far = doc.get("far_field") if isinstance(doc.get("far_field"), dict) else {}
+    names = {"manifest.json", "shaders", *PAGE_FILES, *(t.get("file") for t in textures.values()
+                                                        if isinstance(t, dict)), *far.get("levels", ())}
+    return all(p.name in names for p in folder.iterdir())
+
+
 def check_folder(out, force):
-    """The export's folder: new, empty, or (with force) an earlier export."""
+    """The export's folder: new, empty, or (with force) an earlier export or
+    a link (the link is replaced, never what it points to)."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
+    if out.is_symlink():
+        if not force:
+            raise UserError(f"{out} is a link; pass --force to replace the link with the site")
+    elif out.exists() and not out.is_dir():
         raise UserError(f"{out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise UserError(f"{out} is not empty; pass --force to overwrite the site in it")
+    elif out.is_dir() and any(out.iterdir()):
+        if not force:
+            raise UserError(f"{out} is not empty; pass --force to overwrite the site in it")
+        if not _earlier_export(out):
+            raise UserError(f"{out} holds files that are not an exported site; --force replaces only an "
+                            f"earlier export (choose another folder)")
     if not out.parent.is_dir():
         raise UserError(f"{out.parent}: no such folder")
     return out
 
 
 def export_site(sc, ctx, out):
-    """Write the site for scene sc into the folder out (check_folder first);
-    ctx: a GL context, for the far field's bake.  Returns the manifest."""
-    out = Path(out)
-    out.mkdir(exist_ok=True)
-    (out / "shaders").mkdir(exist_ok=True)
+    """Write the site for scene sc to the folder out (check_folder first):
+    built beside it and swapped in whole (staged.StagedFolder).  ctx: a GL
+    context, for the far field's bake.  Returns the manifest."""
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     try:
-        for name in PAGE_FILES:
-            shutil.copyfile(resources.files("aerotrace.web").joinpath(name), out / name)
-        scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table)}
-        for name in SHADERS:
-            defines = scene_defines if name == "trace.frag" else None
-            (out / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
-        doc = manifest(sc, renderer, _textures(renderer.packed, out), _write_far_field(renderer, out))
+        with staged.StagedFolder(out) as folder:
+            doc = _write_site(sc, renderer, folder.part)
     finally:
         renderer.release()
-    (out / "manifest.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    return doc
+
+
+def _write_site(sc, renderer, folder):
+    (folder / "shaders").mkdir()
+    for name in PAGE_FILES:
+        shutil.copyfile(resources.files("aerotrace.web").joinpath(name), folder / name)
+    scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table)}
+    for name in SHADERS:
+        defines = scene_defines if name == "trace.frag" else None
+        (folder / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
+    doc = manifest(sc, renderer, _textures(renderer.packed, folder), _write_far_field(renderer, folder))
+    (folder / "manifest.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
     return doc
 
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import mapfile
+from aerotrace import camera, checks, mapfile
 from aerotrace.errors import UserError
-from aerotrace.window.flight import MOUSE_DEGREES, Flight, Inputs
+from aerotrace.window.flight import MAX_PITCH, MOUSE_DEGREES, Flight, Inputs
 from aerotrace.maps import aerodrome
 
 FORMAT = "aerotrace-path/1"
@@ -62,22 +62,34 @@ class FlightPath:
         if not isinstance(samples, list):
             raise UserError(f'{path}: "samples" must be a list')
         for i, s in enumerate(samples):
-            try:
-                sample = (float(s["t"]), tuple(float(v) for v in s["eye"]), float(s["heading"]), float(s["pitch"]),
-                          float(s.get("fov", 45.0)))
-            except (KeyError, TypeError, ValueError):
-                raise UserError(f"{path}: sample {i}: needs t, eye [x, y, z], heading, pitch") from None
-            if len(sample[1]) != 3 or not all(math.isfinite(v) for v in (sample[0], *sample[1], *sample[2:])):
-                raise UserError(f"{path}: sample {i}: values must be finite, eye three numbers")
-            if sample[0] < last:
-                raise UserError(f"{path}: sample {i}: times must not decrease")
-            if sample[1][2] <= 0:
-                raise UserError(f"{path}: sample {i}: the eye must be above the plane")
-            last = sample[0]
-            out.samples.append(sample)
+            out.samples.append(_sample(s, f"{path}: sample {i}", last))
+            last = out.samples[-1][0]
         if not out.samples:
             raise UserError(f"{path}: a flight path needs at least one sample")
         return out
+
+
+MAX_TIME = 1.0e7          # seconds of flight (116 days)
+MAX_HEADING = 1.0e6       # degrees either way: a heading wound up that far is still exact in float64
+
+
+def _sample(s, where, last):
+    """One sample of a path file as (t, eye, heading, pitch, fov), checked."""
+    if not isinstance(s, dict) or not all(k in s for k in ("t", "eye", "heading", "pitch")):
+        raise UserError(f"{where}: needs t, eye [x, y, z], heading, pitch")
+    try:
+        t = checks.number(s["t"], "t", -MAX_TIME, MAX_TIME)
+        eye = checks.vector(s["eye"], "eye", limit=checks.MAX_COORDINATE)
+        heading = checks.number(s["heading"], "heading", -MAX_HEADING, MAX_HEADING, unit=" degrees")
+        pitch = checks.number(s["pitch"], "pitch", -MAX_PITCH, MAX_PITCH, unit=" degrees")
+        fov = camera.check_fov(s.get("fov", 45.0))
+    except UserError as exc:
+        raise UserError(f"{where}: {exc}") from None
+    if t < last:
+        raise UserError(f"{where}: times must not decrease")
+    if eye[2] <= 0:
+        raise UserError(f"{where}: the eye must be above the plane")
+    return t, eye, heading, pitch, fov
 
 
 def approach_and_taxi(dt=0.5):

@@ -20,7 +20,7 @@ import moderngl
 import numpy as np
 
 from aerotrace.window import flight as flight_mod
-from aerotrace import gpu, image
+from aerotrace import gpu, image, staged
 from aerotrace.errors import UserError
 from aerotrace.window.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
@@ -194,7 +194,7 @@ class Viewer:
         frame = self.renderer.render(cam, (w * self.shot_scale, h * self.shot_scale), d.mode, self.samples,
                                      d.grid, far_field=d.far_field)
         image.save_png(png, frame.srgb8())
-        png.with_suffix(".json").write_text(cam.to_json())
+        staged.write_text(png.with_suffix(".json"), cam.to_json())
         print(f"screenshot {png}")
         return png
 
@@ -246,9 +246,9 @@ class Viewer:
                     self.tested_mean = float(alpha.mean())
                 frames, stats_at = 0, now
         if self.recorded is not None:
-            Path(self.record_path).write_text(self.recorded.to_json() + "\n")
+            staged.write_text(self.record_path, self.recorded.to_json() + "\n")
         if self.stats_path:
-            Path(self.stats_path).write_text(json.dumps(frame_stats(self.frame_log)) + "\n")
+            staged.write_text(self.stats_path, json.dumps(frame_stats(self.frame_log)) + "\n")
         glfw.destroy_window(self.window)
         glfw.terminate()
         return 0
