@@ -17,7 +17,9 @@
 //   cells    R32UI    per non-empty block, its cells row by row:
 //                    offset << COUNT_BITS | styled << STYLED_SHIFT | count
 //                    into indices (list2); styled: the cell lists a line with
-//                    dashes or caps (its trace variant has their code)
+//                    dashes or caps (its trace variant has their code); a
+//                    count of LONG_LIST: the list's length is the entry at
+//                    offset and its entries follow it (scenes with LONG_LISTS)
 //   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
 //                    number (SEGMENT_MASK, bits 0-27; for an area's edge,
 //                    LEFT_BIT 30: the cell's reference point r is left of its
@@ -403,6 +405,13 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     uint head = list_head(cell, curved);
     int first = int(head >> COUNT_BITS);
     int count = listed ? int(head & COUNT_MASK) : 0;
+#if LONG_LISTS
+    // A continued list: its length first, then its entries (packing.list_indices).
+    if (count == LONG_LIST) {
+        count = int(list_entry(first, 0));
+        first += 1;
+    }
+#endif
 #if BRUTE_FORCE
     // The baseline without the method's classification: every segment at
     // every pixel that sees the plane (lines only: areas need the grid).

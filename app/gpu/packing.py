@@ -20,7 +20,8 @@ EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
 CURVED_BLOCK = 1 << 31     # a block texel's bit: its cells list a curved segment (curved_cells)
 COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT | count
 STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
-MAX_LIST = (1 << STYLED_SHIFT) - 1      # candidates a cell may list
+MAX_LIST = (1 << STYLED_SHIFT) - 1      # the count field's largest value
+LONG_LIST = MAX_LIST       # count field of a continued list: its length is the first entry, the list follows
 MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
 SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
 FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
@@ -46,6 +47,7 @@ class PackedScene:
     origin: np.ndarray
     aa_margin: float
     reference: tuple        # the cells' reference point, cell units
+    long_lists: bool        # some cell's list is continued (LONG_LIST): trace.frag's LONG_LISTS code
     block_classes: np.ndarray   # (nby, nbx, 4) bool: the trace classes a block's cells hold (not a texture:
                                 # passes.TRACE_CLASSES order, styled + 2 curved), for visibility.Occupancy
 
@@ -111,23 +113,31 @@ def curved_cells(table, grid):
     return _any_per_cell(grid, ~marker & np.any(table.alpha[segment] != 0, axis=1))
 
 
-def _pack_cells(grid, styled, curved):
+def list_indices(grid):
+    """(indices, offsets): list2 as the indices texture holds it.  A list of
+    LONG_LIST entries or more is continued: its count field says LONG_LIST,
+    its offset points at its length, and its entries follow."""
+    long = grid.count >= LONG_LIST
+    offsets = grid.offset.astype(np.int64) + np.cumsum(long) - long
+    indices = np.insert(grid.index, grid.offset[long].astype(np.int64), grid.count[long].astype(grid.index.dtype))
+    if len(indices) >= MAX_ENTRIES:
+        raise UserError(f"{len(indices)} list entries (at most {MAX_ENTRIES - 1}); choose a larger --cell-size")
+    return indices, offsets
+
+
+def _pack_cells(grid, offsets, styled, curved):
     """The two-level cell table: (blocks, cells, blocks per row, the trace
     classes each block holds).  Blocks of
     BLOCK x BLOCK cells with nothing listed cost one texel; the others hold their BLOCK^2
-    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count,
-    and their block's texel says where, with CURVED_BLOCK where one of them
-    lists a curved segment."""
-    if grid.count.max(initial=0) > MAX_LIST:
-        raise UserError(f"a domain lists {int(grid.count.max())} segments (at most {MAX_LIST}); "
-                        f"choose a smaller --cell-size")
-    if len(grid.index) >= MAX_ENTRIES:
-        raise UserError(f"{len(grid.index)} list entries (at most {MAX_ENTRIES - 1}); choose a larger --cell-size")
+    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count
+    (offsets from list_indices, count at most LONG_LIST), and their block's
+    texel says where, with CURVED_BLOCK where one of them lists a curved
+    segment."""
     nx, ny = grid.shape
     nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
     entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
-    entry[:ny, :nx] = ((grid.offset.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT)
-                       | grid.count.astype(np.uint32)).reshape(ny, nx)
+    entry[:ny, :nx] = ((offsets.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT)
+                       | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
     listed = (tiles & MAX_LIST) > 0
@@ -166,10 +176,11 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, STYLE_DASH] = table.dash
     styles[:, STYLE_REST] = np.stack([table.dash_phase, table.cap, table.kind, table.surface], axis=1)
     styles = styles.reshape(-1, 4)
-    blocks, cells, nbx, classes = _pack_cells(grid, styled_cells(table, grid), curved_cells(table, grid))
+    indices, offsets = list_indices(grid)
+    blocks, cells, nbx, classes = _pack_cells(grid, offsets, styled_cells(table, grid), curved_cells(table, grid))
     return PackedScene(
         blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
-        indices=wrap_rows(grid.index, max_size),
+        indices=wrap_rows(indices, max_size), long_lists=bool((grid.count >= LONG_LIST).any()),
         segments=wrap_rows(segments, max_size),
         styles=wrap_rows(styles, max_size),
         grid_shape=(nx, ny), cell_size=grid.cell_size, origin=grid.origin, aa_margin=grid.aa_margin,
@@ -184,7 +195,7 @@ def shader_defines():
     return {
         "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "CURVED_BLOCK": u(CURVED_BLOCK),
         "COUNT_BITS": COUNT_BITS,
-        "COUNT_MASK": u(MAX_LIST), "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
+        "COUNT_MASK": u(MAX_LIST), "LONG_LIST": LONG_LIST, "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
         "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,

@@ -98,12 +98,13 @@ def scene_uniforms(packed, table):
     return uniforms
 
 
-def scene_defines(table):
+def scene_defines(table, packed):
     """The #defines of one scene: its ground's surface and the surfaces its
     areas use, a bit per code (trace.frag compiles only those surfaces'
-    code)."""
+    code), and whether a cell's list is continued (packing.LONG_LIST)."""
     used = np.unique(table.surface[table.kind != LINE]).astype(int)
-    return {"GROUND_SURFACE": int(table.ground), "AREA_SURFACES": int(np.bitwise_or.reduce(1 << used, initial=0))}
+    return {"GROUND_SURFACE": int(table.ground), "AREA_SURFACES": int(np.bitwise_or.reduce(1 << used, initial=0)),
+            "LONG_LISTS": int(packed.long_lists)}
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
@@ -133,7 +134,7 @@ class Programs:
         self.ctx = ctx
         self._variants = {}
         self._uniforms = scene_uniforms(packed, table)
-        self._defines = {**shader_defines(), **scene_defines(table)}
+        self._defines = {**shader_defines(), **scene_defines(table, packed)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
             styled=True, taps=True, curved=True):

@@ -12,9 +12,13 @@ level, and manifest.json that says how they fit together (docs/web.md).
 """
 
 import functools
+import http
 import http.server
 import json
+import os
 import shutil
+import sys
+import threading
 from importlib import resources
 from pathlib import Path
 
@@ -22,10 +26,10 @@ import numpy as np
 from PIL import Image
 
 from aerotrace import camera as camera_mod
-from aerotrace import gpu, staged
+from aerotrace import checks, gpu, staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
-from aerotrace.window import flight, resolution, viewer, viewpoints
+from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints
 
 FORMAT = "aerotrace-web/1"
 PAGE_FILES = ("index.html", "viewer.js")
@@ -123,6 +127,8 @@ def manifest(sc, renderer, textures, far):
         "trace_classes": passes.TRACE_CLASSES,
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
         "camera_format": camera_mod.FORMAT,
+        "limits": {"coordinate": checks.MAX_COORDINATE, "fov": [camera_mod.MIN_FOV, camera_mod.MAX_FOV],
+                   "pitch": flight.MAX_PITCH, "heading": flightpath.MAX_HEADING, "time": flightpath.MAX_TIME},
         "keys": {"move": [list(row[:3]) for row in flight.MOVE_KEYS],
                  "actions": [[key, list(action)] for key, action, _ in flight.ACTION_KEYS if action],
                  "help": flight.help_lines()},
@@ -187,7 +193,7 @@ def _write_site(sc, renderer, folder):
     (folder / "shaders").mkdir()
     for name in PAGE_FILES:
         shutil.copyfile(resources.files("aerotrace.web").joinpath(name), folder / name)
-    scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table)}
+    scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table, renderer.packed)}
     for name in SHADERS:
         defines = scene_defines if name == "trace.frag" else None
         (folder / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
@@ -196,13 +202,74 @@ def _write_site(sc, renderer, folder):
     return doc
 
 
+IDLE_TIMEOUT = 10.0      # seconds a client may leave a request unfinished
+MAX_CLIENTS = 32         # connections served at once; more wait to be accepted
+
+
 class _Handler(http.server.SimpleHTTPRequestHandler):
+    """Regular files of the site, found by their resolved path inside it:
+    a link that leads out of the site, a folder, a device are not found."""
+
+    timeout = IDLE_TIMEOUT
     extensions_map = {**http.server.SimpleHTTPRequestHandler.extensions_map, ".js": "text/javascript",
                       ".bin": "application/octet-stream", ".frag": "text/plain", ".vert": "text/plain"}
+
+    def send_head(self):
+        root = Path(self.directory).resolve()
+        local = Path(self.translate_path(self.path))
+        if self.path.split("?", 1)[0].endswith("/"):
+            local = local / "index.html"
+        try:
+            real = local.resolve(strict=True)
+            served = real.is_relative_to(root) and real.is_file()
+            f = open(real, "rb") if served else None
+        except (OSError, RuntimeError):
+            served = False
+        if not served:
+            self.send_error(http.HTTPStatus.NOT_FOUND, "not a file of this site")
+            return None
+        try:
+            stat = os.fstat(f.fileno())
+            self.send_response(http.HTTPStatus.OK)
+            self.send_header("Content-Type", self.guess_type(str(real)))
+            self.send_header("Content-Length", str(stat.st_size))
+            self.send_header("Last-Modified", self.date_time_string(stat.st_mtime))
+            self.end_headers()
+            return f
+        except BaseException:
+            f.close()
+            raise
 
     def log_request(self, code="-", size="-"):     # a quiet server: failed requests only
         if str(getattr(code, "value", code)).startswith(("4", "5")):
             super().log_request(code, size)
+
+    def log_message(self, format, *args):
+        sys.stderr.write(terminal.printable(f"{self.address_string()} - {format % args}") + "\n")
+
+
+class _Server(http.server.ThreadingHTTPServer):
+    """A thread a client, at most MAX_CLIENTS at once."""
+
+    daemon_threads = True
+
+    def __init__(self, *args, **kwargs):
+        self._slots = threading.BoundedSemaphore(MAX_CLIENTS)
+        super().__init__(*args, **kwargs)
+
+    def process_request(self, request, client_address):
+        self._slots.acquire()
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request, client_address):
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
 
 
 def server(folder, port=8000, host="127.0.0.1"):
@@ -211,6 +278,6 @@ def server(folder, port=8000, host="127.0.0.1"):
     if not (folder / "manifest.json").is_file():
         raise UserError(f"{folder}: not an exported site (no manifest.json; make one with aerotrace export-web)")
     try:
-        return http.server.ThreadingHTTPServer((host, port), functools.partial(_Handler, directory=str(folder)))
+        return _Server((host, port), functools.partial(_Handler, directory=str(folder)))
     except OSError as exc:
         raise UserError(f"cannot serve on {host}:{port}: {exc.strerror or exc}") from None

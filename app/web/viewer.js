@@ -47,16 +47,30 @@ const degrees = (r) => r * 180 / Math.PI;
 const clamp = (x, lo, hi) => Math.max(lo, Math.min(hi, x));
 
 // ------------------------------------------------------------ camera (aerotrace/camera.py)
+const isVector = (v) => Array.isArray(v) && v.length === 3 && v.every(Number.isFinite);
+
+// Camera.validate: the camera checked, its up vector made a unit one (scaled
+// first, so that no square overflows); the limits are the manifest's.
 function checkCamera(cam) {
-  const all = [...cam.eye, ...cam.look_at, ...cam.up, cam.fov];
-  if (!all.every(Number.isFinite)) throw new PageError("camera: eye, look-at, up and fov must be finite numbers");
+  const lim = manifest.limits;
+  if (!isVector(cam.eye) || !isVector(cam.look_at) || !isVector(cam.up) || !Number.isFinite(cam.fov)) {
+    throw new PageError("camera: eye, look-at and up must be three finite numbers each, fov a finite number");
+  }
+  if (![...cam.eye, ...cam.look_at].every((c) => Math.abs(c) <= lim.coordinate)) {
+    throw new PageError(`camera: eye and look-at must be within ${lim.coordinate} m of the origin`);
+  }
   if (!(cam.eye[2] > 0)) throw new PageError(`camera: the eye must be above the plane z = 0, got z = ${cam.eye[2]}`);
-  if (!(cam.fov >= 0.1 && cam.fov <= 179)) throw new PageError(`camera: the field of view must be between 0.1 and 179 degrees, got ${cam.fov}`);
+  if (!(cam.fov >= lim.fov[0] && cam.fov <= lim.fov[1])) {
+    throw new PageError(`camera: the field of view must be ${lim.fov[0]} to ${lim.fov[1]} degrees, got ${cam.fov}`);
+  }
   const f = sub(cam.look_at, cam.eye);
   if (dot(f, f) === 0) throw new PageError("camera: the look-at point equals the eye");
-  const c = cross(normalise(f), cam.up);
+  const big = Math.max(...cam.up.map(Math.abs));
+  if (big === 0) throw new PageError("camera: the up vector is zero");
+  const up = normalise(scale3(cam.up, 1 / big));
+  const c = cross(normalise(f), up);
   if (Math.sqrt(dot(c, c)) < 1e-6) throw new PageError("camera: the up vector is parallel to the viewing direction");
-  return cam;
+  return { ...cam, up };
 }
 
 // Unit forward, right and up, as the look-at view matrix has them.
@@ -144,14 +158,41 @@ function pathAt(samples, t) {
            pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: fov(a) + (fov(b) - fov(a)) * f };
 }
 
+// A file of this site by a relative name: nothing of another origin, no
+// data: or blob: URL, nothing outside the site's folder.
+function siteFile(name) {
+  const url = new URL(name, location.href), base = new URL(".", location.href);
+  if (url.origin !== location.origin || !/^https?:$/.test(url.protocol) || !url.pathname.startsWith(base.pathname)) {
+    throw new PageError(`${name}: replay= takes the name of a file of this site`);
+  }
+  return url.href;
+}
+
+// FlightPath.load: every sample checked as the desktop checks it.
+function checkSample(s, where, last) {
+  const lim = manifest.limits, number = (v, lo, hi) => Number.isFinite(v) && v >= lo && v <= hi;
+  if (!s || typeof s !== "object" || !["t", "eye", "heading", "pitch"].every((k) => k in s)) {
+    throw new PageError(`${where}: needs t, eye [x, y, z], heading, pitch`);
+  }
+  const fov = s.fov === undefined ? 45 : s.fov;
+  if (!number(s.t, -lim.time, lim.time) || !isVector(s.eye) || !s.eye.every((c) => Math.abs(c) <= lim.coordinate)
+      || !number(s.heading, -lim.heading, lim.heading) || !number(s.pitch, -lim.pitch, lim.pitch)
+      || !number(fov, lim.fov[0], lim.fov[1])) {
+    throw new PageError(`${where}: t, eye, heading, pitch and fov must be numbers within the desktop's limits`);
+  }
+  if (s.t < last) throw new PageError(`${where}: times must not decrease`);
+  if (!(s.eye[2] > 0)) throw new PageError(`${where}: the eye must be above the plane`);
+  return { t: s.t, eye: [...s.eye], heading: s.heading, pitch: s.pitch, fov };
+}
+
 async function loadPath(name) {
-  const doc = await (await fetchOk(name)).json();
+  const doc = await (await fetchOk(siteFile(name))).json();
   const samples = doc && doc.samples;
-  if (doc.format !== "aerotrace-path/1" || !Array.isArray(samples) || !samples.length ||
-      !samples.every((s) => Number.isFinite(s.t) && Array.isArray(s.eye) && s.eye.length === 3)) {
+  if (!doc || doc.format !== "aerotrace-path/1" || !Array.isArray(samples) || !samples.length) {
     throw new PageError(`${name}: not a flight path (format aerotrace-path/1 with samples of t, eye, heading, pitch)`);
   }
-  return samples;
+  let last = -Infinity;
+  return samples.map((s, i) => { const out = checkSample(s, `${name}: sample ${i}`, last); last = out.t; return out; });
 }
 
 // ------------------------------------------------------------ dynamic resolution (aerotrace/window/resolution.py)
@@ -403,7 +444,9 @@ const display = { paper: params.get("mode") === "paper", far_field: params.get("
                   grid: false, heat: false, osd: params.get("osd") !== "0", help: false };
 let fixed = null;         // a camera shown exactly (the URL's, a viewpoint's) until the user moves
 let flight, resolution, drawn = null, previous = null;
-const held = new Set();
+// Keys held, each with the time it went down; the time a key was held
+// since the last frame counts even if it went up before that frame came.
+const held = new Map(), heldBefore = new Map();
 let look = [0, 0], scroll = 0, fps = 0, frameMs = 0, testedMean = 0, frameLog = [];
 
 const currentCamera = () => fixed || flightCamera(flight);
@@ -426,9 +469,16 @@ const actions = {
   shot: () => screenshot(),
 };
 
-function inputs() {
-  const axes = { forward: 0, right: 0, up: 0 };
-  for (const [key, axis, sign] of manifest.keys.move) if (held.has(key)) axes[axis] += sign;
+// The inputs of the frame interval (last, now], in ms: a movement key
+// counts for the part of it that it was held, so a press shorter than a
+// frame still moves the camera by as far as it was held.
+function inputs(last, now) {
+  const axes = { forward: 0, right: 0, up: 0 }, span = Math.max(now - last, 1e-3);
+  for (const [key, axis, sign] of manifest.keys.move) {
+    const down = held.has(key) ? now - Math.max(held.get(key), last) : 0;
+    axes[axis] += sign * clamp(((heldBefore.get(key) || 0) + Math.max(down, 0)) / span, 0, 1);
+  }
+  heldBefore.clear();
   for (const axis in axes) axes[axis] = clamp(axes[axis], -1, 1);
   const inp = { ...axes, fast: held.has("LEFT_SHIFT") || held.has("RIGHT_SHIFT"),
                 look_dx: look[0], look_dy: look[1], scroll };
@@ -547,10 +597,16 @@ function listen() {
     const action = manifest.keys.actions.find(([key]) => key === name);
     if (action && /^F\d+$/.test(name)) event.preventDefault();     // the viewer's F keys, not the browser's
     if (event.repeat) return;
-    held.add(name);
+    held.set(name, event.timeStamp);
     if (action) actions[action[1][0]](...action[1].slice(1));
   });
-  window.addEventListener("keyup", (event) => held.delete(keyName(event)));
+  window.addEventListener("keyup", (event) => {
+    const name = keyName(event);
+    if (!held.has(name)) return;
+    const since = Math.max(held.get(name), lastFrame);
+    heldBefore.set(name, (heldBefore.get(name) || 0) + Math.max(event.timeStamp - since, 0));
+    held.delete(name);
+  });
   window.addEventListener("blur", () => held.clear());
   // Mouse look with the pointer locked (a click locks it), or while a button
   // is held where the browser refuses the lock.
@@ -568,12 +624,15 @@ function listen() {
   window.addEventListener("resize", () => { drawn = null; });
 }
 
+let lastFrame = performance.now();     // the time of the last frame's inputs (inputs, keyup)
+
 function loop(replay) {
   let last = performance.now(), statsAt = last, frames = 0, replayStart = null;
+  lastFrame = last;
   const tick = (now) => {
     const dt = (now - last) / 1000;
-    last = now;
-    const inp = inputs();
+    const inp = inputs(last, now);
+    last = lastFrame = now;
     let ending = false;
     if (replay && !api.replayDone) {
       // The clock starts with the first frame on screen; the last frame is drawn at rest.
