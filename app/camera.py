@@ -20,6 +20,7 @@ FORMAT = "aerotrace-camera/1"
 
 
 MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
+MIN_DISTANCE = 1e-6                # metres from the eye to the look-at point: closer gives no direction
 
 
 def check_fov(fov):
@@ -42,7 +43,7 @@ class Camera:
             raise UserError(f"camera: the eye must be above the plane z = 0, got z = {eye[2]:g}")
         fov = check_fov(self.fov)
         f = target - eye
-        if np.linalg.norm(f) == 0:
+        if np.linalg.norm(f) < MIN_DISTANCE:
             raise UserError("camera: the look-at point equals the eye")
         scale = np.abs(up).max()
         if scale == 0:

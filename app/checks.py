@@ -23,7 +23,7 @@ def number(value, name, lo=-math.inf, hi=math.inf, *, above=None, unit=""):
     try:
         x = float(value)
     except OverflowError:
-        x = math.copysign(math.inf, value)
+        x = math.inf if value > 0 else -math.inf
     if not math.isfinite(x):
         raise UserError(f"{name} must be finite, got {_short(value)}")
     if above is not None and not x > above:

@@ -54,7 +54,7 @@ def _checked(parse, check, expected):
 
 def _in_range(lo, hi, unit=" m"):
     """A number check for options: finite, in (lo, hi] (lo excluded)."""
-    return lambda value: checks.number(value, "the value", hi=hi, above=lo, unit=unit)
+    return lambda value: checks.number(value, "the value", lo, hi, above=lo, unit=unit)
 
 
 MAX_FPS = 1000.0           # flyover frames per second of flight
