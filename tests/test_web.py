@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 import time
+import urllib.parse
 import urllib.request
 
 import numpy as np
@@ -333,6 +334,44 @@ def test_replay_flies_a_path_to_its_end(served, exports, page):
     page.goto(url + "?replay=missing.path.json")
     page.wait_for_function(browser.READY, timeout=120_000)
     assert "missing.path.json: 404" in page.evaluate("window.aerotrace.error")
+
+
+@needs_browser
+def test_replay_takes_only_checked_paths_of_its_own_site(served, exports, page):
+    """replay= names a file of the site; its samples are checked as
+    FlightPath.load checks them (no string eye, no eye below the plane)."""
+    sc, url = served("styled", doc=STYLED)
+    _, folder = exports("styled", doc=STYLED)
+    sample = {"t": 0, "eye": [12, -15, 20], "heading": 90, "pitch": -40, "fov": 45}
+    for name, samples in (("strings", [{**sample, "eye": ["12", "-15", "20"]}]),
+                          ("below", [{**sample, "eye": [12, -15, -1]}]),
+                          ("backwards", [{**sample, "t": 1}, sample])):
+        (folder / f"{name}.path.json").write_text(json.dumps({"format": "aerotrace-path/1", "samples": samples}))
+    for replay, words in (("data:application/json,{}", "a file of this site"),
+                          ("http://127.0.0.2:9/x.path.json", "a file of this site"),
+                          ("//127.0.0.2/x.path.json", "a file of this site"),
+                          ("strings.path.json", "sample 0"), ("below.path.json", "above the plane"),
+                          ("backwards.path.json", "must not decrease")):
+        page.goto(url + "?replay=" + urllib.parse.quote(replay, safe=""))
+        page.wait_for_function(browser.READY, timeout=120_000)
+        error = page.evaluate("window.aerotrace.error") or ""
+        assert words in error, (replay, error)
+
+
+@needs_browser
+def test_a_long_up_vector_and_a_short_key_press(served, page):
+    """?up=0,0,1e300 is the unit up vector (not a sky-only picture); a key
+    pressed for less than a frame still moves the camera."""
+    sc, url = served("styled", doc=STYLED)
+    cam = CAMERAS["oblique"]
+    assert browser.open_view(page, url + browser.query(cam).replace("up=0.0,0.0,1.0", "up=0,0,1e300")) is None
+    assert page.evaluate("window.aerotrace.camera()")["up"] == [0, 0, 1]
+    start = page.evaluate("window.aerotrace.camera()")
+    page.keyboard.down("KeyW")
+    page.wait_for_timeout(30)         # shorter than a frame of the page on SwiftShader
+    page.keyboard.up("KeyW")
+    page.wait_for_function("eye => window.aerotrace.camera().eye.some((c, i) => c !== eye[i])", arg=start["eye"],
+                           timeout=30_000)
 
 
 @needs_browser

@@ -128,6 +128,7 @@ def manifest(sc, renderer, textures, far):
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
         "camera_format": camera_mod.FORMAT,
         "limits": {"coordinate": checks.MAX_COORDINATE, "fov": [camera_mod.MIN_FOV, camera_mod.MAX_FOV],
+                   "min_distance": camera_mod.MIN_DISTANCE,
                    "pitch": flight.MAX_PITCH, "heading": flightpath.MAX_HEADING, "time": flightpath.MAX_TIME},
         "keys": {"move": [list(row[:3]) for row in flight.MOVE_KEYS],
                  "actions": [[key, list(action)] for key, action, _ in flight.ACTION_KEYS if action],

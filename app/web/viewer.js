@@ -64,7 +64,7 @@ function checkCamera(cam) {
     throw new PageError(`camera: the field of view must be ${lim.fov[0]} to ${lim.fov[1]} degrees, got ${cam.fov}`);
   }
   const f = sub(cam.look_at, cam.eye);
-  if (dot(f, f) === 0) throw new PageError("camera: the look-at point equals the eye");
+  if (Math.sqrt(dot(f, f)) < lim.min_distance) throw new PageError("camera: the look-at point equals the eye");
   const big = Math.max(...cam.up.map(Math.abs));
   if (big === 0) throw new PageError("camera: the up vector is zero");
   const up = normalise(scale3(cam.up, 1 / big));
