@@ -43,17 +43,26 @@ def create(backend="egl"):
     return ctx
 
 
+def _backend(ctx):
+    return ctx.extra.get("backend") if isinstance(ctx.extra, dict) else None
+
+
+def _unbind_egl():
+    """No EGL context current in this thread."""
+    egl = _libegl()
+    display = egl.eglGetCurrentDisplay()
+    if display:
+        egl.eglMakeCurrent(display, None, None, None)
+
+
 def make_current(ctx):
     """Make a context from `create` current again (others, a window's, are
     left alone).  Mesa's EGL and OSMesa share one GL dispatch: once OSMesa
     has made its context current, EGL still believes its own is and skips a
     plain eglMakeCurrent, so EGL is unbound first."""
-    backend = ctx.extra.get("backend") if isinstance(ctx.extra, dict) else None
+    backend = _backend(ctx)
     if backend == "egl":
-        egl = _libegl()
-        display = egl.eglGetCurrentDisplay()
-        if display:
-            egl.eglMakeCurrent(display, None, None, None)
+        _unbind_egl()
     if backend in BACKENDS:
         ctx.__enter__()
 
@@ -62,12 +71,9 @@ def release_current(ctx):
     """Leave no context from `create` current in this thread, so that
     another thread may make it current (EGL refuses a context current
     elsewhere)."""
-    backend = ctx.extra.get("backend") if isinstance(ctx.extra, dict) else None
+    backend = _backend(ctx)
     if backend == "egl":
-        egl = _libegl()
-        display = egl.eglGetCurrentDisplay()
-        if display:
-            egl.eglMakeCurrent(display, None, None, None)
+        _unbind_egl()
     elif backend == "osmesa":
         ctx.extra["loader"].release_current()
 

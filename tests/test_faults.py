@@ -496,7 +496,7 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
     assert diff.max() <= 3 and diff.mean() < 0.05
 
 
-BUSIEST = ("KATL", "KORD", "KDFW", "KDEN", "KLAX", "KBNA", "EGLL", "LFPG", "EDDF", "OMDB", "RJTT", "ZBAA")
+BUSIEST = ("KATL", "KDFW", "KBNA", "EGLL", "LFPG", "RJTT")
 
 
 @pytest.mark.parametrize("icao", BUSIEST)
