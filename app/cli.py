@@ -258,6 +258,11 @@ def _stop(signum, frame):
     raise Stopped(signum)
 
 
+def _stop_serving(signum, frame):
+    os.write(2, b"aerotrace: stopped by SIGTERM\n")
+    os._exit(128 + signum)
+
+
 def main(argv=None):
     args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(map(str, argv))))
     commands = {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
@@ -423,6 +428,10 @@ def export_web(args):
 def serve(args):
     from aerotrace.web import site
     httpd = site.server(args.site, args.port)
+    if threading.current_thread() is threading.main_thread():
+        # A server writes nothing to clean up: SIGTERM ends it on the spot
+        # rather than unwinding through the server's threads and locks.
+        signal.signal(signal.SIGTERM, _stop_serving)
     host, port = httpd.server_address[:2]
     say(f"serving {args.site} at http://{host}:{port}/ (Ctrl-C stops)")
     try:

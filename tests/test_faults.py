@@ -254,7 +254,7 @@ def test_serve_serves_only_regular_files_inside_the_site(served_site):
         assert _status(served_site + name) == 404, name
 
 
-def test_serve_drops_idle_clients_and_bounds_its_threads(served_site, monkeypatch):
+def test_serve_drops_idle_clients_and_bounds_its_threads(served_site, monkeypatch, capfd):
     monkeypatch.setattr(site._Handler, "timeout", 1.0)
     before = threading.active_count()
     port = int(served_site.rsplit(":", 1)[1].strip("/"))
@@ -273,6 +273,9 @@ def test_serve_drops_idle_clients_and_bounds_its_threads(served_site, monkeypatc
     assert _status(served_site + "manifest.json") == 200            # still serving
     for s in idle:
         s.close()
+    time.sleep(0.5)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Exception occurred" not in err, err
 
 
 def test_names_from_inputs_reach_the_terminal_escaped(tmp_path):

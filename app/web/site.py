@@ -272,6 +272,12 @@ class _Server(http.server.ThreadingHTTPServer):
         finally:
             self._slots.release()
 
+    def handle_error(self, request, client_address):
+        """A client that went away is no news; anything else one line, not a traceback."""
+        kind, exc = sys.exc_info()[:2]
+        if not isinstance(exc, (ConnectionError, TimeoutError)):
+            sys.stderr.write(terminal.printable(f"{client_address[0]}: {kind.__name__}: {exc}") + "\n")
+
 
 def server(folder, port=8000, host="127.0.0.1"):
     """An HTTP server of an exported site (not yet serving)."""
