@@ -52,11 +52,6 @@ def _checked(parse, check, expected):
     return convert
 
 
-def _in_range(lo, hi, unit=" m"):
-    """A number check for options: finite, in (lo, hi] (lo excluded)."""
-    return lambda value: checks.number(value, "the value", lo, hi, above=lo, unit=unit)
-
-
 MAX_FPS = 1000.0           # flyover frames per second of flight
 MAX_FRAMES = 100_000       # a flyover of more frames needs --force
 MAX_SEED = 2 ** 32 - 1
@@ -64,7 +59,8 @@ MAX_SEED = 2 ** 32 - 1
 _size = _checked(lambda text: tuple(int(v) for v in text.lower().split("x", 1)), api.check_size, "WIDTHxHEIGHT")
 _samples = _checked(int, api.check_samples, "a whole number")
 _cell_size = _checked(float, api.check_cell_size, "a number")
-_fps = _checked(float, _in_range(0, MAX_FPS, " frames per second"), "a number")
+_fps = _checked(float, lambda v: checks.number(v, "the frame rate", 0, MAX_FPS, above=0, unit=" frames per second"),
+                "a number")
 _tolerance = _checked(float, lambda v: checks.number(v, "the tolerance", xplane.MIN_TOLERANCE, checks.MAX_LENGTH,
                                                      unit=" m"), "a number")
 _spacing = _checked(float, lambda v: checks.number(v, "the spacing", aerodrome.MIN_SPACING, aerodrome.MAX_SPACING,
@@ -258,11 +254,6 @@ def _stop(signum, frame):
     raise Stopped(signum)
 
 
-def _stop_serving(signum, frame):
-    os.write(2, b"aerotrace: stopped by SIGTERM\n")
-    os._exit(128 + signum)
-
-
 def main(argv=None):
     args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(map(str, argv))))
     commands = {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
@@ -305,12 +296,10 @@ def _check_output(path, force, suffix=".png", makes=None):
     path = Path(path)
     if path.suffix.lower() != suffix:
         raise UserError(f"{path}: the output must be a {suffix} file")
-    if path.is_dir() and not path.is_symlink():
-        raise UserError(f"{path}: is a folder")
+    if not (makes is not None and path.parent == Path(makes) and not path.parent.exists()):
+        staged.check_target(path)
     if os.path.lexists(path) and not force:
         raise UserError(f"{path} exists; pass --force to overwrite it")
-    if not (path.parent.is_dir() or (makes is not None and path.parent == Path(makes))):
-        raise UserError(f"{path.parent}: no such folder")
     return path
 
 
@@ -428,10 +417,6 @@ def export_web(args):
 def serve(args):
     from aerotrace.web import site
     httpd = site.server(args.site, args.port)
-    if threading.current_thread() is threading.main_thread():
-        # A server writes nothing to clean up: SIGTERM ends it on the spot
-        # rather than unwinding through the server's threads and locks.
-        signal.signal(signal.SIGTERM, _stop_serving)
     host, port = httpd.server_address[:2]
     say(f"serving {args.site} at http://{host}:{port}/ (Ctrl-C stops)")
     try:

@@ -58,8 +58,7 @@ class PngWriter(StagedFile):
         lines[:, 1:] = up.reshape(len(rows), -1)
         self._above = rows[-1].copy()
         self._rows += len(rows)
-        with writing(self.path):
-            self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
+        self._chunk(b"IDAT", self._deflate.compress(lines.tobytes()))
 
     def _finish(self):
         if self._rows != self.height:

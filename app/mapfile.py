@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aerotrace.camera import Camera
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH
 from aerotrace.color import parse_hex
 from aerotrace import polylines
@@ -193,7 +194,6 @@ def camera_entry(value, source, allowed=_CAMERA_KEYS):
         out[key] = tuple(float(c) for c in v)
     if "fov" in value:
         out["fov"] = _number(value["fov"], source, "camera.fov", None, 180)
-    from aerotrace.camera import Camera          # (camera reads its files through this module)
     try:
         Camera(**out).validate()
     except UserError as exc:

@@ -109,7 +109,7 @@ class StagedFile:
 
 def write_bytes(path, data):
     """A whole file's bytes, staged."""
-    with StagedFile(path) as staged, writing(path), open(staged.part, "wb") as f:
+    with StagedFile(path) as staged, open(staged.part, "wb") as f:
         f.write(data)
 
 

@@ -278,6 +278,37 @@ def test_serve_drops_idle_clients_and_bounds_its_threads(served_site, monkeypatc
     assert "Traceback" not in err and "Exception occurred" not in err, err
 
 
+def test_a_stop_while_a_client_thread_starts_ends_the_server(tmp_path, monkeypatch):
+    """A signal raised in the server's thread while a client's thread starts
+    (as SIGTERM did, once, under load) propagates, and that thread gives
+    its slot back exactly once (it gave it back twice, and the second
+    release's error hid the signal: the server went on serving)."""
+    (tmp_path / "manifest.json").write_text("{}")
+    httpd = site.server(tmp_path, 0)
+    original, failures, started = threading.Thread.start, [], []
+    hook, threading.excepthook = threading.excepthook, failures.append
+
+    def start_then_stop(thread):
+        original(thread)
+        started.append(thread)
+        raise KeyboardInterrupt
+    try:
+        client = socket.create_connection(httpd.server_address[:2], timeout=30)
+        client.sendall(b"GET /manifest.json HTTP/1.0\r\n\r\n")
+        monkeypatch.setattr(threading.Thread, "start", start_then_stop)
+        with pytest.raises(KeyboardInterrupt):
+            httpd._handle_request_noblock()
+        monkeypatch.undo()
+        client.close()
+        started[0].join(timeout=30)
+        assert not started[0].is_alive() and httpd._slots._value == site.MAX_CLIENTS
+        assert not [f for f in failures if not issubclass(f.exc_type, OSError)], failures
+    finally:
+        threading.excepthook = hook
+        client.close()
+        httpd.server_close()
+
+
 def test_names_from_inputs_reach_the_terminal_escaped(tmp_path):
     evil = "\x1b]0;owned\x07\x1b[2J"
     path = tmp_path / "evil.json"

@@ -250,7 +250,10 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
 
 
 class _Server(http.server.ThreadingHTTPServer):
-    """A thread a client, at most MAX_CLIENTS at once."""
+    """A thread a client, at most MAX_CLIENTS at once: a slot is taken
+    before the client's thread starts and given back by that thread alone
+    (a signal may stop the server while a thread starts: the thread still
+    runs and still gives its slot back)."""
 
     daemon_threads = True
 
@@ -261,8 +264,8 @@ class _Server(http.server.ThreadingHTTPServer):
     def process_request(self, request, client_address):
         self._slots.acquire()
         try:
-            super().process_request(request, client_address)
-        except BaseException:
+            threading.Thread(target=self.process_request_thread, args=(request, client_address), daemon=True).start()
+        except RuntimeError:                # no thread was started: its slot is free
             self._slots.release()
             raise
 
