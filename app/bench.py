@@ -1,7 +1,8 @@
 """``aerotrace bench``: frame times on the current GL device, as ratios
 against baselines run in the same process (a flat fill, the map baked into a
-mipmapped anisotropic raster texture, brute force over all segments), and how
-frame time, grid build time and GPU memory grow with the map.
+mipmapped anisotropic raster texture, brute force over all segments), how
+frame time, grid build time and GPU memory grow with the map, and the
+pictures' fidelity against a supersampled truth (aerotrace.fidelity).
 """
 
 import json
@@ -11,7 +12,7 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from aerotrace import camera, context, domains, gpu, reference, scene, staged
+from aerotrace import camera, context, domains, fidelity, gpu, reference, scene, staged
 from aerotrace.errors import UserError
 from aerotrace.maps import aerodrome
 
@@ -232,13 +233,17 @@ def far_half(cam, size):
     return ground & (t0 > np.median(t0[ground]))
 
 
+def frame_errors(frames, reference_frames, masks):
+    """Each frame's mean |frame - reference| over the far half (displayed sRGB in [0, 1])."""
+    return [float(np.abs(f - r)[m].mean()) for f, r, m in zip(frames, reference_frames, masks)]
+
+
 def sequence_metrics(frames, reference_frames, masks):
     """Flicker (mean |frame k+1 - frame k| over the far half, displayed sRGB in
     [0, 1]) of a sequence and of its reference, and the mean error against it."""
     def flicker(seq):
         return float(np.mean([np.abs(b - a)[m].mean() for a, b, m in zip(seq, seq[1:], masks[1:])]))
-    error = float(np.mean([np.abs(f - r)[m].mean() for f, r, m in zip(frames, reference_frames, masks)]))
-    return flicker(frames), flicker(reference_frames), error
+    return flicker(frames), flicker(reference_frames), float(np.mean(frame_errors(frames, reference_frames, masks)))
 
 
 def far_field_runs(renderer, timer, quick, out):
@@ -262,7 +267,7 @@ def far_field_runs(renderer, timer, quick, out):
         flicker, ref_flicker, error = sequence_metrics(frames, reference_frames, masks)
         ms = times[name]
         rows.append({"variant": name, "flicker": flicker, "reference_flicker": ref_flicker, "mean_error": error,
-                     "ms": ms})
+                     "frame_errors": frame_errors(frames, reference_frames, masks), "ms": ms})
         out(f"  {name}: flicker {flicker:.5f} (reference {ref_flicker:.5f}), mean error {error:.5f}, {ms:.1f} ms")
     return rows
 
@@ -413,6 +418,9 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
         out(f"  brute force, {view}, {len(small)} segments: {brute_ms:.1f} ms, with the grid {grid_ms:.1f} ms")
     small_r.release()
     farfield = far_field_runs(renderer, timer, quick, out)
+    fidelity_size = (320, 180) if quick else SIZES[0]
+    fidelity_views = {**{name: (cam, None) for name, cam in views.items()}, **fidelity.views(sc, THRESHOLD, FAR_END)}
+    fidelity_rows = fidelity.runs(renderer, fidelity_views, fidelity_size, out)
     renderer.release()
     scaling, renderers = [], []
     for wanted in SCALING[:2] if quick else SCALING:
@@ -442,7 +450,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
               "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
               "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
-              "results": results, "scaling": scaling, "farfield": farfield}
+              "results": results, "scaling": scaling, "farfield": farfield, "fidelity": fidelity_rows}
     if viewer:
         report["viewer"] = viewer_runs(sc, out, seconds=3.0 if quick else 8.0)
     if web:
@@ -492,6 +500,17 @@ def targets(report):
         out.append({"target": "default: flicker <= 1.5x the 16x16 reference's", "value": ratio, "met": ratio <= 1.5})
         out.append({"target": "default: mean error < 2% of full scale", "value": default["mean_error"],
                     "met": default["mean_error"] < 0.02})
+    by_view = {}
+    for row in report.get("fidelity", []):
+        by_view.setdefault(row["view"], {})[row["variant"]] = row
+    for view, rows in by_view.items():
+        default, plain = rows.get("default"), rows.get("plain")
+        if default and plain and default["edge_mean"] is not None:
+            out.append({"target": f"fidelity, {view}: default's edge error <= the plain trace's "
+                                  f"({plain['edge_mean']:.2f} levels)", "value": default["edge_mean"],
+                        "met": default["edge_mean"] <= plain["edge_mean"]})
+            out.append({"target": f"fidelity, {view}: default's sharpness >= 0.95", "value": default["sharpness"],
+                        "met": default["sharpness"] >= 0.95})
     for row in report.get("viewer", []):
         limit = VIEWER_FPS[row["view"]]
         out.append({"target": f"window >= {limit:g} fps, {row['view']}, {row['size'][0]}x{row['size'][1]}",
@@ -536,6 +555,16 @@ def table_lines(report, brute):
                          f"{r['flicker'] / r['reference_flicker']:6.2f} {r['mean_error']:7.4f} {r['ms']:7.1f}")
         lines.append("(flicker: mean |frame - previous| over the far half of the ground, sRGB 0..1; "
                      "error: mean |frame - 16x16 reference|)")
+        lines.append("")
+    if report.get("fidelity"):
+        size = report["fidelity"][0]["size"]
+        lines.append(f"fidelity at {size[0]}x{size[1]} against a {fidelity.REFERENCE_SAMPLES}x"
+                     f"{fidelity.REFERENCE_SAMPLES} supersampled trace (luma levels):")
+        lines.append(f"{'view':<13} {'variant':<9} {'mean':>6} {'edge':>6} {'p95':>5} {'sharp':>6}")
+        fmt = lambda v, spec: f"{'-':>{spec.split('.')[0]}}" if v is None else format(v, spec)
+        for r in report["fidelity"]:
+            lines.append(f"{r['view']:<13} {r['variant']:<9} {fmt(r['mean'], '6.2f')} {fmt(r['edge_mean'], '6.2f')} "
+                         f"{fmt(r['edge_p95'], '5.0f')} {fmt(r['sharpness'], '6.2f')}")
         lines.append("")
     for row in report.get("viewer", []):
         lines.append(f"window, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "

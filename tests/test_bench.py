@@ -78,7 +78,14 @@ def test_targets_and_table():
     farfield = [{"variant": "default", "flicker": 0.001, "reference_flicker": 0.002, "mean_error": 0.01, "ms": 20.0}]
     viewer = [{"view": "taxi", "size": [1280, 720], "frames": 100, "fps": 19.0, "ms_p50": 50.0, "ms_p95": 60.0,
                "scale_mean": 0.5}]
-    report = {"results": res, "scaling": scaling, "farfield": farfield, "viewer": viewer}
+    figures = lambda edge, sharpness: {"mean": 1.0, "edge_mean": edge, "edge_p95": 9.0, "sharpness": sharpness}
+    fidelity = [{"view": "taxi", "variant": "default", "size": [1280, 720], **figures(2.0, 0.97)},
+                {"view": "taxi", "variant": "plain", "size": [1280, 720], **figures(3.0, 1.0)},
+                {"view": "apron", "variant": "default", "size": [1280, 720], **figures(4.0, 0.9)},
+                {"view": "apron", "variant": "plain", "size": [1280, 720], **figures(3.0, 1.0)},
+                {"view": "empty", "variant": "default", "size": [1280, 720], **figures(None, None)},
+                {"view": "empty", "variant": "plain", "size": [1280, 720], **figures(None, None)}]
+    report = {"results": res, "scaling": scaling, "farfield": farfield, "viewer": viewer, "fidelity": fidelity}
     report["targets"] = bench.targets(report)
     met = {t["target"]: t["met"] for t in report["targets"]}
     assert met == {"default <= 2x raster trilinear, approach, 1280x720": False,
@@ -90,8 +97,13 @@ def test_targets_and_table():
                    "grid build for 1000000 segments < 3 s": True,
                    "default: flicker <= 1.5x the 16x16 reference's": True,
                    "default: mean error < 2% of full scale": True,
+                   "fidelity, taxi: default's edge error <= the plain trace's (3.00 levels)": True,
+                   "fidelity, taxi: default's sharpness >= 0.95": True,
+                   "fidelity, apron: default's edge error <= the plain trace's (3.00 levels)": False,
+                   "fidelity, apron: default's sharpness >= 0.95": False,
                    "window >= 20 fps, taxi, 1280x720": False,
                    "GPU memory <= 48 bytes per segment, grid included": True}
     lines = bench.table_lines(report, [("approach", 400, 10.0, 1000.0)])
     assert any("100.0x" in line for line in lines) and any("MISSED" in line for line in lines)
     assert any(line.startswith("empty") for line in lines) and any("window, taxi" in line for line in lines)
+    assert any(line.split()[:2] == ["apron", "default"] and line.split()[3] == "4.00" for line in lines)
