@@ -233,17 +233,20 @@ def far_half(cam, size):
     return ground & (t0 > np.median(t0[ground]))
 
 
+def flicker(frames, masks):
+    """Mean |frame k+1 - frame k| over the far half (displayed sRGB in [0, 1])."""
+    return float(np.mean([np.abs(b - a)[m].mean() for a, b, m in zip(frames, frames[1:], masks[1:])]))
+
+
 def frame_errors(frames, reference_frames, masks):
     """Each frame's mean |frame - reference| over the far half (displayed sRGB in [0, 1])."""
     return [float(np.abs(f - r)[m].mean()) for f, r, m in zip(frames, reference_frames, masks)]
 
 
 def sequence_metrics(frames, reference_frames, masks):
-    """Flicker (mean |frame k+1 - frame k| over the far half, displayed sRGB in
-    [0, 1]) of a sequence and of its reference, and the mean error against it."""
-    def flicker(seq):
-        return float(np.mean([np.abs(b - a)[m].mean() for a, b, m in zip(seq, seq[1:], masks[1:])]))
-    return flicker(frames), flicker(reference_frames), float(np.mean(frame_errors(frames, reference_frames, masks)))
+    """The flicker of a sequence and of its reference, and the mean error against it."""
+    return (flicker(frames, masks), flicker(reference_frames, masks),
+            float(np.mean(frame_errors(frames, reference_frames, masks))))
 
 
 def far_field_runs(renderer, timer, quick, out):
@@ -261,14 +264,15 @@ def far_field_runs(renderer, timer, quick, out):
     target = timer.target(SIZES[0])
     times = timer.rounds({name: lambda mode=mode, far=far: renderer.draw(target, cams[0], SIZES[0], mode, far_field=far)
                           for name, mode, far in FAR_VARIANTS}, 2 if quick else 4)
-    rows = []
+    rows, ref_flicker = [], flicker(reference_frames, masks)
     for name, mode, far in FAR_VARIANTS:
         frames = [srgb(renderer.render(c, size, mode=mode, far_field=far)) for c in cams]
-        flicker, ref_flicker, error = sequence_metrics(frames, reference_frames, masks)
-        ms = times[name]
-        rows.append({"variant": name, "flicker": flicker, "reference_flicker": ref_flicker, "mean_error": error,
-                     "frame_errors": frame_errors(frames, reference_frames, masks), "ms": ms})
-        out(f"  {name}: flicker {flicker:.5f} (reference {ref_flicker:.5f}), mean error {error:.5f}, {ms:.1f} ms")
+        errors, frames_flicker = frame_errors(frames, reference_frames, masks), flicker(frames, masks)
+        error, ms = float(np.mean(errors)), times[name]
+        rows.append({"variant": name, "flicker": frames_flicker, "reference_flicker": ref_flicker,
+                     "mean_error": error, "frame_errors": errors, "ms": ms})
+        out(f"  {name}: flicker {frames_flicker:.5f} (reference {ref_flicker:.5f}), mean error {error:.5f}, "
+            f"{ms:.1f} ms")
     return rows
 
 
@@ -561,10 +565,10 @@ def table_lines(report, brute):
         lines.append(f"fidelity at {size[0]}x{size[1]} against a {fidelity.REFERENCE_SAMPLES}x"
                      f"{fidelity.REFERENCE_SAMPLES} supersampled trace (luma levels):")
         lines.append(f"{'view':<13} {'variant':<9} {'mean':>6} {'edge':>6} {'p95':>5} {'sharp':>6}")
-        fmt = lambda v, spec: f"{'-':>{spec.split('.')[0]}}" if v is None else format(v, spec)
+        fig = fidelity.figure
         for r in report["fidelity"]:
-            lines.append(f"{r['view']:<13} {r['variant']:<9} {fmt(r['mean'], '6.2f')} {fmt(r['edge_mean'], '6.2f')} "
-                         f"{fmt(r['edge_p95'], '5.0f')} {fmt(r['sharpness'], '6.2f')}")
+            lines.append(f"{r['view']:<13} {r['variant']:<9} {fig(r['mean'], '6.2f')} {fig(r['edge_mean'], '6.2f')} "
+                         f"{fig(r['edge_p95'], '5.0f')} {fig(r['sharpness'], '6.2f')}")
         lines.append("")
     for row in report.get("viewer", []):
         lines.append(f"window, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "

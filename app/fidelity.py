@@ -118,7 +118,11 @@ def runs(renderer, all_views, size, out):
     return rows
 
 
+def figure(value, spec):
+    """A figure formatted by spec, or a dash as wide where there is none (no edge pixels)."""
+    return format(value, spec) if value is not None else format("-", f">{spec.split('.')[0]}")
+
+
 def line(row):
-    fmt = lambda v, spec: "-" if v is None else format(v, spec)
-    return (f"mean {fmt(row['mean'], '.2f')}, edge {fmt(row['edge_mean'], '.2f')} (p95 {fmt(row['edge_p95'], '.0f')}), "
-            f"sharpness {fmt(row['sharpness'], '.2f')}")
+    return (f"mean {figure(row['mean'], '.2f')}, edge {figure(row['edge_mean'], '.2f')} "
+            f"(p95 {figure(row['edge_p95'], '.0f')}), sharpness {figure(row['sharpness'], '.2f')}")
