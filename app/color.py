@@ -27,7 +27,7 @@ def linear_to_srgb(c):
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-LUMA = (0.2126, 0.7152, 0.0722)     # Rec. 709 luma weights, of sRGB-encoded values
+LUMA = (0.2126, 0.7152, 0.0722)     # Rec. 709 weights of R, G, B in luminance (of linear light) or luma (of sRGB values)
 
 
 _CHUNK = 1 << 18      # pixels converted at a time: float64 temporaries stay a few MB

@@ -20,11 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotrace import footprint
 from aerotrace.camera import Camera
 
-# trace.frag far_weight: the far field takes all of a pixel whose footprint's
-# long side is at least FAR_ALL aa_margin (so the pixel is not traced).
-FAR_ALL = 4.0
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
 TILE = 32              # pixels: the side of the squares whose rays are bounded together
@@ -36,7 +34,8 @@ class Rect:
     """Pixels x0 .. x1 - 1 of rows y0 .. y1 - 1 (bottom-up) and what draws
     them: SKY (a clear to the sky's colour), GROUND (the ground pass) or BASE
     (the base pass, with the trace passes after it); far, with the far
-    field's taps (some pixel may take part of the far field)."""
+    field's taps (some pixel may take part of the far field or of the
+    correction along its footprint's long side)."""
     x0: int
     y0: int
     x1: int
@@ -131,24 +130,6 @@ def visible_part(camera, width, height, lo, hi):
     return polygon
 
 
-def least_footprint(camera, width, height, polygon):
-    """A lower bound of the long side of the footprint (trace.frag's jx, jy)
-    of every pixel whose hit point lies in a polygon of the plane.  The sides
-    span a parallelogram of area t^2 |det(ddx, ddy, v)| / |v_z| (the pixel's
-    solid angle times the squared distance, over the cosine of incidence);
-    det(ddx, ddy, v) = det(ddx, ddy, dir00) = K for every ray, the rays'
-    forward component is 1 so t is the depth d along the view, and
-    |v_z| = h / d: the long side is at least sqrt(area) = sqrt(K d^3 / h),
-    least at the polygon's vertex of least depth."""
-    _, dir00, ddx, ddy = _rays(camera, width, height)
-    eye = np.asarray(camera.eye, float)
-    forward = _cross(ddy, ddx)
-    forward *= np.sign(forward @ dir00) / np.linalg.norm(forward)     # the view axis: rays' forward component 1
-    k = abs(float(_cross(ddx, ddy) @ dir00))
-    depth = min(float((p - eye) @ forward) for p in polygon)
-    return math.sqrt(k * max(depth, 0.0) ** 3 / eye[2])
-
-
 def _arc(directions):
     """(centre angle, half width) of the directions' arc, or None where they
     are not all within less than a half turn of their mean."""
@@ -199,12 +180,19 @@ def taps_can_reach(camera, width, height, lo, hi):
 def tile_bounds(camera, width, height):
     """Per square of TILE x TILE pixels (an array of tile rows, bottom-up, by
     tile columns), bounds over its pixel centres' rays v (trace.frag's
-    pixel_of): hits, some ray goes down; below, all do; least and most, the
-    footprint's long side at least and at most (least_footprint's bound at
-    the steepest ray; t = h / |v_z| and |step| <= t (|d_xy| + |v_xy| |d_z| /
-    |v_z|), inf unless below); lo and hi, the box of the hit points where
-    below (the corner rays' hits: the square's hit points are their convex
-    hull)."""
+    pixel_of): hits, some ray goes down; below, all do; least, the square
+    root of the footprint's area at least, and most, its long side at most;
+    lo and hi, the box of the hit points where below (the corner rays' hits:
+    the square's hit points are their convex hull).
+
+    The footprint's sides jx, jy span a parallelogram of area
+    t^2 |det(ddx, ddy, v)| / |v_z| (the pixel's solid angle times the
+    squared distance, over the cosine of incidence), det(ddx, ddy, v) =
+    det(ddx, ddy, dir00) = K for every ray, and t = h / |v_z|: sqrt(area) =
+    h sqrt(K) / |v_z|^1.5, least at the steepest ray; it bounds the long
+    side from below, and area / long side the short one.  Each side is
+    t |d_xy - v_xy d_z / v_z| <= t (|d_xy| + |v_xy| |d_z| / |v_z|), most at
+    the shallowest ray (inf unless all go down)."""
     _, dir00, ddx, ddy = _rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
     first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
@@ -255,19 +243,25 @@ def _rects(kind, far):
     return out + [(c0, r0, c1, rows, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
 
 
-def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False):
+def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False, far_texel=0.0,
+         far_scale=1.0):
     """The image of width x height pixels in rectangles (Plan), square by
     square: BASE where some pixel may hit a listed cell of the grid (the
     rectangle grid_box = (lo, hi); occupancy, an Occupancy whose layers
     together hold every listed block, says which boxes can list anything) that the far field (on where far_box,
     its pyramid's rectangle, is given) may not take all of; SKY where no
     pixel has any ground; GROUND elsewhere.  far: some pixel may take part of
-    the far field, in a frame where some tap can fall on far_box.  The
+    the far field or of the correction along its footprint's long side, in a
+    frame where some tap can fall on far_box, in a square whose taps can
+    reach a listed block (elsewhere the pyramid is empty, and the pixel's
+    ground is the far field's colour: gpu/farfield.py; far_texel, the
+    pyramid's base texel).  far_scale: the
+    picture's pixel side over a sample's, whose footprints the far field's
+    weights scale by (trace.frag far_scale).  The
     plan's layers: which of the occupancy's layers the BASE squares meet."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     polygon = visible_part(camera, width, height, lo, hi)
-    frame_traced = bool(polygon) and (far_box is None or least_footprint(camera, width, height, polygon)
-                                      < FAR_ALL * aa_margin * (1.0 + SAFETY))
+    frame_traced = bool(polygon)
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
     tiles = tile_bounds(camera, width, height)
     on_grid = np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1)
@@ -276,9 +270,27 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
         layers = occupancy.any(tiles["lo"], tiles["hi"]) | ~tiles["below"][..., None]
         on_grid &= layers.any(axis=-1)
     traced = frame_traced & tiles["hits"] & (~tiles["below"] | on_grid)
+    # The far field takes all of a pixel whose footprint's short side is at least FAR_ALL
+    # aa_margin (the short side is at least area / long side); the correction along the
+    # long side takes part of a pixel it does not take all of, whose long side is more than
+    # ALONG_FROM aa_margin; the far field part of one whose short side, so its long side,
+    # is more than FAR_FROM aa_margin.
+    with np.errstate(invalid="ignore"):
+        all_far = far_scale * tiles["least"] ** 2 / tiles["most"] >= footprint.FAR_ALL * aa_margin * (1.0 + SAFETY)
+    longer = lambda factor: taps & tiles["hits"] & (far_scale * tiles["most"] > factor * aa_margin * (1.0 - SAFETY))
+    far = longer(footprint.FAR_FROM) | (longer(footprint.ALONG_FROM) & ~all_far)
+    if occupancy is not None:
+        # A tap lies within half the long side of its pixel's hit point and reads
+        # texels within 1.5 of its level's, no larger than the filter's width (at
+        # most the long side), or of the base's: within 2 most + 1.5 far_texel.
+        with np.errstate(invalid="ignore"):
+            reach = (2.0 * tiles["most"] + 1.5 * far_texel) * (1.0 + SAFETY)
+        bounded = tiles["below"] & np.isfinite(reach)
+        r = np.where(bounded, reach, 0.0)[..., None]
+        near = ~bounded | occupancy.any(tiles["lo"] - r, tiles["hi"] + r).any(axis=-1)
+        far &= near
     if far_box is not None:
-        traced &= tiles["least"] < FAR_ALL * aa_margin * (1.0 + SAFETY)
-    far = taps & tiles["hits"] & (tiles["most"] > 2.0 * aa_margin * (1.0 - SAFETY))
+        traced &= ~all_far
     sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
     kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f)

@@ -477,61 +477,102 @@ float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
 uniform sampler2D farfield;
 uniform float far_texel;       // metres per texel of the pyramid's base
 uniform vec2 far_extent;       // metres the pyramid covers from the grid's origin
-const int MAX_TAPS = 4;        // along the long axis; beyond, the taps' level blurs across it
-// Taps one level below the one whose texel is the filter's width: a level's
-// texels are box averages and its bilinear filter a tent as wide again, so
-// one level lower is nearer the pixel's box (the fidelity benchmark: edge
-// error 9.2 -> 3.8 levels and sharpness 0.81 -> 0.98 overhead, 7.0 -> 4.9 and
-// 0.86 -> 0.99 over the whole field, the slow approach's error 0.79 % -> 0.69 %).
-const float FAR_LOD_BIAS = -1.0;
+uniform float far_scale;       // the picture's pixel side over a traced sample's (--samples)
 
-// The footprint's average colour from the pyramid: a few trilinear taps along
-// the footprint's long axis, each at the level of its short one (anisotropic
-// filtering by hand, the same on every driver).  `dist` is the hit point's
-// distance from the point below the eye: the footprint, a first-order
-// estimate, outgrows it only next to the horizon, where it would reach
-// behind the eye; its long side is kept within dist there (the pixel's true
-// footprint never reaches behind the eye), so the taps stay in front of it
+// The far field works along the footprint's axes: the longer of jx and jy
+// (major) and the two sides' lengths.  `dist` is the hit point's distance
+// from the point below the eye: the footprint, a first-order estimate,
+// outgrows it only next to the horizon, where it would reach behind the
+// eye; its long side is kept within dist there (the pixel's true footprint
+// never reaches behind the eye), so every tap stays in front of it
 // (app/visibility.py relies on this to leave out the taps of a frame that
 // cannot reach the map).
-vec3 far_field(vec2 pos, vec2 jx, vec2 jy, float weight, float dist) {
-#if FAR_TAPS
+struct Axes {
+    vec2 major;
+    float long_side, short_side;
+};
+
+Axes axes_of(vec2 jx, vec2 jy, float dist) {
     float lx = length(jx), ly = length(jy);
-    float long_side = max(lx, ly);
-    float shrink = min(1.0, dist / max(long_side, 1e-30));
-    vec2 major = (lx > ly ? jx : jy) * shrink;
-    long_side *= shrink;
-    float short_side = min(min(lx, ly), long_side);
-    // Taps closer than a base texel would add nothing the texture's own
-    // bilinear filter does not.
-    int taps = int(clamp(ceil(long_side / max(short_side, far_texel)), 1.0, float(MAX_TAPS)));
-    // No taps where the far field takes nothing or all taps lie off the map
-    // (all background): the loop below then runs one masked body (llvmpipe
-    // runs a loop's body at least once), and n taps n bodies.
-    vec2 half_span = 0.5 * abs(major);
-    bool off_map = any(lessThan(pos + half_span, vec2(0.0))) || any(greaterThanEqual(pos - half_span, far_extent));
-    if (weight <= 0.0 || off_map) taps = 0;
-    if (taps == 0) return background;
-    float lod = log2(max(short_side, long_side / float(taps)) / far_texel) + FAR_LOD_BIAS;
-    vec3 sum = vec3(0.0);
-    int k = 0;
-    do {   // tested at the end (shade_domain says why)
-        vec2 x = pos + major * ((float(k) + 0.5) / float(taps) - 0.5);
-        bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
-        sum += on_map ? textureLod(farfield, x / far_extent, lod).rgb : background;
-    } while (++k < taps);
-    return sum / float(taps);
-#else
-    // A frame whose taps cannot reach the map (FAR_TAPS 0) takes the background.
-    return background;
-#endif
+    Axes a;
+    float shrink = min(1.0, dist / max(max(lx, ly), 1e-30));
+    a.major = (lx > ly ? jx : jy) * shrink;
+    a.long_side = max(lx, ly) * shrink;
+    a.short_side = min(min(lx, ly), a.long_side);
+    return a;
 }
 
-// How much of the far field a footprint takes, by its long side: none while
-// the trace's own coverage holds (up to 2 aa_margin, where it clamps
-// footprints), all from 4 aa_margin on.
+// Whether the span pos +- half_span lies off the pyramid (all of it empty).
+bool off_map(vec2 pos, vec2 half_span) {
+    return any(lessThan(pos + half_span, vec2(0.0))) || any(greaterThanEqual(pos - half_span, far_extent));
+}
+
+// The pyramid at level lod (trilinear; FAR_LOD_BIAS below the level whose
+// texel is the filter's width: a level's texels are box averages and its
+// bilinear filter a tent as wide again, so one level lower matches the
+// pixel's box): colour premultiplied by coverage, and coverage (nothing
+// off the map).
+vec4 far_tap(vec2 x, float width) {
+    bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
+    return on_map ? textureLod(farfield, x / far_extent, log2(width / far_texel) + FAR_LOD_BIAS) : vec4(0.0);
+}
+
+// The footprint's average colour: an odd number of taps along its long
+// axis, each filtered at the short side or the taps' spacing, whichever is
+// wider (anisotropic filtering by hand, the same on every driver), over the
+// pixel's ground where the pyramid's coverage leaves it (app/gpu/farfield.py).
+// `width` is that filter's, `here` the middle tap's colour, at the hit point,
+// `spread` how much their luminance swings back and forth beyond its range
+// (lines across the axis, repeated; 0 for a ramp or a step).  No taps where
+// the far field takes nothing or all of them lie off the map: the loop then
+// runs one masked body (llvmpipe runs a loop's body at least once, and
+// tested at the end, as here, no more than its trip count).
+vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_part, float dist, out float width,
+              out vec3 here, out float spread) {
+    Axes a = axes_of(jx, jy, dist);
+    // Taps closer than a base texel would add nothing the texture's own
+    // bilinear filter does not.
+    int taps = int(clamp(ceil(a.long_side / max(a.short_side, far_texel)), 1.0,
+                         float(far_part ? FAR_MAX_TAPS : ALONG_MAX_TAPS))) | 1;
+    width = max(a.short_side, a.long_side / float(taps));
+    here = ground;
+    spread = 0.0;
+    if (!wanted || off_map(pos, 0.5 * abs(a.major))) return ground;
+    // The taps summed premultiplied, the ground laid under their mean coverage
+    // once: over bare ground every sum is 0 and the mean the ground exactly.
+    vec4 sum = vec4(0.0);
+    vec2 range = vec2(1e30, -1e30);
+    float travel = 0.0, last = 0.0;
+    int k = 0;
+    do {
+        vec4 tap = far_tap(pos + a.major * ((float(k) + 0.5) / float(taps) - 0.5), width);
+        vec3 c = tap.rgb + (1.0 - tap.a) * ground;
+        float y = dot(c, LUMINANCE);
+        range = vec2(min(range.x, y), max(range.y, y));
+        travel += k > 0 ? abs(y - last) : 0.0;
+        last = y;
+        if (2 * k + 1 == taps) here = c;
+        sum += tap;
+    } while (++k < taps);
+    spread = travel - (range.y - range.x);
+    return sum.rgb / float(taps) + (1.0 - sum.a / float(taps)) * ground;
+}
+
+// How much of the far field a pixel takes, by its footprint's short side:
+// none up to FAR_FROM aa_margin (the trace's coverage resolves it), all
+// from FAR_ALL aa_margin on (aerotrace.footprint, weights).  Supersampled
+// (far_scale N), the picture's pixel decides, not the sample: its N x N
+// samples then average to it, each filtered at its own footprint.
 float far_weight(vec2 jx, vec2 jy) {
-    return clamp(max(length(jx), length(jy)) / (2.0 * aa_margin) - 1.0, 0.0, 1.0);
+    return clamp((far_scale * min(length(jx), length(jy)) / aa_margin - FAR_FROM) / (FAR_ALL - FAR_FROM), 0.0, 1.0);
+}
+
+// How much of the correction along the footprint's long side (finish) a
+// traced pixel takes, by that side: none up to ALONG_FROM aa_margin (the
+// lists cover the footprint), all from ALONG_ALL aa_margin on.
+float along_weight(vec2 jx, vec2 jy) {
+    return clamp((far_scale * max(length(jx), length(jy)) / aa_margin - ALONG_FROM) / (ALONG_ALL - ALONG_FROM),
+                 0.0, 1.0);
 }
 #endif
 
@@ -558,11 +599,13 @@ struct Pixel {
     float ground;    // the part of the pixel below the horizon (smooth), or 0 / 1 (paper)
     ivec2 cell;      // list1: the domain of p0, clamped to the grid
     bool listed;     // p0 on the grid (and, with the far field, not all far field)
-    bool traced;     // the ray meets the plane (and the far field does not take all)
+    bool hits;       // the ray meets the plane (within a million cells of the grid)
+    bool traced;     // it does, and the far field does not take all
     vec2 p0;         // the hit point from its cell's corner
     vec2 pos;        // the hit point from the grid's origin
     vec2 jx, jy;     // its footprint: steps per pixel right and up
     float far;       // how much the far field takes (0 without it)
+    float along;     // how much of the correction along the long side the traced part takes (finish)
     float dist;      // the hit point's distance from the point below the eye
 };
 
@@ -592,20 +635,54 @@ Pixel pixel_of(vec2 pixel) {
     px.pos = rel + vec2(eye_cell) * cell_size;                // p0 from the grid's origin
     px.dist = length(v.xy) * t;
     px.far = 0.0;
+    px.along = 0.0;
 #if FAR_FIELD
     // Where the far field takes all, the trace is skipped (its list left empty).
     px.far = hits ? far_weight(px.jx, px.jy) : 0.0;
+    px.along = hits ? along_weight(px.jx, px.jy) * (1.0 - px.far) : 0.0;
     px.listed = px.listed && px.far < 1.0;
 #endif
-    px.traced = hits && all(lessThan(abs(cell_f), vec2(1e6))) && px.far < 1.0;
+    px.hits = hits && all(lessThan(abs(cell_f), vec2(1e6)));
+    px.traced = px.hits && px.far < 1.0;
     return px;
 }
 
-// The picture from the plane's colour at a pixel: the far field blended in,
-// the sky above the horizon.
-vec3 finish(Pixel px, vec3 colour) {
+// The picture from the plane's colour at a pixel: the far field blended in
+// and the averaging along the footprint's long side, the sky above the horizon.
+vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep) {
+    keep = 1.0;
 #if FAR_FIELD
-    if (px.far > 0.0) colour = mix(colour, far_field(px.pos, px.jx, px.jy, px.far, px.dist), px.far);
+#if FAR_TAPS
+    // The far field's share; and for the traced share, what averaging along the
+    // footprint's long side changes: the trace resolves the footprint's short
+    // side, but its lists reach only 2 aa_margin along the long one, so lines
+    // crossing a long footprint come out sampled, not averaged.  The pyramid at
+    // the same filter width gives the mean along the long axis and the value at
+    // the hit point; their difference carries the averaging over to the trace.
+    // Lines along the axis do not change along it: the difference is zero there,
+    // and they keep the trace's sharpness.  Where the pyramid itself varies along
+    // the axis (lines across it, finer than its texels can hold, so the
+    // difference misses them), the trace's own detail gives way to the mean, by
+    // the taps' spread.  Over bare ground every tap is the ground, and the
+    // picture is the trace's exactly, as in a variant without the taps.  keep:
+    // the trace's weight in the result (the trace passes add theirs with it).
+    float width, spread;
+    vec3 here;
+    vec3 mean = far_mean(px.pos, px.jx, px.jy, ground, px.far > 0.0 || px.along > 0.0, px.far > 0.0, px.dist,
+                         width, here, spread);
+    vec3 trace = colour;
+    colour = mix(colour, mean, px.far);
+    keep = 1.0 - px.far;
+    if (px.along > 0.0) {
+        float damp = px.along * clamp(spread / ALIAS_SPREAD, 0.0, 1.0);
+        colour += px.along * (mean - here) - damp * (trace - here);
+        keep -= damp;
+    }
+#else
+    // Pixels whose taps can reach no listed cell (app/visibility.py): the ground.
+    colour = mix(colour, ground, px.far);
+    keep = 1.0 - px.far;
+#endif
 #endif
     if (show_grid && px.listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(px.p0, px.jx, px.jy));
     return mix(sky, colour, px.ground);
@@ -616,9 +693,10 @@ vec3 finish(Pixel px, vec3 colour) {
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     int tested;
-    vec3 colour = shade_domain(px.cell, px.listed, px.traced, ground_colour(px.traced, px.pos, px.jx, px.jy),
-                               px.p0, px.pos, px.jx, px.jy, tested);
-    frag = vec4(finish(px, colour), float(tested));
+    vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
+    vec3 colour = shade_domain(px.cell, px.listed, px.traced, ground, px.p0, px.pos, px.jx, px.jy, tested);
+    float keep;
+    frag = vec4(finish(px, colour, ground, keep), float(tested));
 }
 #elif PASS == 3
 // A frame in which no pixel can be traced (app/visibility.py: the camera
@@ -626,7 +704,9 @@ void main() {
 // ground and the far field in one pass, with neither lists nor passes after.
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
-    frag = vec4(finish(px, ground_colour(px.traced, px.pos, px.jx, px.jy)), 0.0);
+    vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
+    float keep;
+    frag = vec4(finish(px, ground, ground, keep), 0.0);
 }
 #elif PASS == 1
 // The base pass: the picture without lines (sky, ground, the far field), the
@@ -639,9 +719,10 @@ layout(location = 1) out vec4 under;
 
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
-    vec3 ground = ground_colour(px.traced, px.pos, px.jx, px.jy);
-    frag = vec4(finish(px, ground), 0.0);
-    under = vec4(ground, px.ground * (1.0 - px.far));
+    vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
+    float keep;
+    frag = vec4(finish(px, ground, ground, keep), 0.0);
+    under = vec4(ground, px.ground * keep);
     bool curved;
     uint head = list_head(px.cell, curved);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
@@ -652,9 +733,9 @@ void main() {
 #else
 // A trace pass, drawn at its depth with the depth test EQUAL, so only blocks
 // with pixels routed to it run it.  It adds what the lines change to
-// the base pass's picture, blended additively: the weight of the ground in
-// the picture (the far field's share and the sky's taken off) times the
-// traced colour minus the ground.
+// the base pass's picture, blended additively: the weight of the trace in
+// the picture (finish's keep: the far field's share, the damped detail and
+// the sky's taken off) times the traced colour minus the ground.
 uniform sampler2D base_under;
 
 void main() {

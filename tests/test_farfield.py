@@ -4,7 +4,7 @@ against the reference, and convergence to the footprint's average far away."""
 import numpy as np
 import pytest
 
-from aerotrace import bench, color, gpu, mapfile, reference, scene
+from aerotrace import bench, color, gpu, mapfile, reference, scene, visibility
 from aerotrace.gpu import farfield
 from aerotrace.camera import Camera
 
@@ -43,29 +43,41 @@ def test_layout_coarsens_to_fit_and_gives_up_when_it_cannot(stripes):
 def test_each_level_is_the_exact_average_of_the_one_below(stripes):
     sc, _ = stripes
     lay = farfield.layout(sc.grid)
-    base = np.random.default_rng(1).uniform(0, 1, (lay.samples[1], lay.samples[0], 3)).astype(np.float32)
-    levels = farfield.pyramid(base, sc.table.background, lay)
+    base = np.random.default_rng(1).uniform(0, 1, (lay.samples[1], lay.samples[0], 4)).astype(np.float32)
+    levels = farfield.pyramid(base, lay)
     assert len(levels) == farfield.LEVELS + 1 and levels[0].shape[:2] == lay.size[::-1]
-    assert np.allclose(levels[0][lay.samples[1]:], sc.table.background)      # padding: the background
+    assert (levels[0][lay.samples[1]:] == 0).all()      # padding: nothing, coverage 0
     for below, above in zip(levels, levels[1:]):
         h, w = above.shape[:2]
-        assert np.allclose(above, below.reshape(h, 2, w, 2, 3).mean(axis=(1, 3)), atol=1e-6)
+        assert np.allclose(above, below.reshape(h, 2, w, 2, 4).mean(axis=(1, 3)), atol=1e-6)
     # Every level keeps the mean of the whole padded base.
     assert np.allclose(levels[-1].mean(axis=(0, 1), dtype=np.float64), levels[0].mean(axis=(0, 1), dtype=np.float64),
                        atol=1e-5)
 
 
 def test_encoding_round_trips_within_a_level(stripes):
-    level = np.linspace(0, 1, 3 * 64, dtype=np.float32).reshape(8, 8, 3)
+    level = np.linspace(0, 1, 4 * 64, dtype=np.float32).reshape(8, 8, 4)
     rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(8, 8, 4)
-    assert np.abs(rgba[..., :3].astype(int) - color.to_srgb8(level).astype(int)).max() <= 1
-    assert (rgba[..., 3] == 255).all()
+    assert np.abs(rgba[..., :3].astype(int) - color.to_srgb8(level[..., :3]).astype(int)).max() <= 1
+    assert np.array_equal(rgba[..., 3], np.round(level[..., 3] * 255).astype(np.uint8))
 
 
-def test_bake_agrees_with_the_reference(stripes):
+# Two marked squares 400 m apart: the grid between them lists nothing.
+GAP = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+       "areas": [{"rings": [[[x, 0], [x + 20, 0], [x + 20, 20], [x, 20]]], "surface": "asphalt"} for x in (0, 400)],
+       "polylines": [{"points": [[x + 2, 10], [x + 18, 10]], "width": 0.5, "color": "#ffffff"} for x in (0, 400)]}
+
+
+@pytest.mark.parametrize("source", ["stripes", "gap"])
+def test_bake_agrees_with_the_reference(ctx, stripes, source):
     """Texel centres, footprint one texel, smooth mode: the shader's bake
-    against the reference's shade at the same points."""
-    sc, renderer = stripes
+    against the reference's shade at the same points where the texel's cell
+    lists anything (coverage 1), nothing elsewhere (colour and coverage 0)."""
+    if source == "stripes":
+        sc, renderer = stripes
+    else:
+        sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
+        renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     lay = farfield.layout(sc.grid)
     baked = renderer.bake(lay)
     rng = np.random.default_rng(4)
@@ -75,7 +87,35 @@ def test_bake_agrees_with_the_reference(stripes):
     jx, jy = step + [lay.texel, 0.0], step + [0.0, lay.texel]
     want, *_ = reference.shade(sc.table, sc.grid, np.zeros(len(p0)), p0, jx, jy, "smooth")
     got = baked[idx[:, 1], idx[:, 0]]
-    assert np.abs(got - want).max() < 1e-2 and np.abs(got - want).mean() < 1e-4
+    cells = idx >> lay.shift
+    listed = sc.grid.count[cells[:, 1] * sc.grid.shape[0] + cells[:, 0]] > 0
+    assert listed.any() and listed.all() == (source == "stripes")    # the stripes' grid is all paved
+    assert np.array_equal(got[:, 3], listed.astype(np.float32)) and (got[~listed, :3] == 0).all()
+    diff = np.abs(got[listed, :3] - want[listed])
+    assert diff.max() < 1e-2 and diff.mean() < 1e-4
+    if source == "gap":
+        renderer.release()
+
+
+def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_changes_nothing(ctx, monkeypatch):
+    """Low over the empty middle, looking across it: the pyramid holds
+    nothing there, so the far field is the pixel's own ground (as the trace's,
+    to rounding), and the frame plan, which leaves the taps out of squares
+    that can reach no listed block, gives the picture of taps everywhere."""
+    sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
+    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    cam = Camera(eye=(210.0, -60.0, 4.0), look_at=(210.0, 10.0, 0.0), fov=20)
+    size = (96, 54)
+    plan = renderer.plan(cam, *size, "smooth", renderer.far_field()[1])
+    assert any(r.far for r in plan.rects) and not all(r.far for r in plan.rects if r.kind != visibility.SKY)
+    planned = renderer.render(cam, size, far_field=True).rgb
+    plain = renderer.render(cam, size).rgb
+    assert np.abs(planned - plain).max() < 1e-6
+    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None,
+                        samples=1: visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
+                                                                         True),)))
+    assert np.array_equal(renderer.render(cam, size, far_field=True).rgb, planned)
+    renderer.release()
 
 
 LOW = [Camera(eye=(-40.0 + 1.1 * k, 0.0, 6.0), look_at=(300.0, 0.0, 0.0), fov=50) for k in range(5)]

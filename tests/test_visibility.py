@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from aerotrace import gpu, mapfile, reference, scene, visibility
+from aerotrace import footprint, gpu, mapfile, reference, scene, visibility
 from aerotrace.camera import Camera
 from aerotrace.errors import UserError
 
@@ -41,10 +41,10 @@ def pixels(camera, size):
 
 @settings(max_examples=150, deadline=None)
 @given(cameras, st.sampled_from(SIZES))
-def test_the_visible_part_and_least_footprint_hold_at_every_pixel(camera, size):
+def test_the_visible_part_holds_at_every_pixel(camera, size):
     camera = valid(camera)
     assume(camera is not None)
-    hits, p0, long_side, _, _ = pixels(camera, size)
+    hits, p0, _, _, _ = pixels(camera, size)
     on = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1)
     polygon = visibility.visible_part(camera, *size, LO, HI)
     if not polygon:
@@ -52,18 +52,40 @@ def test_the_visible_part_and_least_footprint_hold_at_every_pixel(camera, size):
         return
     for p in polygon:   # on the plane, inside the rectangle
         assert abs(p[2]) < 1e-9 and np.all(p[:2] >= LO - 1e-6) and np.all(p[:2] <= HI + 1e-6)
-    if on.any():
-        assert long_side[on].min() >= visibility.least_footprint(camera, *size, polygon) * (1 - 1e-9)
 
 
-def test_least_footprint_is_exact_straight_down():
+def per_square(values, size):
+    """Pixel values (rows bottom-up) grouped by visibility.TILE squares: (square row, column) -> values."""
+    rows, cols = np.indices(size[::-1]) // visibility.TILE
+    return {(r, c): values[(rows == r) & (cols == c)] for r, c in set(zip(rows.ravel(), cols.ravel()))}
+
+
+@settings(max_examples=150, deadline=None)
+@given(cameras, st.sampled_from(SIZES))
+def test_the_footprint_bounds_hold_at_every_pixel_of_their_square(camera, size):
+    """tile_bounds: the square root of every footprint's area is at least
+    `least`, its long side at most `most`."""
+    camera = valid(camera)
+    assume(camera is not None)
+    _, t0, _, jx, jy = reference.hit_points(camera, *size)
+    tiles = visibility.tile_bounds(camera, *size)
+    area = np.abs(jx[..., 0] * jy[..., 1] - jx[..., 1] * jy[..., 0])
+    long_side = np.maximum(np.linalg.norm(jx, axis=-1), np.linalg.norm(jy, axis=-1))
+    hits = np.isfinite(t0)
+    for (r, c), root in per_square(np.where(hits, np.sqrt(area), np.inf), size).items():
+        assert root.min() >= tiles["least"][r, c] * (1 - 1e-9)
+    for (r, c), side in per_square(np.where(hits, long_side, 0.0), size).items():
+        assert side.max() <= tiles["most"][r, c] * (1 + 1e-9)
+
+
+def test_the_least_footprint_is_exact_straight_down():
     """Below a camera looking straight down the footprint is a square of
     h * 2 tan(fov / 2) / height metres: the bound's closed form there."""
     camera = Camera(eye=(300, 0, 120), look_at=(300, 0, 0), up=(0, 1, 0), fov=40).validate()
     size = (64, 48)
-    polygon = visibility.visible_part(camera, *size, LO, HI)
     side = 120 * 2 * math.tan(math.radians(20)) / 48
-    assert visibility.least_footprint(camera, *size, polygon) == pytest.approx(side, rel=1e-9)
+    least = visibility.tile_bounds(camera, *size)["least"]
+    assert least.min() == pytest.approx(side, rel=1e-9)
 
 
 @settings(max_examples=150, deadline=None)
@@ -98,6 +120,9 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
                          for x in range(10, 600, 7)]
            + [{"points": [[0, 0], [600, 0]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"}]}
 
+FAR_TEXEL = 1.1       # metres, the pyramid's base texel in the plan's test
+
+
 class Occupied:
     """An Occupancy-like stand-in: cells listed only in x < 300."""
 
@@ -116,7 +141,8 @@ def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, 
     assume(camera is not None)
     aa_margin = 0.5
     far_box = (LO - 40.0, HI + 40.0) if far_field else None
-    plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box, Occupied() if occupied else None, paper)
+    plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box, Occupied() if occupied else None, paper,
+                           far_texel=FAR_TEXEL)
     kind = np.full(size[::-1], "", dtype=object)
     far = np.zeros(size[::-1], bool)
     for r in plan.rects:
@@ -125,14 +151,23 @@ def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, 
         far[r.y0:r.y1, r.x0:r.x1] = r.far
     assert (kind != "").all()
     v, t0, p0, jx, jy = reference.hit_points(camera, *size)
-    hits, p0, long_side, _, _ = pixels(camera, size)
-    weight = np.where(hits, np.clip(long_side / (2 * aa_margin) - 1, 0, 1), 0) if far_field else np.zeros(hits.shape)
-    traced = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1) & (weight < 1)
+    hits = np.isfinite(t0)
+    far_weight, along = footprint.weights(jx, jy, aa_margin) if far_field else (np.zeros(hits.shape),) * 2
+    far_weight, along = (np.where(hits, w, 0.0) for w in (far_weight, along))
+    traced = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1) & (far_weight < 1)
     if occupied:
         traced &= p0[..., 0] < 300.0
     assert (kind[traced] == visibility.BASE).all()
     if far_field and visibility.taps_can_reach(camera, *size, *far_box):
-        assert far[weight > 0].all()
+        # A pixel's taps read texels within half its (shortened) long side and
+        # 1.5 texels of the taps' level (no wider than the filter, at most that
+        # side) or of the base of its hit point: where they can meet a listed
+        # block, the pixel's rectangle has the taps, and the correction's.
+        _, _, long_side, _, dist = pixels(camera, size)
+        shortened = np.minimum(long_side, dist)
+        reach = 0.5 * shortened + 1.5 * np.maximum(shortened, FAR_TEXEL)
+        meets = (p0[..., 0] - reach < 300.0) if occupied else np.ones(hits.shape, bool)
+        assert far[((far_weight > 0) | (along > 0)) & meets].all()
     else:
         assert not far.any()
     _, dir00, ddx, ddy = visibility._rays(camera, *size)
@@ -166,9 +201,9 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
     assert any(r.far for r in plan.rects) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
-    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None:
-                        visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
-                                                               layout is not None),)))
+    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None,
+                        samples=1: visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
+                                                                          layout is not None),)))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)

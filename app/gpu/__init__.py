@@ -56,7 +56,7 @@ class Renderer:
             _texture(ctx, p.blocks[..., None], 1, "u4")]
         self.programs = Programs(ctx, p, table)
         self.offscreen = Offscreen(ctx, tile)
-        self._far = FarField(ctx, grid, table.background, self.programs, self.offscreen, self.textures)
+        self._far = FarField(ctx, grid, self.programs, self.offscreen, self.textures)
         self._occupancy = visibility.Occupancy(p.block_classes, p.origin, p.cell_size * BLOCK)
 
     @property
@@ -82,7 +82,8 @@ class Renderer:
         """The far field's bake pass on its own (farfield.FarField.bake)."""
         return self._far.bake(layout)
 
-    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False):
+    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
+                 samples=1):
         """The passes of a frame with their camera set and textures bound: in
         rectangles (``plan``), the sky alone where no pixel sees the ground,
         the ground alone where none can be traced, elsewhere a base pass and
@@ -91,14 +92,14 @@ class Renderer:
         taps only where it may take part; or one pass for the grid view,
         brute force and plain framebuffers that need a trace.  The far field
         (smooth mode) is resolved first: its bake on first use is a pass of
-        its own."""
+        its own.  width x height are samples, `samples` to a pixel's side."""
         far = self._far.get() if far_field and mode == "smooth" else None
         layout = far[1] if far else None
         get = self.programs.get
         if show_grid or brute_force:
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
-            plan = self.plan(camera, width, height, mode, layout)
+            plan = self.plan(camera, width, height, mode, layout, samples)
             if single and plan.trace_box is not None:
                 passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=any(r.far for r in plan.rects)))
             else:
@@ -111,18 +112,21 @@ class Renderer:
                          for (styled, curved), m in zip(TRACE_CLASSES, met) if m and plan.trace_box is not None]
                 passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
                                 sky=tuple(self.table.sky))
-        passes.set_uniforms(camera_uniforms(self.packed, camera.validate(), width, height))
+        passes.set_uniforms({**camera_uniforms(self.packed, camera.validate(), width, height),
+                             "far_scale": float(samples)})
         bind(self.textures, far[0] if far else None)
         return passes
 
-    def plan(self, camera, width, height, mode="smooth", layout=None):
+    def plan(self, camera, width, height, mode="smooth", layout=None, samples=1):
         """visibility.plan of a camera's image of this scene's grid in a
-        mode, with the far field of a farfield.Layout."""
+        mode, with the far field of a farfield.Layout, `samples` to a
+        pixel's side."""
         p = self.packed
         grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
         return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box, self._occupancy,
-                               paper=mode == "paper")
+                               paper=mode == "paper", far_texel=0.0 if layout is None else layout.texel,
+                               far_scale=samples)
 
     @_current
     def target(self, size):
@@ -153,7 +157,7 @@ class Renderer:
         each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
         width, height = size
         n = int(samples)
-        passes = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field)
+        passes = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field, samples=n)
         for _, rgb, tested in self.offscreen.strips(passes, width, height, n):
             yield rgb, tested
 

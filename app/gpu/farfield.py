@@ -4,15 +4,33 @@ Far ahead, or at grazing angles, one pixel's footprint on the plane covers
 metres: more than the trace's coverage can resolve (it clamps footprints to
 2 aa_margin so fringes stay inside listed cells), and a single ray per pixel
 then samples lines and dashes at random, which shimmers as the camera moves.
-There the shader blends in the footprint's average colour from this pyramid
-instead (shaders/trace.frag, far_field and far_weight).
+The footprint is a long thin parallelogram there, and its two sides fail
+differently (shaders/trace.frag, far_field, far_along and their weights,
+aerotrace.footprint):
+
+- across, its short side: the trace resolves it exactly up to FAR_FROM
+  aa_margin, sharper than any pyramid of metre texels could; from there to
+  FAR_ALL aa_margin the pixel blends over to the pyramid's anisotropic
+  average of the footprint, which takes it whole beyond;
+- along, its long side: the lists reach 2 aa_margin beyond a cell, so a
+  line crossing a long footprint is sampled, not averaged.  The traced
+  pixel adds what averaging along the long side changes, from the pyramid
+  at the short side's width: taps along the long axis minus the tap at the
+  hit point.  Lines along the axis do not change along it, so they keep
+  the trace's sharpness; lines across it get their average.
 
 Level 0 divides each domain into 2^shift x 2^shift texels (about a metre);
 it is baked by the trace itself in smooth mode, one sample per texel whose
 coverage is box-filtered over the texel (the trace's own anti-aliasing, with
 the footprint of one texel, clamped to 2 aa_margin like any footprint).
-Level n + 1 averages 2 x 2 texels of level n in linear light: with the base
-padded by background texels to a multiple of 2^LEVELS, every level is an
+Only texels whose cell lists something hold a colour, with coverage 1;
+the others hold nothing (coverage 0), and the shader lays the pixel's own
+ground colour, filtered as the trace filters it, under the pyramid's
+coverage.  So the far field over bare ground is the ground exactly, and a
+frame leaves the taps out wherever they can reach no listed block
+(app/visibility.py) without changing a pixel.  Level n + 1 averages 2 x 2
+texels of level n in linear light, colour premultiplied by coverage: with
+the base padded by empty texels to a multiple of 2^LEVELS, every level is an
 exact average, so the level of a footprint holds its mean, not an alias.
 """
 
@@ -55,12 +73,11 @@ def layout(grid, max_size=MAX_SIDE):
     return Layout(shift=shift, texel=grid.cell_size / (1 << shift), samples=(nx << shift, ny << shift), size=size)
 
 
-def pyramid(base, background, layout):
-    """Level 0 (the base padded with the background to layout.size) and
-    LEVELS levels of 2 x 2 averages, linear RGB, rows bottom-up."""
+def pyramid(base, layout):
+    """Level 0 (the base, linear RGB and coverage, padded with nothing to
+    layout.size) and LEVELS levels of 2 x 2 averages, rows bottom-up."""
     width, height = layout.size
-    level = np.empty((height, width, 3), dtype=np.float32)
-    level[...] = np.asarray(background, dtype=np.float32)
+    level = np.zeros((height, width, 4), dtype=np.float32)
     level[:base.shape[0], :base.shape[1]] = base
     levels = [level]
     for _ in range(LEVELS):
@@ -73,11 +90,14 @@ _SRGB = np.round(linear_to_srgb(np.linspace(0.0, 1.0, 65536)) * 255.0).astype(np
 
 
 def encode(level):
-    """Linear RGB level -> sRGB8 RGBA bytes for a GL_SRGB8_ALPHA8 texture
-    (the GPU filters it in linear light); through a 16-bit table, fast."""
-    rgba = np.full(level.shape[:2] + (4,), 255, dtype=np.uint8)
-    index = np.clip(level * np.float32(65535.0) + np.float32(0.5), 0.0, 65535.0).astype(np.uint16)
+    """A level (premultiplied linear RGB, coverage) -> RGBA bytes for a
+    GL_SRGB8_ALPHA8 texture: the colour through the sRGB curve (the GPU
+    decodes and filters it in linear light; through a 16-bit table, fast),
+    the coverage linear."""
+    rgba = np.empty(level.shape[:2] + (4,), dtype=np.uint8)
+    index = np.clip(level[..., :3] * np.float32(65535.0) + np.float32(0.5), 0.0, 65535.0).astype(np.uint16)
     rgba[..., :3] = _SRGB[index]
+    rgba[..., 3] = np.round(np.clip(level[..., 3], 0.0, 1.0) * 255.0)
     return rgba.tobytes()
 
 
@@ -85,8 +105,8 @@ class FarField:
     """The pyramid of one scene as a mipmapped sRGB texture, baked on first
     use by the scene's own trace (the BAKE variant)."""
 
-    def __init__(self, ctx, grid, background, programs, offscreen, textures):
-        self.ctx, self.grid, self.background = ctx, grid, background
+    def __init__(self, ctx, grid, programs, offscreen, textures):
+        self.ctx, self.grid = ctx, grid
         self.programs, self.offscreen, self.textures = programs, offscreen, textures
         self._baked = None        # (texture, layout); False where the grid is too large
 
@@ -99,20 +119,23 @@ class FarField:
         return self._baked or None
 
     def bake(self, grid_layout):
-        """The bake pass: linear RGB texels over the grid, 2^shift per cell
-        side, as an (h, w, 3) float32 array (rows bottom-up)."""
+        """The bake pass: texels over the grid, 2^shift per cell side, as an
+        (h, w, 4) float32 array (rows bottom-up): linear RGB and coverage 1
+        where the texel's cell lists anything, 0 and 0 elsewhere (the
+        shader draws the ground there, as the trace does)."""
         variant = self.programs.get("smooth", bake=True)
         variant.set("bake_shift", grid_layout.shift)
         bind(self.textures)
         width, height = grid_layout.samples
-        out = np.empty((height, width, 3), dtype=np.float32)
-        for top, rgb, _ in self.offscreen.strips(Passes(self.ctx, single=variant), width, height, 1):
-            out[height - top - len(rgb):height - top] = rgb[::-1]
+        out = np.empty((height, width, 4), dtype=np.float32)
+        for top, rgb, tested in self.offscreen.strips(Passes(self.ctx, single=variant), width, height, 1):
+            listed = (tested[::-1] > 0)[..., None]
+            out[height - top - len(rgb):height - top] = np.concatenate([rgb[::-1] * listed, listed], axis=-1)
         return out
 
     def levels(self, grid_layout):
-        """The pyramid's levels, linear RGB (``pyramid`` of the bake)."""
-        return pyramid(self.bake(grid_layout), self.background, grid_layout)
+        """The pyramid's levels, premultiplied linear RGB and coverage (``pyramid`` of the bake)."""
+        return pyramid(self.bake(grid_layout), grid_layout)
 
     def _texture(self, grid_layout):
         levels = self.levels(grid_layout)

@@ -7,6 +7,7 @@ from importlib import resources
 import moderngl
 import numpy as np
 
+from aerotrace import footprint
 from aerotrace.domains import GRID_COLOR
 from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
 from aerotrace.gpu import passes
@@ -120,8 +121,9 @@ def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field
 
 
 def far_field_uniforms(layout):
-    """The far-field pyramid's uniforms for a farfield.Layout."""
-    return {"farfield": FAR_FIELD_UNIT, "far_texel": layout.texel,
+    """The far-field pyramid's uniforms for a farfield.Layout (far_scale:
+    one sample a pixel; a supersampled render sets its own)."""
+    return {"farfield": FAR_FIELD_UNIT, "far_texel": layout.texel, "far_scale": 1.0,
             "far_extent": tuple(float(v) * layout.texel for v in layout.size)}
 
 
@@ -134,14 +136,14 @@ class Programs:
         self.ctx = ctx
         self._variants = {}
         self._uniforms = scene_uniforms(packed, table)
-        self._defines = {**shader_defines(), **scene_defines(table, packed)}
+        self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
             styled=True, taps=True, curved=True):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
-        blends in the pyramid (taps=False: a frame whose taps cannot reach
-        the map), bake is the pyramid's own top-down pass; frame_pass
+        blends in the pyramid (taps=False: pixels whose taps can reach no
+        listed block), bake is the pyramid's own top-down pass; frame_pass
         SINGLE, BASE, TRACE (aerotrace.gpu.passes) or GROUND; styled=False
         leaves out the code of dashes and caps (for cells that list none),
         curved=False the curve's (for blocks of straight segments)."""

@@ -26,7 +26,7 @@ import numpy as np
 from PIL import Image
 
 from aerotrace import camera as camera_mod
-from aerotrace import checks, gpu, staged, terminal
+from aerotrace import checks, footprint, gpu, staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
 from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints
@@ -81,8 +81,9 @@ def _camera_entry(cam):
 
 
 def _write_far_field(renderer, folder):
-    """The pyramid's levels as sRGB PNG files (rows bottom-up, as the GL
-    texture's), or None where the grid is too large for the pyramid."""
+    """The pyramid's levels as RGBA PNG files (colour premultiplied by
+    coverage through the sRGB curve, coverage linear; rows bottom-up, as the
+    GL texture's), or None where the grid is too large for the pyramid."""
     got = renderer.far_field_levels(FAR_FIELD_SIDE)
     if got is None:
         return None
@@ -91,7 +92,7 @@ def _write_far_field(renderer, folder):
     for k, level in enumerate(levels):
         rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
         name = f"far-{k}.png"
-        Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(folder / name, optimize=False, compress_level=6)
+        Image.fromarray(rgba).save(folder / name, optimize=False, compress_level=6)
         files.append(name)
     return {"levels": files, "size": list(layout.size),
             "uniforms": {k: v for k, v in programs.far_field_uniforms(layout).items() if k != "farfield"}}
@@ -194,7 +195,8 @@ def _write_site(sc, renderer, folder):
     (folder / "shaders").mkdir()
     for name in PAGE_FILES:
         shutil.copyfile(resources.files("aerotrace.web").joinpath(name), folder / name)
-    scene_defines = {**packing.shader_defines(), **programs.scene_defines(sc.table, renderer.packed)}
+    scene_defines = {**packing.shader_defines(), **footprint.shader_defines(),
+                     **programs.scene_defines(sc.table, renderer.packed)}
     for name in SHADERS:
         defines = scene_defines if name == "trace.frag" else None
         (folder / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")

@@ -304,7 +304,8 @@ function sampling(filter = gl.NEAREST) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
 }
 
-// The far-field pyramid: one sRGB PNG per level, rows bottom-up as uploaded.
+// The far-field pyramid: one RGBA PNG per level (colour premultiplied by
+// coverage, sRGB-encoded; coverage linear), rows bottom-up as uploaded.
 // Where its base does not fit the texture limit, the pyramid starts at the
 // first level that does (each level is the exact average of the one below,
 // so that is the pyramid of a coarser bake: its texel is 2^first times larger).

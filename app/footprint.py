@@ -1,0 +1,43 @@
+"""Who draws a pixel's footprint on the plane: the trace, the far field, or
+the trace with the far field's correction along the footprint's long side
+(aerotrace.gpu.farfield says why).  The weights are trace.frag's far_weight
+and along_weight; app/visibility.py bounds them per square of the image.
+"""
+
+import numpy as np
+
+from aerotrace.color import LUMA
+
+# The far field's share of a pixel: 0 up to FAR_FROM aa_margin of the footprint's short
+# side, 1 from FAR_ALL (trace.frag far_weight); the correction along the long side: 0 up
+# to ALONG_FROM aa_margin of the long side, 1 from ALONG_ALL (along_weight).  Chosen by
+# the fidelity benchmark (aerotrace.fidelity, docs/performance.md).
+FAR_FROM, FAR_ALL = 4.0, 8.0
+ALONG_FROM, ALONG_ALL = 4.0, 8.0
+# Taps along the long side, at most (odd: the middle one lies at the hit point): for a
+# pixel the far field takes part of, and for one that takes the correction alone.
+FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5
+# Linear luminance: taps whose path along the long side swings this much beyond their
+# range (lines across the footprint, repeated, that the trace samples) give the pixel
+# their mean instead of the trace's detail.
+ALIAS_SPREAD = 0.2
+FAR_LOD_BIAS = -1.0      # levels below the footprint's: box texels under a bilinear tent
+
+
+def weights(jx, jy, aa_margin, scale=1.0):
+    """(far, along) of footprints with steps jx, jy (..., 2), as trace.frag's
+    far_weight and along_weight times (1 - far): the far field's share of
+    each pixel and the share of the correction along its long side; scale,
+    the picture's pixel side over the sample's (far_scale)."""
+    lx, ly = scale * np.linalg.norm(jx, axis=-1), scale * np.linalg.norm(jy, axis=-1)
+    ramp = lambda side, lo, hi: np.clip((side / aa_margin - lo) / (hi - lo), 0.0, 1.0)
+    far = ramp(np.minimum(lx, ly), FAR_FROM, FAR_ALL)
+    return far, ramp(np.maximum(lx, ly), ALONG_FROM, ALONG_ALL) * (1.0 - far)
+
+
+def shader_defines():
+    """The far field's constants as #defines for trace.frag."""
+    return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),
+            "ALONG_ALL": repr(ALONG_ALL), "FAR_MAX_TAPS": FAR_MAX_TAPS, "ALONG_MAX_TAPS": ALONG_MAX_TAPS,
+            "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD),
+            "LUMINANCE": f"vec3{tuple(LUMA)}"}
