@@ -5,7 +5,7 @@ metres: more than the trace's coverage can resolve (it clamps footprints to
 2 aa_margin so fringes stay inside listed cells), and a single ray per pixel
 then samples lines and dashes at random, which shimmers as the camera moves.
 The footprint is a long thin parallelogram there, and its two sides fail
-differently (shaders/trace.frag, far_field, far_along and their weights,
+differently (shaders/trace.frag, far_mean, finish and the weights;
 aerotrace.footprint):
 
 - across, its short side: the trace resolves it exactly up to FAR_FROM
@@ -15,9 +15,11 @@ aerotrace.footprint):
 - along, its long side: the lists reach 2 aa_margin beyond a cell, so a
   line crossing a long footprint is sampled, not averaged.  The traced
   pixel adds what averaging along the long side changes, from the pyramid
-  at the short side's width: taps along the long axis minus the tap at the
-  hit point.  Lines along the axis do not change along it, so they keep
-  the trace's sharpness; lines across it get their average.
+  at one filter width: the mean of taps along the long axis minus the tap
+  at the hit point.  Lines along the axis do not change along it, so they
+  keep the trace's sharpness; lines across it get their average, and where
+  the taps swing back and forth (repeated lines across, finer than the
+  pyramid holds) the trace's sampled detail gives way to the mean.
 
 Level 0 divides each domain into 2^shift x 2^shift texels (about a metre);
 it is baked by the trace itself in smooth mode, one sample per texel whose
