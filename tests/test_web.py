@@ -248,6 +248,13 @@ def test_mouse_looks_the_window_resizes_and_the_address_keeps_the_view(served, p
     assert page.evaluate("window.aerotrace.camera()") == after
 
 
+def after_frames(page):
+    """Wait for two more of the page's frames: the first after a key went up
+    applies the rest of its held time, however slow the machine's frames."""
+    frames = page.evaluate("window.aerotrace.frames")
+    page.wait_for_function("n => window.aerotrace.frames >= n + 2", arg=frames, timeout=120_000)
+
+
 @needs_browser
 def test_keys_move_the_camera_and_toggle_the_display(served, page):
     sc, url = served("bundled")
@@ -261,6 +268,7 @@ def test_keys_move_the_camera_and_toggle_the_display(served, page):
     page.keyboard.down("KeyW")
     page.wait_for_timeout(600)
     page.keyboard.up("KeyW")
+    after_frames(page)
     moved = cam()
     step = np.subtract(moved["eye"], start["eye"])
     ahead = np.subtract(start["look_at"], start["eye"])[:2]
@@ -268,6 +276,7 @@ def test_keys_move_the_camera_and_toggle_the_display(served, page):
     page.keyboard.down("KeyE")
     page.wait_for_timeout(400)
     page.keyboard.up("KeyE")
+    after_frames(page)
     assert cam()["eye"][2] > moved["eye"][2]
     for key, flag in (("KeyP", "paper"), ("KeyG", "grid"), ("KeyH", "heat"), ("F1", "help")):
         before = page.evaluate(f"window.aerotrace.display.{flag}")
