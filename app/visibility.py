@@ -255,13 +255,12 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     frame where some tap can fall on far_box, in a square whose taps can
     reach a listed block (elsewhere the pyramid is empty, and the pixel's
     ground is the far field's colour: gpu/farfield.py; far_texel, the
-    pyramid's base texel).  far_scale: the
-    picture's pixel side over a sample's, whose footprints the far field's
-    weights scale by (trace.frag far_scale).  The
-    plan's layers: which of the occupancy's layers the BASE squares meet."""
+    pyramid's base texel).  far_scale: the picture's pixel side over a
+    sample's, by which the far field's weights scale the footprints
+    (trace.frag far_scale).  The plan's layers: which of the occupancy's
+    layers the BASE squares meet."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
-    polygon = visible_part(camera, width, height, lo, hi)
-    frame_traced = bool(polygon)
+    sees_grid = bool(visible_part(camera, width, height, lo, hi))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
     tiles = tile_bounds(camera, width, height)
     on_grid = np.all(tiles["hi"] >= lo, axis=-1) & np.all(tiles["lo"] < hi, axis=-1)
@@ -269,7 +268,7 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     if occupancy is not None:      # a square that is not all below the horizon may meet any
         layers = occupancy.any(tiles["lo"], tiles["hi"]) | ~tiles["below"][..., None]
         on_grid &= layers.any(axis=-1)
-    traced = frame_traced & tiles["hits"] & (~tiles["below"] | on_grid)
+    traced = sees_grid & tiles["hits"] & (~tiles["below"] | on_grid)
     # The far field takes all of a pixel whose footprint's short side is at least FAR_ALL
     # aa_margin (the short side is at least area / long side); the correction along the
     # long side takes part of a pixel it does not take all of, whose long side is more than

@@ -162,7 +162,7 @@ def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, 
         # A pixel's taps read texels within half its (shortened) long side and
         # 1.5 texels of the taps' level (no wider than the filter, at most that
         # side) or of the base of its hit point: where they can meet a listed
-        # block, the pixel's rectangle has the taps, and the correction's.
+        # block, the pixel's rectangle has the taps.
         _, _, long_side, _, dist = pixels(camera, size)
         shortened = np.minimum(long_side, dist)
         reach = 0.5 * shortened + 1.5 * np.maximum(shortened, FAR_TEXEL)
