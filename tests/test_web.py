@@ -299,6 +299,7 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
     page.keyboard.down("KeyD")           # fly a little, so the camera is the flight's, not the URL's
     page.wait_for_timeout(300)
     page.keyboard.up("KeyD")
+    after_frames(page)
     page.wait_for_function(browser.AT_REST, timeout=120_000)
     downloads = []
     page.on("download", downloads.append)
