@@ -35,6 +35,22 @@ def weights(jx, jy, aa_margin, scale=1.0):
     return far, ramp(np.maximum(lx, ly), ALONG_FROM, ALONG_ALL) * (1.0 - far)
 
 
+def least_width(jx, jy, dist, texel, far_part):
+    """A lower bound on the width far_mean filters a footprint at (steps jx,
+    jy (..., 2), its hit point dist from the point below the eye, the
+    pyramid's base texel; far_part: whether the far field takes part of the
+    pixel, which allows fewer taps): the sides as axes_of keeps them within
+    dist; the width is the short side or the long side over the taps, whose
+    count rounds long / max(short, texel) up to an odd number (so at most 2
+    more), within the most taps."""
+    lx, ly = np.linalg.norm(jx, axis=-1), np.linalg.norm(jy, axis=-1)
+    long_side = np.minimum(np.maximum(lx, ly), dist)
+    short_side = np.minimum(np.minimum(lx, ly), long_side)
+    most = np.where(far_part, FAR_MAX_TAPS, ALONG_MAX_TAPS)
+    taps = np.minimum(long_side / np.maximum(short_side, texel) + 2.0, most)
+    return np.maximum(short_side, long_side / taps)
+
+
 def shader_defines():
     """The far field's constants as #defines for trace.frag."""
     return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),

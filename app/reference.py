@@ -64,9 +64,9 @@ def paper_hit(table, seg, p0):
     return np.stack([dist, np.ones(len(seg)), factor], axis=1)
 
 
-def smooth_hit(table, seg, p0, jx, jy, aa_margin):
+def smooth_hit(table, seg, p0, jx, jy, fringe):
     """True distance to the curve piece (round ends) and the footprint across
-    it (clamped to 2 aa_margin); butt or square free ends and dashes (box
+    it (clamped to 2 fringe: a pixel's is the grid's aa_margin); butt or square free ends and dashes (box
     filtered along the curve) go into the factor.  Returns (dist, fw, factor)."""
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     pl = table.polyline[seg]
@@ -81,7 +81,7 @@ def smooth_hit(table, seg, p0, jx, jy, aa_margin):
     across = np.where((dist > 1e-7)[:, None], (p0 - near) / np.maximum(dist, 1e-300)[:, None],
                       geometry.perp(tangent))
     factor = np.ones(len(p0))
-    limit_fw = 2 * aa_margin
+    limit_fw = 2 * fringe
     for side, end, flag in ((-1.0, p1, START_IS_END), (1.0, p2, END_IS_END)):
         free = ((flags & flag) != 0) & (cap != CAPS["round"])
         if not free.any():
@@ -141,24 +141,27 @@ def _flat_hits(camera, width, height):
     return v.reshape(-1, 3), t0.reshape(-1), p0.reshape(-1, 2), jx.reshape(-1, 2), jy.reshape(-1, 2)
 
 
-def shade(table, grid, t0, p0, jx, jy, mode):
+def shade(table, grid, t0, p0, jx, jy, mode, fringe=None):
     """Colour of the plane at hit points p0 (K, 2) with footprint steps jx,
     jy (t0 nan: no hit): the cell's list composited over the background in
-    draw order.  Returns (colour, count, cell, on_grid)."""
+    draw order; footprints filter at most 2 fringe metres across (None: the
+    grid's aa_margin, a pixel's; the far field's bake passes its own).
+    Returns (colour, count, cell, on_grid)."""
     pix, entry, count, cell, on_grid = candidate_pairs(grid, t0, p0)
     marker, seg, polyline, wind, r_left, r_lens = decode(table, entry)
     edge = ~marker & (table.kind[polyline] != LINE)
     line = np.flatnonzero(~marker & ~edge)
     hits = np.tile([np.inf, 1.0, 1.0], (len(pix), 1))
-    reach = domains.reach(table, grid.aa_margin)
+    fringe = grid.aa_margin if fringe is None else fringe
+    reach = domains.reach(table, fringe)
     for lo in range(0, len(line), CHUNK):
         k = line[lo:lo + CHUNK]
-        hits[k] = _hits(table, grid, reach, mode, p0[pix[k]], seg[k], jx[pix[k]], jy[pix[k]])
+        hits[k] = _hits(table, reach, fringe, mode, p0[pix[k]], seg[k], jx[pix[k]], jy[pix[k]])
     edges = np.flatnonzero(edge)
     for lo in range(0, len(edges), CHUNK):
         k = edges[lo:lo + CHUNK]
         r = grid.reference_point(cell[pix[k]])
-        wind[k], hits[k] = fill_edge(table, grid, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
+        wind[k], hits[k] = fill_edge(table, fringe, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
                                      jy[pix[k]], mode)
     hit = np.isfinite(p0)
     pos, jx, jy = (np.where(hit, a, 0.0) for a in (p0 - grid.origin, jx, jy))
@@ -169,7 +172,7 @@ def shade(table, grid, t0, p0, jx, jy, mode):
     return colour, count, cell, on_grid
 
 
-def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
+def fill_edge(table, fringe, seg, r, r_left, r_lens, p0, jx, jy, mode):
     """An area's edge seen from p0 (aerotrace.winding): the change of the winding
     number along the path from the cell's reference point r, and for smooth
     mode the distance to the edge's curve (edge_distance) and the footprint
@@ -180,7 +183,7 @@ def fill_edge(table, grid, seg, r, r_left, r_lens, p0, jx, jy, mode):
     if mode == "smooth":
         dist, across = edge_distance(p0, p1, p2, v1, v2)
         hits[:, 0] = dist
-        hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * grid.aa_margin)
+        hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * fringe)
     return delta, hits
 
 
@@ -283,7 +286,7 @@ def paper_edge_margin(table, grid, camera, size):
     return margin.reshape(height, width)[::-1]
 
 
-def _hits(table, grid, reach, mode, p0, seg, jx, jy):
+def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
     """(dist, fw, factor) of each (pixel, segment) pair; dist inf where the
     segment cannot colour the pixel."""
     if mode == "paper":
@@ -298,7 +301,7 @@ def _hits(table, grid, reach, mode, p0, seg, jx, jy):
     out = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
     if near.any():
         k = np.flatnonzero(near)
-        out[k] = smooth_hit(table, seg[k], p0[k], jx[k], jy[k], grid.aa_margin)
+        out[k] = smooth_hit(table, seg[k], p0[k], jx[k], jy[k], fringe)
     return out
 
 

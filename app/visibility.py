@@ -24,8 +24,11 @@ from aerotrace import footprint
 from aerotrace.camera import Camera
 
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
+FINE_SAFETY = 0.25     # relative: a footprint's filter width across a square, below its corners' (fine_boxes)
 TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
 TILE = 32              # pixels: the side of the squares whose rays are bounded together
+FINE_TILE = 8          # pixels: the same for the far field's fine blocks (fine_boxes), finer: a far
+FINE_SQUARES = 200     # square's box on the plane is large; at most this many squares a side
 SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
 
 
@@ -177,6 +180,59 @@ def taps_can_reach(camera, width, height, lo, hi):
     return apart <= seen[1] + rect[1] + TAP_CONE
 
 
+def _tile_rays(camera, width, height, tile=TILE):
+    """The rays through the corner pixel centres of each square of tile x
+    tile pixels, (4, square rows, square columns, 3), and dir00, ddx, ddy."""
+    _, dir00, ddx, ddy = _rays(camera, width, height)
+    first_x, first_y = np.arange(0, width, tile), np.arange(0, height, tile)
+    xs = np.stack([first_x + 0.5, np.minimum(first_x + tile, width) - 0.5])       # (2, nx) pixel centres
+    ys = np.stack([first_y + 0.5, np.minimum(first_y + tile, height) - 0.5])      # (2, ny)
+    v = (dir00 + xs[None, :, None, :, None] * ddx + ys[:, None, :, None, None] * ddy)   # (2, 2, ny, nx, 3)
+    return v.reshape(4, len(first_y), len(first_x), 3), dir00, ddx, ddy
+
+
+def fine_boxes(camera, width, height, below, reach, least_width):
+    """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel's
+    far-field filter may be narrower than `below` metres (it reads the far
+    field's fine window: gpu/farfield.py), grown by `reach`: one per square
+    of FINE_TILE x FINE_TILE pixels (larger in images of more than
+    FINE_SQUARES of them a side) below the horizon, one per pixel of a square
+    across it.  least_width(jx, jy, dist) bounds the filter's width
+    from below at rays (a square's: its corners', FINE_SAFETY below the least
+    of them: it changes slowly across a square, and a block this misses reads
+    the coarse pyramid instead, never nothing)."""
+    tile = max(FINE_TILE, -(-max(width, height) // FINE_SQUARES))
+    v, dir00, ddx, ddy = _tile_rays(camera, width, height, tile)
+    eye = np.asarray(camera.eye, float)
+
+    def footprints(rays):
+        """Hit points and the filter's least width of rays (..., 3) that go down."""
+        vz = rays[..., 2]
+        t = eye[2] / -vz
+        step = lambda d: t[..., None] * (d[:2] - rays[..., :2] * (d[2] / vz)[..., None])
+        hit = eye[:2] + rays[..., :2] * t[..., None]
+        return hit, least_width(step(ddx), step(ddy), np.hypot(*np.moveaxis(hit - eye[:2], -1, 0)))
+
+    down = v[..., 2] < 0.0
+    below_all, across = down.all(axis=0), down.any(axis=0) & ~down.all(axis=0)
+    hit, least = footprints(v[:, below_all])
+    keep = least.min(axis=0) * (1.0 - FINE_SAFETY) < below
+    lo, hi = [hit.min(axis=0)[keep]], [hit.max(axis=0)[keep]]
+    # Squares across the horizon, pixel by pixel (their corners above it hit nothing).
+    rows, cols = np.nonzero(across)
+    if len(rows):
+        offsets = np.arange(tile) + 0.5
+        xs = (cols[:, None, None] * tile + offsets[None, None, :]).clip(max=width - 0.5)
+        ys = (rows[:, None, None] * tile + offsets[None, :, None]).clip(max=height - 0.5)
+        rays = dir00 + xs[..., None] * ddx + ys[..., None] * ddy
+        rays = rays[rays[..., 2] < 0.0]
+        hit, least = footprints(rays)
+        narrow = least * (1.0 - FINE_SAFETY) < below
+        lo.append(hit[narrow])
+        hi.append(hit[narrow])
+    return np.concatenate(lo) - reach, np.concatenate(hi) + reach
+
+
 def tile_bounds(camera, width, height):
     """Per square of TILE x TILE pixels (an array of tile rows, bottom-up, by
     tile columns), bounds over its pixel centres' rays v (trace.frag's
@@ -193,13 +249,8 @@ def tile_bounds(camera, width, height):
     side from below, and area / long side the short one.  Each side is
     t |d_xy - v_xy d_z / v_z| <= t (|d_xy| + |v_xy| |d_z| / |v_z|), most at
     the shallowest ray (inf unless all go down)."""
-    _, dir00, ddx, ddy = _rays(camera, width, height)
+    v, dir00, ddx, ddy = _tile_rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
-    first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
-    xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
-    ys = np.stack([first_y + 0.5, np.minimum(first_y + TILE, height) - 0.5])      # (2, ny)
-    v = (dir00 + xs[None, :, None, :, None] * ddx + ys[:, None, :, None, None] * ddy)   # (2, 2, ny, nx, 3)
-    v = v.reshape(4, len(first_y), len(first_x), 3)
     vz = v[..., 2]
     hits, below = vz.min(axis=0) < 0.0, vz.max(axis=0) < 0.0
     k = abs(float(_cross(ddx, ddy) @ dir00))

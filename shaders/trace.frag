@@ -61,6 +61,9 @@ uniform sampler2D styles;
 uniform ivec2 grid_shape;      // (nx, ny)
 uniform float cell_size;
 uniform float aa_margin;       // metres of fringe the grid allows beyond a band
+uniform float fringe;          // metres a footprint reaches beyond a band, at most: aa_margin for a
+                               // pixel (its coverage filters at most 2 aa_margin, what the lists
+                               // allow), half a texel's diagonal for the far field's bake
 uniform ivec2 eye_cell;        // the eye's cell (may lie outside the grid)
 uniform vec3 eye_local;        // the eye relative to that cell's corner; z = height
 uniform vec3 dir00;            // ray direction at the image's pixel corner (0, 0)
@@ -258,7 +261,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = circles(s, f);
     float w = max(st.rings.y, st.rings.w);                   // outer radius
-    float reach = bulge_of(c, f.h) + (w + aa_margin) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
+    float reach = bulge_of(c, f.h) + (w + fringe) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
@@ -284,12 +287,12 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
                 across = vec2(-out_dir.y, out_dir.x);
             }
         }
-        float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * aa_margin);
+        float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * fringe);
         hit.factor *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
     }
 #endif
     hit.dist = dist;
-    hit.fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * aa_margin);
+    hit.fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * fringe);
 #if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float fw_s = max(footprint(jxc, jyc, tangent), 1e-6);
@@ -331,7 +334,7 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
         vec3 d = edge_distance(q, ys, f.h);
         if (d.x < g.best.dist) {
             g.best.dist = d.x;
-            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), d.yz), 1e-6, 2.0 * aa_margin);
+            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), d.yz), 1e-6, 2.0 * fringe);
         }
     }
 }
@@ -474,10 +477,21 @@ float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
 }
 
 #if FAR_FIELD
+// The far field in two tiers (app/gpu/farfield.py): the coarse pyramid over
+// the whole map, its level 0 the pyramid's level far_coarse; and the fine
+// levels below it, in a window that wraps (repeat) over the map and holds the
+// blocks a frame needs; far_resident says which blocks' fine levels may be
+// read there (their own and their neighbours' baked), the rest read the coarse.
 uniform sampler2D farfield;
-uniform float far_texel;       // metres per texel of the pyramid's base
+uniform sampler2D farfine;
+uniform sampler2D far_resident;
+uniform float far_texel;       // metres per texel of the pyramid's level 0
 uniform vec2 far_extent;       // metres the pyramid covers from the grid's origin
 uniform float far_scale;       // the picture's pixel side over a traced sample's (--samples)
+uniform float far_coarse;      // the level of the coarse pyramid's level 0
+uniform float far_fine;        // levels below this come from the fine window where resident (0: none)
+uniform float far_block;       // metres per side of a block of the fine window (far_resident's texel)
+uniform vec2 far_window;       // metres the fine window spans before it repeats
 
 // The far field works along the footprint's axes: the longer of jx and jy
 // (major) and the two sides' lengths.  `dist` is the hit point's distance
@@ -511,10 +525,15 @@ bool off_map(vec2 pos, vec2 half_span) {
 // texel is the filter's width: a level's texels are box averages and its
 // bilinear filter a tent as wide again, so one level lower matches the
 // pixel's box): colour premultiplied by coverage, and coverage (nothing
-// off the map).
+// off the map); from the fine window where the level is below far_fine and
+// the block resident, from the coarse pyramid elsewhere.
 vec4 far_tap(vec2 x, float width) {
     bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
-    return on_map ? textureLod(farfield, x / far_extent, log2(width / far_texel) + FAR_LOD_BIAS) : vec4(0.0);
+    float lod = log2(width / far_texel) + FAR_LOD_BIAS;
+    ivec2 block = clamp(ivec2(x / far_block), ivec2(0), textureSize(far_resident, 0) - 1);
+    bool fine = lod < far_fine && texelFetch(far_resident, block, 0).r > 0.5;
+    vec4 tap = fine ? textureLod(farfine, x / far_window, lod) : textureLod(farfield, x / far_extent, lod - far_coarse);
+    return on_map ? tap : vec4(0.0);
 }
 
 // The footprint's average colour: an odd number of taps along its long
@@ -578,7 +597,10 @@ float along_weight(vec2 jx, vec2 jy) {
 
 #if BAKE
 // The pyramid's bake: one sample per pixel on a regular grid of the plane,
-// bake_shift samples per cell side (log2), footprint one sample spacing.
+// bake_shift samples per cell side (log2), footprint one sample spacing (and
+// fringe half its diagonal: unclamped).  Out: the texel as the pyramid holds
+// it (app/gpu/farfield.py), linear RGB premultiplied by coverage, and
+// coverage: 1 where the texel's cell lists anything, else 0 (nothing).
 uniform int bake_shift;
 
 void main() {
@@ -586,12 +608,13 @@ void main() {
     ivec2 cell = sample_index >> bake_shift;
     float step = cell_size / float(1 << bake_shift);
     vec2 p0 = (vec2(sample_index - (cell << bake_shift)) + 0.5) * step;
-    bool listed = all(lessThan(cell, grid_shape));
+    bool on_grid = all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, grid_shape));
     vec2 pos = vec2(cell) * cell_size + p0, jx = vec2(step, 0.0), jy = vec2(0.0, step);
     int tested;
-    vec3 colour = shade_domain(min(cell, grid_shape - 1), listed, listed, ground_colour(listed, pos, jx, jy), p0, pos,
-                               jx, jy, tested);
-    frag = vec4(colour, float(tested));
+    vec3 colour = shade_domain(clamp(cell, ivec2(0), grid_shape - 1), on_grid, on_grid,
+                               ground_colour(on_grid, pos, jx, jy), p0, pos, jx, jy, tested);
+    float listed = float(tested > 0);
+    frag = vec4(colour * listed, listed);
 }
 #else
 // What a pixel's ray gives, before any list is walked.

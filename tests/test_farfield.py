@@ -44,7 +44,7 @@ def test_each_level_is_the_exact_average_of_the_one_below(stripes):
     sc, _ = stripes
     lay = farfield.layout(sc.grid)
     base = np.random.default_rng(1).uniform(0, 1, (lay.samples[1], lay.samples[0], 4)).astype(np.float32)
-    levels = farfield.pyramid(base, lay)
+    levels = farfield.pyramid(base, lay.size)
     assert len(levels) == farfield.LEVELS + 1 and levels[0].shape[:2] == lay.size[::-1]
     assert (levels[0][lay.samples[1]:] == 0).all()      # padding: nothing, coverage 0
     for below, above in zip(levels, levels[1:]):
@@ -69,25 +69,32 @@ GAP = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
 
 
 @pytest.mark.parametrize("source", ["stripes", "gap"])
-def test_bake_agrees_with_the_reference(ctx, stripes, source):
-    """Texel centres, footprint one texel, smooth mode: the shader's bake
-    against the reference's shade at the same points where the texel's cell
-    lists anything (coverage 1), nothing elsewhere (colour and coverage 0)."""
+@pytest.mark.parametrize("coarse", [False, True])
+def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
+    """Texel centres of the base or of the coarse pyramid's first level,
+    footprint one texel unclamped (fringe half its diagonal), smooth mode:
+    the shader's bake against the reference's shade at the same points where
+    the texel's cell lists anything (coverage 1), nothing elsewhere (colour
+    and coverage 0)."""
     if source == "stripes":
         sc, renderer = stripes
     else:
         sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
         renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     lay = farfield.layout(sc.grid)
-    baked = renderer.bake(lay)
+    level = lay.coarse if coarse else 0
+    assert lay.coarse > 0
+    texel = lay.texel * (1 << level)
+    baked = renderer.bake(lay, level)
     rng = np.random.default_rng(4)
-    idx = np.stack([rng.integers(0, lay.samples[0], 4000), rng.integers(0, lay.samples[1], 4000)], axis=1)
-    p0 = sc.grid.origin + (idx + 0.5) * lay.texel
+    shape = np.asarray(lay.samples) >> level
+    idx = np.stack([rng.integers(0, shape[0], 4000), rng.integers(0, shape[1], 4000)], axis=1)
+    p0 = sc.grid.origin + (idx + 0.5) * texel
     step = np.zeros_like(p0)
-    jx, jy = step + [lay.texel, 0.0], step + [0.0, lay.texel]
-    want, *_ = reference.shade(sc.table, sc.grid, np.zeros(len(p0)), p0, jx, jy, "smooth")
+    jx, jy = step + [texel, 0.0], step + [0.0, texel]
+    want, *_ = reference.shade(sc.table, sc.grid, np.zeros(len(p0)), p0, jx, jy, "smooth", fringe=texel * 0.5 ** 0.5)
     got = baked[idx[:, 1], idx[:, 0]]
-    cells = idx >> lay.shift
+    cells = idx >> (lay.shift - level)
     listed = sc.grid.count[cells[:, 1] * sc.grid.shape[0] + cells[:, 0]] > 0
     assert listed.any() and listed.all() == (source == "stripes")    # the stripes' grid is all paved
     assert np.array_equal(got[:, 3], listed.astype(np.float32)) and (got[~listed, :3] == 0).all()
@@ -97,6 +104,21 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source):
         renderer.release()
 
 
+def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(stripes):
+    """The coarse pyramid's texture holds its first level's bake and exact
+    2 x 2 averages above it (to float16); and its first level, baked with a
+    footprint of its own texel, is close to the average of the base's
+    texels under it: the trace's box filter at that size loses little."""
+    sc, renderer = stripes
+    lay = renderer.far_field()
+    texture = renderer._far._coarse
+    want = farfield.pyramid(renderer.bake(lay, lay.coarse), lay.level_size(lay.coarse), farfield.LEVELS - lay.coarse)
+    for k, level in enumerate(want):
+        got = np.frombuffer(texture.read(level=k), np.float16).reshape(level.shape).astype(np.float32)
+        assert np.abs(got - level).max() < 2e-3 * max(1.0, np.abs(level).max())
+    fine = farfield.pyramid(renderer.bake(lay), lay.size)[lay.coarse]
+    error = np.abs(want[0][..., :3] - fine[..., :3])
+    assert error.mean() < 2e-3 and np.percentile(error, 99) < 0.03
 def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_changes_nothing(ctx, monkeypatch):
     """Low over the empty middle, looking across it: the pyramid holds
     nothing there, so the far field is the pixel's own ground (as the trace's,
@@ -106,7 +128,7 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
     cam = Camera(eye=(210.0, -60.0, 4.0), look_at=(210.0, 10.0, 0.0), fov=20)
     size = (96, 54)
-    plan = renderer.plan(cam, *size, "smooth", renderer.far_field()[1])
+    plan = renderer.plan(cam, *size, "smooth", renderer.far_field())
     assert any(r.far for r in plan.rects) and not all(r.far for r in plan.rects if r.kind != visibility.SKY)
     planned = renderer.render(cam, size, far_field=True).rgb
     plain = renderer.render(cam, size).rgb
@@ -136,6 +158,50 @@ def test_far_field_converges_to_the_footprint_average(stripes):
     far_flicker, _, far_error = bench.sequence_metrics(far, ref, masks)
     assert far_error < 0.02 and far_error < 0.5 * plain_error
     assert far_flicker <= 1.5 * ref_flicker < plain_flicker
+
+
+# Views that read the fine window over different parts of the stripes.
+FINE_VIEWS = [Camera(eye=(x, -20.0, 4.0), look_at=(x + 200.0, 10.0, 0.0), fov=40) for x in (-40.0, 150.0, 380.0)]
+
+
+def test_a_frame_reads_the_fine_window_where_it_needs_it_as_if_the_map_were_all_baked(ctx, stripes, monkeypatch):
+    """The fine blocks a frame bakes (visibility.fine_boxes) hold every tap
+    that reads below the coarse pyramid: the picture is the one drawn with
+    the whole map's fine levels resident."""
+    sc, _ = stripes
+    size = (200, 112)
+    lazy = gpu.Renderer(ctx, sc.table, sc.grid)
+    pictures = [lazy.render(cam, size, far_field=True).rgb for cam in FINE_VIEWS]
+    assert 0 < lazy._far._shown.sum() < lazy._far._shown.size     # part of the map, not all of it
+    lo, hi = sc.grid.origin - 1.0, sc.grid.origin + np.asarray(farfield.layout(sc.grid).size) * 2.0
+    monkeypatch.setattr(visibility, "fine_boxes", lambda *args: (lo[None], hi[None]))
+    whole = gpu.Renderer(ctx, sc.table, sc.grid)
+    for cam, picture in zip(FINE_VIEWS, pictures):
+        assert np.array_equal(whole.render(cam, size, far_field=True).rgb, picture)
+    assert whole._far._shown.all()
+    lazy.release()
+    whole.release()
+
+
+@pytest.mark.parametrize("max_blocks", [4, farfield.WINDOW_MAX_BLOCKS])
+def test_a_picture_does_not_depend_on_what_was_drawn_before(ctx, stripes, monkeypatch, max_blocks):
+    """Views in turn, back and forth, through a window that grows, wraps and
+    (at 4 blocks a side, less than a view needs) evicts blocks and leaves
+    some to the coarse pyramid: each view's picture is the one a renderer
+    that draws nothing else gives."""
+    sc, _ = stripes
+    monkeypatch.setattr(farfield, "WINDOW_MAX_BLOCKS", max_blocks)
+    size = (200, 112)
+    alone = []
+    for cam in FINE_VIEWS:
+        fresh = gpu.Renderer(ctx, sc.table, sc.grid)
+        alone.append(fresh.render(cam, size, far_field=True).rgb)
+        fresh.release()
+    shared = gpu.Renderer(ctx, sc.table, sc.grid)
+    for k in (0, 2, 1, 0, 2):
+        assert np.array_equal(shared.render(FINE_VIEWS[k], size, far_field=True).rgb, alone[k])
+    assert max(shared._far._window.blocks) <= max_blocks
+    shared.release()
 
 
 def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):

@@ -197,7 +197,7 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     camera, base, far = FRAMES[name]
     size = (160, 90)
     far_field = mode == "smooth"
-    plan = stripes.plan(camera, *size, mode, stripes.far_field()[1] if far_field else None)
+    plan = stripes.plan(camera, *size, mode, stripes.far_field() if far_field else None)
     assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
     assert any(r.far for r in plan.rects) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
@@ -216,7 +216,7 @@ def test_a_planned_frame_is_the_same_tile_by_tile(ctx, stripes):
     that cut rectangles and squares alike)."""
     camera, _, _ = FRAMES["low"]
     size = (320, 180)
-    plan = stripes.plan(camera, *size, "smooth", stripes.far_field()[1])
+    plan = stripes.plan(camera, *size, "smooth", stripes.far_field())
     assert {r.kind for r in plan.rects} == {visibility.SKY, visibility.GROUND, visibility.BASE}
     tiled = gpu.Renderer(ctx, stripes.table, stripes.grid, tile=48)
     assert np.array_equal(tiled.render(camera, size, far_field=True).rgb, stripes.render(camera, size, far_field=True).rgb)

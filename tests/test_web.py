@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from aerotrace import camera, gpu, image, reference, scene
-from aerotrace.gpu import packing, programs
+from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
 from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference
 
@@ -66,9 +66,12 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
     assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
                                                                          frame_pass=programs.BASE)
     far = doc["far_field"]
-    levels = [image.load_png(folder / f) for f in far["levels"]]
-    assert levels[0].shape[:2] == tuple(far["size"][::-1])
-    assert all(b.shape[0] * 2 == a.shape[0] for a, b in zip(levels, levels[1:]))
+    coarse, fine = ([image.load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
+    assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
+    assert fine[0].shape[:2] == tuple(far["size"][::-1])
+    assert coarse[0].shape[:2] == fine[-1].shape[:2]
+    for levels in (coarse, fine):
+        assert all(b.shape[0] * 2 == a.shape[0] for a, b in zip(levels, levels[1:]))
 
 
 @pytest.mark.skipif(shutil.which("glslangValidator") is None, reason="glslangValidator (glslang-tools) is absent")
@@ -386,12 +389,13 @@ def test_a_long_up_vector_and_a_short_key_press(served, page):
 
 @needs_browser
 def test_a_pyramid_too_large_starts_at_a_level_that_fits(served, desktop, page):
-    """With textures of at most 2048 texels the 3840-wide pyramid starts at its
-    level 1 (a coarser far field, the same picture at this distance)."""
+    """With textures of at most 2048 texels the 3840-wide pyramid keeps its
+    coarse levels alone (the fine ones do not fit: a coarser far field, the
+    same picture at this distance)."""
     sc, url = served("bundled")
     cam = _camera(sc, "view 4", url)
     assert browser.open_view(page, url + browser.query(cam, osd=0, max_texture=2048)) is None
-    assert page.evaluate("window.aerotrace.farFirstLevel") == 1
+    assert page.evaluate("window.aerotrace.farFirstLevel") == farfield.layout(sc.grid).coarse > 0
     diff = difference(browser.canvas_pixels(page), desktop(sc).render(cam, SIZE, far_field=True).srgb8())
     assert diff.mean() < 1.0 and np.percentile(diff, 99) <= 8, (diff.mean(), np.percentile(diff, 99))
 

@@ -9,7 +9,7 @@ import functools
 import moderngl
 import numpy as np
 
-from aerotrace import context, visibility
+from aerotrace import context, footprint, visibility
 from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
@@ -65,22 +65,27 @@ class Renderer:
 
     @_current
     def far_field(self):
-        """The far-field pyramid as (texture, layout), baked on first call;
-        None where the grid is too large for one texture."""
+        """The far-field pyramid's farfield.Layout, its coarse pyramid baked on
+        first call; None where the grid is too large for one texture."""
         return self._far.get()
 
     @_current
     def far_field_levels(self, max_size):
-        """(layout, levels) of the far-field pyramid for a texture limit of
-        max_size (farfield.layout and FarField.levels), for the web export;
-        None where the grid is too large for one texture."""
+        """(layout, coarse, fine) of the far-field pyramid for a texture limit
+        of max_size: the coarse pyramid's levels and the fine levels over the
+        whole map, as arrays (FarField.levels), for the web export; None
+        where the grid is too large."""
         grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
-        return None if grid_layout is None else (grid_layout, self._far.levels(grid_layout))
+        if grid_layout is None:
+            return None
+        coarse = self._far.levels(grid_layout, grid_layout.coarse)
+        fine = self._far.levels(grid_layout)[:grid_layout.coarse + 1] if grid_layout.coarse else []
+        return grid_layout, coarse, fine
 
     @_current
-    def bake(self, layout):
-        """The far field's bake pass on its own (farfield.FarField.bake)."""
-        return self._far.bake(layout)
+    def bake(self, layout, level=0):
+        """A level of the far field baked on its own over the map (farfield.FarField.bake)."""
+        return self._far.bake(layout, level)
 
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
                  samples=1):
@@ -93,8 +98,7 @@ class Renderer:
         brute force and plain framebuffers that need a trace.  The far field
         (smooth mode) is resolved first: its bake on first use is a pass of
         its own.  width x height are samples, `samples` to a pixel's side."""
-        far = self._far.get() if far_field and mode == "smooth" else None
-        layout = far[1] if far else None
+        layout = self._far.get() if far_field and mode == "smooth" else None
         get = self.programs.get
         if show_grid or brute_force:
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
@@ -112,10 +116,31 @@ class Renderer:
                          for (styled, curved), m in zip(TRACE_CLASSES, met) if m and plan.trace_box is not None]
                 passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
                                 sky=tuple(self.table.sky))
-        passes.set_uniforms({**camera_uniforms(self.packed, camera.validate(), width, height),
-                             "far_scale": float(samples)})
-        bind(self.textures, far[0] if far else None)
+        uniforms = camera_uniforms(self.packed, camera.validate(), width, height)
+        far_textures = ()
+        if layout is not None:
+            lo, hi = visibility.fine_boxes(camera, width, height, *self._fine_bounds(layout, samples))
+            self._far.need(lo - self.packed.origin, hi - self.packed.origin)
+            far_textures, far_uniforms = self._far.textures_and_uniforms()
+            uniforms.update(far_uniforms, far_scale=float(samples))
+        passes.set_uniforms(uniforms)
+        bind(self.textures, far_textures)
         return passes
+
+    def _fine_bounds(self, layout, samples):
+        """visibility.fine_boxes' bounds for a far-field Layout, `samples` to a
+        pixel's side: a tap reads the fine window below a filter width of
+        2^(coarse - FAR_LOD_BIAS) texels (far_tap); the taps of a filter that
+        narrow lie within half a long side of at most the most taps times
+        that width from the hit point (the block of a tap is needed, and its
+        neighbours for its texels: FarField.need)."""
+        below = layout.texel * 2.0 ** (layout.coarse - footprint.FAR_LOD_BIAS)
+        reach = 0.5 * max(footprint.FAR_MAX_TAPS, footprint.ALONG_MAX_TAPS) * below
+
+        def least_width(jx, jy, dist):
+            far_part = (footprint.weights(jx, jy, self.packed.aa_margin, samples)[0] > 0.0).all(axis=0)
+            return footprint.least_width(jx, jy, dist, layout.texel, far_part)
+        return below, reach, least_width
 
     def plan(self, camera, width, height, mode="smooth", layout=None, samples=1):
         """visibility.plan of a camera's image of this scene's grid in a

@@ -21,19 +21,40 @@ aerotrace.footprint):
   the taps swing back and forth (repeated lines across, finer than the
   pyramid holds) the trace's sampled detail gives way to the mean.
 
-Level 0 divides each domain into 2^shift x 2^shift texels (about a metre);
-it is baked by the trace itself in smooth mode, one sample per texel whose
-coverage is box-filtered over the texel (the trace's own anti-aliasing, with
-the footprint of one texel, clamped to 2 aa_margin like any footprint).
-Only texels whose cell lists something hold a colour, with coverage 1;
-the others hold nothing (coverage 0), and the shader lays the pixel's own
-ground colour, filtered as the trace filters it, under the pyramid's
-coverage.  So the far field over bare ground is the ground exactly, and a
-frame leaves the taps out wherever they can reach no listed block
-(app/visibility.py) without changing a pixel.  Level n + 1 averages 2 x 2
-texels of level n in linear light, colour premultiplied by coverage: with
-the base padded by empty texels to a multiple of 2^LEVELS, every level is an
-exact average, so the level of a footprint holds its mean, not an alias.
+Level 0 divides each domain into 2^shift x 2^shift texels (about a metre).
+A texel is baked by the trace itself in smooth mode, one sample whose
+coverage is box-filtered over the texel (the footprint one texel, unclamped:
+the bake's fringe is half the texel's diagonal).  Only texels whose cell
+lists something hold a colour, with coverage 1; the others hold nothing
+(coverage 0), and the shader lays the pixel's own ground colour, filtered as
+the trace filters it, under the pyramid's coverage.  So the far field over
+bare ground is the ground exactly, and a frame leaves the taps out wherever
+they can reach no listed block (app/visibility.py) without changing a pixel.
+Level n + 1 averages 2 x 2 texels of level n in linear light, colour
+premultiplied by coverage: with the base padded by empty texels to a
+multiple of 2^LEVELS, every level is an exact average, so the level of a
+footprint holds its mean, not an alias.
+
+A whole map's level 0 is tens of millions of texels: baking it, and even
+allocating its texture, would cost seconds before the first picture.  So the
+pyramid lives in two tiers:
+
+- the coarse pyramid, from level `coarse` (texels of COARSE_TEXEL metres or
+  more) up, over the whole map: its first level baked directly, by the trace
+  with a footprint of that level's texel (the trace's box filter at that
+  size: the lists hold every segment that can touch a texel inside their
+  cell, to within aa_margin), the rest averaged from it.  It serves every
+  footprint from a few metres up, and costs a sixteenth of the fine bake;
+- the fine levels below `coarse`, only where a frame's footprints are that
+  narrow (visibility.fine_boxes): blocks of FINE_BLOCK x FINE_BLOCK texels
+  baked on demand into a window that wraps over the map (a block's slot is
+  its index modulo the window's blocks), with their levels up to `coarse`
+  averaged within the block.  A small texture (far_resident) says where the
+  fine levels may be read: a block baked with its eight neighbours, for the
+  bilinear filter; elsewhere the taps read the coarse pyramid.
+
+Which tier a tap reads depends on its level alone where the frame's blocks
+are baked, so a picture does not depend on what was drawn before it.
 """
 
 import math
@@ -47,9 +68,12 @@ from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import bind
 
 TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
+COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)
 MAX_SIDE = 8192          # texels per side of the base, at most
-GL_SRGB8_ALPHA8 = 0x8C43
+FINE_BLOCK = 64          # base texels per side of a block of the fine window
+WINDOW_MAX_BLOCKS = MAX_SIDE // FINE_BLOCK    # blocks per side of the fine window, at most
+GL_R8 = 0x8229
 
 
 @dataclass(frozen=True)
@@ -58,6 +82,20 @@ class Layout:
     texel: float         # metres per base texel
     samples: tuple       # (width, height) texels baked: the grid's
     size: tuple          # (width, height) base texels, padded
+    coarse: int          # the coarse pyramid's first level (0: the whole pyramid is coarse)
+
+    def level_size(self, level):
+        return tuple(v >> level for v in self.size)
+
+    @property
+    def block_side(self):
+        """Metres per side of a fine block."""
+        return FINE_BLOCK * self.texel
+
+    @property
+    def blocks(self):
+        """(columns, rows) of fine blocks over the padded base."""
+        return tuple(v // FINE_BLOCK for v in self.size)
 
 
 def layout(grid, max_size=MAX_SIDE):
@@ -72,20 +110,23 @@ def layout(grid, max_size=MAX_SIDE):
     size = tuple(-(-(n << shift) // block) * block for n in (nx, ny))
     if max(size) > side:
         return None
-    return Layout(shift=shift, texel=grid.cell_size / (1 << shift), samples=(nx << shift, ny << shift), size=size)
+    texel = grid.cell_size / (1 << shift)
+    # Coarse texels within one cell (a bake texel has one list) and fine levels within a block.
+    coarse = min(shift, FINE_BLOCK.bit_length() - 1, max(0, math.ceil(math.log2(COARSE_TEXEL / texel))))
+    return Layout(shift=shift, texel=texel, samples=(nx << shift, ny << shift), size=size, coarse=coarse)
 
 
-def pyramid(base, layout):
-    """Level 0 (the base, linear RGB and coverage, padded with nothing to
-    layout.size) and LEVELS levels of 2 x 2 averages, rows bottom-up."""
-    width, height = layout.size
+def pyramid(base, size, levels=LEVELS):
+    """The base (linear RGB and coverage, padded with nothing to size =
+    (width, height)) and `levels` levels of 2 x 2 averages, rows bottom-up."""
+    width, height = size
     level = np.zeros((height, width, 4), dtype=np.float32)
     level[:base.shape[0], :base.shape[1]] = base
-    levels = [level]
-    for _ in range(LEVELS):
+    out = [level]
+    for _ in range(levels):
         level = (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2]) * 0.25
-        levels.append(level)
-    return levels
+        out.append(level)
+    return out
 
 
 _SRGB = np.round(linear_to_srgb(np.linspace(0.0, 1.0, 65536)) * 255.0).astype(np.uint8)
@@ -93,9 +134,9 @@ _SRGB = np.round(linear_to_srgb(np.linspace(0.0, 1.0, 65536)) * 255.0).astype(np
 
 def encode(level):
     """A level (premultiplied linear RGB, coverage) -> RGBA bytes for a
-    GL_SRGB8_ALPHA8 texture: the colour through the sRGB curve (the GPU
-    decodes and filters it in linear light; through a 16-bit table, fast),
-    the coverage linear."""
+    GL_SRGB8_ALPHA8 texture (the web page's): the colour through the sRGB
+    curve (the GPU decodes and filters it in linear light; through a 16-bit
+    table, fast), the coverage linear."""
     rgba = np.empty(level.shape[:2] + (4,), dtype=np.uint8)
     index = np.clip(level[..., :3] * np.float32(65535.0) + np.float32(0.5), 0.0, 65535.0).astype(np.uint16)
     rgba[..., :3] = _SRGB[index]
@@ -103,53 +144,228 @@ def encode(level):
     return rgba.tobytes()
 
 
+def _half(level):
+    return np.ascontiguousarray(level, dtype=np.float16).tobytes()
+
+
+class Window:
+    """The fine levels (0 to layout.coarse) of the blocks a frame needs, in a
+    texture of (columns, rows) blocks that wraps over the map: block (bx, by)
+    lies in slot (bx mod columns, by mod rows).  Blocks are indexed from -1
+    to the map's blocks (the ring beyond is empty, for the bilinear filter
+    at the map's edge)."""
+
+    def __init__(self, ctx, grid_layout, blocks):
+        self.blocks = blocks
+        self.levels = grid_layout.coarse + 1
+        self.texture = ctx.texture(tuple(b * FINE_BLOCK for b in blocks), 4, dtype="f2")
+        self.texture.build_mipmaps(0, self.levels - 1)         # allocates the levels
+        self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.held = np.full(blocks[::-1], -1, dtype=np.int64)   # per slot, its block's row << 20 | column (+1 each)
+
+    def extent(self, texel):
+        return tuple(float(b * FINE_BLOCK) * texel for b in self.blocks)
+
+    def write(self, bx, by, levels):
+        """Levels of a run of blocks along a row, from (bx, by), into their slots."""
+        cols, rows = self.blocks
+        sx, sy = bx % cols, by % rows
+        for k, level in enumerate(levels):
+            side = FINE_BLOCK >> k
+            self.texture.write(_half(level), viewport=(sx * side, sy * side, level.shape[1], level.shape[0]), level=k)
+
+    def release(self):
+        self.texture.release()
+
+
 class FarField:
-    """The pyramid of one scene as a mipmapped sRGB texture, baked on first
-    use by the scene's own trace (the BAKE variant)."""
+    """The pyramid of one scene: the coarse pyramid, baked on first use by
+    the scene's own trace (the BAKE variant), and the fine window, baked a
+    block at a time as frames need (``need``)."""
 
     def __init__(self, ctx, grid, programs, offscreen, textures):
         self.ctx, self.grid = ctx, grid
         self.programs, self.offscreen, self.textures = programs, offscreen, textures
-        self._baked = None        # (texture, layout); False where the grid is too large
+        self._layout = None       # a Layout; False where the grid is too large
+        self._coarse = None
+        self._window = None
+        self._resident = None     # R8 texture, one texel per block of the map
+        self._baked = None        # (rows + 2, columns + 2) bool: block (bx, by) at [by + 1, bx + 1]
+        self._shown = None        # the blocks far_resident marks
+
+    def layout(self):
+        """The pyramid's Layout, or None where the grid is too large for one texture."""
+        if self._layout is None:
+            self._layout = layout(self.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"]) or False
+        return self._layout or None
 
     def get(self):
-        """(texture, layout), baked on first call; None where the grid is too
-        large for one texture."""
-        if self._baked is None:
-            grid_layout = layout(self.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"])
-            self._baked = False if grid_layout is None else (self._texture(grid_layout), grid_layout)
-        return self._baked or None
+        """The Layout, with the coarse pyramid baked on first call; None where
+        the grid is too large for one texture."""
+        lay = self.layout()
+        if lay is not None and self._coarse is None:
+            self._coarse = self._coarse_pyramid(lay)
+            cols, rows = lay.blocks
+            self._baked = np.zeros((rows + 2, cols + 2), bool)
+            self._resident = self.ctx.texture((cols, rows), 1, bytes(cols * rows), internal_format=GL_R8)
+            self._resident.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._window = Window(self.ctx, lay, (1, 1))       # grown to what frames need (need)
+        return lay
 
-    def bake(self, grid_layout):
-        """The bake pass: texels over the grid, 2^shift per cell side, as an
-        (h, w, 4) float32 array (rows bottom-up): linear RGB and coverage 1
-        where the texel's cell lists anything, 0 and 0 elsewhere (the
-        shader draws the ground there, as the trace does)."""
-        variant = self.programs.get("smooth", bake=True)
-        variant.set("bake_shift", grid_layout.shift)
-        bind(self.textures)
-        width, height = grid_layout.samples
-        out = np.empty((height, width, 4), dtype=np.float32)
-        for top, rgb, tested in self.offscreen.strips(Passes(self.ctx, single=variant), width, height, 1):
-            listed = (tested[::-1] > 0)[..., None]
-            out[height - top - len(rgb):height - top] = np.concatenate([rgb[::-1] * listed, listed], axis=-1)
-        return out
-
-    def levels(self, grid_layout):
-        """The pyramid's levels, premultiplied linear RGB and coverage (``pyramid`` of the bake)."""
-        return pyramid(self.bake(grid_layout), grid_layout)
-
-    def _texture(self, grid_layout):
-        levels = self.levels(grid_layout)
-        base = levels[0]
-        texture = self.ctx.texture((base.shape[1], base.shape[0]), 4, encode(base), internal_format=GL_SRGB8_ALPHA8)
-        texture.build_mipmaps(0, len(levels) - 1)
-        for level, data in enumerate(levels[1:], start=1):
-            texture.write(encode(data), level=level)
+    def _coarse_pyramid(self, lay):
+        """The coarse pyramid: its first level baked into the texture on the
+        GPU (padding cleared to nothing), the levels above averaged there
+        (glGenerateMipmap: 2 x 2 box averages, the sizes being even)."""
+        texture = self.ctx.texture(lay.level_size(lay.coarse), 4, dtype="f2")
+        fbo = self.ctx.framebuffer(color_attachments=[texture])
+        try:
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            width, height = (v >> lay.coarse for v in lay.samples)
+            self._bake_variant(lay, lay.coarse).draw(fbo, 0, 0, width, height)
+        finally:
+            fbo.release()
+        texture.build_mipmaps(0, LEVELS - lay.coarse)
         texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         texture.repeat_x = texture.repeat_y = False
         return texture
 
+    def bake(self, grid_layout, level=0, rect=None):
+        """Texels of the pyramid's level `level` (at most its shift) baked by
+        the trace, footprint one texel: an (h, w, 4) float32 array, rows
+        bottom-up, linear RGB premultiplied by coverage and coverage, 1 where
+        the texel's cell lists anything; over rect (x0, y0, width, height) of
+        the level's texels, or the grid's."""
+        rect = rect or (0, 0, grid_layout.samples[0] >> level, grid_layout.samples[1] >> level)
+        return self.offscreen.read(Passes(self.ctx, single=self._bake_variant(grid_layout, level)), *rect)
+
+    def _bake_variant(self, grid_layout, level):
+        """The BAKE variant set for a level's texels, the scene's textures bound."""
+        variant = self.programs.get("smooth", bake=True)
+        variant.set("bake_shift", grid_layout.shift - level)
+        variant.set("fringe", grid_layout.texel * (1 << level) * math.sqrt(0.5))
+        bind(self.textures)
+        return variant
+
+    def levels(self, grid_layout, first=0):
+        """Level `first` of the pyramid baked over the whole map and the
+        levels above it (``pyramid``), as arrays."""
+        return pyramid(self.bake(grid_layout, first), grid_layout.level_size(first), LEVELS - first)
+
+    def textures_and_uniforms(self):
+        """The far field's textures in unit order (coarse, fine, resident) and
+        the uniforms that change with the window."""
+        lay = self._layout
+        return ((self._coarse, self._window.texture, self._resident),
+                {"far_window": self._window.extent(lay.texel)})
+
+    def need(self, lo, hi):
+        """A frame's fine blocks: those that boxes (lo, hi) of the plane
+        (metres from the grid's origin, arrays (K, 2)) meet.  They and their
+        neighbours are baked where the window does not hold them yet (it
+        grows first, by powers of two, where they span more blocks than it
+        holds), and far_resident then marks these blocks and no others: what
+        a frame reads depends on its own view alone, not on what earlier
+        frames left in the window."""
+        lay = self._layout
+        if not lay or lay.coarse == 0:
+            return
+        cols, rows = lay.blocks
+        core = np.zeros((rows + 2, cols + 2), bool)
+        if len(lo):
+            # Rectangles of blocks summed into a difference array: boxes may be many.
+            b0 = np.clip(np.floor(np.asarray(lo) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 1
+            b1 = np.clip(np.floor(np.asarray(hi) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 2
+            marks = np.zeros((rows + 3, cols + 3), np.int64)
+            for (y, x), sign in (((b0[:, 1], b0[:, 0]), 1), ((b0[:, 1], b1[:, 0]), -1),
+                                 ((b1[:, 1], b0[:, 0]), -1), ((b1[:, 1], b1[:, 0]), 1)):
+                np.add.at(marks, (y, x), sign)
+            core = marks.cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0
+        want = _dilated(core)
+        if want.any():
+            ys, xs = np.nonzero(want)
+            span = (xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
+            limit = [min(_pow2(t + 2), WINDOW_MAX_BLOCKS) for t in (cols, rows)]
+            grown = tuple(min(max(b, _pow2(s)), m) for s, b, m in zip(span, self._window.blocks, limit))
+            if grown != self._window.blocks:
+                self._window.release()
+                self._window = Window(self.ctx, lay, grown)
+                self._baked[:] = False
+            # Beyond the largest window, the blocks from the lowest on (the rest read the coarse pyramid).
+            keep = np.zeros_like(want)
+            (wx, wy), (x0, y0) = self._window.blocks, (xs.min(), ys.min())
+            keep[y0:y0 + wy, x0:x0 + wx] = True
+            want &= keep
+            core &= _eroded(want)
+            missing = want & ~self._baked
+            for by, runs in _runs(missing, self._window.blocks[0]):
+                for bx, count in runs:
+                    self._bake_blocks(lay, bx, by, count)
+            self._mark(missing)
+        resident = core[1:-1, 1:-1]
+        if self._shown is None or not np.array_equal(resident, self._shown):
+            self._resident.write((resident * 255).astype(np.uint8).tobytes())
+            self._shown = resident
+
+    def _bake_blocks(self, lay, bx, by, count):
+        """A run of `count` blocks along row by from bx into the window (the
+        ring beyond the map: empty)."""
+        if 0 <= by < lay.blocks[1] and bx >= 0 and bx + count <= lay.blocks[0]:
+            base = self.bake(lay, 0, (bx * FINE_BLOCK, by * FINE_BLOCK, count * FINE_BLOCK, FINE_BLOCK))
+        else:
+            base = np.zeros((FINE_BLOCK, count * FINE_BLOCK, 4), np.float32)
+        self._window.write(bx, by, pyramid(base, (base.shape[1], base.shape[0]), lay.coarse))
+
+    def _mark(self, baked):
+        """Blocks just baked: each evicts the block its slot held."""
+        cols, rows = self._window.blocks
+        ys, xs = np.nonzero(baked)
+        slots = ((ys - 1) % rows, (xs - 1) % cols)
+        held = self._window.held
+        old = held[slots]
+        oy, ox = np.divmod(old[old >= 0], 1 << 20)
+        self._baked[oy, ox] = False
+        held[slots] = ys * (1 << 20) + xs
+        self._baked[ys, xs] = True
+
     def release(self):
-        if self._baked:
-            self._baked[0].release()
+        for obj in (self._coarse, self._window, self._resident):
+            if obj is not None:
+                obj.release()
+
+
+def _pow2(n):
+    return 1 << max(0, int(n) - 1).bit_length()
+
+
+def _dilated(mask):
+    """A block mask grown by one block each way (its neighbours)."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    grown = out.copy()
+    grown[:, 1:] |= out[:, :-1]
+    grown[:, :-1] |= out[:, 1:]
+    return grown
+
+
+def _eroded(mask):
+    """The blocks of a mask whose eight neighbours are in it too."""
+    return ~_dilated(~mask)
+
+
+def _runs(mask, period):
+    """Per row of a block mask (index 0: block -1), runs (bx, count) of
+    consecutive blocks that do not cross the window's wrap or the map's edge."""
+    width = mask.shape[1]
+    for y in np.flatnonzero(mask.any(axis=1)):
+        row, runs, x = mask[y], [], 0
+        while x < width:
+            if not row[x]:
+                x += 1
+                continue
+            start = x
+            x += 1
+            while (x < width and row[x] and (x - 1) % period != 0 and x != 1 and x != width - 1):
+                x += 1
+            runs.append((start - 1, x - start))
+        yield y - 1, runs

@@ -32,14 +32,25 @@ class Offscreen:
             tested = np.empty((th, width), dtype=np.float32)
             for x0 in range(0, width, step):
                 tw = min(step, width - x0)
-                target = self._target_for(tw * n, th * n)
-                passes.draw(target, x0 * n, y0 * n, tw * n, th * n)
-                block = np.frombuffer(target.fbo.read((0, 0, tw * n, th * n), components=4, dtype="f4"),
-                                      dtype=np.float32)
+                block = self.read(passes, x0 * n, y0 * n, tw * n, th * n)
                 block = block.reshape(th, n, tw, n, 4).mean(axis=(1, 3))[::-1]
                 rgb[:, x0:x0 + tw] = block[..., :3]
                 tested[:, x0:x0 + tw] = block[..., 3]
             yield top, rgb, tested
+
+    def read(self, passes, x0, y0, width, height):
+        """The pixels of the rectangle from (x0, y0), width x height, drawn by
+        the passes of a frame tile by tile: (height, width, 4) float32, rows
+        bottom-up."""
+        out = np.empty((height, width, 4), dtype=np.float32)
+        for ty in range(0, height, self.tile):
+            for tx in range(0, width, self.tile):
+                tw, th = min(self.tile, width - tx), min(self.tile, height - ty)
+                target = self._target_for(tw, th)
+                passes.draw(target, x0 + tx, y0 + ty, tw, th)
+                out[ty:ty + th, tx:tx + tw] = np.frombuffer(
+                    target.fbo.read((0, 0, tw, th), components=4, dtype="f4"), dtype=np.float32).reshape(th, tw, 4)
+        return out
 
     def _target_for(self, width, height):
         """The target, at least width x height: one for all tiles, a pass draws

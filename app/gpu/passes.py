@@ -34,7 +34,7 @@ def trace_depth(styled, curved):
     return TRACE_DEPTH * (1 + int(styled) + 2 * int(curved))
 
 
-UNDER_UNIT = 7             # texture unit of the base pass's ground colour, after the scene's and the far field's
+UNDER_UNIT = 8             # texture unit of the base pass's ground colour, after the scene's and the far field's
 
 
 class Target:

@@ -17,7 +17,10 @@ MODES = {"smooth": 0, "paper": 1}
 # shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
 # the ground alone (a frame that traces nothing, app/visibility.py)
 SINGLE, BASE, TRACE, GROUND = 0, 1, 2, 3
-FAR_FIELD_UNIT = len(TEXTURES)     # the far-field pyramid's texture unit, after the scene's
+FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
+# trace.frag's far-field samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
+# window, the fine blocks' residency (gpu/farfield.py)
+FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
 
 
 def shader_source(name, defines=None):
@@ -48,12 +51,13 @@ def set_uniform(program, name, value):
         program[name].value = value
 
 
-def bind(textures, far_texture=None):
-    """The scene's textures on their units, and the far field's after them."""
+def bind(textures, far_textures=()):
+    """The scene's textures on their units, and the far field's after them
+    (FAR_FIELD_SAMPLERS' order)."""
     for unit, tex in enumerate(textures):
         tex.use(unit)
-    if far_texture is not None:
-        far_texture.use(FAR_FIELD_UNIT)
+    for unit, tex in enumerate(far_textures, start=FAR_FIELD_UNIT):
+        tex.use(unit)
 
 
 class Variant:
@@ -92,7 +96,7 @@ def scene_uniforms(packed, table):
     uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
     uniforms.update(
         blocks_per_row=packed.blocks_per_row, grid_shape=tuple(packed.grid_shape), cell_size=packed.cell_size,
-        aa_margin=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
+        aa_margin=packed.aa_margin, fringe=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
         background=tuple(table.background), sky=tuple(table.sky),
         grid_color=GRID_COLOR, segment_count=len(table),
         line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
@@ -123,8 +127,11 @@ def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field
 def far_field_uniforms(layout):
     """The far-field pyramid's uniforms for a farfield.Layout (far_scale:
     one sample a pixel; a supersampled render sets its own)."""
-    return {"farfield": FAR_FIELD_UNIT, "far_texel": layout.texel, "far_scale": 1.0,
-            "far_extent": tuple(float(v) * layout.texel for v in layout.size)}
+    return {**{name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)},
+            "far_texel": layout.texel, "far_scale": 1.0,
+            "far_extent": tuple(float(v) * layout.texel for v in layout.size),
+            "far_coarse": float(layout.coarse), "far_fine": float(layout.coarse),
+            "far_block": layout.block_side}
 
 
 class Programs:

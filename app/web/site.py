@@ -83,19 +83,24 @@ def _camera_entry(cam):
 def _write_far_field(renderer, folder):
     """The pyramid's levels as RGBA PNG files (colour premultiplied by
     coverage through the sRGB curve, coverage linear; rows bottom-up, as the
-    GL texture's), or None where the grid is too large for the pyramid."""
+    GL texture's): the coarse pyramid's, and the fine levels below it over
+    the whole map (the page's fine window spans the map); or None where the
+    grid is too large for the pyramid."""
     got = renderer.far_field_levels(FAR_FIELD_SIDE)
     if got is None:
         return None
-    layout, levels = got
-    files = []
-    for k, level in enumerate(levels):
-        rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
-        name = f"far-{k}.png"
-        Image.fromarray(rgba).save(folder / name, optimize=False, compress_level=6)
-        files.append(name)
-    return {"levels": files, "size": list(layout.size),
-            "uniforms": {k: v for k, v in programs.far_field_uniforms(layout).items() if k != "farfield"}}
+    layout, coarse, fine = got
+    files = {}
+    for tier, levels in (("coarse", coarse), ("fine", fine)):
+        files[tier] = []
+        for k, level in enumerate(levels):
+            rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
+            name = f"far-{tier}-{k}.png"
+            Image.fromarray(rgba).save(folder / name, optimize=False, compress_level=6)
+            files[tier].append(name)
+    uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in programs.FAR_FIELD_SAMPLERS}
+    uniforms["far_window"] = [float(v) * layout.texel for v in layout.size]
+    return {**files, "size": list(layout.size), "coarse_level": layout.coarse, "uniforms": uniforms}
 
 
 def _textures(packed, folder):
@@ -154,7 +159,8 @@ def _earlier_export(folder):
     textures = doc.get("textures") if isinstance(doc.get("textures"), dict) else {}
     far = doc.get("far_field") if isinstance(doc.get("far_field"), dict) else {}
     names = {"manifest.json", "shaders", *PAGE_FILES, *(t.get("file") for t in textures.values()
-                                                        if isinstance(t, dict)), *far.get("levels", ())}
+                                                        if isinstance(t, dict)),
+             *(name for files in far.values() if isinstance(files, list) for name in files if isinstance(name, str))}
     return all(p.name in names for p in folder.iterdir())
 
 

@@ -304,24 +304,20 @@ function sampling(filter = gl.NEAREST) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
 }
 
-// The far-field pyramid: one RGBA PNG per level (colour premultiplied by
-// coverage, sRGB-encoded; coverage linear), rows bottom-up as uploaded.
-// Where its base does not fit the texture limit, the pyramid starts at the
-// first level that does (each level is the exact average of the one below,
-// so that is the pyramid of a coarser bake: its texel is 2^first times larger).
-async function farFieldTexture(far) {
-  let first = 0;
-  while (first < far.levels.length - 1 && Math.max(...far.size) >> first > maxTexture) ++first;
-  const [w, h] = far.size.map((v) => v >> first);
-  if (Math.max(w, h) > maxTexture) return null;
-  farUniforms = { ...far.uniforms, far_texel: far.uniforms.far_texel * 2 ** first, farfield: FAR_FIELD_UNIT };
-  api.farFirstLevel = first;
+// The far-field pyramid (app/gpu/farfield.py): the coarse pyramid's levels
+// and the fine levels below them, one RGBA PNG per level (colour premultiplied
+// by coverage, sRGB-encoded; coverage linear), rows bottom-up as uploaded.
+// The page's fine window spans the whole map, every block resident, where its
+// base fits the texture limit; elsewhere the taps read the coarse pyramid
+// alone, from its first level that fits (each level is the exact average of
+// the one below: the pyramid of a coarser bake).
+async function levelsTexture(files, first, w, h) {
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
-  gl.texStorage2D(gl.TEXTURE_2D, far.levels.length - first, gl.SRGB8_ALPHA8, w, h);
+  gl.texStorage2D(gl.TEXTURE_2D, files.length - first, gl.SRGB8_ALPHA8, w, h);
   gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
-  for (let level = first; level < far.levels.length; ++level) {
-    const blob = await (await fetchOk(far.levels[level])).blob();
+  for (let level = first; level < files.length; ++level) {
+    const blob = await (await fetchOk(files[level])).blob();
     const bitmap = await createImageBitmap(blob, { premultiplyAlpha: "none", colorSpaceConversion: "none" });
     gl.bindTexture(gl.TEXTURE_2D, tex);
     gl.texSubImage2D(gl.TEXTURE_2D, level - first, 0, 0, bitmap.width, bitmap.height, gl.RGBA, gl.UNSIGNED_BYTE, bitmap);
@@ -334,9 +330,32 @@ async function farFieldTexture(far) {
   return tex;
 }
 
+function texelTexture(format, type, texel) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.texImage2D(gl.TEXTURE_2D, 0, format, 1, 1, 0, format === gl.R8 ? gl.RED : gl.RGBA, type, texel);
+  sampling();
+  return tex;
+}
+
+async function farFieldTextures(far) {
+  const coarseSize = far.size.map((v) => v >> far.coarse_level);
+  let first = 0;
+  while (first < far.coarse.length - 1 && Math.max(...coarseSize) >> first > maxTexture) ++first;
+  const [w, h] = coarseSize.map((v) => v >> first);
+  if (Math.max(w, h) > maxTexture) return null;
+  const fine = far.fine.length > 0 && Math.max(...far.size) <= maxTexture;
+  farUniforms = { ...far.uniforms, far_coarse: far.uniforms.far_coarse + first, far_fine: fine ? far.uniforms.far_fine : 0,
+                  farfield: FAR_FIELD_UNIT, farfine: FAR_FIELD_UNIT + 1, far_resident: FAR_FIELD_UNIT + 2 };
+  api.farFirstLevel = fine ? 0 : far.coarse_level + first;
+  return [await levelsTexture(far.coarse, first, w, h),
+          fine ? await levelsTexture(far.fine, 0, ...far.size) : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
+          texelTexture(gl.R8, gl.UNSIGNED_BYTE, new Uint8Array([fine ? 255 : 0]))];
+}
+
 // ------------------------------------------------------------ the frame (aerotrace/gpu/passes.py)
-const FAR_FIELD_UNIT = 5, UNDER_UNIT = 7;
-let textures, farTexture = null, farUniforms = null, sceneUniforms, programs = {}, present, target = null;
+const FAR_FIELD_UNIT = 5, UNDER_UNIT = 8;
+let textures, farTextures = null, farUniforms = null, sceneUniforms, programs = {}, present, target = null;
 
 function variant(name) {
   if (!programs[name]) {
@@ -388,15 +407,17 @@ function bindTextures(far) {
     gl.bindTexture(gl.TEXTURE_2D, textures[name].tex);
   });
   if (far) {
-    gl.activeTexture(gl.TEXTURE0 + FAR_FIELD_UNIT);
-    gl.bindTexture(gl.TEXTURE_2D, farTexture);
+    farTextures.forEach((tex, k) => {
+      gl.activeTexture(gl.TEXTURE0 + FAR_FIELD_UNIT + k);
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+    });
   }
 }
 
 // One frame of camera cam into the lower-left width x height pixels of the target.
 function trace(cam, width, height, d) {
   const mode = d.paper ? "paper" : "smooth";
-  const far = d.far_field && !d.paper && farTexture !== null;
+  const far = d.far_field && !d.paper && farTextures !== null;
   const suffix = far ? "-far" : "";
   const uniforms = { ...cameraUniforms(cam, width, height), tile_origin: [0, 0] };
   bindTextures(far);
@@ -496,7 +517,7 @@ function osdLines(cam) {
     `x ${n(x, 9)}  y ${n(y, 9)}  height ${n(z, 7)} m`,
     `heading ${n(((90 - f.heading) % 360 + 360) % 360, 5)}  pitch ${n(f.pitch, 5)}  speed x${f.speed.toFixed(2)}`,
     `${display.paper ? "paper" : "smooth"} mode   ${testedMean.toFixed(2)} segments tested per pixel` +
-      (display.far_field && !display.paper ? (farTexture ? `   [far field${api.farFirstLevel ? ` from level ${api.farFirstLevel}` : ""}]` : manifest.far_field
+      (display.far_field && !display.paper ? (farTextures ? `   [far field${api.farFirstLevel ? ` from level ${api.farFirstLevel}` : ""}]` : manifest.far_field
         ? "   [far field: too large for this browser's textures]" : "   [far field: none, the grid is too large]") : "") +
       (display.grid ? "   [grid]" : "") + (display.heat ? "   [heat]" : ""),
     `${manifest.name}   F1 help  F2 hide`];
@@ -693,7 +714,7 @@ async function start() {
   }
   sceneUniforms = { ...manifest.uniforms };
   manifest.textureOrder.forEach((name, unit) => { sceneUniforms[name] = unit; sceneUniforms[`shift_${name}`] = textures[name].shift; });
-  if (manifest.far_field) farTexture = await farFieldTexture(manifest.far_field);
+  if (manifest.far_field) farTextures = await farFieldTextures(manifest.far_field);
   present = new Program("present.frag", {}, "present.frag");
   resolution = new Resolution(manifest.resolution);
   const replay = params.has("replay") ? await loadPath(params.get("replay")) : null;
