@@ -151,6 +151,8 @@ def parser():
     v.add_argument("--exit-at-end", action="store_true", help="with --replay: quit when the path ends")
     v.add_argument("--capture-at-end", metavar="FILE.png", help="save the window's last frame as presented")
     v.add_argument("--no-osd", action="store_true", help="start with the on-screen display hidden")
+    v.add_argument("--no-far-field", dest="far_field", action="store_false",
+                   help="start without the far-field pyramid (F turns it on)")
     v.add_argument("--stats", metavar="FILE.json", help="write frame statistics of the flight at exit (frames, fps, "
                                                         "ms_p50, ms_p95, scale_mean)")
     v.add_argument("--full-resolution", action="store_true",
@@ -344,7 +346,7 @@ def view(args):
     sc = scene.load(args.map, args.airport)
     viewer = Viewer(sc, size=args.size, vsync=not args.no_vsync, samples=args.samples, shot_scale=args.shot_scale,
                     shots=args.shots, replay=replay, record=args.record, exit_at_end=args.exit_at_end,
-                    osd=not args.no_osd, capture=args.capture_at_end, stats=args.stats,
+                    osd=not args.no_osd, far_field=args.far_field, capture=args.capture_at_end, stats=args.stats,
                     dynamic=not args.full_resolution)
     return viewer.run()
 

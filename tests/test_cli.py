@@ -276,3 +276,10 @@ def test_each_command_keeps_its_own_default_size():
     assert p.parse_args(["flyover", "path.json", "--out", "f"]).size == (640, 360)
     assert p.parse_args(["figures", "--out", "f"]).size == (900, 900)
     assert p.parse_args(["render", "--out", "x.png", "--size", "64x36"]).size == (64, 36)
+
+
+def test_the_far_field_is_on_unless_a_command_is_told_otherwise():
+    from aerotrace.cli import parser
+    p = parser()
+    for command in (["render", "--out", "x.png"], ["view"]):
+        assert p.parse_args(command).far_field and not p.parse_args(command + ["--no-far-field"]).far_field

@@ -71,16 +71,13 @@ class Renderer:
 
     @_current
     def far_field_levels(self, max_size):
-        """(layout, coarse, fine) of the far-field pyramid for a texture limit
-        of max_size: the coarse pyramid's levels and the fine levels over the
-        whole map, as arrays (FarField.levels), for the web export; None
-        where the grid is too large."""
+        """(layout, levels) of the far-field pyramid for a texture limit of
+        max_size: the coarse pyramid's levels as arrays (FarField.levels),
+        for the web export; None where the grid is too large."""
         grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         if grid_layout is None:
             return None
-        coarse = self._far.levels(grid_layout, grid_layout.coarse)
-        fine = self._far.levels(grid_layout)[:grid_layout.coarse + 1] if grid_layout.coarse else []
-        return grid_layout, coarse, fine
+        return grid_layout, self._far.levels(grid_layout, grid_layout.coarse)
 
     @_current
     def bake(self, layout, level=0):

@@ -144,6 +144,13 @@ def encode(level):
     return rgba.tobytes()
 
 
+def bake_uniforms(grid_layout, level):
+    """The BAKE variant's uniforms for the texels of a level: their spacing
+    (bake_shift texels per cell side, log2) and a footprint of one texel,
+    unclamped (fringe: half its diagonal)."""
+    return {"bake_shift": grid_layout.shift - level, "fringe": grid_layout.texel * (1 << level) * math.sqrt(0.5)}
+
+
 def _half(level):
     return np.ascontiguousarray(level, dtype=np.float16).tobytes()
 
@@ -241,8 +248,7 @@ class FarField:
     def _bake_variant(self, grid_layout, level):
         """The BAKE variant set for a level's texels, the scene's textures bound."""
         variant = self.programs.get("smooth", bake=True)
-        variant.set("bake_shift", grid_layout.shift - level)
-        variant.set("fringe", grid_layout.texel * (1 << level) * math.sqrt(0.5))
+        variant.set_all(bake_uniforms(grid_layout, level))
         bind(self.textures)
         return variant
 

@@ -56,8 +56,8 @@ class Display:
 
 class Viewer:
     def __init__(self, sc, size=(1280, 720), vsync=True, samples=1, shot_scale=1, shots="screenshots",
-                 replay=None, record=None, exit_at_end=False, osd=True, capture=None, title="aerotrace", stats=None,
-                 dynamic=True):
+                 replay=None, record=None, exit_at_end=False, osd=True, far_field=True, capture=None, title="aerotrace",
+                 stats=None, dynamic=True):
         self.sc = sc
         self.samples, self.shot_scale, self.shots = samples, shot_scale, Path(shots)
         self.replay, self.record_path, self.exit_at_end, self.capture = replay, record, exit_at_end, capture
@@ -74,7 +74,7 @@ class Viewer:
         self.scale = 1.0           # linear resolution of the frame being drawn
         self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
         self.stats_path, self.frame_log = stats, []      # (ms, scale) per frame shown
-        self.display = Display(osd=osd)
+        self.display = Display(osd=osd, far_field=far_field)
         # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
         self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
                         "capture": lambda: self._capture_mouse(not self.captured),
