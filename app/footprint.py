@@ -35,19 +35,19 @@ def weights(jx, jy, aa_margin, scale=1.0):
     return far, ramp(np.maximum(lx, ly), ALONG_FROM, ALONG_ALL) * (1.0 - far)
 
 
-def least_width(jx, jy, dist, texel, far_part):
+def least_width(jx, jy, dist, texel, aa_margin, scale=1.0):
     """A lower bound on the width far_mean filters a footprint at (steps jx,
     jy (..., 2), its hit point dist from the point below the eye, the
-    pyramid's base texel; far_part: whether the far field takes part of the
-    pixel, which allows fewer taps): the sides as axes_of keeps them within
-    dist; the width is the short side or the long side over the taps, whose
-    count rounds long / max(short, texel) up to an odd number (so at most 2
-    more), within the most taps."""
-    lx, ly = np.linalg.norm(jx, axis=-1), np.linalg.norm(jy, axis=-1)
+    pyramid's base texel; aa_margin and scale as for ``weights``): the sides
+    as axes_of keeps them within dist; the width is the short side or the
+    long side over the taps, whose count rounds long / max(short, texel) up
+    to an odd number (so at most 2 more), within the most taps (fewer where
+    the far field takes part of the pixel)."""
+    lx, ly = np.hypot(jx[..., 0], jx[..., 1]), np.hypot(jy[..., 0], jy[..., 1])
     long_side = np.minimum(np.maximum(lx, ly), dist)
     short_side = np.minimum(np.minimum(lx, ly), long_side)
-    most = np.where(far_part, FAR_MAX_TAPS, ALONG_MAX_TAPS)
-    taps = np.minimum(long_side / np.maximum(short_side, texel) + 2.0, most)
+    far_part = scale * np.minimum(lx, ly) > FAR_FROM * aa_margin
+    taps = np.minimum(long_side / np.maximum(short_side, texel) + 2.0, np.where(far_part, FAR_MAX_TAPS, ALONG_MAX_TAPS))
     return np.maximum(short_side, long_side / taps)
 
 

@@ -27,8 +27,14 @@ SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 FINE_SAFETY = 0.25     # relative: a footprint's filter width across a square, below its corners' (fine_boxes)
 TAP_CONE = math.radians(30.0) + 1e-3   # asin(1/2), and the same safety
 TILE = 32              # pixels: the side of the squares whose rays are bounded together
-FINE_TILE = 8          # pixels: the same for the far field's fine blocks (fine_boxes), finer: a far
-FINE_SQUARES = 200     # square's box on the plane is large; at most this many squares a side
+# The far field's fine blocks (fine_boxes) are bounded over finer squares: a far square's box
+# on the plane is large.  FINE_SQUARES of them along the image's longer side, of at least
+# FINE_TILE pixels: about as many in any image, so the bounds cost a frame about the same.
+FINE_TILE = 4
+FINE_SQUARES = 80
+# A lattice's squares by their corners (the last two axes: rows, columns).
+CORNERS = [(..., slice(0, -1), slice(0, -1)), (..., slice(1, None), slice(0, -1)),
+           (..., slice(0, -1), slice(1, None)), (..., slice(1, None), slice(1, None))]
 SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
 
 
@@ -195,42 +201,54 @@ def fine_boxes(camera, width, height, below, reach, least_width):
     """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel's
     far-field filter may be narrower than `below` metres (it reads the far
     field's fine window: gpu/farfield.py), grown by `reach`: one per square
-    of FINE_TILE x FINE_TILE pixels (larger in images of more than
-    FINE_SQUARES of them a side) below the horizon, one per pixel of a square
-    across it.  least_width(jx, jy, dist) bounds the filter's width
-    from below at rays (a square's: its corners', FINE_SAFETY below the least
-    of them: it changes slowly across a square, and a block this misses reads
-    the coarse pyramid instead, never nothing)."""
+    (FINE_SQUARES along the longer side, at least FINE_TILE pixels) below
+    the horizon, then the same for the
+    quarter squares of those across it, and the corners below the horizon
+    of the quarters still across it.  least_width(jx, jy, dist) bounds the
+    filter's width from below at rays; a square's is the least at its
+    corners, less FINE_SAFETY (it changes slowly across a square, and grows
+    towards the horizon; a block this misses reads the coarse pyramid
+    instead, never nothing)."""
     tile = max(FINE_TILE, -(-max(width, height) // FINE_SQUARES))
-    v, dir00, ddx, ddy = _tile_rays(camera, width, height, tile)
+    _, dir00, ddx, ddy = _rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
 
-    def footprints(rays):
-        """Hit points and the filter's least width of rays (..., 3) that go down."""
-        vz = rays[..., 2]
-        t = eye[2] / -vz
-        step = lambda d: t[..., None] * (d[:2] - rays[..., :2] * (d[2] / vz)[..., None])
-        hit = eye[:2] + rays[..., :2] * t[..., None]
-        return hit, least_width(step(ddx), step(ddy), np.hypot(*np.moveaxis(hit - eye[:2], -1, 0)))
-
-    down = v[..., 2] < 0.0
-    below_all, across = down.all(axis=0), down.any(axis=0) & ~down.all(axis=0)
-    hit, least = footprints(v[:, below_all])
-    keep = least.min(axis=0) * (1.0 - FINE_SAFETY) < below
-    lo, hi = [hit.min(axis=0)[keep]], [hit.max(axis=0)[keep]]
-    # Squares across the horizon, pixel by pixel (their corners above it hit nothing).
-    rows, cols = np.nonzero(across)
-    if len(rows):
-        offsets = np.arange(tile) + 0.5
-        xs = (cols[:, None, None] * tile + offsets[None, None, :]).clip(max=width - 0.5)
-        ys = (rows[:, None, None] * tile + offsets[None, :, None]).clip(max=height - 0.5)
+    def squares(xs, ys):
+        """Squares between lattice points (..., rows + 1, columns + 1) of
+        pixel coordinates: the boxes of those below the horizon that may be
+        narrow, the mask of those across it, the points of their corners
+        below it that may be narrow, and which points may be narrow."""
         rays = dir00 + xs[..., None] * ddx + ys[..., None] * ddy
-        rays = rays[rays[..., 2] < 0.0]
-        hit, least = footprints(rays)
-        narrow = least * (1.0 - FINE_SAFETY) < below
-        lo.append(hit[narrow])
-        hi.append(hit[narrow])
-    return np.concatenate(lo) - reach, np.concatenate(hi) + reach
+        down = rays[..., 2] < 0.0
+        v = rays[down]                           # the rays that meet the plane, alone
+        t = eye[2] / -v[:, 2]
+        step = lambda d: t[:, None] * (d[:2] - v[:, :2] * (d[2] / v[:, 2])[:, None])
+        hit = np.zeros(rays.shape[:-1] + (2,))
+        hit[down] = eye[:2] + v[:, :2] * t[:, None]
+        narrow = np.zeros_like(down)
+        narrow[down] = least_width(step(ddx), step(ddy), np.hypot(v[:, 0], v[:, 1]) * t) * (1.0 - FINE_SAFETY) < below
+        hit = np.moveaxis(hit, -1, 0)            # (2, ..., rows + 1, columns + 1)
+        at = CORNERS
+        all_down = np.logical_and.reduce([down[c] for c in at])
+        across = np.logical_or.reduce([down[c] for c in at]) & ~all_down
+        keep = all_down & np.logical_or.reduce([narrow[c] for c in at])
+        boxes = (np.minimum.reduce([hit[c] for c in at])[:, keep].T, np.maximum.reduce([hit[c] for c in at])[:, keep].T)
+        near_across = np.concatenate([hit[c][:, across & narrow[c]].T for c in at])
+        return boxes, across, near_across, narrow
+
+    # The squares' corners, shared: pixel edges every `tile` pixels.
+    xs = np.minimum(np.arange(0, width + tile, tile), width).astype(float)
+    ys = np.minimum(np.arange(0, height + tile, tile), height).astype(float)
+    (lo, hi), across, _, narrow_at = squares(*np.meshgrid(xs, ys))
+    # Squares across the horizon with a narrow corner below it (the filter widens
+    # towards the horizon), by quarters (their corners above it hit nothing).
+    rows, cols = np.nonzero(across & np.logical_or.reduce([narrow_at[c] for c in CORNERS]))
+    quarters = np.linspace(0.0, 1.0, 5)
+    x0, y0 = xs[cols], ys[rows]
+    qx = x0[:, None, None] + (xs[cols + 1] - x0)[:, None, None] * quarters[None, None, :]
+    qy = y0[:, None, None] + (ys[rows + 1] - y0)[:, None, None] * quarters[None, :, None]
+    (qlo, qhi), _, points, _ = squares(*np.broadcast_arrays(qx, qy))
+    return (np.concatenate([lo, qlo, points]) - reach, np.concatenate([hi, qhi, points]) + reach)
 
 
 def tile_bounds(camera, width, height):

@@ -133,11 +133,8 @@ class Renderer:
         neighbours for its texels: FarField.need)."""
         below = layout.texel * 2.0 ** (layout.coarse - footprint.FAR_LOD_BIAS)
         reach = 0.5 * max(footprint.FAR_MAX_TAPS, footprint.ALONG_MAX_TAPS) * below
-
-        def least_width(jx, jy, dist):
-            far_part = (footprint.weights(jx, jy, self.packed.aa_margin, samples)[0] > 0.0).all(axis=0)
-            return footprint.least_width(jx, jy, dist, layout.texel, far_part)
-        return below, reach, least_width
+        return below, reach, lambda jx, jy, dist: footprint.least_width(jx, jy, dist, layout.texel,
+                                                                        self.packed.aa_margin, samples)
 
     def plan(self, camera, width, height, mode="smooth", layout=None, samples=1):
         """visibility.plan of a camera's image of this scene's grid in a

@@ -281,11 +281,11 @@ class FarField:
             # Rectangles of blocks summed into a difference array: boxes may be many.
             b0 = np.clip(np.floor(np.asarray(lo) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 1
             b1 = np.clip(np.floor(np.asarray(hi) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 2
-            marks = np.zeros((rows + 3, cols + 3), np.int64)
-            for (y, x), sign in (((b0[:, 1], b0[:, 0]), 1), ((b0[:, 1], b1[:, 0]), -1),
-                                 ((b1[:, 1], b0[:, 0]), -1), ((b1[:, 1], b1[:, 0]), 1)):
-                np.add.at(marks, (y, x), sign)
-            core = marks.cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0
+            width = cols + 3
+            marks = sum(sign * np.bincount(y * width + x, minlength=(rows + 3) * width)
+                        for (y, x), sign in (((b0[:, 1], b0[:, 0]), 1), ((b0[:, 1], b1[:, 0]), -1),
+                                             ((b1[:, 1], b0[:, 0]), -1), ((b1[:, 1], b1[:, 0]), 1)))
+            core = marks.reshape(rows + 3, width).cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0
         want = _dilated(core)
         if want.any():
             ys, xs = np.nonzero(want)
