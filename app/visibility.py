@@ -36,6 +36,9 @@ FINE_SQUARES = 80
 CORNERS = [(..., slice(0, -1), slice(0, -1)), (..., slice(1, None), slice(0, -1)),
            (..., slice(0, -1), slice(1, None)), (..., slice(1, None), slice(1, None))]
 SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
+# Which tiers of the far field a rectangle's taps read (gpu/farfield.py): either, by each
+# pixel's level and block (trace.frag far_lod); the fine window alone; the coarse pyramid alone.
+BOTH_TIERS, FINE_TIER, COARSE_TIER = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -44,13 +47,15 @@ class Rect:
     them: SKY (a clear to the sky's colour), GROUND (the ground pass) or BASE
     (the base pass, with the trace passes after it); far, with the far
     field's taps (some pixel may take part of the far field or of the
-    correction along its footprint's long side)."""
+    correction along its footprint's long side); tier, which of the far
+    field's tiers they read."""
     x0: int
     y0: int
     x1: int
     y1: int
     kind: str
     far: bool
+    tier: int = BOTH_TIERS
 
 
 @dataclass(frozen=True)
@@ -295,25 +300,36 @@ def sky_above(camera, width, height, paper):
     return (0.0 if paper else 0.5 * spread * (1.0 + SAFETY)) + scale
 
 
-def _rects(kind, far):
-    """Tiles of equal (kind, far) merged: runs along each tile row, then
-    equal runs of consecutive rows, as (column, row, end column, end row, kind, far)."""
-    code = np.unique(kind, return_inverse=True)[1].reshape(kind.shape) * 2 + far
+def _rects(kind, far, tier):
+    """Tiles of equal (kind, far, tier) merged: runs along each tile row, then
+    equal runs of consecutive rows, as (column, row, end column, end row,
+    kind, far, tier)."""
+    code = (np.unique(kind, return_inverse=True)[1].reshape(kind.shape) * 2 + far) * 3 + tier
     rows, cols = code.shape
     out, open_runs = [], {}
     for row in range(rows):
         starts = [0] + (np.flatnonzero(code[row, 1:] != code[row, :-1]) + 1).tolist()
         current = {}
         for c0, c1 in zip(starts, starts[1:] + [cols]):
-            key = (c0, c1, str(kind[row, c0]), bool(far[row, c0]))
+            key = (c0, c1, str(kind[row, c0]), bool(far[row, c0]), int(tier[row, c0]))
             current[key] = open_runs.pop(key, row)
-        out += [(c0, r0, c1, row, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
+        out += [(c0, r0, c1, row, *rest) for (c0, c1, *rest), r0 in open_runs.items()]
         open_runs = current
-    return out + [(c0, r0, c1, rows, k, f) for (c0, c1, k, f), r0 in open_runs.items()]
+    return out + [(c0, r0, c1, rows, *rest) for (c0, c1, *rest), r0 in open_runs.items()]
+
+
+def fine_tiles(camera, width, height, below):
+    """Boxes (lo, hi) of the squares all below the horizon where every
+    pixel's far-field filter is narrower than `below` metres (no wider than
+    its long side, at most `most`): their taps read the fine window alone
+    (FINE_TIER), where the frame's blocks hold their hit points."""
+    tiles = tile_bounds(camera, width, height)
+    fine = tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
+    return tiles["lo"][fine], tiles["hi"][fine]
 
 
 def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False, far_texel=0.0,
-         far_scale=1.0):
+         far_scale=1.0, tiers=None):
     """The image of width x height pixels in rectangles (Plan), square by
     square: BASE where some pixel may hit a listed cell of the grid (the
     rectangle grid_box = (lo, hi); occupancy, an Occupancy whose layers
@@ -326,7 +342,11 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     ground is the far field's colour: gpu/farfield.py; far_texel, the
     pyramid's base texel).  far_scale: the picture's pixel side over a
     sample's, by which the far field's weights scale the footprints
-    (trace.frag far_scale).  The plan's layers: which of the occupancy's
+    (trace.frag far_scale).  tiers: (below, resident), the far field's fine
+    window's bounds: a square reads it alone where fine_tiles says so, the
+    coarse pyramid alone where its hit points meet no block resident(lo, hi)
+    marks (trace.frag far_lod reads the fine window at blocks of the frame
+    alone), either elsewhere.  The plan's layers: which of the occupancy's
     layers the BASE squares meet."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     sees_grid = bool(visible_part(camera, width, height, lo, hi))
@@ -361,8 +381,15 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
         traced &= ~all_far
     sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
     kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
-    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f)
-             for c0, r0, c1, r1, k, f in _rects(kind, far)]
+    tier = np.full(kind.shape, BOTH_TIERS)
+    if tiers is not None:
+        below, resident = tiers
+        fine = tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)       # as fine_tiles
+        margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
+        coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
+        tier = np.where(far & fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
+    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
+             for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
     base = kind == BASE
     met = None if layers is None else tuple(bool(v) for v in (layers[base].any(axis=0) if base.any()
                                                               else np.zeros(layers.shape[-1], bool)))

@@ -78,7 +78,7 @@ uniform vec2 ref_point;        // the cells' reference point, metres from a cell
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID, BRUTE_FORCE,
-// FAR_FIELD, FAR_TAPS, BAKE, PASS, TRACE_STYLED and TRACE_CURVED before this file, and the scene's
+// FAR_FIELD, FAR_TAPS, FAR_TIER, BAKE, PASS, TRACE_STYLED and TRACE_CURVED before this file, and the scene's
 // GROUND_SURFACE and AREA_SURFACES), so neither a GPU nor a software rasterizer pays for what
 // a variant does not use.
 const bool paper_mode = PAPER_MODE == 1;
@@ -521,19 +521,38 @@ bool off_map(vec2 pos, vec2 half_span) {
     return any(lessThan(pos + half_span, vec2(0.0))) || any(greaterThanEqual(pos - half_span, far_extent));
 }
 
-// The pyramid at level lod (trilinear; FAR_LOD_BIAS below the level whose
-// texel is the filter's width: a level's texels are box averages and its
-// bilinear filter a tent as wide again, so one level lower matches the
-// pixel's box): colour premultiplied by coverage, and coverage (nothing
-// off the map); from the fine window where the level is below far_fine and
-// the block resident, from the coarse pyramid elsewhere.
-vec4 far_tap(vec2 x, float width) {
+// The pyramid at level lod (trilinear): colour premultiplied by coverage,
+// and coverage (nothing off the map); from the fine window where `fine`, from
+// the coarse pyramid elsewhere.  A rectangle whose pixels all read one tier
+// (FAR_TIER, app/visibility.py) fetches from that one alone: a SIMD
+// rasterizer fetches both sides of a choice.
+vec4 far_tap(vec2 x, float lod, bool fine) {
     bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
-    float lod = log2(width / far_texel) + FAR_LOD_BIAS;
-    ivec2 block = clamp(ivec2(x / far_block), ivec2(0), textureSize(far_resident, 0) - 1);
-    bool fine = lod < far_fine && texelFetch(far_resident, block, 0).r > 0.5;
+#if FAR_TIER == 1
+    vec4 tap = textureLod(farfine, x / far_window, lod);
+#elif FAR_TIER == 2
+    vec4 tap = textureLod(farfield, x / far_extent, lod - far_coarse);
+#else
     vec4 tap = fine ? textureLod(farfine, x / far_window, lod) : textureLod(farfield, x / far_extent, lod - far_coarse);
+#endif
     return on_map ? tap : vec4(0.0);
+}
+
+// The level of a filter of `width` metres, FAR_LOD_BIAS below the level whose
+// texel is that wide (a level's texels are box averages and its bilinear
+// filter a tent as wide again, so one level lower matches the pixel's box);
+// and whether the taps about pos read it from the fine window: below far_fine,
+// where pos's block is resident (a frame's blocks are baked with their
+// neighbours, and a pixel's taps lie within one block of its hit point).
+float far_lod(vec2 pos, float width, out bool fine) {
+    float lod = log2(width / far_texel) + FAR_LOD_BIAS;
+#if FAR_TIER == 0
+    ivec2 block = clamp(ivec2(pos / far_block), ivec2(0), textureSize(far_resident, 0) - 1);
+    fine = lod < far_fine && texelFetch(far_resident, block, 0).r > 0.5;
+#else
+    fine = FAR_TIER == 1;
+#endif
+    return lod;
 }
 
 // The footprint's average colour: an odd number of taps along its long
@@ -562,9 +581,11 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     vec4 sum = vec4(0.0);
     vec2 range = vec2(1e30, -1e30);
     float travel = 0.0, last = 0.0;
+    bool fine;
+    float lod = far_lod(pos, width, fine);
     int k = 0;
     do {
-        vec4 tap = far_tap(pos + a.major * ((float(k) + 0.5) / float(taps) - 0.5), width);
+        vec4 tap = far_tap(pos + a.major * ((float(k) + 0.5) / float(taps) - 0.5), lod, fine);
         vec3 c = tap.rgb + (1.0 - tap.a) * ground;
         float y = dot(c, LUMINANCE);
         range = vec2(min(range.x, y), max(range.y, y));

@@ -133,9 +133,10 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     planned = renderer.render(cam, size, far_field=True).rgb
     plain = renderer.render(cam, size).rgb
     assert np.abs(planned - plain).max() < 1e-6
-    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None,
-                        samples=1: visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
-                                                                         True),)))
+    monkeypatch.setattr(gpu.Renderer, "plan",
+                        lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:
+                        visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
+                                                               True),)))
     assert np.array_equal(renderer.render(cam, size, far_field=True).rgb, planned)
     renderer.release()
 

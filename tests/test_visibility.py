@@ -2,6 +2,7 @@
 its trace passes and far-field taps hold at every pixel, and a frame drawn
 with them is the frame drawn without them."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -201,14 +202,40 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
     assert any(r.far for r in plan.rects) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
-    monkeypatch.setattr(gpu.Renderer, "plan", lambda self, camera, width, height, mode="smooth", layout=None,
-                        samples=1: visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
-                                                                          layout is not None),)))
+    monkeypatch.setattr(gpu.Renderer, "plan",
+                        lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:
+                        visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
+                                                               layout is not None),)))
     full = stripes.render(camera, size, mode, far_field=far_field)
     assert np.array_equal(planned.rgb, full.rgb)
     assert np.array_equal(planned.tested, full.tested)
     if base:
         assert full.tested.max() > 0     # the trace passes ran
+
+
+TIER_FRAMES = {   # camera, and the far field's tier its squares with taps read alone
+    "above, metres a pixel": (Camera(eye=(300, 0, 300), look_at=(300, 0, 0), up=(0, 1, 0), fov=40),
+                              visibility.FINE_TIER),
+    "high above": (FRAMES["high above"][0], visibility.COARSE_TIER),
+}
+
+
+@pytest.mark.parametrize("name", TIER_FRAMES)
+def test_squares_that_read_one_tier_of_the_far_field_draw_what_either_would(stripes, monkeypatch, name):
+    """The plan's squares that read the fine window alone or the coarse
+    pyramid alone give the picture of squares that choose per pixel."""
+    camera, tier = TIER_FRAMES[name]
+    size = (160, 90)
+    planned = stripes.render(camera, size, far_field=True).rgb
+    plan = visibility.plan
+
+    def either(*args, **kwargs):
+        p = plan(*args, **kwargs)
+        assert any(r.far and r.tier == tier for r in p.rects)
+        return visibility.Plan(rects=tuple(dataclasses.replace(r, tier=visibility.BOTH_TIERS) for r in p.rects),
+                               layers=p.layers)
+    monkeypatch.setattr(visibility, "plan", either)
+    assert np.array_equal(stripes.render(camera, size, far_field=True).rgb, planned)
 
 
 def test_a_planned_frame_is_the_same_tile_by_tile(ctx, stripes):

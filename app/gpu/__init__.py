@@ -96,17 +96,24 @@ class Renderer:
         (smooth mode) is resolved first: its bake on first use is a pass of
         its own.  width x height are samples, `samples` to a pixel's side."""
         layout = self._far.get() if far_field and mode == "smooth" else None
+        tiers = None
+        if layout is not None:      # the frame's fine blocks first: the plan reads where they are
+            below, reach, least_width = self._fine_bounds(layout, samples)
+            boxes = [visibility.fine_boxes(camera, width, height, below, reach, least_width),
+                     visibility.fine_tiles(camera, width, height, below)]
+            self._far.need(*(np.concatenate(parts) - self.packed.origin for parts in zip(*boxes)))
+            tiers = (below, lambda lo, hi: self._far.resident_any(lo - self.packed.origin, hi - self.packed.origin))
         get = self.programs.get
         if show_grid or brute_force:
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
-            plan = self.plan(camera, width, height, mode, layout, samples)
+            plan = self.plan(camera, width, height, mode, layout, samples, tiers)
             if single and plan.trace_box is not None:
                 passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=any(r.far for r in plan.rects)))
             else:
                 passes_of = {visibility.GROUND: GROUND, visibility.BASE: BASE}
                 rects = [(None if r.kind == visibility.SKY
-                          else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far),
+                          else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
                 met = plan.layers if plan.layers is not None else (True,) * len(TRACE_CLASSES)   # no occupancy: any
                 later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
@@ -116,8 +123,6 @@ class Renderer:
         uniforms = camera_uniforms(self.packed, camera.validate(), width, height)
         far_textures = ()
         if layout is not None:
-            lo, hi = visibility.fine_boxes(camera, width, height, *self._fine_bounds(layout, samples))
-            self._far.need(lo - self.packed.origin, hi - self.packed.origin)
             far_textures, far_uniforms = self._far.textures_and_uniforms()
             uniforms.update(far_uniforms, far_scale=float(samples))
         passes.set_uniforms(uniforms)
@@ -136,16 +141,16 @@ class Renderer:
         return below, reach, lambda jx, jy, dist: footprint.least_width(jx, jy, dist, layout.texel,
                                                                         self.packed.aa_margin, samples)
 
-    def plan(self, camera, width, height, mode="smooth", layout=None, samples=1):
+    def plan(self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None):
         """visibility.plan of a camera's image of this scene's grid in a
         mode, with the far field of a farfield.Layout, `samples` to a
-        pixel's side."""
+        pixel's side, and its tiers' bounds (visibility.plan)."""
         p = self.packed
         grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
         return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box, self._occupancy,
                                paper=mode == "paper", far_texel=0.0 if layout is None else layout.texel,
-                               far_scale=samples)
+                               far_scale=samples, tiers=tiers)
 
     @_current
     def target(self, size):

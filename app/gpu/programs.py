@@ -96,7 +96,8 @@ def scene_uniforms(packed, table):
     uniforms.update({name: unit for unit, name in enumerate(TEXTURES)})
     uniforms.update(
         blocks_per_row=packed.blocks_per_row, grid_shape=tuple(packed.grid_shape), cell_size=packed.cell_size,
-        aa_margin=packed.aa_margin, fringe=packed.aa_margin, ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
+        aa_margin=packed.aa_margin, fringe=packed.aa_margin,
+        ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
         background=tuple(table.background), sky=tuple(table.sky),
         grid_color=GRID_COLOR, segment_count=len(table),
         line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
@@ -113,15 +114,16 @@ def scene_defines(table, packed):
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
-                    frame_pass=SINGLE, styled=True, taps=True, curved=True):
+                    frame_pass=SINGLE, styled=True, taps=True, curved=True, tier=0):
     """The #defines that select one variant of trace.frag (beside the
     scene's shader_defines); taps=False: the far field without its taps, for
     a frame whose taps cannot reach the map; curved=False: a trace for
-    blocks whose segments are all straight."""
+    blocks whose segments are all straight; tier, the far field's tiers its
+    taps read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
             "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass,
             "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled)),
-            "TRACE_CURVED": int(bool(curved))}
+            "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
 
 
 def far_field_uniforms(layout):
@@ -146,19 +148,20 @@ class Programs:
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
-            styled=True, taps=True, curved=True):
+            styled=True, taps=True, curved=True, tier=0):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)
         blends in the pyramid (taps=False: pixels whose taps can reach no
         listed block), bake is the pyramid's own top-down pass; frame_pass
         SINGLE, BASE, TRACE (aerotrace.gpu.passes) or GROUND; styled=False
         leaves out the code of dashes and caps (for cells that list none),
-        curved=False the curve's (for blocks of straight segments)."""
+        curved=False the curve's (for blocks of straight segments); tier, the
+        far field's tiers the taps read."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled), bool(taps),
-               bool(curved))
+               bool(curved), int(tier))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             bake, frame_pass, styled, taps, curved)}
+                                                             bake, frame_pass, styled, taps, curved, tier)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))
