@@ -202,14 +202,14 @@ def _tile_rays(camera, width, height, tile=TILE):
     return v.reshape(4, len(first_y), len(first_x), 3), dir00, ddx, ddy
 
 
-def fine_boxes(camera, width, height, below, reach, least_width):
-    """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel's
-    far-field filter may be narrower than `below` metres (it reads the far
-    field's fine window: gpu/farfield.py), grown by `reach`: one per square
-    (FINE_SQUARES along the longer side, at least FINE_TILE pixels) below
-    the horizon, then the same for the
-    quarter squares of those across it, and the corners below the horizon
-    of the quarters still across it.  least_width(jx, jy, dist) bounds the
+def fine_boxes(camera, width, height, below, reach, least_width, region=None):
+    """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel of the
+    image (or of its region (x0, y0, x1, y1)) has a far-field filter that may
+    be narrower than `below` metres (it reads the far field's fine window:
+    gpu/farfield.py), grown by `reach`: one per square (FINE_SQUARES along
+    the image's longer side, at least FINE_TILE pixels) below the horizon,
+    then the same for the quarter squares of those across it, and the
+    corners below the horizon of the quarters still across it.  least_width(jx, jy, dist) bounds the
     filter's width from below at rays; a square's is the least at its
     corners, less FINE_SAFETY (it changes slowly across a square, and grows
     towards the horizon; a block this misses reads the coarse pyramid
@@ -242,8 +242,9 @@ def fine_boxes(camera, width, height, below, reach, least_width):
         return boxes, across, near_across, narrow
 
     # The squares' corners, shared: pixel edges every `tile` pixels.
-    xs = np.minimum(np.arange(0, width + tile, tile), width).astype(float)
-    ys = np.minimum(np.arange(0, height + tile, tile), height).astype(float)
+    x0, y0, x1, y1 = region or (0, 0, width, height)
+    xs = np.minimum(np.arange(x0, x1 + tile, tile), x1).astype(float)
+    ys = np.minimum(np.arange(y0, y1 + tile, tile), y1).astype(float)
     (lo, hi), across, _, narrow_at = squares(*np.meshgrid(xs, ys))
     # Squares across the horizon with a narrow corner below it (the filter widens
     # towards the horizon), by quarters (their corners above it hit nothing).
@@ -318,16 +319,6 @@ def _rects(kind, far, tier):
     return out + [(c0, r0, c1, rows, *rest) for (c0, c1, *rest), r0 in open_runs.items()]
 
 
-def fine_tiles(camera, width, height, below):
-    """Boxes (lo, hi) of the squares all below the horizon where every
-    pixel's far-field filter is narrower than `below` metres (no wider than
-    its long side, at most `most`): their taps read the fine window alone
-    (FINE_TIER), where the frame's blocks hold their hit points."""
-    tiles = tile_bounds(camera, width, height)
-    fine = tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
-    return tiles["lo"][fine], tiles["hi"][fine]
-
-
 def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False, far_texel=0.0,
          far_scale=1.0, tiers=None):
     """The image of width x height pixels in rectangles (Plan), square by
@@ -342,12 +333,16 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     ground is the far field's colour: gpu/farfield.py; far_texel, the
     pyramid's base texel).  far_scale: the picture's pixel side over a
     sample's, by which the far field's weights scale the footprints
-    (trace.frag far_scale).  tiers: (below, resident), the far field's fine
-    window's bounds: a square reads it alone where fine_tiles says so, the
-    coarse pyramid alone where its hit points meet no block resident(lo, hi)
-    marks (trace.frag far_lod reads the fine window at blocks of the frame
-    alone), either elsewhere.  The plan's layers: which of the occupancy's
-    layers the BASE squares meet."""
+    (trace.frag far_scale).  tiers: (below, settle), for the far field's
+    tiers in a frame with taps: a square reads the fine window alone where
+    every pixel's filter is narrower than `below` metres (no wider than its
+    long side, at most `most`); settle(lo, hi, region) makes the frame's fine
+    blocks those squares' boxes (lo, hi) and what the pixels of the image's
+    region (x0, y0, x1, y1) around the squares with taps need, and returns
+    resident(lo, hi), whether boxes meet them; a square reads the coarse
+    pyramid alone where its hit points meet none (trace.frag far_lod reads
+    the fine window at the frame's blocks alone), either tier elsewhere.  The
+    plan's layers: which of the occupancy's layers the BASE squares meet."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     sees_grid = bool(visible_part(camera, width, height, lo, hi))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
@@ -383,11 +378,16 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
     tier = np.full(kind.shape, BOTH_TIERS)
     if tiers is not None:
-        below, resident = tiers
-        fine = tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)       # as fine_tiles
+        below, settle = tiers
+        fine = far & tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
+        rows, cols = np.nonzero(far)
+        region = None if not len(rows) else (int(cols.min()) * TILE, int(rows.min()) * TILE,
+                                              min(int(cols.max() + 1) * TILE, width),
+                                              min(int(rows.max() + 1) * TILE, height))
+        resident = settle(tiles["lo"][fine], tiles["hi"][fine], region)
         margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
         coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
-        tier = np.where(far & fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
+        tier = np.where(fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
              for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
     base = kind == BASE

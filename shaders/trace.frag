@@ -521,21 +521,37 @@ bool off_map(vec2 pos, vec2 half_span) {
     return any(lessThan(pos + half_span, vec2(0.0))) || any(greaterThanEqual(pos - half_span, far_extent));
 }
 
-// The pyramid at level lod (trilinear): colour premultiplied by coverage,
-// and coverage (nothing off the map); from the fine window where `fine`, from
-// the coarse pyramid elsewhere.  A rectangle whose pixels all read one tier
-// (FAR_TIER, app/visibility.py) fetches from that one alone: a SIMD
-// rasterizer fetches both sides of a choice.
-vec4 far_tap(vec2 x, float lod, bool fine) {
-    bool on_map = all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
-#if FAR_TIER == 1
-    vec4 tap = textureLod(farfine, x / far_window, lod);
-#elif FAR_TIER == 2
-    vec4 tap = textureLod(farfield, x / far_extent, lod - far_coarse);
-#else
-    vec4 tap = fine ? textureLod(farfine, x / far_window, lod) : textureLod(farfield, x / far_extent, lod - far_coarse);
-#endif
-    return on_map ? tap : vec4(0.0);
+// The pyramid at level lod (trilinear) from the fine window or the coarse
+// pyramid: colour premultiplied by coverage, and coverage (nothing off the map).
+bool on_map(vec2 x) {
+    return all(greaterThanEqual(x, vec2(0.0))) && all(lessThan(x, far_extent));
+}
+
+vec4 fine_tap(vec2 x, float lod) {
+    return on_map(x) ? textureLod(farfine, x / far_window, lod) : vec4(0.0);
+}
+
+vec4 coarse_tap(vec2 x, float lod) {
+    return on_map(x) ? textureLod(farfield, x / far_extent, lod - far_coarse) : vec4(0.0);
+}
+
+// What the taps along the long axis gather, in their order.
+struct Taps {
+    vec4 sum;        // premultiplied colour and coverage
+    vec2 range;      // of their luminance over the ground
+    float travel;    // the luminance's path from tap to tap
+    float last;
+    vec3 here;       // the middle tap over the ground
+};
+
+void add_tap(inout Taps t, vec4 tap, int k, int taps, vec3 ground) {
+    vec3 c = tap.rgb + (1.0 - tap.a) * ground;
+    float y = dot(c, LUMINANCE);
+    t.range = vec2(min(t.range.x, y), max(t.range.y, y));
+    t.travel += k > 0 ? abs(y - t.last) : 0.0;
+    t.last = y;
+    if (2 * k + 1 == taps) t.here = c;
+    t.sum += tap;
 }
 
 // The level of a filter of `width` metres, FAR_LOD_BIAS below the level whose
@@ -578,24 +594,33 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     if (!wanted || off_map(pos, 0.5 * abs(a.major))) return ground;
     // The taps summed premultiplied, the ground laid under their mean coverage
     // once: over bare ground every sum is 0 and the mean the ground exactly.
-    vec4 sum = vec4(0.0);
-    vec2 range = vec2(1e30, -1e30);
-    float travel = 0.0, last = 0.0;
+    Taps t = Taps(vec4(0.0), vec2(1e30, -1e30), 0.0, 0.0, ground);
     bool fine;
     float lod = far_lod(pos, width, fine);
+    vec2 first = pos - a.major * (0.5 - 0.5 / float(taps)), step = a.major / float(taps);
     int k = 0;
+#if FAR_TIER == 1
+    do add_tap(t, fine_tap(first + float(k) * step, lod), k, taps, ground); while (++k < taps);
+#elif FAR_TIER == 2
+    do add_tap(t, coarse_tap(first + float(k) * step, lod), k, taps, ground); while (++k < taps);
+#else
+    // Either tier, by the pixel: each tier's taps in a loop of their own, so a
+    // block of pixels that all read one tier runs the other's body once,
+    // masked, not once a tap (a SIMD rasterizer fetches both sides of a
+    // choice; a rectangle whose pixels all read one tier compiles that one
+    // alone: FAR_TIER, app/visibility.py).
+    int fine_taps = fine ? taps : 0, coarse_taps = fine ? 0 : taps;
     do {
-        vec4 tap = far_tap(pos + a.major * ((float(k) + 0.5) / float(taps) - 0.5), lod, fine);
-        vec3 c = tap.rgb + (1.0 - tap.a) * ground;
-        float y = dot(c, LUMINANCE);
-        range = vec2(min(range.x, y), max(range.y, y));
-        travel += k > 0 ? abs(y - last) : 0.0;
-        last = y;
-        if (2 * k + 1 == taps) here = c;
-        sum += tap;
-    } while (++k < taps);
-    spread = travel - (range.y - range.x);
-    return sum.rgb / float(taps) + (1.0 - sum.a / float(taps)) * ground;
+        if (k < fine_taps) add_tap(t, fine_tap(first + float(k) * step, lod), k, taps, ground);
+    } while (++k < fine_taps);
+    k = 0;
+    do {
+        if (k < coarse_taps) add_tap(t, coarse_tap(first + float(k) * step, lod), k, taps, ground);
+    } while (++k < coarse_taps);
+#endif
+    here = t.here;
+    spread = t.travel - (t.range.y - t.range.x);
+    return t.sum.rgb / float(taps) + (1.0 - t.sum.a / float(taps)) * ground;
 }
 
 // How much of the far field a pixel takes, by its footprint's short side:

@@ -97,14 +97,22 @@ class Renderer:
         its own.  width x height are samples, `samples` to a pixel's side."""
         layout = self._far.get() if far_field and mode == "smooth" else None
         tiers = None
-        if layout is not None:      # the frame's fine blocks first: the plan reads where they are
+        if layout is not None:
             below, reach, least_width = self._fine_bounds(layout, samples)
-            boxes = [visibility.fine_boxes(camera, width, height, below, reach, least_width),
-                     visibility.fine_tiles(camera, width, height, below)]
-            self._far.need(*(np.concatenate(parts) - self.packed.origin for parts in zip(*boxes)))
-            tiers = (below, lambda lo, hi: self._far.resident_any(lo - self.packed.origin, hi - self.packed.origin))
+            origin = self.packed.origin
+
+            def settle(lo, hi, region):
+                """The frame's fine blocks (visibility.plan's tiers); region None: no taps."""
+                boxes = [(lo, hi)]
+                if region is not None:
+                    boxes.append(visibility.fine_boxes(camera, width, height, below, reach, least_width, region))
+                self._far.need(*(np.concatenate(parts) - origin for parts in zip(*boxes)))
+                return lambda lo, hi: self._far.resident_any(lo - origin, hi - origin)
+            tiers = (below, settle)
         get = self.programs.get
         if show_grid or brute_force:
+            if tiers is not None:       # one pass: any pixel may read the fine window
+                tiers[1](np.zeros((0, 2)), np.zeros((0, 2)), (0, 0, width, height))
             passes = Passes(self.ctx, single=get(mode, show_grid, brute_force, layout))
         else:
             plan = self.plan(camera, width, height, mode, layout, samples, tiers)
@@ -132,7 +140,7 @@ class Renderer:
     def _fine_bounds(self, layout, samples):
         """visibility.fine_boxes' bounds for a far-field Layout, `samples` to a
         pixel's side: a tap reads the fine window below a filter width of
-        2^(coarse - FAR_LOD_BIAS) texels (far_tap); the taps of a filter that
+        2^(coarse - FAR_LOD_BIAS) texels (far_lod); the taps of a filter that
         narrow lie within half a long side of at most the most taps times
         that width from the hit point (the block of a tap is needed, and its
         neighbours for its texels: FarField.need)."""
