@@ -66,13 +66,12 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
     assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
                                                                          frame_pass=programs.BASE)
     far = doc["far_field"]
-    coarse = [image.load_png(folder / f) for f in far["coarse"]]
-    assert far["coarse_level"] > 0 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
-    assert coarse[0].shape[:2] == tuple(v >> far["coarse_level"] for v in far["size"][::-1])
-    assert all(b.shape[0] * 2 == a.shape[0] for a, b in zip(coarse, coarse[1:]))
-    lay = farfield.layout(sc.grid)
-    assert far["bake"] == farfield.bake_uniforms(lay, 0) and far["samples"] == list(lay.samples)
-    assert doc["variants"]["smooth-bake"] == programs.variant_defines("smooth", bake=True)
+    coarse, fine = ([image.load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
+    assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
+    assert fine[0].shape[:2] == tuple(far["size"][::-1])
+    assert coarse[0].shape[:2] == fine[-1].shape[:2]
+    for levels in (coarse, fine):
+        assert all(b.shape[0] * 2 == a.shape[0] for a, b in zip(levels, levels[1:]))
 
 
 @pytest.mark.skipif(shutil.which("glslangValidator") is None, reason="glslangValidator (glslang-tools) is absent")

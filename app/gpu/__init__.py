@@ -71,13 +71,16 @@ class Renderer:
 
     @_current
     def far_field_levels(self, max_size):
-        """(layout, levels) of the far-field pyramid for a texture limit of
-        max_size: the coarse pyramid's levels as arrays (FarField.levels),
-        for the web export; None where the grid is too large."""
+        """(layout, coarse, fine) of the far-field pyramid for a texture limit
+        of max_size: the coarse pyramid's levels (FarField.levels) and the
+        fine levels below them over the whole map, as arrays, for the web
+        export; None where the grid is too large."""
         grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         if grid_layout is None:
             return None
-        return grid_layout, self._far.levels(grid_layout, grid_layout.coarse)
+        coarse = self._far.levels(grid_layout, grid_layout.coarse)
+        fine = farfield.pyramid(self._far.bake(grid_layout), grid_layout.size, grid_layout.coarse)
+        return grid_layout, coarse, fine if grid_layout.coarse else []
 
     @_current
     def bake(self, layout, level=0):

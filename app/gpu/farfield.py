@@ -74,6 +74,7 @@ MAX_SIDE = 8192          # texels per side of the base, at most
 FINE_BLOCK = 64          # base texels per side of a block of the fine window
 WINDOW_MAX_BLOCKS = MAX_SIDE // FINE_BLOCK    # blocks per side of the fine window, at most
 GL_R8 = 0x8229
+GL_SRGB8_ALPHA8 = 0x8C43
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,7 @@ _SRGB = np.round(linear_to_srgb(np.linspace(0.0, 1.0, 65536)) * 255.0).astype(np
 
 def encode(level):
     """A level (premultiplied linear RGB, coverage) -> RGBA bytes for a
-    GL_SRGB8_ALPHA8 texture (the web page's): the colour through the sRGB
+    GL_SRGB8_ALPHA8 texture (the renderer's and the web page's): the colour through the sRGB
     curve (the GPU decodes and filters it in linear light; through a 16-bit
     table, fast), the coverage linear."""
     rgba = np.empty(level.shape[:2] + (4,), dtype=np.uint8)
@@ -151,8 +152,14 @@ def bake_uniforms(grid_layout, level):
     return {"bake_shift": grid_layout.shift - level, "fringe": grid_layout.texel * (1 << level) * math.sqrt(0.5)}
 
 
-def _half(level):
-    return np.ascontiguousarray(level, dtype=np.float16).tobytes()
+def _srgb_texture(ctx, size, levels):
+    """An sRGB8_ALPHA8 texture of `levels` levels (allocated, not filled),
+    trilinear: llvmpipe samples it faster than half floats, and the
+    colour's 8 bits go where the eye needs them (encode)."""
+    texture = ctx.texture(size, 4, internal_format=GL_SRGB8_ALPHA8)
+    texture.build_mipmaps(0, levels - 1)
+    texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    return texture
 
 
 class Window:
@@ -165,9 +172,7 @@ class Window:
     def __init__(self, ctx, grid_layout, blocks):
         self.blocks = blocks
         self.levels = grid_layout.coarse + 1
-        self.texture = ctx.texture(tuple(b * FINE_BLOCK for b in blocks), 4, dtype="f2")
-        self.texture.build_mipmaps(0, self.levels - 1)         # allocates the levels
-        self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.texture = _srgb_texture(ctx, tuple(b * FINE_BLOCK for b in blocks), self.levels)
         self.held = np.full(blocks[::-1], -1, dtype=np.int64)   # per slot, its block's row << 20 | column (+1 each)
 
     def extent(self, texel):
@@ -179,7 +184,7 @@ class Window:
         sx, sy = bx % cols, by % rows
         for k, level in enumerate(levels):
             side = FINE_BLOCK >> k
-            self.texture.write(_half(level), viewport=(sx * side, sy * side, level.shape[1], level.shape[0]), level=k)
+            self.texture.write(encode(level), viewport=(sx * side, sy * side, level.shape[1], level.shape[0]), level=k)
 
     def release(self):
         self.texture.release()
@@ -221,19 +226,12 @@ class FarField:
         return lay
 
     def _coarse_pyramid(self, lay):
-        """The coarse pyramid: its first level baked into the texture on the
-        GPU (padding cleared to nothing), the levels above averaged there
-        (glGenerateMipmap: 2 x 2 box averages, the sizes being even)."""
-        texture = self.ctx.texture(lay.level_size(lay.coarse), 4, dtype="f2")
-        fbo = self.ctx.framebuffer(color_attachments=[texture])
-        try:
-            fbo.clear(0.0, 0.0, 0.0, 0.0)
-            width, height = (v >> lay.coarse for v in lay.samples)
-            self._bake_variant(lay, lay.coarse).draw(fbo, 0, 0, width, height)
-        finally:
-            fbo.release()
-        texture.build_mipmaps(0, LEVELS - lay.coarse)
-        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        """The coarse pyramid's texture: its levels (``levels``) through the
+        sRGB curve."""
+        levels = self.levels(lay, lay.coarse)
+        texture = _srgb_texture(self.ctx, lay.level_size(lay.coarse), len(levels))
+        for k, level in enumerate(levels):
+            texture.write(encode(level), level=k)
         texture.repeat_x = texture.repeat_y = False
         return texture
 

@@ -72,8 +72,6 @@ def variants(far_field):
         for styled, curved in passes.TRACE_CLASSES:
             out[f"{mode}-trace{'-styled' if styled else ''}{'-curved' if curved else ''}"] = programs.variant_defines(
                 mode, frame_pass=programs.TRACE, styled=styled, curved=curved)
-    if far_field:
-        out["smooth-bake"] = programs.variant_defines("smooth", bake=True)      # the far field's fine levels
     return out
 
 
@@ -83,25 +81,26 @@ def _camera_entry(cam):
 
 
 def _write_far_field(renderer, folder):
-    """The coarse pyramid's levels as RGBA PNG files (colour premultiplied by
+    """The pyramid's levels as RGBA PNG files (colour premultiplied by
     coverage through the sRGB curve, coverage linear; rows bottom-up, as the
-    GL texture's), and what the page needs to bake the fine levels below
-    them over the whole map itself (its fine window spans the map: the
-    `smooth-bake` variant's uniforms, gpu/farfield.py); or None where the
+    GL texture's): the coarse pyramid's, and the fine levels below it over
+    the whole map (the page's fine window spans the map); or None where the
     grid is too large for the pyramid."""
     got = renderer.far_field_levels(FAR_FIELD_SIDE)
     if got is None:
         return None
-    layout, coarse = got
-    files = []
-    for k, level in enumerate(coarse):
-        rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
-        files.append(f"far-{k}.png")
-        Image.fromarray(rgba).save(folder / files[-1], optimize=False, compress_level=6)
+    layout, coarse, fine = got
+    files = {}
+    for tier, levels in (("coarse", coarse), ("fine", fine)):
+        files[tier] = []
+        for k, level in enumerate(levels):
+            rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
+            name = f"far-{tier}-{k}.png"
+            Image.fromarray(rgba).save(folder / name, optimize=False, compress_level=6)
+            files[tier].append(name)
     uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in programs.FAR_FIELD_SAMPLERS}
     uniforms["far_window"] = [float(v) * layout.texel for v in layout.size]
-    return {"coarse": files, "size": list(layout.size), "samples": list(layout.samples),
-            "coarse_level": layout.coarse, "uniforms": uniforms, "bake": farfield.bake_uniforms(layout, 0)}
+    return {**files, "size": list(layout.size), "coarse_level": layout.coarse, "uniforms": uniforms}
 
 
 def _textures(packed, folder):

@@ -304,14 +304,13 @@ function sampling(filter = gl.NEAREST) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
 }
 
-// The far-field pyramid (app/gpu/farfield.py): the coarse pyramid's levels,
-// one RGBA PNG per level (colour premultiplied by coverage, sRGB-encoded;
-// coverage linear), rows bottom-up as uploaded; and the fine levels below
-// them, baked by the page itself over the whole map (its fine window spans
-// the map, every block resident) where level 0 fits the texture limit.
-// Elsewhere the taps read the coarse pyramid alone, from its first level that
-// fits (each level is the exact average of the one below: the pyramid of a
-// coarser bake).
+// The far-field pyramid (app/gpu/farfield.py): the coarse pyramid's levels
+// and the fine levels below them, one RGBA PNG per level (colour premultiplied
+// by coverage, sRGB-encoded; coverage linear), rows bottom-up as uploaded.
+// The page's fine window spans the whole map, every block resident, where its
+// base fits the texture limit; elsewhere the taps read the coarse pyramid
+// alone, from its first level that fits (each level is the exact average of
+// the one below: the pyramid of a coarser bake).
 async function levelsTexture(files, first, w, h) {
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -331,47 +330,6 @@ async function levelsTexture(files, first, w, h) {
   return tex;
 }
 
-// The fine levels as the desktop bakes them (FarField.bake): the BAKE variant
-// over level 0 in tiles into an sRGB texture (cleared: the padding holds
-// nothing), the levels up to the coarse pyramid's first by the GPU's mipmaps
-// (in linear light, as the texture is sRGB).
-const BAKE_TILE = 2048;
-
-function bakeFineLevels(far) {
-  const start = performance.now();
-  const [w, h] = far.size, [sw, sh] = far.samples;
-  const tex = gl.createTexture();
-  gl.bindTexture(gl.TEXTURE_2D, tex);
-  gl.texStorage2D(gl.TEXTURE_2D, far.coarse_level + 1, gl.SRGB8_ALPHA8, w, h);
-  const fbo = gl.createFramebuffer();
-  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
-  gl.viewport(0, 0, w, h);
-  gl.clearColor(0, 0, 0, 0);
-  gl.clear(gl.COLOR_BUFFER_BIT);
-  const p = variant("smooth-bake");
-  p.setAll({ ...far.bake, tile_origin: [0, 0] });    // gl_FragCoord counts from the framebuffer's corner
-  bindTextures(false);
-  gl.useProgram(p.program);
-  for (let y = 0; y < sh; y += BAKE_TILE) {
-    for (let x = 0; x < sw; x += BAKE_TILE) {
-      gl.viewport(x, y, Math.min(BAKE_TILE, sw - x), Math.min(BAKE_TILE, sh - y));
-      gl.drawArrays(gl.TRIANGLES, 0, 3);
-    }
-  }
-  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  gl.deleteFramebuffer(fbo);
-  gl.bindTexture(gl.TEXTURE_2D, tex);
-  gl.generateMipmap(gl.TEXTURE_2D);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
-  gl.finish();
-  api.farBakeMs = performance.now() - start;      // the fine levels' bake, its compile included
-  return tex;
-}
-
 function texelTexture(format, type, texel) {
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -386,12 +344,12 @@ async function farFieldTextures(far) {
   while (first < far.coarse.length - 1 && Math.max(...coarseSize) >> first > maxTexture) ++first;
   const [w, h] = coarseSize.map((v) => v >> first);
   if (Math.max(w, h) > maxTexture) return null;
-  const fine = far.coarse_level > 0 && Math.max(...far.size) <= maxTexture;
+  const fine = far.fine.length > 0 && Math.max(...far.size) <= maxTexture;
   farUniforms = { ...far.uniforms, far_coarse: far.uniforms.far_coarse + first, far_fine: fine ? far.uniforms.far_fine : 0,
                   farfield: FAR_FIELD_UNIT, farfine: FAR_FIELD_UNIT + 1, far_resident: FAR_FIELD_UNIT + 2 };
   api.farFirstLevel = fine ? 0 : far.coarse_level + first;
   return [await levelsTexture(far.coarse, first, w, h),
-          fine ? bakeFineLevels(far) : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
+          fine ? await levelsTexture(far.fine, 0, ...far.size) : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
           texelTexture(gl.R8, gl.UNSIGNED_BYTE, new Uint8Array([fine ? 255 : 0]))];
 }
 
