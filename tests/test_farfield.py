@@ -106,7 +106,8 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
 
 def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(stripes):
     """The coarse pyramid's texture holds its first level's bake and exact
-    2 x 2 averages above it (encoded); and its first level, baked with a
+    2 x 2 averages above it (in linear light, to the 8-bit encoding's
+    rounding); and its first level, baked with a
     footprint of its own texel, is close to the average of the base's
     texels under it: the trace's box filter at that size loses little."""
     sc, renderer = stripes
@@ -114,7 +115,8 @@ def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(strip
     texture = renderer._far._coarse
     want = farfield.pyramid(renderer.bake(lay, lay.coarse), lay.level_size(lay.coarse), farfield.LEVELS - lay.coarse)
     for k, level in enumerate(want):
-        assert texture.read(level=k) == farfield.encode(level)
+        got = np.frombuffer(texture.read(level=k), np.uint8).astype(int)
+        assert np.abs(got - np.frombuffer(farfield.encode(level), np.uint8)).max() <= 1
     fine = farfield.pyramid(renderer.bake(lay), lay.size)[lay.coarse]
     error = np.abs(want[0][..., :3] - fine[..., :3])
     assert error.mean() < 2e-3 and np.percentile(error, 99) < 0.03

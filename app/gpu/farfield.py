@@ -75,6 +75,7 @@ FINE_BLOCK = 64          # base texels per side of a block of the fine window
 WINDOW_MAX_BLOCKS = MAX_SIDE // FINE_BLOCK    # blocks per side of the fine window, at most
 GL_R8 = 0x8229
 GL_SRGB8_ALPHA8 = 0x8C43
+GL_FRAMEBUFFER_SRGB = 0x8DB9
 
 
 @dataclass(frozen=True)
@@ -226,12 +227,21 @@ class FarField:
         return lay
 
     def _coarse_pyramid(self, lay):
-        """The coarse pyramid's texture: its levels (``levels``) through the
-        sRGB curve."""
-        levels = self.levels(lay, lay.coarse)
-        texture = _srgb_texture(self.ctx, lay.level_size(lay.coarse), len(levels))
-        for k, level in enumerate(levels):
-            texture.write(encode(level), level=k)
+        """The coarse pyramid's texture: its first level baked into it on the
+        GPU (the padding cleared to nothing; written through the sRGB curve),
+        the levels above averaged there (glGenerateMipmap: 2 x 2 box averages
+        in linear light, the sizes being even)."""
+        texture = _srgb_texture(self.ctx, lay.level_size(lay.coarse), LEVELS - lay.coarse + 1)
+        fbo = self.ctx.framebuffer(color_attachments=[texture])
+        self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+        try:
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            width, height = (v >> lay.coarse for v in lay.samples)
+            self._bake_variant(lay, lay.coarse).draw(fbo, 0, 0, width, height)
+        finally:
+            self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+            fbo.release()
+        texture.build_mipmaps(0, LEVELS - lay.coarse)
         texture.repeat_x = texture.repeat_y = False
         return texture
 
