@@ -191,17 +191,6 @@ def taps_can_reach(camera, width, height, lo, hi):
     return apart <= seen[1] + rect[1] + TAP_CONE
 
 
-def _tile_rays(camera, width, height, tile=TILE):
-    """The rays through the corner pixel centres of each square of tile x
-    tile pixels, (4, square rows, square columns, 3), and dir00, ddx, ddy."""
-    _, dir00, ddx, ddy = _rays(camera, width, height)
-    first_x, first_y = np.arange(0, width, tile), np.arange(0, height, tile)
-    xs = np.stack([first_x + 0.5, np.minimum(first_x + tile, width) - 0.5])       # (2, nx) pixel centres
-    ys = np.stack([first_y + 0.5, np.minimum(first_y + tile, height) - 0.5])      # (2, ny)
-    v = (dir00 + xs[None, :, None, :, None] * ddx + ys[:, None, :, None, None] * ddy)   # (2, 2, ny, nx, 3)
-    return v.reshape(4, len(first_y), len(first_x), 3), dir00, ddx, ddy
-
-
 def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel of the
     image (or of its region (x0, y0, x1, y1)) has a far-field filter that may
@@ -273,8 +262,13 @@ def tile_bounds(camera, width, height):
     side from below, and area / long side the short one.  Each side is
     t |d_xy - v_xy d_z / v_z| <= t (|d_xy| + |v_xy| |d_z| / |v_z|), most at
     the shallowest ray (inf unless all go down)."""
-    v, dir00, ddx, ddy = _tile_rays(camera, width, height)
+    _, dir00, ddx, ddy = _rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
+    first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
+    xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
+    ys = np.stack([first_y + 0.5, np.minimum(first_y + TILE, height) - 0.5])      # (2, ny)
+    v = (dir00 + xs[None, :, None, :, None] * ddx + ys[:, None, :, None, None] * ddy)   # (2, 2, ny, nx, 3)
+    v = v.reshape(4, len(first_y), len(first_x), 3)
     vz = v[..., 2]
     hits, below = vz.min(axis=0) < 0.0, vz.max(axis=0) < 0.0
     k = abs(float(_cross(ddx, ddy) @ dir00))
