@@ -53,8 +53,9 @@ pyramid lives in two tiers:
   fine levels may be read: a block baked with its eight neighbours, for the
   bilinear filter; elsewhere the taps read the coarse pyramid.
 
-Which tier a tap reads depends on its level alone where the frame's blocks
-are baked, so a picture does not depend on what was drawn before it.
+far_resident marks the blocks of the frame being drawn alone, so which tier
+a pixel reads depends on its view, and a picture does not depend on what
+was drawn before it.
 """
 
 import math
@@ -63,6 +64,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from aerotrace import visibility
 from aerotrace.color import linear_to_srgb
 from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import bind
@@ -204,8 +206,8 @@ class FarField:
         self._window = None
         self._resident = None     # R8 texture, one texel per block of the map
         self._baked = None        # (rows + 2, columns + 2) bool: block (bx, by) at [by + 1, bx + 1]
-        self._shown = None        # the blocks far_resident marks, and their summed-area table
-        self._shown_sums = None
+        self._shown = None        # the blocks far_resident marks, and a visibility.Occupancy of them
+        self._shown_boxes = None
 
     def layout(self):
         """The pyramid's Layout, or None where the grid is too large for one texture."""
@@ -320,21 +322,14 @@ class FarField:
         if self._shown is None or not np.array_equal(resident, self._shown):
             self._resident.write((resident * 255).astype(np.uint8).tobytes())
             self._shown = resident
-            self._shown_sums = np.zeros((rows + 1, cols + 1), np.int64)
-            self._shown_sums[1:, 1:] = resident.cumsum(axis=0).cumsum(axis=1)
+            self._shown_boxes = visibility.Occupancy(resident[..., None], (0.0, 0.0), lay.block_side)
 
     def resident_any(self, lo, hi):
         """Per box (lo, hi: (..., 2), metres from the grid's origin), whether
-        it meets a block far_resident marks (four lookups a box)."""
+        it meets a block far_resident marks."""
         if self._shown is None:
             return np.zeros(np.shape(lo)[:-1], bool)
-        top = [self._shown.shape[1], self._shown.shape[0]]
-        first = np.clip(np.floor(lo / self._layout.block_side), 0, top).astype(np.int64)
-        end = np.clip(np.floor(hi / self._layout.block_side) + 1, 0, top).astype(np.int64)
-        t = self._shown_sums
-        count = t[end[..., 1], end[..., 0]] - t[first[..., 1], end[..., 0]] - t[end[..., 1], first[..., 0]] \
-            + t[first[..., 1], first[..., 0]]
-        return count > 0
+        return self._shown_boxes.any(lo, hi)[..., 0]
 
     def _bake_blocks(self, lay, bx, by, count):
         """A run of `count` blocks along row by from bx into the window (the
