@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 
-from aerotrace import checks, context, gpu
+from aerotrace import checks, context, gpu, simplify
 from aerotrace import scene as scene_mod
 from aerotrace.camera import Camera
 from aerotrace.color import to_srgb8
@@ -25,19 +25,23 @@ def check_cell_size(cell_size):
     return None if cell_size is None else checks.number(cell_size, "the cell size", MIN_CELL_SIZE, MAX_CELL_SIZE, unit=" m")
 
 
-def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_size=None):
+def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_size=None,
+         tolerance=simplify.DEFAULT_TOLERANCE):
     """A scene from any source ``aerotrace render`` reads: a map file, an
     apt.dat file (``airport`` picks the airport in it), OpenStreetMap data,
     an airport of the world by ICAO code (``airport`` alone; needs
-    bluesky-navdata), or the bundled aerodrome when neither is given."""
+    bluesky-navdata), or the bundled aerodrome when neither is given.
+    Its lines are traced from the fewest segments that keep the curve within
+    ``tolerance`` metres of the one through every vertex given (0: as given)."""
     corner_angle = check_corner_angle(corner_angle)
+    tolerance = simplify.check_tolerance(tolerance)
     cell_size = check_cell_size(cell_size)
     if source is not None and not isinstance(source, (str, os.PathLike)):
         raise Error(f"source must be a path, got {source!r}")
     if airport is not None and not isinstance(airport, str):
         raise Error(f"airport must be an ICAO code, got {airport!r}")
     return scene_mod.load(None if source is None else os.fspath(source), airport, corner_angle=corner_angle,
-                          cell_size=cell_size)
+                          cell_size=cell_size, tolerance=tolerance)
 
 
 def check_size(size):

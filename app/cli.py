@@ -21,7 +21,7 @@ from PIL import Image, features
 
 from aerotrace import camera as camera_mod
 from aerotrace.color import to_srgb8
-from aerotrace import api, checks, context, figures, gpu, image, mapfile, polylines, scene, staged, terminal
+from aerotrace import api, checks, context, figures, gpu, image, mapfile, polylines, scene, simplify, staged, terminal
 from aerotrace.window import flight
 from aerotrace.errors import UserError
 from aerotrace.video import VideoWriter
@@ -110,6 +110,20 @@ def _add_source(p):
                                           "Overpass JSON / GeoJSON; default: the bundled aerodrome")
     p.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata); "
                                                     "with an apt.dat MAP, the airport in that file")
+    p.add_argument("--tolerance", type=_checked(float, simplify.check_tolerance, "metres"),
+                   default=simplify.DEFAULT_TOLERANCE, metavar="M",
+                   help=f"trace the fewest segments whose curve stays within M metres of the one through every "
+                        f"vertex given (default {simplify.DEFAULT_TOLERANCE:g}; 0 keeps every vertex)")
+
+
+def _scene(args, **options):
+    """The scene of the map a command reads (_add_source's arguments)."""
+    return scene.load(args.map, args.airport, tolerance=args.tolerance, **options)
+
+
+def _segments(table):
+    """The summary lines' segment count: given and traced."""
+    return f"{table.given} segments given, {len(table)} traced"
 
 
 def parser():
@@ -202,9 +216,9 @@ def parser():
     g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map", parents=[force],
                        description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
     g.add_argument("--seed", type=_seed, default=1, help="varies entry positions and stands (default 1)")
-    g.add_argument("--spacing", type=_spacing, default=0.5, metavar="M",
-                   help=f"vertex spacing of lines, {aerodrome.MIN_SPACING:g} to {aerodrome.MAX_SPACING:g} "
-                        f"(default 0.5)")
+    g.add_argument("--spacing", type=_spacing, metavar="M",
+                   help=f"sample lines every M metres, {aerodrome.MIN_SPACING:g} to {aerodrome.MAX_SPACING:g}, as a "
+                        f"survey's database holds them (default: each line as its geometry, the fewest segments)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
 
     w = sub.add_parser("export-web", help="write a static site that flies over a map in a web browser (WebGL2)",
@@ -316,7 +330,7 @@ def _camera(args, sc):
 
 def render(args):
     out = _check_output(args.out, args.force)
-    sc = scene.load(args.map, args.airport, corner_angle=args.corner_angle, cell_size=args.cell_size)
+    sc = _scene(args, corner_angle=args.corner_angle, cell_size=args.cell_size)
     cam = _camera(args, sc)
     ctx = context.create(args.backend)
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
@@ -329,7 +343,7 @@ def render(args):
             tested += float(counts.sum(dtype=np.float64))
     seconds = time.perf_counter() - start
     w, h = args.size
-    say(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {len(sc.table)} segments, "
+    say(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {_segments(sc.table)}, "
         f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {tested / (w * h):.2f} tested per pixel, "
         f"{seconds:.2f} s on {context.renderer_name(ctx)}")
     if args.far_field and args.mode == "smooth" and renderer.far_field() is None:
@@ -343,7 +357,7 @@ def view(args):
         if path and Path(path).exists() and not args.force:
             raise UserError(f"{path} exists; pass --force to overwrite it")
     replay = FlightPath.load(args.replay) if args.replay else None
-    sc = scene.load(args.map, args.airport)
+    sc = _scene(args)
     viewer = Viewer(sc, size=args.size, vsync=not args.no_vsync, samples=args.samples, shot_scale=args.shot_scale,
                     shots=args.shots, replay=replay, record=args.record, exit_at_end=args.exit_at_end,
                     osd=not args.no_osd, far_field=args.far_field, capture=args.capture_at_end, stats=args.stats,
@@ -366,7 +380,7 @@ def flyover(args):
     taken = [p for p in names + ([] if args.no_animation else [animation]) if os.path.lexists(p)]
     if taken and not args.force:
         raise UserError(f"{taken[0]} exists; pass --force to overwrite")
-    sc = scene.load(args.map, args.airport)
+    sc = _scene(args)
     renderer = gpu.Renderer(context.create(args.backend), sc.table, sc.grid)
     with staged.writing(folder):
         folder.mkdir(parents=True, exist_ok=True)
@@ -406,12 +420,12 @@ def flyover(args):
 def export_web(args):
     from aerotrace.web import site
     out = site.check_folder(args.out, args.force)
-    sc = scene.load(args.map, args.airport)
+    sc = _scene(args)
     start = time.perf_counter()
     doc = site.export_site(sc, context.create(args.backend), out)
     size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
     far = "far field {0}x{1}".format(*doc["far_field"]["size"]) if doc["far_field"] else "no far field (grid too large)"
-    say(f"{out}: {doc['name']}, {doc['segments']} segments, {doc['grid'][0]}x{doc['grid'][1]} domains, {far}; "
+    say(f"{out}: {doc['name']}, {_segments(sc.table)}, {doc['grid'][0]}x{doc['grid'][1]} domains, {far}; "
         f"{size / 1e6:.1f} MB in {time.perf_counter() - start:.1f} s; serve it with: aerotrace serve {out}")
     return 0
 

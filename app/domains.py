@@ -36,6 +36,8 @@ CAP_SQUARE = CAPS["square"]
 # shader clamps a pixel's footprint to twice this, so no fringe crosses into a
 # cell that does not list its segment.
 DEFAULT_AA_MARGIN = 0.5
+CELL_REACHES = 8.0       # the automatic cell's side, in median reaches
+CELL_BUDGET = 1 << 20    # cells the automatic size may reach for any map (8 bytes each on the GPU)
 # Colour and opacity of the domain borders when they are drawn (Fig. 1, grid view).
 GRID_COLOR = (1.0, 1.0, 1.0, 0.6)
 
@@ -81,13 +83,18 @@ def reach(table, aa_margin=DEFAULT_AA_MARGIN):
 
 
 def auto_cell_size(table, reach_):
-    """A cell a few segments across: about twice the median chord and four
-    median reaches, but never more cells than a few per segment."""
+    """A cell CELL_REACHES median reaches across: a pixel then tests about two
+    entries where lines are (the band of one or two lines crossing its cell),
+    however long the segments; but never more cells than CELL_BUDGET or a few
+    per segment, whichever is more."""
     lo, hi = table.bounds()
     extent = np.maximum(hi - lo + 2 * reach_.max(), 1e-3)
-    length = geometry.norm(table.p2 - table.p1)
-    size = max(2.0 * float(np.median(length)), 4.0 * float(np.median(reach_)))
-    max_cells = 4 * len(table) + 64
+    median_reach = float(np.median(reach_))
+    # Short segments (a map traced as given, at a survey's density) crowd a
+    # cell's list long before the bands do: then a cell a few chords across.
+    chords = 2.0 * float(np.median(geometry.norm(table.p2 - table.p1)))
+    size = min(CELL_REACHES * median_reach, max(chords, 4.0 * median_reach))
+    max_cells = max(4 * len(table) + 64, CELL_BUDGET)
     if extent[0] * extent[1] / size ** 2 > max_cells:
         size = float(np.sqrt(extent[0] * extent[1] / max_cells))
     return size
@@ -113,16 +120,14 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
         raise UserError(f"a grid of {nx} x {ny} = {nx * ny} domains of {size:g} m (at most {MAX_CELLS} domains, "
                         f"{MAX_SIDE} a side); choose a larger --cell-size")
 
-    p1 = (table.p1 - origin) / size     # in cell units
-    p2 = (table.p2 - origin) / size
-    rr = r / size
-    seg = np.arange(len(table), dtype=np.int64)
+    p1, p2, rr, seg = _pieces(table, r, size)
+    p1, p2, rr = (p1 - origin) / size, (p2 - origin) / size, rr / size     # in cell units
 
     # Rows each widened chord spans.
     j0 = np.floor(np.minimum(p1[:, 1], p2[:, 1]) - rr).astype(np.int64).clip(0, ny - 1)
     j1 = np.floor(np.maximum(p1[:, 1], p2[:, 1]) + rr).astype(np.int64).clip(0, ny - 1)
     _check_pairs(j1 - j0 + 1, size)
-    s, j = _expand(seg, j0, j1)
+    s, j = _expand(np.arange(len(seg)), j0, j1)
 
     # Within row j, the chord's part with y in [j - r, j + 1 + r] spans these columns.
     a, b = p1[s], p2[s]
@@ -145,6 +150,11 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     keep = np.concatenate([_chord_to_square(p1[s[c]], p2[s[c]], i[c], j[c]) <= rr[s[c]]
                            for c in (slice(lo, lo + CHUNK) for lo in range(0, len(s), CHUNK))] or [np.zeros(0, bool)])
     s, i, j = s[keep], i[keep], j[keep]
+    if len(seg) > len(table):          # a curve's pieces may share cells
+        s, cell = np.divmod(np.unique(seg[s] * (nx * ny) + j * nx + i), nx * ny)
+        j, i = np.divmod(cell, nx)
+    else:
+        s = seg[s]
 
     cell, entry, pl, marker, reference = _entries(table, s, i, j, origin, size, (nx, ny))
     order = np.lexsort((entry, ~marker, pl, cell))      # a marker before its area's edges
@@ -153,6 +163,28 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     offset = (np.cumsum(count, dtype=np.uint64) - count).astype(np.uint32)
     return DomainGrid(origin=origin, cell_size=size, shape=(nx, ny), offset=offset,
                       count=count, index=entry, aa_margin=aa_margin, reference=reference)
+
+
+def _pieces(table, reach_, size):
+    """The chords the sweep widens: a segment's own, or, where its curve bulges
+    more than PIECE_BULGE cells off it, the chords of equal pieces along x, each
+    within geometry.bend_bound * piece^2 / 8 of its part of the curve.  A long
+    arc is then listed along its band, not over the whole lens between it and
+    its chord.  Returns the pieces' end points, reaches and segment numbers."""
+    c1, c2, h = geometry.circle_curvatures(table.p1, table.p2, table.v1, table.v2)
+    bulge = geometry.bulge(c1, c2, h)
+    bend = geometry.bend_bound(c1, c2, h)
+    band = reach_ - bulge
+    allowed = PIECE_BULGE * size
+    pieces = np.where(bulge > allowed, np.ceil(2 * h * np.sqrt(bend / (8 * allowed))), 1).astype(np.int64)
+    pieces = np.minimum(pieces, MAX_PIECES)
+    seg = np.repeat(np.arange(len(table), dtype=np.int64), pieces)
+    first = np.cumsum(pieces) - pieces
+    k = np.arange(len(seg)) - first[seg]
+    ends = [geometry.curve_points(table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg], (k + d) / pieces[seg])
+            for d in (0, 1)]
+    off = np.where(pieces > 1, bend * (2 * h / pieces) ** 2 / 8, bulge)[seg]
+    return ends[0], ends[1], band[seg] + np.minimum(off, bulge[seg]), seg
 
 
 def _check_pairs(counts, size):
@@ -174,6 +206,8 @@ MARKER_SHIFT = 8                         # a marker's polyline, bits 8-30
 MARKER_POLYLINE_MASK = (1 << 23) - 1
 WINDING_MASK = 0xFF                      # a marker's winding number at r, int8
 CHUNK = 1 << 18          # candidate pairs tested at a time
+PIECE_BULGE = 0.25       # cells a curve may bulge off the chord the sweep widens
+MAX_PIECES = 256         # chords per segment in the sweep
 MAX_SIDE = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
 MAX_CELLS = 1 << 25      # domains in all: each costs a few words in the build and the cell table
 MAX_PAIRS = 1 << 27      # (segment, domain) candidates of the sweep: each costs tens of bytes

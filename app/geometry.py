@@ -250,6 +250,16 @@ def bulge(c1, c2, h):
     return np.maximum(np.abs(arc_offset(c1, h, 0.0)), np.abs(arc_offset(c2, h, 0.0)))
 
 
+def bend_bound(c1, c2, h):
+    """An upper bound of |Y''| over a segment's chord (method.md (23) in closed
+    form): Y'' = (1 - t) y1'' + t y2'' + (y2' - y1') / h, where each arc's
+    |y_k''| = |c_k| / q^3 and |y_k'| = |c_k x| / q, q = sqrt(1 - c_k^2 x^2),
+    are largest at the chord's ends."""
+    q1 = np.sqrt(np.maximum(1 - (c1 * h) ** 2, 1e-12))
+    q2 = np.sqrt(np.maximum(1 - (c2 * h) ** 2, 1e-12))
+    return np.maximum(np.abs(c1) / q1 ** 3, np.abs(c2) / q2 ** 3) + (np.abs(c1) / q1 + np.abs(c2) / q2)
+
+
 def true_distance(p0, p1, p2, v1, v2, samples=65, refine=40):
     """Euclidean distance from p0 to the curve piece t in [0, 1], and the closest t.
 

@@ -3,7 +3,7 @@
 import time
 from dataclasses import dataclass
 
-from aerotrace import camera, domains, mapfile, polylines, segments
+from aerotrace import camera, domains, mapfile, polylines, segments, simplify
 from aerotrace.maps import sources
 
 
@@ -23,8 +23,8 @@ class Scene:
 
 
 def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,
-             aa_margin=domains.DEFAULT_AA_MARGIN, bounds=None):
-    table = segments.build(map_, corner_angle)
+             aa_margin=domains.DEFAULT_AA_MARGIN, bounds=None, tolerance=simplify.DEFAULT_TOLERANCE):
+    table = segments.build(map_, corner_angle, tolerance)
     start = time.perf_counter()
     grid = domains.build(table, cell_size=cell_size, aa_margin=aa_margin, bounds=bounds)
     return Scene(map=map_, table=table, grid=grid, grid_seconds=time.perf_counter() - start)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import geometry, mapfile, polylines
+from aerotrace import geometry, mapfile, polylines, simplify
 from aerotrace.color import srgb_to_linear
 
 START_IS_END = 1   # flags: p1 is the free end of an open polyline
@@ -51,6 +51,7 @@ class SegmentTable:
     surface: np.ndarray     # (P,) int8: SURFACES value of an area (0 for lines)
     ground: int = 0         # SURFACES value of the background
     name: str = ""
+    given: int = 0          # segments the map gave, before simplification
 
     @property
     def area_count(self):
@@ -111,17 +112,19 @@ def _draw_order(items):
     return sorted(range(len(items)), key=lambda i: (items[i].order, i))
 
 
-def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
-    """Map -> segment table (validating and deriving normals on the way)."""
+def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.DEFAULT_TOLERANCE):
+    """Map -> segment table (validating, deriving normals and simplifying within
+    tolerance metres on the way)."""
     line_strands = polylines.prepare(map_, corner_angle)
     area_rings = polylines.prepare_areas(map_, corner_angle)
     areas_order, lines_order = _draw_order(map_.areas), _draw_order(map_.polylines)
     areas = [map_.areas[i] for i in areas_order]
     pls = [map_.polylines[i] for i in lines_order]
     # One strand per area (its rings' edges one after another), then one per line.
-    strands = [polylines.Strand(*(np.concatenate([getattr(r, f) for r in area_rings[i]]) for f in ("p1", "p2", "v1", "v2")),
-                                open_ends=False) for i in areas_order]
-    strands += [line_strands[i] for i in lines_order]
+    traced = [[simplify.simplify(r, tolerance) for r in area_rings[i]] for i in areas_order]
+    traced += [[simplify.simplify(line_strands[i], tolerance)] for i in lines_order]
+    strands = [polylines.Strand(*(np.concatenate([getattr(t.strand, f) for t in ts]) for f in ("p1", "p2", "v1", "v2")),
+                                open_ends=ts[0].strand.open_ends) for ts in traced]
     counts = [len(s.p1) for s in strands]
     flags = []
     for s in strands:
@@ -135,11 +138,8 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
     alpha, v1, v2 = quantise_normals(p1, p2, np.concatenate([s.v1 for s in strands]),
                                      np.concatenate([s.v2 for s in strands]))
     polyline = np.repeat(np.arange(len(strands), dtype=np.int32), counts)
-    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    length = geometry.arc_length(c1, c2, h, h)
-    first = np.cumsum(counts) - counts
-    s0 = np.cumsum(length) - length
-    s0 -= np.repeat(s0[first], counts)
+    # Arc length along the given curve (simplify.Simplified.s0); an area's rings are not dashed.
+    s0 = np.concatenate([t.s0 for ts in traced for t in ts])
     dash = np.zeros((len(strands), 4))
     for i, pl in enumerate(pls, start=len(areas)):
         dash[i, :len(pl.dash)] = pl.dash
@@ -163,4 +163,5 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE):
         surface=np.array([SURFACES[a.surface] for a in areas] + [0] * len(pls), dtype=np.int8),
         ground=SURFACES[map_.ground],
         name=map_.name,
+        given=sum(t.given for ts in traced for t in ts),
     )
