@@ -12,7 +12,7 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from aerotrace import camera, context, domains, fidelity, gpu, reference, scene, staged
+from aerotrace import camera, context, domains, fidelity, gpu, mapfile, reference, scene, staged
 from aerotrace.errors import UserError
 from aerotrace.maps import aerodrome
 
@@ -189,6 +189,17 @@ def tiled(table, nx, ny, gap=200.0):
 
 SCALING_CENTRE = THRESHOLD + np.array([600.0, 0.0])     # the scaling maps' common ground
 SCALING_BOX = np.array([64.0, 36.0])                     # half the scaling view, metres
+
+
+SURVEY_SPACING = 0.5      # metres between the vertices of the scaling maps' lines
+
+
+def survey_scene():
+    """The aerodrome as a survey holds it (a vertex every SURVEY_SPACING),
+    traced as given: the scaling maps' local density, which a simplified map
+    would reach only over a far larger ground than the domain grid covers."""
+    doc = aerodrome.generate(spacing=SURVEY_SPACING)
+    return scene.from_map(mapfile.from_dict(doc, "survey"), tolerance=0.0)
 
 
 def scaling_table(base, wanted):
@@ -372,7 +383,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     flat = FlatFill(ctx, sc.table.background)
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
-    out(f"bundled aerodrome: {len(sc.table)} segments, grid {sc.grid.shape[0]}x{sc.grid.shape[1]} "
+    out(f"bundled aerodrome: {sc.table.given} segments given, {len(sc.table)} traced, grid {sc.grid.shape[0]}x{sc.grid.shape[1]} "
         f"built in {sc.grid_seconds:.2f} s, {renderer.packed.nbytes / len(sc.table):.1f} GPU bytes per segment; "
         f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
     results = []
@@ -427,10 +438,11 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     fidelity_rows = fidelity.runs(renderer, fidelity_views, fidelity_size, out)
     renderer.release()
     scaling, renderers = [], []
+    survey = survey_scene()
     for wanted in SCALING[:2] if quick else SCALING:
-        table = scaling_table(sc.table, wanted)
+        table = scaling_table(survey.table, wanted)
         start = time.perf_counter()
-        grid = domains.build(table, cell_size=sc.grid.cell_size)     # the aerodrome's cells, aligned in every map
+        grid = domains.build(table, cell_size=survey.grid.cell_size)     # the same cells, aligned in every map
         build_s = time.perf_counter() - start
         renderers.append(gpu.Renderer(ctx, table, grid))
         scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].packed.nbytes,
@@ -452,7 +464,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
             f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
-              "segments": len(sc.table), "grid_build_s": sc.grid_seconds,
+              "segments": len(sc.table), "segments_given": sc.table.given, "grid_build_s": sc.grid_seconds,
               "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
               "results": results, "scaling": scaling, "farfield": farfield, "fidelity": fidelity_rows}
     if viewer:

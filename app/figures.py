@@ -36,9 +36,15 @@ def _line(points, width, color, closed=True, normals=None, corner_angle=None):
                             color=parse_hex(color), cap="round", corner_angle=corner_angle)
 
 
+# The figures show the method on the segments as given (tolerance 0): their
+# polylines are the paper's examples, and the true ellipse's 720 points are the
+# reference the interpolated curve is drawn against.
+AS_GIVEN = 0.0
+
+
 def fig1_scene():
     return scene.from_map(mapfile.load(mapfile.bundled("fig1.json")), corner_angle=0.0,
-                          cell_size=FIG1_CELL, bounds=FIG1_BOUNDS)
+                          cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
 
 
 def fig3_scene():
@@ -51,14 +57,14 @@ def fig3_scene():
     chords = _line(m.polylines[0].points, 0.02, CHORD_COLOR, corner_angle=0.0)
     # Domains of 0.5 m: the dense true curve (720 points) stays a few dozen segments a domain.
     return scene.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]),
-                          cell_size=0.5)
+                          cell_size=0.5, tolerance=AS_GIVEN)
 
 
 def fig4_scene():
     m = mapfile.load(mapfile.bundled("fig1.json"))
     straight = _line(m.polylines[0].points, 0.03, CHORD_COLOR, corner_angle=0.0)
     return scene.from_map(_with_polylines(m, under=[straight]), corner_angle=180.0,
-                          cell_size=FIG1_CELL, bounds=FIG1_BOUNDS)
+                          cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
 
 
 def _annotate_fig1(pixels, sc, cam):

@@ -25,7 +25,9 @@ def test_size_and_content(doc):
     sc = scene.from_map(mapfile.from_dict(doc, "aerodrome"))
     lo, hi = sc.table.bounds()
     assert hi[0] - lo[0] >= 4000 and hi[1] - lo[1] >= 3000
-    assert len(sc.table) >= 100_000
+    # Lines written as their geometry: about two segments a polyline, one per straight run or quarter turn.
+    assert len(doc["polylines"]) >= 500 and sc.table.given <= 3 * len(doc["polylines"])
+    assert len(sc.table) <= 17_000
     stop_lines = [p for p in doc["polylines"] if p.get("width") == aerodrome.STOP_LINE[1] and len(p["points"]) == 2]
     assert len(stop_lines) >= 40
     assert sc.map.camera is not None
@@ -75,12 +77,19 @@ def test_holding_position_pattern_a():
 
 def test_every_runway_entry_has_a_holding_position(doc):
     solid_holds = [p for p in doc["polylines"] if p.get("width") == markings.HOLD_LINE and len(p["points"]) == 2
-                   and "dash" not in p]
+                   and "dash" not in p and "double" not in p
+                   and abs(np.linalg.norm(np.subtract(*p["points"])) - aerodrome.TAXIWAY_WIDTH) < 1e-6]
     # Each entry ends in two fillets onto the runway centre line (y = +-1500).
     onto_runway = [p for p in doc["polylines"] if p.get("width") == markings.TAXI_CENTRE and "double" not in p
                    and abs(abs(p["points"][-1][1]) - 1500.0) < 1e-6]
     entries = len(onto_runway) // 2
     assert entries >= 8 and len(solid_holds) == 2 * entries
+
+
+def test_a_survey_density_map_traces_as_few_segments():
+    dense = aerodrome.generate(1, spacing=0.5)
+    sc = scene.from_map(mapfile.from_dict(dense, "dense"))
+    assert sc.table.given >= 100_000 and len(sc.table) <= 17_000
 
 
 def test_arcs_with_their_normals_are_exact_circles():

@@ -8,8 +8,13 @@ from aerotrace import bench, domains, gpu, scene
 
 
 @pytest.fixture(scope="module")
-def base():
-    return scene.load().table
+def survey():
+    return bench.survey_scene()
+
+
+@pytest.fixture(scope="module")
+def base(survey):
+    return survey.table
 
 
 def test_crop_keeps_local_density(base):
@@ -31,7 +36,7 @@ def test_tiles_repeat_the_map(base):
     assert tiled.polyline[len(base)] == len(base.color)
 
 
-def test_scaling_maps_hold_the_same_map_in_view(ctx, base):
+def test_scaling_maps_hold_the_same_map_in_view(ctx, survey, base):
     """The scaling maps: copies of one crop, the first where it was, about
     the sizes asked for; the scaling view shows the same picture in each."""
     small = bench.scaling_table(base, 10_000)
@@ -39,7 +44,7 @@ def test_scaling_maps_hold_the_same_map_in_view(ctx, base):
     big = bench.scaling_table(base, 100_000)
     assert abs(len(big) - 100_000) < 0.1 * 100_000 and len(big) % len(small) == 0
     assert np.array_equal(big.p1[:len(small)], small.p1)
-    cell = scene.load().grid.cell_size
+    cell = survey.grid.cell_size
     pictures = [gpu.Renderer(ctx, t, domains.build(t, cell_size=cell)).render(bench.scaling_view(), (160, 90))
                 for t in (small, big)]
     assert pictures[0].tested.max() > 0

@@ -88,4 +88,5 @@ def test_real_lfpg():
     assert rep.stands == 526 and rep.holding_positions + rep.holding_skipped == 156
     assert rep.holding_positions >= 150
     sc = scene.from_map(mapfile.from_dict(doc, "LFPG"))
-    assert len(sc.table) > 20_000
+    # The whole airport; its ways' straight runs traced as fewer segments than given.
+    assert 15_000 < len(sc.table) < sc.table.given

@@ -19,6 +19,7 @@ from helpers import SHARED_DATA, TESTS
 
 FIXTURE = TESTS / "fixtures" / "small.apt.dat"
 REAL = {"LFPG": 954, "EDDM": 507}    # painted linear features (rows 120) in each file
+TRACED = {"LFPG": (5_000, 15_000), "EDDM": (2_000, 8_000)}    # the whole airport, in the fewest segments
 
 
 @pytest.fixture(scope="module")
@@ -244,5 +245,6 @@ def test_real_airports_import_whole(icao):
     assert rep.features == REAL[icao] and not rep.unknown_types
     assert rep.segments < rep.chords / 4
     sc = scene.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
-    assert len(sc.table) > 10_000
+    least, most = TRACED[icao]
+    assert least < len(sc.table) <= most
     assert len(doc["areas"]) >= 50 and sc.table.area_count == len(doc["areas"])

@@ -7,8 +7,9 @@ two parallel runways 3,000 m apart and staggered (09L/27R, 3,600 m x 45 m, and
 the runway ends and along them with curved fillets and runway-holding positions
 90 m from the runway centre line (Table 3-2, code 4 precision approach), two
 apron taxilanes and rows of stands between them with curved lead-in lines and
-stop lines.  Lines are sampled every `spacing` metres, as a surveyed marking
-database holds them; curves carry their exact normals.  The seed varies the
+stop lines.  Lines are written as their geometry (the fewest segments), or
+sampled every `spacing` metres as a surveyed marking database holds them;
+curves carry their exact normals.  The seed varies the
 entry positions and stand counts.
 
 Pavements are filled areas under the markings, on grass: asphalt runways
@@ -24,7 +25,7 @@ import numpy as np
 from aerotrace import camera, mapfile
 from aerotrace.maps import markings
 from aerotrace.maps.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
-from aerotrace.maps.paths import Path, bar, path_line, polyline
+from aerotrace.maps.paths import Path, bar, path_line, polyline, steps
 
 TAXIWAY_WIDTH = 23.0            # Annex 14 3.9.3: code E taxiway, 23 m
 FILLET_RADIUS = 50.0            # centre-line turn radius at junctions
@@ -41,6 +42,7 @@ RUNWAY_END = 60.0               # paved beyond each threshold
 GRASS = mapfile.SURFACES["grass"]
 RUNWAY_ASPHALT = "#3f4143"
 APRON_MARGIN = 10.0             # concrete beyond the stands and the taxilane
+FILLET_STEP = 15.0              # degrees between a fillet's vertices written as geometry (its normals are derived)
 
 
 def _rect(x0, y0, x1, y1, surface, order, color=None):
@@ -58,7 +60,7 @@ def _fillet(centre, stem_x, line_y, side, spacing):
     r_in = FILLET_RADIUS - TAXIWAY_WIDTH / 2
     towards = math.copysign(1.0, line_y - cy)
     end = math.asin(min(1.0, abs(line_y - cy) / r_in))
-    n = max(2, math.ceil(r_in * end / spacing))
+    n = steps(r_in * end, spacing, math.ceil(math.degrees(end) / FILLET_STEP))
     arc = [[cx - side * r_in * math.cos(t), cy + towards * r_in * math.sin(t)] for t in np.linspace(0.0, end, n + 1)]
     arc[-1][1] = line_y
     return {"rings": [[[stem_x, line_y]] + [[round(x, 3), round(y, 3)] for x, y in arc]], "surface": "asphalt",
@@ -148,7 +150,7 @@ def _stands(y_lane, facing, x0, x1, spacing, out):
         near, far = y_lane + facing * 25.0, y_lane + facing * (depth + 6.0)
         box = [(x - STAND_PITCH / 2 + 2, near), (x + STAND_PITCH / 2 - 2, near),
                (x + STAND_PITCH / 2 - 2, far), (x - STAND_PITCH / 2 + 2, far)]
-        n = max(1, int(round(STAND_PITCH / spacing)))
+        n = steps(STAND_PITCH, spacing)
         dense = []
         for a, b in zip(box, box[1:] + box[:1]):
             for k in range(n):
@@ -162,7 +164,7 @@ def _stands(y_lane, facing, x0, x1, spacing, out):
 MIN_SPACING, MAX_SPACING = 0.1, 100.0    # metres between written vertices
 
 
-def generate(seed=1, spacing=0.5):
+def generate(seed=1, spacing=None):
     """The aerodrome as a map document (a dict in the aerotrace-map/1 format)."""
     rng = np.random.default_rng(seed)
     out, areas = [], []

@@ -1,10 +1,10 @@
 """Cubic Bezier curves flattened for spherical interpolation.
 
-Each curve is split adaptively (breadth first, all curves at once) into pieces
-whose end points and end normals come from the Bezier itself, until the
-interpolating curve of every piece stays within a tolerance of the Bezier
-(checked both ways on samples) and its end tangents stay within 90 degrees of
-its chord.  The same splitting with plain chords tells how many straight
+Each curve is split (all curves at once) into the pieces, greedily the
+longest from its start, whose end points and end normals come from the Bezier
+itself and whose interpolating curve stays within a tolerance of the Bezier
+(checked both ways on samples), its end tangents within 90 degrees of its
+chord.  The same splitting with plain chords tells how many straight
 segments the tolerance would need instead.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 from aerotrace import geometry
 
 SAMPLES = 12          # interior samples per piece for the deviation check
-MAX_DEPTH = 20
+BISECTIONS = 8        # a piece's end is found to 2^-8 of the curve's parameter
 
 
 def evaluate(ctrl, t):
@@ -80,25 +80,43 @@ def _valid(ctrl, a, b):
     return (length > 1e-6) & (geometry.dot(tangent(ctrl, a), u) > 0.05) & (geometry.dot(tangent(ctrl, b), u) > 0.05)
 
 
+def _fits(ctrl, a, b, tolerance, interpolate):
+    """Whether the piece [a, b] of each curve may be one segment."""
+    ok = _valid(ctrl, a, b) if interpolate else np.ones(len(a), bool)
+    k = np.flatnonzero(ok)
+    if len(k):
+        ok[k] = _deviation(ctrl[k], a[k], b[k], interpolate) <= tolerance
+    return ok
+
+
 def split(ctrl, tolerance, interpolate=True):
-    """Parameters of the piece ends for each curve: a list of arrays [0, ..., 1]."""
+    """Parameters of the piece ends for each curve: a list of arrays [0, ..., 1].
+    Greedy from each curve's start, all curves at once: each piece reaches as
+    far along the curve as the tolerance allows (bisection on its end, to
+    2^-BISECTIONS of the parameter), so the pieces end where the curve needs
+    them rather than at halvings."""
     ctrl = np.asarray(ctrl, float).reshape(-1, 4, 2)
+    ends = [[0.0] for _ in range(len(ctrl))]
     owner = np.arange(len(ctrl))
-    a, b = np.zeros(len(ctrl)), np.ones(len(ctrl))
-    done = [[] for _ in range(len(ctrl))]
-    for depth in range(MAX_DEPTH + 1):
-        if not len(owner):
-            break
-        ok = np.ones(len(owner), bool) if depth == MAX_DEPTH else (
-            _valid(ctrl[owner], a, b) if interpolate else np.ones(len(owner), bool))
-        good = ok.copy()
-        if depth < MAX_DEPTH and ok.any():
-            k = np.flatnonzero(ok)
-            good[k] = _deviation(ctrl[owner[k]], a[k], b[k], interpolate) <= tolerance
-        for i in np.flatnonzero(good):
-            done[owner[i]].append((a[i], b[i]))
-        bad = ~good
-        mid = (a[bad] + b[bad]) / 2
-        owner = np.concatenate([owner[bad], owner[bad]])
-        a, b = np.concatenate([a[bad], mid]), np.concatenate([mid, b[bad]])
-    return [np.array(sorted({x for piece in pieces for x in piece})) for pieces in done]
+    a = np.zeros(len(ctrl))
+    while len(owner):
+        c = ctrl[owner]
+        whole = _fits(c, a, np.ones(len(owner)), tolerance, interpolate)
+        lo = a.copy()                      # lo: the farthest end known to fit (a: none yet)
+        hi = np.ones(len(owner))
+        lo[whole] = 1.0
+        for _ in range(BISECTIONS):
+            k = np.flatnonzero(~whole)
+            if not len(k):
+                break
+            mid = (lo[k] + hi[k]) / 2
+            fit = _fits(c[k], a[k], mid, tolerance, interpolate)
+            lo[k[fit]], hi[k[~fit]] = mid[fit], mid[~fit]
+        # Where no piece fits (a handle on its node turns the tangent at the
+        # very end), the shortest piece bisection reaches is taken as it is.
+        b = np.where(lo > a, lo, np.minimum(np.maximum(hi, a + 0.5 ** BISECTIONS), 1.0))
+        for i, t in zip(owner, b):
+            ends[i].append(float(t))
+        more = b < 1.0
+        owner, a = owner[more], b[more]
+    return [np.array(e) for e in ends]

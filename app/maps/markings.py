@@ -9,7 +9,7 @@ their ends, width and marking class.
 import numpy as np
 
 from aerotrace.maps import strokes
-from aerotrace.maps.paths import bar, polyline
+from aerotrace.maps.paths import bar, polyline, steps
 
 WHITE = "#f4f4f0"      # runway markings are white (5.2.1.4)
 YELLOW = "#f2c200"     # taxiway and holding markings are yellow (5.2.1.5)
@@ -116,9 +116,10 @@ def _threshold_end(f, width, designator, kind, out):
     return a + 6.0
 
 
-def runway(end1, end2, width, designators, kind="precision", spacing=1.0):
+def runway(end1, end2, width, designators, kind="precision", spacing=None):
     """All markings of a runway from its two threshold points and width.
-    kind is a marking class, or one per end (None: that end is unmarked)."""
+    kind is a marking class, or one per end (None: that end is unmarked).
+    Long lines are one segment, or sampled every `spacing` metres."""
     kinds = (kind, kind) if isinstance(kind, str) or kind is None else tuple(kind)
     for k in kinds:
         if k is not None and k not in CLASSES:
@@ -133,13 +134,13 @@ def runway(end1, end2, width, designators, kind="precision", spacing=1.0):
     a2 = _threshold_end(f2, width, designators[1], kinds[1], out) if kinds[1] else DESIGNATOR_GAP
     length = f1.length - a1 - a2
     if length > CENTRE_STRIPE:
-        n = max(1, int(np.ceil(length / spacing)))
+        n = steps(length, spacing)
         pts = [f1.at(a1 + length * k / n) for k in range(n + 1)]
         out.append(polyline(pts, width=CENTRE_WIDTH[best], color=WHITE, cap="butt",
                             dash=[CENTRE_STRIPE, CENTRE_GAP]))
     if best != "visual":
         side_w = SIDE_STRIPE if width >= 30 else SIDE_STRIPE / 2
-        n = max(1, int(np.ceil(f1.length / spacing)))
+        n = steps(f1.length, spacing)
         for side in (-1, 1):
             c = side * (width / 2 - side_w / 2)
             out.append(polyline([f1.at(f1.length * k / n, c) for k in range(n + 1)], width=side_w,

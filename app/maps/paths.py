@@ -1,18 +1,28 @@
 """Centre-line paths of straight runs and circular arcs, with exact normals.
 
 A path is driven like a vehicle (start point, heading; go straight, turn on a
-radius) and sampled at a vertex spacing, as a surveyed marking database holds
-its lines.  Arcs carry their radial normals, which spherical interpolation
-reproduces exactly (a circle through its own points and normals).
+radius) and written as its geometry: a straight run one segment, an arc one
+segment per quarter turn at most.  Arcs carry their radial normals, which
+spherical interpolation reproduces exactly (a circle through its own points
+and normals).  With a vertex spacing, the path is sampled as a surveyed
+marking database holds its lines.
 """
 
 import math
 
 import numpy as np
 
+ARC_STEP = 90.0     # degrees of turn per segment of an arc written as its geometry
+
+
+def steps(length, spacing, least=1):
+    """Segments for a piece of `length` metres: `least` as geometry (spacing
+    None), else one per `spacing` metres (at least `least`)."""
+    return least if spacing is None else max(least, math.ceil(length / spacing))
+
 
 class Path:
-    def __init__(self, start, heading_deg, spacing=1.0):
+    def __init__(self, start, heading_deg, spacing=None):
         self.points = [np.asarray(start, dtype=np.float64)]
         self.heading = math.radians(heading_deg)
         self.normals = [self._left()]
@@ -29,7 +39,7 @@ class Path:
         return self.points[-1]
 
     def straight(self, length):
-        n = max(1, math.ceil(length / self.spacing))
+        n = steps(length, self.spacing)
         start, d = self.points[-1], self._dir()
         for k in range(1, n + 1):
             self.points.append(start + d * (length * k / n))
@@ -39,7 +49,7 @@ class Path:
     def turn(self, radius, angle_deg):
         """Arc of `radius` turning left (angle > 0) or right (angle < 0)."""
         angle = math.radians(angle_deg)
-        n = max(2, math.ceil(radius * abs(angle) / self.spacing))
+        n = steps(radius * abs(angle), self.spacing, math.ceil(abs(angle_deg) / ARC_STEP))
         side = 1.0 if angle > 0 else -1.0
         centre = self.points[-1] + self._left() * radius * side
         h0 = self.heading

@@ -239,8 +239,9 @@ class Report:
     seconds: float = 0.0
 
 
-def to_map(airport, tolerance=TOLERANCE, spacing=1.0):
-    """Project, flatten and style an airport: (map document, report)."""
+def to_map(airport, tolerance=TOLERANCE, spacing=None):
+    """Project, flatten and style an airport: (map document, report).  The
+    runways' markings are their geometry, or sampled every `spacing` metres."""
     start = time.perf_counter()
     report = Report(runways=len(airport.runways), pavements=len(airport.pavements), ramps=len(airport.ramps))
     project = LocalProjection(*_datum(airport))
