@@ -164,7 +164,7 @@ def shade(table, grid, t0, p0, jx, jy, mode, fringe=None):
         wind[k], hits[k] = fill_edge(table, fringe, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
                                      jy[pix[k]], mode)
     hit = np.isfinite(p0)
-    pos, jx, jy = (np.where(hit, a, 0.0) for a in (p0 - grid.origin, jx, jy))
+    pos, jx, jy = (np.where(hit, a, 0.0) for a in (p0, jx, jy))     # surfaces in map metres
     # A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
     ground = np.where(np.isfinite(t0), surfaces.variation(table.ground, pos, jx, jy), 1.0)
     colour = table.background[None, :] * ground[:, None]
@@ -232,13 +232,18 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     return Frame(rgb=rgb.astype(np.float32), tested=tested.astype(np.float32))
 
 
+FLOAT_SLACK = 2.0 ** -20   # a few float32 roundings, relative to a segment's length
+
+
 def paper_edge_margin(table, grid, camera, size):
     """For each pixel (top row first), the smallest distance in metres from its
     hit point to any edge of a paper-mode predicate of its candidates: the
     planes (2), the end circles (10) and the band edges of (24) at every ring
     radius, and the ends of dashes; for areas, an edge's chord and curve and
     the line from the cell's reference point through a vertex.  A float32
-    shader may decide such a pixel the other way."""
+    shader may decide such a pixel the other way: its positions are relative
+    to the pixel's cell, so their rounding grows with a segment's extent,
+    and each candidate's distance is reduced by FLOAT_SLACK of its length."""
     width, height = size
     _, t0, p0, _, _ = _flat_hits(camera, width, height)
     pix, entry, count, cell, _ = candidate_pairs(grid, t0, p0)
@@ -256,7 +261,8 @@ def paper_edge_margin(table, grid, camera, size):
         d = q - r
         span = np.maximum(geometry.norm(d), 1e-300)
         to_path = np.minimum(np.abs(geometry.cross(d, p1 - r)), np.abs(geometry.cross(d, p2 - r))) / span
-        np.minimum.at(margin, pix[k], np.minimum.reduce([np.abs(qy), curve, to_path]))
+        slack = FLOAT_SLACK * geometry.norm(p2 - p1)
+        np.minimum.at(margin, pix[k], np.minimum.reduce([np.abs(qy), curve, to_path]) - slack)
     line = ~marker & ~edge
     pix, seg = pix[line], seg[line]
     q = p0[pix]
@@ -282,7 +288,7 @@ def paper_edge_margin(table, grid, camera, size):
         dash_edge = np.full(len(seg), np.inf)
         dash_edge[dashed] = to_end
         edges.append(dash_edge)
-    np.minimum.at(margin, pix, np.min(edges, axis=0))
+    np.minimum.at(margin, pix, np.min(edges, axis=0) - FLOAT_SLACK * length)
     return margin.reshape(height, width)[::-1]
 
 

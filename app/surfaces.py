@@ -53,7 +53,7 @@ def value_noise(x):
 
 def variation(surface, pos, jx, jy):
     """Brightness factor of `surface` (scalar or per point) at pos (..., 2),
-    metres from the grid's origin, for footprint steps jx, jy."""
+    map metres, for footprint steps jx, jy."""
     surface = np.broadcast_to(surface, pos.shape[:-1])
     fp = np.maximum(np.hypot(jx[..., 0], jx[..., 1]), np.hypot(jy[..., 0], jy[..., 1]))
     v = np.zeros(pos.shape[:-1])

@@ -98,7 +98,7 @@ float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
     return max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
 }
 
-// Brightness factors at pos (metres from the grid's origin) for a footprint
+// Brightness factors at pos (map metres) for a footprint
 // of fp metres, one per surface code (plain, asphalt, concrete, grass);
 // concrete adds slab joints, box filtered.  The octaves of each surface are
 // app/surfaces.py OCTAVES, as expressions.  A pixel's list computes them once

@@ -74,6 +74,8 @@ uniform vec3 background;
 uniform vec3 sky;
 uniform vec4 grid_color;
 uniform vec2 ref_point;        // the cells' reference point, metres from a cell's corner
+uniform vec2 grid_origin;      // the grid's origin in map metres: surfaces are patterned in map coordinates,
+                               // so the ground stays put whatever grid a map gets
 
 layout(location = 0) out vec4 frag;   // linear RGB; alpha = number of segments tested
 
@@ -400,7 +402,7 @@ bool next_entry(int first, int m, int count, ivec2 cell, int polyline, inout uin
 // Draw-order compositing over the cell's list, from the ground colour up.
 // `listed` is false for pixels off the grid: their list is empty, so a SIMD
 // rasterizer running them alongside others never enters the loop for them.
-// pos is p0 from the grid's origin (for surface variations); traced is false
+// pos is p0 from the grid's origin (for surface variations, at pos + grid_origin); traced is false
 // where the pixel misses the plane or the far field replaces the trace.
 vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
                   out int tested) {
@@ -428,7 +430,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     // successor is loaded before the test: a loop runs its body while any
     // pixel of the block stays in it, so a test at the top costs one body
     // more than the trip count (llvmpipe), a test at the end none.
-    vec4 factors = area_factors(pos, jx, jy);
+    vec4 factors = area_factors(pos + grid_origin, jx, jy);
     int m = 0;
     uint entry = list_entry(first, 0);
     Segment s = load_segment(entry_segment(entry), cell);
@@ -466,7 +468,7 @@ vec3 ground_colour(bool traced, vec2 pos, vec2 jx, vec2 jy) {
     // The ground's surface is a constant of the scene's variants (GROUND_SURFACE),
     // so only its branch of surface_variation is compiled: a SIMD rasterizer
     // runs every branch of a runtime choice.
-    return background * (traced ? surface_variation(GROUND_SURFACE, pos, jx, jy) : 1.0);
+    return background * (traced ? surface_variation(GROUND_SURFACE, pos + grid_origin, jx, jy) : 1.0);
 }
 
 // Domain borders drawn about 1.5 pixels wide (Fig. 1, and the viewer's grid view).

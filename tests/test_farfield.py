@@ -114,9 +114,14 @@ def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(strip
     lay = renderer.far_field()
     texture = renderer._far._coarse
     want = farfield.pyramid(renderer.bake(lay, lay.coarse), lay.level_size(lay.coarse), farfield.LEVELS - lay.coarse)
+    below = want[0]
     for k, level in enumerate(want):
         got = np.frombuffer(texture.read(level=k), np.uint8).astype(int)
-        assert np.abs(got - np.frombuffer(farfield.encode(level), np.uint8)).max() <= 1
+        # Level 0 is the bake; each level above averages the one below as the GPU holds it (8 bits).
+        expected = level if k == 0 else farfield.pyramid(below, below.shape[1::-1], 1)[1]
+        assert np.abs(got - np.frombuffer(farfield.encode(expected), np.uint8)).max() <= 1
+        rgba = got.reshape(level.shape).astype(np.float32) / 255.0
+        below = np.concatenate([color.srgb_to_linear(rgba[..., :3]), rgba[..., 3:]], axis=-1).astype(np.float32)
     fine = farfield.pyramid(renderer.bake(lay), lay.size)[lay.coarse]
     error = np.abs(want[0][..., :3] - fine[..., :3])
     assert error.mean() < 2e-3 and np.percentile(error, 99) < 0.03

@@ -98,6 +98,7 @@ def scene_uniforms(packed, table):
         blocks_per_row=packed.blocks_per_row, grid_shape=tuple(packed.grid_shape), cell_size=packed.cell_size,
         aa_margin=packed.aa_margin, fringe=packed.aa_margin,
         ref_point=tuple(float(f) * packed.cell_size for f in packed.reference),
+        grid_origin=tuple(float(v) for v in packed.origin),
         background=tuple(table.background), sky=tuple(table.sky),
         grid_color=GRID_COLOR, segment_count=len(table),
         line_start=int(np.count_nonzero(table.kind[table.polyline] != LINE)))
