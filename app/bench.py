@@ -20,7 +20,8 @@ SIZES = ((1280, 720), (1920, 1080))
 MODES = ("smooth", "paper", "default")       # default: what render does (smooth, far field on)
 VIEWS = ("overhead", "approach", "taxi", "grazing", "empty")
 # The targets on llvmpipe: "default" against the raster plane's trilinear frame.
-DEFAULT_VS_TRILINEAR = {"approach": 2.0, "overhead": 2.0, "grazing": 2.5, "taxi": 5.0, "empty": 1.0}
+DEFAULT_VS_TRILINEAR = {"approach": 2.0, "overhead": 1.3, "grazing": 1.8, "taxi": 2.5, "empty": 1.0}
+TAXI_TESTED = (1.0, 4.0)     # segments tested per pixel taxiing, at most: mean, 99th percentile
 VIEWER_FPS = {"approach": 30.0, "tower": 30.0, "overhead": 30.0, "taxi": 20.0}
 SCALING = (10_000, 100_000, 1_000_000, 4_000_000)
 THRESHOLD, FAR_END = aerodrome.THRESHOLD_09L, aerodrome.THRESHOLD_27R     # of the bundled aerodrome
@@ -383,9 +384,10 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     flat = FlatFill(ctx, sc.table.background)
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
-    out(f"bundled aerodrome: {sc.table.given} segments given, {len(sc.table)} traced, grid {sc.grid.shape[0]}x{sc.grid.shape[1]} "
-        f"built in {sc.grid_seconds:.2f} s, {renderer.packed.nbytes / len(sc.table):.1f} GPU bytes per segment; "
+    out(f"bundled aerodrome: {sc.table.given} segments given, {len(sc.table)} traced, "
+        f"grid {sc.grid.shape[0]}x{sc.grid.shape[1]} built in {sc.grid_seconds:.2f} s, {renderer.packed.nbytes / 1e6:.2f} MB on the GPU; "
         f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
+    gpu_bytes = renderer.packed.nbytes
     results = []
     sizes = SIZES[:1] if quick else SIZES
     for size in sizes:
@@ -465,6 +467,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
         r.release()
     report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
               "segments": len(sc.table), "segments_given": sc.table.given, "grid_build_s": sc.grid_seconds,
+              "gpu_bytes": gpu_bytes,
               "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
               "results": results, "scaling": scaling, "farfield": farfield, "fidelity": fidelity_rows}
     if viewer:
@@ -499,6 +502,13 @@ def targets(report):
             ratio = row["vs_raster_trilinear"]
             out.append({"target": f"default <= {limit:g}x raster trilinear, {view}, 1280x720", "value": ratio,
                         "met": ratio <= limit})
+    taxi = next((r for r in res if r["view"] == "taxi" and r["size"] == size and r["mode"] == "default"), None)
+    if taxi is not None:
+        mean, p99 = TAXI_TESTED
+        out.append({"target": f"taxi: <= {mean:g} segment tested per pixel on average, 1280x720",
+                    "value": taxi["tested_mean"], "met": taxi["tested_mean"] <= mean})
+        out.append({"target": f"taxi: <= {p99:g} segments tested per pixel at the 99th percentile, 1280x720",
+                    "value": taxi["tested_p99"], "met": taxi["tested_p99"] <= p99})
     sc = report["scaling"]
     if len(sc) >= 2:
         ratio = sc[-1]["ms"] / sc[0]["ms"]

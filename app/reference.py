@@ -235,7 +235,7 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
 FLOAT_SLACK = 2.0 ** -20   # a few float32 roundings, relative to a segment's length
 
 
-def paper_edge_margin(table, grid, camera, size):
+def paper_edge_margin(table, grid, camera, size, curve_error=0.0):
     """For each pixel (top row first), the smallest distance in metres from its
     hit point to any edge of a paper-mode predicate of its candidates: the
     planes (2), the end circles (10) and the band edges of (24) at every ring
@@ -243,7 +243,9 @@ def paper_edge_margin(table, grid, camera, size):
     the line from the cell's reference point through a vertex.  A float32
     shader may decide such a pixel the other way: its positions are relative
     to the pixel's cell, so their rounding grows with a segment's extent,
-    and each candidate's distance is reduced by FLOAT_SLACK of its length."""
+    and each candidate's distance is reduced by FLOAT_SLACK of its length;
+    and by curve_error of its bulge, for a GPU whose sin (the reference
+    circles' curvatures) is only that close (GLSL ES leaves it open)."""
     width, height = size
     _, t0, p0, _, _ = _flat_hits(camera, width, height)
     pix, entry, count, cell, _ = candidate_pairs(grid, t0, p0)
@@ -261,7 +263,7 @@ def paper_edge_margin(table, grid, camera, size):
         d = q - r
         span = np.maximum(geometry.norm(d), 1e-300)
         to_path = np.minimum(np.abs(geometry.cross(d, p1 - r)), np.abs(geometry.cross(d, p2 - r))) / span
-        slack = FLOAT_SLACK * geometry.norm(p2 - p1)
+        slack = FLOAT_SLACK * geometry.norm(p2 - p1) + curve_error * geometry.bulge(c1, c2, h)
         np.minimum.at(margin, pix[k], np.minimum.reduce([np.abs(qy), curve, to_path]) - slack)
     line = ~marker & ~edge
     pix, seg = pix[line], seg[line]
@@ -288,7 +290,8 @@ def paper_edge_margin(table, grid, camera, size):
         dash_edge = np.full(len(seg), np.inf)
         dash_edge[dashed] = to_end
         edges.append(dash_edge)
-    np.minimum.at(margin, pix, np.min(edges, axis=0) - FLOAT_SLACK * length)
+    slack = FLOAT_SLACK * length + curve_error * geometry.bulge(*geometry.circle_curvatures(p1, p2, v1, v2))
+    np.minimum.at(margin, pix, np.min(edges, axis=0) - slack)
     return margin.reshape(height, width)[::-1]
 
 

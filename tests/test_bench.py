@@ -68,7 +68,7 @@ def test_standard_views_are_valid(base):
 
 def test_targets_and_table():
     res = []
-    ratios = {"overhead": 1.5, "approach": 3.0, "taxi": 4.0, "grazing": 2.4, "empty": 1.2}   # default / trilinear
+    ratios = {"overhead": 1.2, "approach": 3.0, "taxi": 2.0, "grazing": 2.4, "empty": 1.2}   # default / trilinear
     for view in bench.VIEWS:
         for mode, ms in (("flat", 1.0), ("raster", 10.0), ("raster_trilinear", 5.0), ("paper", 8.0)):
             res.append({"view": view, "size": [1280, 720], "mode": mode, "ms": ms})
@@ -94,10 +94,12 @@ def test_targets_and_table():
     report["targets"] = bench.targets(report)
     met = {t["target"]: t["met"] for t in report["targets"]}
     assert met == {"default <= 2x raster trilinear, approach, 1280x720": False,
-                   "default <= 2x raster trilinear, overhead, 1280x720": True,
-                   "default <= 2.5x raster trilinear, grazing, 1280x720": True,
-                   "default <= 5x raster trilinear, taxi, 1280x720": True,
+                   "default <= 1.3x raster trilinear, overhead, 1280x720": True,
+                   "default <= 1.8x raster trilinear, grazing, 1280x720": False,
+                   "default <= 2.5x raster trilinear, taxi, 1280x720": True,
                    "default <= 1x raster trilinear, empty, 1280x720": False,
+                   "taxi: <= 1 segment tested per pixel on average, 1280x720": True,
+                   "taxi: <= 4 segments tested per pixel at the 99th percentile, 1280x720": False,
                    "frame time at 1000000 segments <= 1.3x that at 10000 (the same picture)": True,
                    "grid build for 1000000 segments < 3 s": True,
                    "default: flicker <= 1.5x the 16x16 reference's": True,

@@ -179,13 +179,18 @@ def _camera(sc, name, served_url):
     return sc.default_camera() if name == "map" else CAMERAS[name]
 
 
+# GLSL ES 3.00 leaves sin's precision open: SwiftShader's curvatures are off by
+# about 3e-5 of a curve's bulge (a quarter circle of 50 m as one segment).
+PAGE_CURVE_ERROR = 2.0 ** -12
+
+
 def _compare(name, got, want, mode, sc=None, cam=None):
     """The page's canvas against the desktop's picture; a failure leaves both and a diff in tests/out/web."""
     diff = difference(got, want)
     if mode == "paper":
         bad = diff > 1
         if bad.any():
-            bad &= reference.paper_edge_margin(sc.table, sc.grid, cam, got.shape[1::-1]) >= EDGE
+            bad &= reference.paper_edge_margin(sc.table, sc.grid, cam, got.shape[1::-1], PAGE_CURVE_ERROR) >= EDGE
         ok, what = not bad.any(), f"{int(bad.sum())} pixels away from edges differ by more than 1 level"
     else:
         ok = diff.max() <= SMOOTH_LEVELS and diff.mean() < SMOOTH_MEAN
