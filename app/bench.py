@@ -175,7 +175,10 @@ def crop(table, centre, segments_wanted, passing=False):
     return _take(table, np.sort(order[:k]))
 
 
-def tiled(table, nx, ny, gap=200.0):
+TILE_GAP = 200.0          # metres between copies of a map
+
+
+def tiled(table, nx, ny, gap=TILE_GAP):
     """nx x ny copies of a map side by side: the same local density, more of it."""
     lo, hi = table.bounds()
     step = hi - lo + gap
@@ -210,8 +213,13 @@ def scaling_table(base, wanted):
     scaling_view, more map beyond it."""
     local = crop(base, SCALING_CENTRE, SCALING[0], passing=True)
     copies = max(1, round(wanted / len(local)))
-    shapes = [(nx, ny) for ny in range(1, 65) for nx in range(ny, 129)]
-    nx, ny = min(shapes, key=lambda s: (abs(s[0] * s[1] - copies), s[0] - s[1]))
+    lo, hi = local.bounds()
+    step = hi - lo + TILE_GAP
+    # Within 2 % of the copies wanted, the shape of the squarest ground: a
+    # runway's strip copied in one row would outgrow the grid's side.
+    shapes = [(max(1, round(copies / ny)), ny) for ny in range(1, copies + 1)]
+    near = [s for s in shapes if abs(s[0] * s[1] - copies) <= 0.02 * copies] or shapes
+    nx, ny = min(near, key=lambda s: (max(s[0] * step[0], s[1] * step[1]), abs(s[0] * s[1] - copies)))
     return tiled(local, nx, ny)
 
 
