@@ -28,7 +28,8 @@ def stripes(ctx):
 def test_layout_covers_the_grid_at_about_a_metre(stripes):
     sc, _ = stripes
     lay = farfield.layout(sc.grid)
-    assert lay.texel <= farfield.TEXEL_TARGET and lay.texel * (1 << lay.shift) == pytest.approx(sc.grid.cell_size)
+    assert farfield.TEXEL_TARGET / 2 ** 0.5 <= lay.texel <= farfield.TEXEL_TARGET * 2 ** 0.5
+    assert lay.texel * (1 << lay.shift) == pytest.approx(sc.grid.cell_size)
     assert lay.samples == (sc.grid.shape[0] << lay.shift, sc.grid.shape[1] << lay.shift)
     assert all(s % (1 << farfield.LEVELS) == 0 and s >= n for s, n in zip(lay.size, lay.samples))
 

@@ -69,7 +69,7 @@ from aerotrace.color import linear_to_srgb
 from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import bind
 
-TEXEL_TARGET = 1.1       # metres: base texels at most this big where the grid allows
+TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
 COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)
 MAX_SIDE = 8192          # texels per side of the base, at most
@@ -106,7 +106,9 @@ def layout(grid, max_size=MAX_SIDE):
     """Texel sizes for a grid, or None when even one texel per cell does not
     fit a texture."""
     side = min(MAX_SIDE, int(max_size))
-    shift = max(0, math.ceil(math.log2(grid.cell_size / TEXEL_TARGET)))
+    # The power of two of texels per cell nearest TEXEL_TARGET (within a factor
+    # sqrt 2): a fine level's texels cost a frame's bake by their count.
+    shift = max(0, round(math.log2(grid.cell_size / TEXEL_TARGET)))
     nx, ny = grid.shape
     while shift > 0 and max(nx, ny) << shift > side:
         shift -= 1
