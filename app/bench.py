@@ -392,10 +392,11 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     flat = FlatFill(ctx, sc.table.background)
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
-    out(f"bundled aerodrome: {sc.table.given} segments given, {len(sc.table)} traced, "
-        f"grid {sc.grid.shape[0]}x{sc.grid.shape[1]} built in {sc.grid_seconds:.2f} s, {renderer.packed.nbytes / 1e6:.2f} MB on the GPU; "
-        f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
     gpu_bytes = renderer.packed.nbytes
+    out(f"bundled aerodrome: {sc.table.given} segments given, {len(sc.table)} traced, "
+        f"grid {sc.grid.shape[0]}x{sc.grid.shape[1]} built in {sc.grid_seconds:.2f} s, "
+        f"{gpu_bytes / 1e6:.2f} MB on the GPU; "
+        f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
     results = []
     sizes = SIZES[:1] if quick else SIZES
     for size in sizes:
