@@ -15,9 +15,11 @@
 //                    lists a curved segment (its trace variant has the
 //                    curve's code), or EMPTY_BLOCK
 //   cells    R32UI    per non-empty block, its cells row by row:
-//                    offset << COUNT_BITS | styled << STYLED_SHIFT | count
-//                    into indices (list2); styled: the cell lists a line with
-//                    dashes or caps (its trace variant has their code); a
+//                    offset << COUNT_BITS | styled << STYLED_SHIFT
+//                    | covered << COVERED_SHIFT | count into indices (list2);
+//                    styled: the cell lists a line with dashes or caps (its
+//                    trace variant has their code); covered: its list is one
+//                    fill marker, an area covering it whole (the cover pass); a
 //                    count of LONG_LIST: the list's length is the entry at
 //                    offset and its entries follow it (scenes with LONG_LISTS)
 //   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
@@ -366,7 +368,8 @@ vec3 lay(vec3 colour, Group g, vec4 factors) {
 }
 
 // A cell's list2 head: the offset << COUNT_BITS | styled << STYLED_SHIFT |
-// count texel (0: nothing listed); curved: its block lists a curved segment.
+// covered << COVERED_SHIFT | count texel (0: nothing listed); curved: its
+// block lists a curved segment.
 uint list_head(ivec2 cell, out bool curved) {
     const int in_block = (1 << BLOCK_SHIFT) - 1;
     uint block = texelFetch(blocks, texel((cell.y >> BLOCK_SHIFT) * blocks_per_row + (cell.x >> BLOCK_SHIFT),
@@ -798,8 +801,29 @@ void main() {
     uint head = list_head(px.cell, curved);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
     // Cells with dashes or caps, and cells of blocks with curved segments, go
-    // to the trace variants that have their code (passes.trace_depth).
-    gl_FragDepth = listed ? TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved)) : 1.0;
+    // to the trace variants that have their code (passes.trace_depth); cells
+    // one area covers whole to the cover pass.
+    gl_FragDepth = !listed ? 1.0
+                 : ((head >> COVERED_SHIFT) & 1u) != 0u ? COVER_DEPTH
+                 : TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved));
+}
+#elif PASS == 4
+// The cover pass, over the cells whose list is one fill marker (an area that
+// covers the cell whole): what shade_domain gives for that list, the area's
+// fill over the ground at full coverage, without a list walked; added to the
+// base pass's picture as a trace pass's.
+uniform sampler2D base_under;
+
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
+    vec4 under = texelFetch(base_under, ivec2(gl_FragCoord.xy), 0);
+    bool curved;
+    uint marker = list_entry(int(list_head(px.cell, curved) >> COUNT_BITS), 0);
+    int first = STYLE_TEXELS * int((marker >> MARKER_SHIFT) & MARKER_POLYLINE_MASK);
+    vec4 line = texelFetch(styles, texel(first + STYLE_LINE, shift_styles), 0);
+    int surface = int(texelFetch(styles, texel(first + STYLE_REST, shift_styles), 0).w);
+    vec3 colour = mix(under.rgb, line.rgb * area_factors(px.pos + grid_origin, px.jx, px.jy)[surface], line.a);
+    frag = vec4(under.a * (colour - under.rgb), 1.0);
 }
 #else
 // A trace pass, drawn at its depth with the depth test EQUAL, so only blocks

@@ -68,6 +68,9 @@ def test_cells_decode_to_the_grids_lists(packed):
             lines = [t.polyline[e & d["SEGMENT_MASK"]] for e in got if e < d["MARKER"]]
             styled = any(t.kind[q] == d["LINE"] and (t.dash[q, 0] > 0 or t.cap[q] != d["CAP_ROUND"]) for q in lines)
             assert (head >> d["STYLED_SHIFT"]) & 1 == styled
+            # Covered: one marker alone, so an area covers the cell whole (it has no edges there).
+            covered = count == 1 and got[0] >= d["MARKER"]
+            assert (head >> d["COVERED_SHIFT"]) & 1 == covered
 
 
 def test_list_entries_decode_to_segments_and_markers(packed):

@@ -259,5 +259,5 @@ def test_occupancy_finds_the_listed_blocks_by_class(stripes):
     lo = np.array([[100.0, -5.0], [100.0, 200.0], [-500.0, -5.0], [590.0, 25.0]])
     met = occupancy.any(lo, lo + 2.0)
     assert list(met.any(axis=-1)) == [True, False, False, True]
-    assert not met[:, 2:].any()                          # nothing curved
+    assert not met[:, 2:4].any()                         # nothing curved
     assert met[0, 1]                                     # styled, straight

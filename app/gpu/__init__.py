@@ -14,8 +14,8 @@ from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import TRACE_CLASSES, Passes, Target, trace_depth
-from aerotrace.gpu.programs import BASE, GROUND, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
+from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, trace_depth
+from aerotrace.gpu.programs import BASE, COVER, GROUND, MODES, TRACE, Programs, bind, camera_uniforms, shader_source
 from aerotrace.image import Frame
 
 __all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
@@ -93,8 +93,9 @@ class Renderer:
         rectangles (``plan``), the sky alone where no pixel sees the ground,
         the ground alone where none can be traced, elsewhere a base pass and
         the trace passes of the classes there (cells without and with dashes
-        or caps, blocks without and with curved segments), the far field's
-        taps only where it may take part; or one pass for the grid view,
+        or caps, blocks without and with curved segments) and the cover pass
+        (cells one area covers whole), the far field's taps only where it may
+        take part; or one pass for the grid view,
         brute force and plain framebuffers that need a trace.  The far field
         (smooth mode) is resolved first: its bake on first use is a pass of
         its own.  width x height are samples, `samples` to a pixel's side."""
@@ -126,9 +127,11 @@ class Renderer:
                 rects = [(None if r.kind == visibility.SKY
                           else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
-                met = plan.layers if plan.layers is not None else (True,) * len(TRACE_CLASSES)   # no occupancy: any
+                met = plan.layers if plan.layers is not None else (True,) * (len(TRACE_CLASSES) + 1)   # any
                 later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
                          for (styled, curved), m in zip(TRACE_CLASSES, met) if m and plan.trace_box is not None]
+                if met[len(TRACE_CLASSES)] and plan.trace_box is not None:
+                    later.append((get(mode, frame_pass=COVER), COVER_DEPTH))
                 passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
                                 sky=tuple(self.table.sky))
         uniforms = camera_uniforms(self.packed, camera.validate(), width, height)

@@ -18,9 +18,11 @@ BLOCK_SHIFT = 2
 BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
 EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
 CURVED_BLOCK = 1 << 31     # a block texel's bit: its cells list a curved segment (curved_cells)
-COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT | count
+COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT
+                           # | covered << COVERED_SHIFT | count
 STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
-MAX_LIST = (1 << STYLED_SHIFT) - 1      # the count field's largest value
+COVERED_SHIFT = 6          # one area covers the cell whole and it lists nothing else (covered_cells)
+MAX_LIST = (1 << COVERED_SHIFT) - 1     # the count field's largest value
 LONG_LIST = MAX_LIST       # count field of a continued list: its length is the first entry, the list follows
 MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
 SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
@@ -37,7 +39,8 @@ class PackedScene:
     """Texture contents (numpy arrays, row-wrapped) and the grid's uniforms."""
 
     blocks: np.ndarray     # (rows, width) uint32: first texel of a block's cells | CURVED_BLOCK, or EMPTY_BLOCK
-    cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | styled | count, BLOCK^2 per non-empty block
+    cells: np.ndarray      # (rows, width) uint32: offset << COUNT_BITS | styled | covered | count, BLOCK^2 per
+                           # non-empty block
     indices: np.ndarray    # (rows, width) uint32
     segments: np.ndarray   # (rows, width, 4) uint32
     styles: np.ndarray     # (rows, width, 4) float32
@@ -48,8 +51,9 @@ class PackedScene:
     aa_margin: float
     reference: tuple        # the cells' reference point, cell units
     long_lists: bool        # some cell's list is continued (LONG_LIST): trace.frag's LONG_LISTS code
-    block_classes: np.ndarray   # (nby, nbx, 4) bool: the trace classes a block's cells hold (not a texture:
-                                # passes.TRACE_CLASSES order, styled + 2 curved), for visibility.Occupancy
+    block_classes: np.ndarray   # (nby, nbx, 5) bool: the trace classes a block's cells hold (not a texture:
+                                # passes.TRACE_CLASSES order, styled + 2 curved, then covered), for
+                                # visibility.Occupancy
 
     @property
     def nbytes(self):
@@ -113,6 +117,17 @@ def curved_cells(table, grid):
     return _any_per_cell(grid, ~marker & np.any(table.alpha[segment] != 0, axis=1))
 
 
+def covered_cells(grid):
+    """Per cell, whether its list is one fill marker alone: an area covers
+    the cell whole (a marker without edges is listed only where its area
+    covers the cell) and nothing else is drawn there.  Such a cell needs no
+    list walked: the frame's cover pass lays the area's fill alone
+    (gpu/passes.py)."""
+    marker, _ = _entries(grid)
+    first = np.minimum(grid.offset, max(len(grid.index) - 1, 0)).astype(np.int64)
+    return ((grid.count == 1) & (marker[first] if len(marker) else False)).astype(np.uint32)
+
+
 def list_indices(grid):
     """(indices, offsets): list2 as the indices texture holds it.  A list of
     LONG_LIST entries or more is continued: its count field says LONG_LIST,
@@ -125,11 +140,12 @@ def list_indices(grid):
     return indices, offsets
 
 
-def _pack_cells(grid, offsets, styled, curved):
+def _pack_cells(grid, offsets, styled, curved, covered):
     """The two-level cell table: (blocks, cells, blocks per row, the trace
     classes each block holds).  Blocks of
     BLOCK x BLOCK cells with nothing listed cost one texel; the others hold their BLOCK^2
-    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT | count
+    cells, each one texel offset << COUNT_BITS | styled << STYLED_SHIFT
+    | covered << COVERED_SHIFT | count
     (offsets from list_indices, count at most LONG_LIST), and their block's
     texel says where, with CURVED_BLOCK where one of them lists a curved
     segment."""
@@ -137,7 +153,7 @@ def _pack_cells(grid, offsets, styled, curved):
     nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
     entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
     entry[:ny, :nx] = ((offsets.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT)
-                       | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
+                       | (covered << COVERED_SHIFT) | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
     listed = (tiles & MAX_LIST) > 0
@@ -148,8 +164,10 @@ def _pack_cells(grid, offsets, styled, curved):
     blocks = np.full(nby * nbx, EMPTY_BLOCK, dtype=np.uint32)
     blocks[used] = (np.arange(used.sum(), dtype=np.uint32) * (BLOCK * BLOCK)) | np.where(bent[used], CURVED_BLOCK, 0)
     dashed = (tiles >> STYLED_SHIFT) & 1 > 0
-    plain, styled_ = (listed & ~dashed).any(axis=1), (listed & dashed).any(axis=1)
-    classes = np.stack([plain & ~bent, styled_ & ~bent, plain & bent, styled_ & bent], axis=1).reshape(nby, nbx, 4)
+    whole = (tiles >> COVERED_SHIFT) & 1 > 0
+    plain, styled_ = (listed & ~dashed & ~whole).any(axis=1), (listed & dashed).any(axis=1)
+    classes = np.stack([plain & ~bent, styled_ & ~bent, plain & bent, styled_ & bent, whole.any(axis=1)],
+                       axis=1).reshape(nby, nbx, 5)
     return blocks, tiles[used].reshape(-1), nbx, classes
 
 
@@ -177,7 +195,8 @@ def pack_scene(table, grid, max_size=16384):
     styles[:, STYLE_REST] = np.stack([table.dash_phase, table.cap, table.kind, table.surface], axis=1)
     styles = styles.reshape(-1, 4)
     indices, offsets = list_indices(grid)
-    blocks, cells, nbx, classes = _pack_cells(grid, offsets, styled_cells(table, grid), curved_cells(table, grid))
+    blocks, cells, nbx, classes = _pack_cells(grid, offsets, styled_cells(table, grid), curved_cells(table, grid),
+                                              covered_cells(grid))
     return PackedScene(
         blocks=wrap_rows(blocks, max_size), cells=wrap_rows(cells, max_size), blocks_per_row=nbx,
         indices=wrap_rows(indices, max_size), long_lists=bool((grid.count >= LONG_LIST).any()),
@@ -199,7 +218,7 @@ def shader_defines():
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
         "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,
-        "STYLED_SHIFT": STYLED_SHIFT,
+        "STYLED_SHIFT": STYLED_SHIFT, "COVERED_SHIFT": COVERED_SHIFT,
         "MARKER": u(domains.MARKER), "SEGMENT_MASK": u(domains.SEGMENT_MASK), "LEFT_BIT": u(domains.LEFT_BIT),
         "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
         "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),

@@ -9,11 +9,14 @@ sky's colour; where no pixel can be traced, the *ground pass* (sky, ground
 and its surface, the far field: PASS 3); elsewhere a *base pass* that draws
 the same and writes a depth that says which trace a pixel needs: the one
 with or without the code of dashes and caps (trace_depth), or none (PASS 1);
-each with or without the far field's taps.  Each trace pass is drawn over
+each with or without the far field's taps; or, where one area covers the
+pixel's cell whole and nothing else is listed there, the cover pass's
+(PASS 4), which lays that fill without walking a list.  Each of these
+later passes is drawn over
 the box of the base pass's rectangles at its depth with the depth test
 EQUAL, so blocks with none of its pixels never run it; it reads the base
 pass's ground colour and weight and adds what the lines change, blended
-additively (PASS 2).
+additively (PASS 2 and 4).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
@@ -28,6 +31,9 @@ import moderngl
 # alike in both paths.
 TRACE_DEPTH = 1 / 16
 TRACE_CLASSES = [(styled, curved) for curved in (False, True) for styled in (False, True)]
+# The cover pass's depth, after the trace classes': cells that one area covers whole and
+# that list nothing else (packing.COVERED_SHIFT) take its fill alone, with no list walked.
+COVER_DEPTH = TRACE_DEPTH * (1 + len(TRACE_CLASSES))
 
 
 def trace_depth(styled, curved):

@@ -15,8 +15,9 @@ from aerotrace.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 # shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
-# the ground alone (a frame that traces nothing, app/visibility.py)
-SINGLE, BASE, TRACE, GROUND = 0, 1, 2, 3
+# the ground alone (a frame that traces nothing, app/visibility.py), and the cover pass (cells one
+# area covers whole)
+SINGLE, BASE, TRACE, GROUND, COVER = 0, 1, 2, 3, 4
 FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
 # trace.frag's far-field samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
 # window, the fine blocks' residency (gpu/farfield.py)
@@ -123,7 +124,7 @@ def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field
     taps read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
             "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass,
-            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "TRACE_STYLED": int(bool(styled)),
+            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
             "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
 
 

@@ -69,10 +69,19 @@ def variants(far_field):
             out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE)
             out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
             out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # the default
-        for styled, curved in passes.TRACE_CLASSES:
-            out[f"{mode}-trace{'-styled' if styled else ''}{'-curved' if curved else ''}"] = programs.variant_defines(
-                mode, frame_pass=programs.TRACE, styled=styled, curved=curved)
+        for name, depth, selection in later_passes():
+            out[f"{mode}-{name}"] = programs.variant_defines(mode, **selection)
     return out
+
+
+def later_passes():
+    """The passes after the base pass as the page draws them, every one (the
+    renderer draws those a frame's blocks hold): (name, depth, the
+    variant_defines that select it)."""
+    out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", passes.trace_depth(styled, curved),
+            {"frame_pass": programs.TRACE, "styled": styled, "curved": curved})
+           for styled, curved in passes.TRACE_CLASSES]
+    return out + [("cover", passes.COVER_DEPTH, {"frame_pass": programs.COVER})]
 
 
 def _camera_entry(cam):
@@ -129,8 +138,8 @@ def manifest(sc, renderer, textures, far):
     return {
         "format": FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
         "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
-        "far_field": far, "variants": variants(far is not None), "trace_depth": passes.TRACE_DEPTH,
-        "trace_classes": passes.TRACE_CLASSES,
+        "far_field": far, "variants": variants(far is not None),
+        "later_passes": [[name, depth] for name, depth, _ in later_passes()],
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
         "camera_format": camera_mod.FORMAT,
         "limits": {"coordinate": checks.MAX_COORDINATE, "fov": [camera_mod.MIN_FOV, camera_mod.MAX_FOV],

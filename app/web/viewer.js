@@ -442,10 +442,9 @@ function trace(cam, width, height, d) {
   gl.depthMask(false);
   gl.enable(gl.BLEND);
   gl.blendFunc(gl.ONE, gl.ONE);
-  for (const [styled, curved] of manifest.trace_classes) {   // passes.trace_depth
-    const p = variant(`${mode}-trace${styled ? "-styled" : ""}${curved ? "-curved" : ""}`);
-    p.setAll({ ...uniforms, base_under: UNDER_UNIT,
-               pass_depth: manifest.trace_depth * (1 + Number(styled) + 2 * Number(curved)) });
+  for (const [name, depth] of manifest.later_passes) {   // site.later_passes
+    const p = variant(`${mode}-${name}`);
+    p.setAll({ ...uniforms, base_under: UNDER_UNIT, pass_depth: depth });
     p.draw(width, height);
   }
   gl.disable(gl.BLEND);
