@@ -61,7 +61,8 @@ class Rect:
 @dataclass(frozen=True)
 class Plan:
     rects: tuple       # the image in rectangles, each pixel in one
-    layers: tuple = None   # per occupancy layer, whether a BASE rectangle may meet it (None: no occupancy, any)
+    layers: tuple = None   # per occupancy layer, the box (x0, y0, x1, y1) of the BASE squares that may meet
+                           # it, or None where none does (layers None: no occupancy, any may meet any)
 
     @property
     def trace_box(self):
@@ -336,7 +337,8 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     resident(lo, hi), whether boxes meet them; a square reads the coarse
     pyramid alone where its hit points meet none (trace.frag far_lod reads
     the fine window at the frame's blocks alone), either tier elsewhere.  The
-    plan's layers: which of the occupancy's layers the BASE squares meet."""
+    plan's layers: the box of the BASE squares that meet each of the
+    occupancy's layers (its trace pass is drawn over that box alone)."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     sees_grid = bool(visible_part(camera, width, height, lo, hi))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
@@ -374,17 +376,21 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     if tiers is not None:
         below, settle = tiers
         fine = far & tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
-        rows, cols = np.nonzero(far)
-        region = None if not len(rows) else (int(cols.min()) * TILE, int(rows.min()) * TILE,
-                                              min(int(cols.max() + 1) * TILE, width),
-                                              min(int(rows.max() + 1) * TILE, height))
-        resident = settle(tiles["lo"][fine], tiles["hi"][fine], region)
+        resident = settle(tiles["lo"][fine], tiles["hi"][fine], _box(far, width, height))
         margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
         coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
         tier = np.where(fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
              for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
-    base = kind == BASE
-    met = None if layers is None else tuple(bool(v) for v in (layers[base].any(axis=0) if base.any()
-                                                              else np.zeros(layers.shape[-1], bool)))
+    met = None if layers is None else tuple(_box((kind == BASE) & layers[..., k], width, height)
+                                            for k in range(layers.shape[-1]))
     return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)
+
+
+def _box(squares, width, height):
+    """The pixels' box (x0, y0, x1, y1) around a mask of squares, or None."""
+    rows, cols = np.nonzero(squares)
+    if not len(rows):
+        return None
+    return (int(cols.min()) * TILE, int(rows.min()) * TILE, min(int(cols.max() + 1) * TILE, width),
+            min(int(rows.max() + 1) * TILE, height))

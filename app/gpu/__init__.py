@@ -127,11 +127,13 @@ class Renderer:
                 rects = [(None if r.kind == visibility.SKY
                           else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
-                met = plan.layers if plan.layers is not None else (True,) * (len(TRACE_CLASSES) + 1)   # any
-                later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved))
-                         for (styled, curved), m in zip(TRACE_CLASSES, met) if m and plan.trace_box is not None]
-                if met[len(TRACE_CLASSES)] and plan.trace_box is not None:
-                    later.append((get(mode, frame_pass=COVER), COVER_DEPTH))
+                # Each later pass over the box of the base squares that meet its class (no occupancy: all).
+                boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
+                later = [(get(mode, frame_pass=TRACE, styled=styled, curved=curved), trace_depth(styled, curved), box)
+                         for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
+                later.append((get(mode, frame_pass=COVER), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
+                later = [(variant, depth, box) for variant, depth, box in later
+                         if box is not None and plan.trace_box is not None]
                 passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
                                 sky=tuple(self.table.sky))
         uniforms = camera_uniforms(self.packed, camera.validate(), width, height)

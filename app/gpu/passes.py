@@ -12,11 +12,11 @@ with or without the code of dashes and caps (trace_depth), or none (PASS 1);
 each with or without the far field's taps; or, where one area covers the
 pixel's cell whole and nothing else is listed there, the cover pass's
 (PASS 4), which lays that fill without walking a list.  Each of these
-later passes is drawn over
-the box of the base pass's rectangles at its depth with the depth test
-EQUAL, so blocks with none of its pixels never run it; it reads the base
-pass's ground colour and weight and adds what the lines change, blended
-additively (PASS 2 and 4).
+later passes is drawn over the box of the base pass's squares that may
+meet its class (the blocks' classes, visibility.Occupancy) at its depth
+with the depth test EQUAL, so blocks with none of its pixels never run it;
+it reads the base pass's ground colour and weight and adds what the lines
+change, blended additively (PASS 2 and 4).
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (PASS 0), and so does a draw into a plain framebuffer.
@@ -76,18 +76,19 @@ class Passes:
     """The variants that draw one frame: a single pass over the whole image,
     or rectangles of it (visibility.Plan) each cleared to the sky's colour
     (variant None), or drawn by the ground pass or the base pass, and the
-    later passes, each (variant, depth), over trace_box, the box of the base
-    pass's rectangles (x0, y0, x1, y1)."""
+    later passes, each (variant, depth, box): drawn over its box (x0, y0,
+    x1, y1), within trace_box, the box of the base pass's rectangles (where
+    the depth is cleared first)."""
 
     def __init__(self, ctx, single=None, rects=(), trace_box=None, later=(), sky=(0.0, 0.0, 0.0)):
         self.ctx, self.single, self.rects, self.later, self.sky = ctx, single, list(rects), list(later), sky
         self.trace_box = trace_box
-        for variant, depth in self.later:
+        for variant, *_ in self.later:
             variant.set("base_under", UNDER_UNIT)
 
     @property
     def variants(self):
-        return list({id(v): v for v in [self.single] + [v for v, *_ in self.rects] + [v for v, _ in self.later]
+        return list({id(v): v for v in [self.single] + [v for v, *_ in self.rects] + [v for v, *_ in self.later]
                      if v is not None}.values())
 
     def set_uniforms(self, uniforms):
@@ -135,9 +136,11 @@ class Passes:
         target.fbo.depth_mask = False
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
-        for variant, depth in self.later:
-            variant.set("pass_depth", depth)
-            _scissored(variant, target.fbo, traced, x0, y0, width, height)
+        for variant, depth, rect in self.later:
+            rect = box(rect)
+            if rect is not None:
+                variant.set("pass_depth", depth)
+                _scissored(variant, target.fbo, rect, x0, y0, width, height)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         target.fbo.depth_mask = True
 

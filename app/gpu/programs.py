@@ -47,11 +47,6 @@ def camera_uniforms(packed, camera, width, height):
             "dir00": tuple(dir00), "ddx": tuple(ddx), "ddy": tuple(ddy)}
 
 
-def set_uniform(program, name, value):
-    if name in program:   # the compiler may drop an unused uniform
-        program[name].value = value
-
-
 def bind(textures, far_textures=()):
     """The scene's textures on their units, and the far field's after them
     (FAR_FIELD_SAMPLERS' order)."""
@@ -69,10 +64,16 @@ class Variant:
         self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
                                    fragment_shader=shader_source("trace.frag", defines))
         self.vao = ctx.vertex_array(self.program, [])
+        # The uniforms the compiler kept, looked up once: `name in program`
+        # walks every member, and a frame sets dozens.
+        self._uniforms = {name: self.program[name] for name in self.program
+                          if isinstance(self.program[name], moderngl.Uniform)}
         self.set_all(uniforms)
 
     def set(self, name, value):
-        set_uniform(self.program, name, value)
+        uniform = self._uniforms.get(name)
+        if uniform is not None:   # the compiler may drop an unused uniform
+            uniform.value = value
 
     def set_all(self, uniforms):
         for name, value in uniforms.items():

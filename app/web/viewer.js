@@ -245,7 +245,7 @@ class Program {
       this.uniforms[info.name] = { type: info.type, location: gl.getUniformLocation(this.program, info.name) };
     }
   }
-  // Like programs.set_uniform: a uniform the compiler dropped is skipped.
+  // Like programs.Variant.set: a uniform the compiler dropped is skipped.
   set(name, value) {
     const u = this.uniforms[name];
     if (!u) return;
