@@ -26,7 +26,7 @@ system:
 $(STAMP): pyproject.toml
 	$(MAKE) system
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip "setuptools>=68" wheel
+	$(PY) -m pip install -q --upgrade pip "setuptools>=77" wheel
 	$(PY) -m pip install -q -e ".[test]"
 	touch $(STAMP)
 
