@@ -497,10 +497,6 @@ def draw_mode(renderer, target, cam, size, mode):
         renderer.draw(target, cam, size, mode)
 
 
-def _find(results, **match):
-    return next(r for r in results if all(r.get(k) == v for k, v in match.items()))
-
-
 def targets(report):
     """The performance targets, each with its figure and whether it is met."""
     res, size = report["results"], [1280, 720]

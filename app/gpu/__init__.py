@@ -59,10 +59,6 @@ class Renderer:
         self._far = FarField(ctx, grid, self.programs, self.offscreen, self.textures)
         self._occupancy = visibility.Occupancy(p.block_classes, p.origin, p.cell_size * BLOCK)
 
-    @property
-    def tile(self):
-        return self.offscreen.tile
-
     @_current
     def far_field(self):
         """The far-field pyramid's farfield.Layout, its coarse pyramid baked on
