@@ -215,7 +215,8 @@ def test_page_draws_what_render_draws(served, desktop, page, name, how, view, mo
     error = browser.open_view(page, url + browser.query(cam, mode=mode, osd=0))
     assert error is None, error
     got = browser.canvas_pixels(page)
-    assert got.shape[:2] == SIZE[::-1] and page.is_hidden("#osd")
+    assert got.shape[:2] == SIZE[::-1] and page.is_hidden("#osd") and page.is_hidden("#tools")
+    assert page.get_attribute("#view", "data-full-resolution") is not None     # what a screenshot waits for
     want = desktop(sc).render(cam, SIZE, mode, far_field=True).srgb8()
     _compare(f"{name}-{view.replace(' ', '')}-{mode}", got, want, mode, sc, cam)
 

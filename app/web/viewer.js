@@ -550,8 +550,11 @@ function draw(scale) {
   presentFrame(traced, display);
   api.rest = scale === 1 && shown === drawn;
   if (api.rest) keepAddress(cam);
+  // For a headless screenshot: the canvas says when it holds the view at full resolution.
+  canvas.toggleAttribute("data-full-resolution", api.rest);
   api.tracedSize = traced;
   osd.hidden = !display.osd;
+  tools.hidden = !display.osd;        // osd=0: nothing but the picture
   if (display.osd) osd.textContent = osdLines(cam).join("\n");
 }
 
@@ -722,7 +725,6 @@ async function start() {
   flight = flightFrom(fixed);
   listen();
   messageBox.hidden = true;
-  tools.hidden = false;
   draw(1);
   api.ready = true;
   api.camera = () => currentCamera();
