@@ -43,7 +43,7 @@ int path_crossing(vec2 r, bool r_left, vec2 p, bool p_left, vec2 a, vec2 b) {
     return (p_left != r_left && a_left != b_left) ? int(p_left) - int(r_left) : 0;
 }
 
-// fill_rule: FILL_EVENODD or FILL_NONZERO (app/segments.py).
+// fill_rule: FILL_EVENODD, or else nonzero (app/segments.py).
 bool inside_fill(int winding, int fill_rule) {
     return fill_rule == FILL_EVENODD ? (winding & 1) != 0 : winding != 0;
 }
@@ -106,16 +106,28 @@ float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
 // each area otherwise.
 vec4 surface_factors(vec2 pos, vec2 jx, vec2 jy) {
     float fp = max(length(jx), length(jy));
-    return 1.0 + vec4(0.0, ASPHALT_OCTAVES, CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy), GRASS_OCTAVES);
+    vec4 f;
+    f[SURFACE_PLAIN] = 1.0;
+    f[SURFACE_ASPHALT] = 1.0 + ASPHALT_OCTAVES;
+    f[SURFACE_CONCRETE] = 1.0 + (CONCRETE_OCTAVES - JOINT_DARKEN * slab_joints(pos, jx, jy));
+    f[SURFACE_GRASS] = 1.0 + GRASS_OCTAVES;
+    return f;
 }
 
 // surface_factors for the surfaces the scene's areas use (AREA_SURFACES, a
 // bit per surface code, programs.scene_defines); the others stay 1, and a
 // constant choice compiles to the octaves of the used ones alone.
+float area_factor(vec4 factors, int code) {
+    return (AREA_SURFACES & (1 << code)) != 0 ? factors[code] : 1.0;
+}
+
 vec4 area_factors(vec2 pos, vec2 jx, vec2 jy) {
-    vec4 all_ = surface_factors(pos, jx, jy);
-    return vec4((AREA_SURFACES & 1) != 0 ? all_.x : 1.0, (AREA_SURFACES & 2) != 0 ? all_.y : 1.0,
-                (AREA_SURFACES & 4) != 0 ? all_.z : 1.0, (AREA_SURFACES & 8) != 0 ? all_.w : 1.0);
+    vec4 all_ = surface_factors(pos, jx, jy), f;
+    f[SURFACE_PLAIN] = area_factor(all_, SURFACE_PLAIN);
+    f[SURFACE_ASPHALT] = area_factor(all_, SURFACE_ASPHALT);
+    f[SURFACE_CONCRETE] = area_factor(all_, SURFACE_CONCRETE);
+    f[SURFACE_GRASS] = area_factor(all_, SURFACE_GRASS);
+    return f;
 }
 
 // The factor of one surface (a constant code compiles to its branch alone).

@@ -43,7 +43,7 @@
 //            STYLE_RINGS   rings: the line is r0 <= |d| < r1, the border b0 <= |d| < b1
 //            STYLE_DASH    dash pattern on, off, on, off (metres; all 0: solid)
 //            STYLE_REST    dash phase, cap (CAP_ROUND, CAP_BUTT, CAP_SQUARE),
-//                          kind (LINE, FILL_EVENODD, FILL_NONZERO), surface
+//                          kind (LINE, FILL_EVENODD, else nonzero), surface
 //                          (SURFACE_*, fill.glsl)
 //   farfield RGBA8 sRGB, mipmapped (FAR_FIELD variants only): the pyramid
 //                    of average colour, far_texel metres per texel from the
@@ -283,7 +283,7 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
         float side = e == 0 ? -1.0 : 1.0;
         vec2 end = vec2(side * f.h, 0.0);
         vec2 out_dir = side * normalize(vec2(1.0, offset_at(c, f.h, end.x).y));
-        float limit = st.cap == CAP_SQUARE ? w : 0.0;
+        float limit = st.cap == CAP_BUTT ? 0.0 : w;          // a butt cap cuts at the end point
         if (st.cap == CAP_SQUARE) {
             float d_ext = to_piece(q, end, end + w * out_dir);
             if (d_ext < dist) {

@@ -127,3 +127,23 @@ def test_surface_octaves_are_the_references():
     for name, code in (("ASPHALT", surfaces.ASPHALT), ("CONCRETE", surfaces.CONCRETE), ("GRASS", surfaces.GRASS)):
         expected = [f"octave(pos, {w!r}, {a!r}, fp, {s})" for w, a, s in surfaces.OCTAVES[code]]
         assert d[f"{name}_OCTAVES"] == "(" + " + ".join(expected) + ")"
+
+
+def test_every_generated_define_is_used_by_a_shader():
+    """Each #define the renderer writes (the layouts and codes, the far
+    field's constants, the scene's and the variants' switches) is read by
+    some shader's code, comments aside: a define no shader uses is a fact
+    kept twice for nothing."""
+    from importlib import resources
+    import re
+    from aerotrace import footprint
+    from aerotrace.gpu import programs
+    sc = scene.from_map(mapfile.from_dict(MAPS["filled"], "filled"), cell_size=1.5)
+    p = packing.pack_scene(sc.table, sc.grid)
+    written = {**packing.shader_defines(), **footprint.shader_defines(), **programs.scene_defines(sc.table, p),
+               **programs.variant_defines()}
+    folder = resources.files("aerotrace.shaders")
+    code = " ".join(re.sub(r"//[^\n]*", "", f.read_text(encoding="utf-8")) for f in folder.iterdir()
+                    if f.name.endswith((".frag", ".vert", ".glsl")))
+    unused = [name for name in written if not re.search(rf"\b{name}\b", code)]
+    assert not unused

@@ -226,7 +226,6 @@ def shader_defines():
         "START_IS_END": segment_table.START_IS_END, "END_IS_END": segment_table.END_IS_END,
         **{f"CAP_{name.upper()}": code for name, code in segment_table.CAPS.items()},
         "LINE": segment_table.LINE, "FILL_EVENODD": segment_table.FILL_EVENODD,
-        "FILL_NONZERO": segment_table.FILL_NONZERO,
         "SURFACE_PLAIN": surfaces.PLAIN, "SURFACE_ASPHALT": surfaces.ASPHALT,
         "SURFACE_CONCRETE": surfaces.CONCRETE, "SURFACE_GRASS": surfaces.GRASS,
         "ASPHALT_OCTAVES": f"({octaves[surfaces.ASPHALT]})", "CONCRETE_OCTAVES": f"({octaves[surfaces.CONCRETE]})",
