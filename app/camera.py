@@ -20,6 +20,7 @@ FORMAT = "aerotrace-camera/1"
 
 
 MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
+DEFAULT_FOV = 45.0                 # degrees, vertical: a camera's, a flight's and a path sample's
 MIN_DISTANCE = 1e-6                # metres from the eye to the look-at point: closer gives no direction
 
 
@@ -32,7 +33,7 @@ class Camera:
     eye: tuple
     look_at: tuple
     up: tuple = (0.0, 0.0, 1.0)
-    fov: float = 45.0          # vertical, degrees
+    fov: float = DEFAULT_FOV   # vertical, degrees
 
     def validate(self):
         """This camera checked (UserError on any fault), as floats with a unit up vector."""
@@ -99,7 +100,7 @@ class Camera:
         return cls.from_dict(json.loads(text), source)
 
 
-def framing(lo, hi, fov=45.0, elevation=50.0, aspect=16 / 9):
+def framing(lo, hi, fov=DEFAULT_FOV, elevation=50.0, aspect=16 / 9):
     """A view from the south, looking down at `elevation` degrees, at a distance
     where the box [lo, hi] of the plane fills most of the picture."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)

@@ -1,7 +1,7 @@
 #version 330 core
 // One triangle that covers the viewport; the fragment shader does all the work.
 // pass_depth places it at a window depth (the frame's trace passes are routed
-// by depth, aerotrace/gpu/passes.py); left unset (0), the passes without a
+// by depth, app/gpu/passes.py); left unset (0), the passes without a
 // depth test, and the base pass, which writes gl_FragDepth, ignore it.  No
 // initializer: GLSL ES 3.00 (the web viewer) allows none on a uniform.
 uniform float pass_depth;

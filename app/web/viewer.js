@@ -5,7 +5,7 @@
 // ES 3.00 preamble and the scene's #defines; manifest.json lists the
 // variants' selection #defines, the scene's uniforms, the packed textures and
 // the viewer's keys and constants.  This module only loads them, keeps the
-// camera, and draws a frame in the desktop's passes (aerotrace/gpu/passes.py):
+// camera, and draws a frame in the desktop's passes (app/gpu/passes.py):
 // a base pass that writes a depth routing each pixel to the trace pass it
 // needs, the trace passes drawn with the depth test EQUAL and added
 // (additive blend into RGBA32F: EXT_float_blend), or in one pass (the
@@ -46,7 +46,7 @@ const radians = (d) => d * Math.PI / 180;
 const degrees = (r) => r * 180 / Math.PI;
 const clamp = (x, lo, hi) => Math.max(lo, Math.min(hi, x));
 
-// ------------------------------------------------------------ camera (aerotrace/camera.py)
+// ------------------------------------------------------------ camera (app/camera.py)
 const isVector = (v) => Array.isArray(v) && v.length === 3 && v.every(Number.isFinite);
 
 // Camera.validate: the camera checked, its up vector made a unit one (scaled
@@ -111,7 +111,7 @@ function cameraFromUrl() {
   return checkCamera({ eye: vector("eye"), look_at: vector("look_at"), up: vector("up", [0, 0, 1]), fov });
 }
 
-// ------------------------------------------------------------ flight (aerotrace/window/flight.py)
+// ------------------------------------------------------------ flight (app/window/flight.py)
 function flightFrom(cam, speed = 1) {
   const d = sub(cam.look_at, cam.eye), k = manifest.flight;
   const pitch = degrees(Math.atan2(d[2], Math.hypot(d[0], d[1])));
@@ -153,9 +153,8 @@ function pathAt(samples, t) {
   const a = samples[k], b = samples[Math.min(k + 1, samples.length - 1)];
   const f = b.t === a.t ? 0 : (t - a.t) / (b.t - a.t);
   const turn = ((b.heading - a.heading + 180) % 360 + 360) % 360 - 180;
-  const fov = (s) => (s.fov === undefined ? 45 : s.fov);
   return { position: a.eye.map((p, i) => p + (b.eye[i] - p) * f), heading: ((a.heading + turn * f) % 360 + 360) % 360,
-           pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: fov(a) + (fov(b) - fov(a)) * f };
+           pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: a.fov + (b.fov - a.fov) * f };   // checkSample's
 }
 
 // A file of this site by a relative name: nothing of another origin, no
@@ -174,7 +173,7 @@ function checkSample(s, where, last) {
   if (!s || typeof s !== "object" || !["t", "eye", "heading", "pitch"].every((k) => k in s)) {
     throw new PageError(`${where}: needs t, eye [x, y, z], heading, pitch`);
   }
-  const fov = s.fov === undefined ? 45 : s.fov;
+  const fov = s.fov === undefined ? lim.default_fov : s.fov;
   if (!number(s.t, -lim.time, lim.time) || !isVector(s.eye) || !s.eye.every((c) => Math.abs(c) <= lim.coordinate)
       || !number(s.heading, -lim.heading, lim.heading) || !number(s.pitch, -lim.pitch, lim.pitch)
       || !number(fov, lim.fov[0], lim.fov[1])) {
@@ -195,7 +194,7 @@ async function loadPath(name) {
   return samples.map((s, i) => { const out = checkSample(s, `${name}: sample ${i}`, last); last = out.t; return out; });
 }
 
-// ------------------------------------------------------------ dynamic resolution (aerotrace/window/resolution.py)
+// ------------------------------------------------------------ dynamic resolution (app/window/resolution.py)
 class Resolution {
   constructor(k) { this.k = k; this.scale = 1; this.wanted = 1; }
   next(frameMs, scaleDrawn, moving) {
@@ -273,7 +272,7 @@ class Program {
 function wrapTexture(name, info, buffer) {
   const Array_ = info.type === "u32" ? Uint32Array : Float32Array;
   const data = new Array_(buffer);
-  const limit = Math.min(maxTexture, 4096);
+  const limit = Math.min(maxTexture, manifest.wrap_width);
   let width = info.width;
   while (width > limit) width >>= 1;
   while (Math.ceil(info.items / width) > maxTexture && width * 2 <= limit) width <<= 1;
@@ -345,16 +344,16 @@ async function farFieldTextures(far) {
   const [w, h] = coarseSize.map((v) => v >> first);
   if (Math.max(w, h) > maxTexture) return null;
   const fine = far.fine.length > 0 && Math.max(...far.size) <= maxTexture;
+  const { farfield, farfine, far_resident } = manifest.units;
   farUniforms = { ...far.uniforms, far_coarse: far.uniforms.far_coarse + first, far_fine: fine ? far.uniforms.far_fine : 0,
-                  farfield: FAR_FIELD_UNIT, farfine: FAR_FIELD_UNIT + 1, far_resident: FAR_FIELD_UNIT + 2 };
+                  farfield, farfine, far_resident };
   api.farFirstLevel = fine ? 0 : far.coarse_level + first;
   return [await levelsTexture(far.coarse, first, w, h),
           fine ? await levelsTexture(far.fine, 0, ...far.size) : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
           texelTexture(gl.R8, gl.UNSIGNED_BYTE, new Uint8Array([fine ? 255 : 0]))];
 }
 
-// ------------------------------------------------------------ the frame (aerotrace/gpu/passes.py)
-const FAR_FIELD_UNIT = 5, UNDER_UNIT = 8;
+// ------------------------------------------------------------ the frame (app/gpu/passes.py)
 let textures, farTextures = null, farUniforms = null, sceneUniforms, programs = {}, present, target = null;
 
 function variant(name) {
@@ -408,7 +407,7 @@ function bindTextures(far) {
   });
   if (far) {
     farTextures.forEach((tex, k) => {
-      gl.activeTexture(gl.TEXTURE0 + FAR_FIELD_UNIT + k);
+      gl.activeTexture(gl.TEXTURE0 + manifest.units.farfield + k);
       gl.bindTexture(gl.TEXTURE_2D, tex);
     });
   }
@@ -435,7 +434,7 @@ function trace(cam, width, height, d) {
   gl.depthFunc(gl.ALWAYS);
   gl.depthMask(true);
   base.draw(width, height);
-  gl.activeTexture(gl.TEXTURE0 + UNDER_UNIT);
+  gl.activeTexture(gl.TEXTURE0 + manifest.units.base_under);
   gl.bindTexture(gl.TEXTURE_2D, target.under);
   gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
   gl.depthFunc(gl.EQUAL);
@@ -444,7 +443,7 @@ function trace(cam, width, height, d) {
   gl.blendFunc(gl.ONE, gl.ONE);
   for (const [name, depth] of manifest.later_passes) {   // site.later_passes
     const p = variant(`${mode}-${name}`);
-    p.setAll({ ...uniforms, base_under: UNDER_UNIT, pass_depth: depth });
+    p.setAll({ ...uniforms, base_under: manifest.units.base_under, pass_depth: depth });
     p.draw(width, height);
   }
   gl.disable(gl.BLEND);
@@ -460,7 +459,7 @@ function presentFrame(traced, d) {
   present.draw(canvas.width, canvas.height);
 }
 
-// ------------------------------------------------------------ the viewer (aerotrace/window/viewer.py)
+// ------------------------------------------------------------ the viewer (app/window/viewer.py)
 const display = { paper: params.get("mode") === "paper", far_field: params.get("far_field") !== "0",
                   grid: false, heat: false, osd: params.get("osd") !== "0", help: false };
 let fixed = null;         // a camera shown exactly (the URL's, a viewpoint's) until the user moves

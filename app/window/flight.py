@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from aerotrace.camera import Camera
+from aerotrace.camera import DEFAULT_FOV, Camera
 
 MIN_HEIGHT = 0.5          # metres: the eye never goes lower (never below the plane)
 MAX_HEIGHT = 20_000.0
@@ -87,7 +87,7 @@ class Flight:
     heading: float             # degrees, counter-clockwise from +x (east)
     pitch: float               # degrees, up positive
     speed: float = 1.0         # factor on the height-scaled speed
-    fov: float = 45.0
+    fov: float = DEFAULT_FOV
 
     @classmethod
     def from_camera(cls, cam, speed=1.0):

@@ -82,7 +82,7 @@ def _sample(s, where, last):
         eye = checks.vector(s["eye"], "eye", limit=checks.MAX_COORDINATE)
         heading = checks.number(s["heading"], "heading", -MAX_HEADING, MAX_HEADING, unit=" degrees")
         pitch = checks.number(s["pitch"], "pitch", -MAX_PITCH, MAX_PITCH, unit=" degrees")
-        fov = camera.check_fov(s.get("fov", 45.0))
+        fov = camera.check_fov(s.get("fov", camera.DEFAULT_FOV))
     except UserError as exc:
         raise UserError(f"{where}: {exc}") from None
     if t < last:
