@@ -21,7 +21,12 @@ FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5
 # range (lines across the footprint, repeated, that the trace samples) give the pixel
 # their mean instead of the trace's detail.
 ALIAS_SPREAD = 0.2
-FAR_LOD_BIAS = -1.0      # levels below the footprint's: box texels under a bilinear tent
+# Mip levels below the filter's own: a level's texels are box averages under a bilinear
+# tent as wide again, so one level lower matches the pixel's box; half a level more keeps
+# the lines a far pixel still resolves, by the fidelity benchmark (high and oblique: edge
+# error 4.4 -> 3.5 levels, sharpness 0.94 -> 0.98; no view worse, the approach's flicker
+# the same).
+FAR_LOD_BIAS = -1.5
 
 
 def weights(jx, jy, aa_margin, scale=1.0):

@@ -560,8 +560,8 @@ void add_tap(inout Taps t, vec4 tap, int k, int taps, vec3 ground) {
 }
 
 // The level of a filter of `width` metres, FAR_LOD_BIAS below the level whose
-// texel is that wide (a level's texels are box averages and its bilinear
-// filter a tent as wide again, so one level lower matches the pixel's box);
+// texel is that wide (aerotrace.footprint: a level's texels are box averages
+// under a bilinear tent as wide again, and the pixel still resolves some lines);
 // and whether the taps about pos read it from the fine window: below far_fine,
 // where pos's block is resident (a frame's blocks are baked with their
 // neighbours, and a pixel's taps lie within one block of its hit point).
