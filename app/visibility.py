@@ -82,18 +82,26 @@ class Occupancy:
     def __init__(self, layers, origin, side):
         """layers: (blocks down, blocks across, L) bool; the blocks' origin and side, metres."""
         nby, nbx, count = layers.shape
-        self.table = np.zeros((nby + 1, nbx + 1, count), np.int64)
-        self.table[1:, 1:] = layers.cumsum(axis=0).cumsum(axis=1)
+        # The tables flat, one of the layers and one of their union: a frame asks
+        # both for boxes by the thousand, and one gather per corner is cheapest.
+        table = np.zeros((nby + 1, nbx + 1, count), np.int64)
+        table[1:, 1:] = layers.cumsum(axis=0).cumsum(axis=1)
+        union = np.zeros((nby + 1, nbx + 1), np.int64)
+        union[1:, 1:] = layers.any(axis=-1).cumsum(axis=0).cumsum(axis=1)
+        self.table, self.union = table.reshape(-1, count), union.reshape(-1)
         self.origin, self.side, self.shape = np.asarray(origin, float), float(side), (nbx, nby)
 
-    def any(self, lo, hi):
-        """Per box (lo, hi: (..., 2) map coordinates), whether it meets a block of each layer: (..., L)."""
+    def any(self, lo, hi, union=False):
+        """Per box (lo, hi: (..., 2) map coordinates), whether it meets a block
+        of each layer: (..., L); union, of any layer: (...)."""
         first = np.clip(np.floor((lo - self.origin) / self.side), 0, self.shape).astype(np.int64)
         end = np.clip(np.floor((hi - self.origin) / self.side) + 1, 0, self.shape).astype(np.int64)
-        t = self.table
-        count = t[end[..., 1], end[..., 0]] - t[first[..., 1], end[..., 0]] - t[end[..., 1], first[..., 0]] \
-            + t[first[..., 1], first[..., 0]]
-        return (count > 0) & np.all(end > first, axis=-1)[..., None]
+        row = self.shape[0] + 1
+        y0, y1 = first[..., 1] * row, end[..., 1] * row
+        t = self.union if union else self.table
+        count = t[y1 + end[..., 0]] - t[y0 + end[..., 0]] - t[y1 + first[..., 0]] + t[y0 + first[..., 0]]
+        box = (end[..., 0] > first[..., 0]) & (end[..., 1] > first[..., 1])
+        return (count > 0) & (box if union else box[..., None])
 
 
 def _cross(a, b):
@@ -212,7 +220,8 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
         """Squares between lattice points (..., rows + 1, columns + 1) of
         pixel coordinates: the boxes of those below the horizon that may be
         narrow, the mask of those across it, the points of their corners
-        below it that may be narrow, and which points may be narrow."""
+        below it that may be narrow, and which squares have a corner that may
+        be narrow."""
         rays = dir00 + xs[..., None] * ddx + ys[..., None] * ddy
         down = rays[..., 2] < 0.0
         v = rays[down]                           # the rays that meet the plane, alone
@@ -223,22 +232,25 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
         narrow = np.zeros_like(down)
         narrow[down] = least_width(step(ddx), step(ddy), np.hypot(v[:, 0], v[:, 1]) * t) * (1.0 - FINE_SAFETY) < below
         hit = np.moveaxis(hit, -1, 0)            # (2, ..., rows + 1, columns + 1)
-        at = CORNERS
-        all_down = np.logical_and.reduce([down[c] for c in at])
-        across = np.logical_or.reduce([down[c] for c in at]) & ~all_down
-        keep = all_down & np.logical_or.reduce([narrow[c] for c in at])
-        boxes = (np.minimum.reduce([hit[c] for c in at])[:, keep].T, np.maximum.reduce([hit[c] for c in at])[:, keep].T)
-        near_across = np.concatenate([hit[c][:, across & narrow[c]].T for c in at])
-        return boxes, across, near_across, narrow
+        a, b, c, d = CORNERS
+        all_down = down[a] & down[b] & down[c] & down[d]
+        across = (down[a] | down[b] | down[c] | down[d]) & ~all_down
+        narrow_any = narrow[a] | narrow[b] | narrow[c] | narrow[d]
+        keep = all_down & narrow_any
+        corners = [hit[e][:, keep] for e in CORNERS]
+        boxes = (np.minimum(np.minimum(corners[0], corners[1]), np.minimum(corners[2], corners[3])).T,
+                 np.maximum(np.maximum(corners[0], corners[1]), np.maximum(corners[2], corners[3])).T)
+        near_across = np.concatenate([hit[e][:, across & narrow[e]].T for e in CORNERS])
+        return boxes, across, near_across, narrow_any
 
     # The squares' corners, shared: pixel edges every `tile` pixels.
     x0, y0, x1, y1 = region or (0, 0, width, height)
     xs = np.minimum(np.arange(x0, x1 + tile, tile), x1).astype(float)
     ys = np.minimum(np.arange(y0, y1 + tile, tile), y1).astype(float)
-    (lo, hi), across, _, narrow_at = squares(*np.meshgrid(xs, ys))
+    (lo, hi), across, _, narrow_corner = squares(*np.meshgrid(xs, ys))
     # Squares across the horizon with a narrow corner below it (the filter widens
     # towards the horizon), by quarters (their corners above it hit nothing).
-    rows, cols = np.nonzero(across & np.logical_or.reduce([narrow_at[c] for c in CORNERS]))
+    rows, cols = np.nonzero(across & narrow_corner)
     quarters = np.linspace(0.0, 1.0, 5)
     x0, y0 = xs[cols], ys[rows]
     qx = x0[:, None, None] + (xs[cols + 1] - x0)[:, None, None] * quarters[None, None, :]
@@ -300,15 +312,21 @@ def _rects(kind, far, tier):
     """Tiles of equal (kind, far, tier) merged: runs along each tile row, then
     equal runs of consecutive rows, as (column, row, end column, end row,
     kind, far, tier)."""
-    code = (np.unique(kind, return_inverse=True)[1].reshape(kind.shape) * 2 + far) * 3 + tier
+    code = (((kind == GROUND) + 2 * (kind == BASE)) * 2 + far) * 3 + tier
     rows, cols = code.shape
-    out, open_runs = [], {}
+    change = np.ones(code.shape, bool)
+    change[:, 1:] = code[:, 1:] != code[:, :-1]
+    # Every run's start (row-major), and what its tiles hold, in one pass.
+    run_rows, run_starts = (a.tolist() for a in np.nonzero(change))
+    held = list(zip(kind[change].tolist(), far[change].tolist(), tier[change].tolist()))
+    out, open_runs, k = [], {}, 0
     for row in range(rows):
-        starts = [0] + (np.flatnonzero(code[row, 1:] != code[row, :-1]) + 1).tolist()
         current = {}
-        for c0, c1 in zip(starts, starts[1:] + [cols]):
-            key = (c0, c1, str(kind[row, c0]), bool(far[row, c0]), int(tier[row, c0]))
+        while k < len(run_rows) and run_rows[k] == row:
+            c1 = run_starts[k + 1] if k + 1 < len(run_rows) and run_rows[k + 1] == row else cols
+            key = (run_starts[k], c1, *held[k])
             current[key] = open_runs.pop(key, row)
+            k += 1
         out += [(c0, r0, c1, row, *rest) for (c0, c1, *rest), r0 in open_runs.items()]
         open_runs = current
     return out + [(c0, r0, c1, rows, *rest) for (c0, c1, *rest), r0 in open_runs.items()]
@@ -366,7 +384,7 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
             reach = (2.0 * tiles["most"] + 1.5 * far_texel) * (1.0 + SAFETY)
         bounded = tiles["below"] & np.isfinite(reach)
         r = np.where(bounded, reach, 0.0)[..., None]
-        near = ~bounded | occupancy.any(tiles["lo"] - r, tiles["hi"] + r).any(axis=-1)
+        near = ~bounded | occupancy.any(tiles["lo"] - r, tiles["hi"] + r, union=True)
         far &= near
     if far_box is not None:
         traced &= ~all_far
@@ -389,8 +407,9 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
 
 def _box(squares, width, height):
     """The pixels' box (x0, y0, x1, y1) around a mask of squares, or None."""
-    rows, cols = np.nonzero(squares)
+    rows = np.flatnonzero(squares.any(axis=1))
     if not len(rows):
         return None
-    return (int(cols.min()) * TILE, int(rows.min()) * TILE, min(int(cols.max() + 1) * TILE, width),
-            min(int(rows.max() + 1) * TILE, height))
+    cols = np.flatnonzero(squares.any(axis=0))
+    return (int(cols[0]) * TILE, int(rows[0]) * TILE, min(int(cols[-1] + 1) * TILE, width),
+            min(int(rows[-1] + 1) * TILE, height))

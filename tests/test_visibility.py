@@ -127,8 +127,9 @@ FAR_TEXEL = 1.1       # metres, the pyramid's base texel in the plan's test
 class Occupied:
     """An Occupancy-like stand-in: cells listed only in x < 300."""
 
-    def any(self, lo, hi):
-        return (lo[..., 0] < 300.0)[..., None]
+    def any(self, lo, hi, union=False):
+        met = lo[..., 0] < 300.0
+        return met if union else met[..., None]
 
 
 @settings(max_examples=150, deadline=None)
@@ -259,5 +260,6 @@ def test_occupancy_finds_the_listed_blocks_by_class(stripes):
     lo = np.array([[100.0, -5.0], [100.0, 200.0], [-500.0, -5.0], [590.0, 25.0]])
     met = occupancy.any(lo, lo + 2.0)
     assert list(met.any(axis=-1)) == [True, False, False, True]
+    assert np.array_equal(occupancy.any(lo, lo + 2.0, union=True), met.any(axis=-1))
     assert not met[:, 2:4].any()                         # nothing curved
     assert met[0, 1]                                     # styled, straight

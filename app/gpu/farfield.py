@@ -331,7 +331,7 @@ class FarField:
         it meets a block far_resident marks."""
         if self._shown is None:
             return np.zeros(np.shape(lo)[:-1], bool)
-        return self._shown_boxes.any(lo, hi)[..., 0]
+        return self._shown_boxes.any(lo, hi, union=True)
 
     def _bake_blocks(self, lay, bx, by, count):
         """A run of `count` blocks along row by from bx into the window (the
