@@ -132,7 +132,7 @@ def parser():
     backend, force, picture = _option_groups()
 
     r = sub.add_parser("render", help="render a map to a PNG file", parents=[picture(), backend, force],
-                       description="Render a map (default: the bundled demo map) to a PNG file.")
+                       description="Render a map (default: the bundled aerodrome) to a PNG file.")
     _add_source(r)
     r.add_argument("--out", required=True, help="PNG file to write")
     r.add_argument("--camera", help="camera JSON file (aerotrace-camera/1); --eye etc. override it")

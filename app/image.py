@@ -5,7 +5,6 @@ import zlib
 from dataclasses import dataclass
 
 import numpy as np
-from PIL import Image
 
 from aerotrace.color import to_srgb8
 from aerotrace.staged import StagedFile, writing
@@ -82,8 +81,3 @@ def save_png(path, srgb8):
     srgb8 = np.asarray(srgb8)
     with PngWriter(path, srgb8.shape[1], srgb8.shape[0]) as png:
         png.write(srgb8)
-
-
-def load_png(path):
-    with Image.open(path) as img:
-        return np.asarray(img.convert("RGB"))

@@ -75,15 +75,6 @@ def chord_winding(p, p1, p2):
     return np.sum(np.where(spans & (x > px), up, 0), axis=1)
 
 
-def winding_number(p, p1, p2, v1, v2):
-    """The curve ring's winding number at p, directly over all edges (no grid):
-    the oracle the cell method is tested against."""
-    total = chord_winding(p, p1, p2)
-    for k in range(len(p1)):
-        total += lens(p, p1[k], p2[k], v1[k], v2[k])
-    return total
-
-
 def inside(w, kind):
     """The fill rule (a polyline's kind: even-odd or nonzero) on winding numbers w."""
     return np.where(kind == FILL_EVENODD, w % 2 != 0, w != 0)

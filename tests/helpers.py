@@ -5,12 +5,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from PIL import Image
+
 from aerotrace import image
 from aerotrace.camera import Camera
 
 TESTS = Path(__file__).parent
 OUT = TESTS / "out"          # actual and diff images of failed golden comparisons
 GOLDEN = TESTS / "golden"
+FIXTURES = TESTS / "fixtures"   # small files of each input format, and the golden tests' demo map
 SHARED_DATA = TESTS.parent.parent / "shared" / "data"
 EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
 
@@ -75,6 +78,12 @@ MAX_FRACTION = 0.001   # share of pixels allowed to differ by more
 MAX_MEAN = 0.25        # mean absolute difference, 8-bit levels
 
 
+def load_png(path):
+    """A PNG file as an (h, w, 3) uint8 array."""
+    with Image.open(path) as img:
+        return np.asarray(img.convert("RGB"))
+
+
 def check_golden(name, pixels, regen, golden=GOLDEN, out=OUT):
     """pixels against golden/NAME.png within the tolerances above; regen
     rewrites it; a failure leaves the actual image and a diff picture in out."""
@@ -85,7 +94,7 @@ def check_golden(name, pixels, regen, golden=GOLDEN, out=OUT):
         if not regen:
             pytest.fail(f"{path} did not exist and was written; check it and commit it")
         return
-    want = image.load_png(path)
+    want = load_png(path)
     assert want.shape == pixels.shape, f"{name}: size {pixels.shape} against golden {want.shape}"
     diff = difference(pixels, want)
     fraction = float((diff > LEVEL).mean())

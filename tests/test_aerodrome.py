@@ -9,6 +9,7 @@ from aerotrace import geometry, mapfile, scene, winding
 from aerotrace.maps import markings
 from aerotrace.maps import aerodrome, strokes
 from aerotrace.maps.paths import Path
+from oracles import winding_number
 
 
 @pytest.fixture(scope="module")
@@ -131,5 +132,5 @@ def test_pavements_under_the_markings(doc):
 
 def _inside(table, area, p):
     k = np.flatnonzero(table.polyline == area)
-    w = winding.winding_number(p[None], table.p1[k], table.p2[k], table.v1[k], table.v2[k])
+    w = winding_number(p[None], table.p1[k], table.p2[k], table.v1[k], table.v2[k])
     return bool(winding.inside(w, table.kind[area])[0])

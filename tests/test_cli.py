@@ -10,8 +10,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from aerotrace import image
-from helpers import CAMERAS, EDGE, MIXED, TESTS, difference
+from helpers import CAMERAS, EDGE, MIXED, TESTS, difference, load_png
+from oracles import paper_edge_margin
 
 ROOT = TESTS.parent
 
@@ -32,7 +32,7 @@ def test_render_writes_the_named_file_and_nothing_else(tmp_path):
     res = run("render", "--out", out, "--size", "160x90", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert set(os.listdir(tmp_path)) - before == {"view.png"}
-    assert image.load_png(out).shape == (90, 160, 3)
+    assert load_png(out).shape == (90, 160, 3)
     assert "segments" in res.stdout
 
 
@@ -43,7 +43,7 @@ def test_existing_output_is_not_overwritten_without_force(tmp_path):
     assert res.returncode == 2 and "--force" in res.stderr
     assert out.read_bytes() == b"precious"
     assert run("render", "--out", out, "--size", "32x18", "--force").returncode == 0
-    assert image.load_png(out).shape == (18, 32, 3)
+    assert load_png(out).shape == (18, 32, 3)
 
 
 def test_camera_options_and_osmesa(tmp_path):
@@ -139,7 +139,7 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     wheel = next(tmp_path.glob("aerotrace-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     for needed in ("aerotrace/shaders/trace.frag", "aerotrace/shaders/method.glsl", "aerotrace/shaders/fullscreen.vert",
-                   "aerotrace/data/demo.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py",
+                   "aerotrace/data/aerodrome.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py",
                    "aerotrace/web/index.html", "aerotrace/web/viewer.js"):
         assert needed in names
     site = tmp_path / "site"
@@ -188,12 +188,12 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
               "--eye", ",".join(map(str, cam.eye)), "--look-at", ",".join(map(str, cam.look_at)),
               *([] if far_field else ["--no-far-field"]))
     assert res.returncode == 0, res.stderr
-    got = image.load_png(out)
+    got = load_png(out)
     sc = scene.load(path, cell_size=3.0)
     want = reference.render(sc.table, sc.grid, cam, size, mode=mode).srgb8()
     diff = difference(got, want)
     if mode == "paper":
-        near_edge = reference.paper_edge_margin(sc.table, sc.grid, cam, size) < EDGE
+        near_edge = paper_edge_margin(sc.table, sc.grid, cam, size) < EDGE
         assert not ((diff > 1) & ~near_edge).any()
     else:   # the far field takes nothing where footprints are centimetres
         assert diff.max() <= 3 and diff.mean() < 0.05

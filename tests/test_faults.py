@@ -25,7 +25,7 @@ from hypothesis import given, settings, strategies as st
 import aerotrace
 from aerotrace import gpu, image, mapfile, reference, scene, staged
 from aerotrace.web import site
-from helpers import CAMERAS, MIXED, STYLED, SHARED_DATA, difference
+from helpers import CAMERAS, MIXED, SHARED_DATA, STYLED, difference, load_png
 
 SMALL_PATH = {"format": "aerotrace-path/1", "samples": [
     {"t": 0, "eye": [12, -15, 20], "heading": 90, "pitch": -40, "fov": 45},
@@ -163,7 +163,7 @@ def test_flyover_on_a_full_disk_keeps_the_old_animation(tmp_path, mixed, monkeyp
     monkeypatch.setattr(Image.Image, "save", full)
     assert cli.main(args + ["--force", "--size", "96x54"]) == 2
     assert animation.read_bytes() == before and leftovers(out) == []
-    assert image.load_png(out / "frame-00000.png").shape == (54, 96, 3)       # the frames, each whole
+    assert load_png(out / "frame-00000.png").shape == (54, 96, 3)       # the frames, each whole
 
 
 # ------------------------------------------------------------ signals
@@ -204,7 +204,7 @@ def test_an_interrupted_flyover_keeps_its_finished_frames(tmp_path, mixed):
     assert proc.returncode == 130 and "Traceback" not in err, err
     kept = sorted(out.glob("frame-*.png"))
     assert re.search(rf"{len(kept)} of 601 frames finished and kept", err), err
-    assert all(image.load_png(p).shape == (36, 64, 3) for p in kept) and leftovers(out) == []
+    assert all(load_png(p).shape == (36, 64, 3) for p in kept) and leftovers(out) == []
 
 
 def test_a_closed_pipe_ends_quietly(tmp_path, mixed):

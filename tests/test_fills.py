@@ -8,6 +8,7 @@ import pytest
 from aerotrace import domains, geometry, gpu, mapfile, reference, scene, segments, winding
 from aerotrace.camera import Camera
 from aerotrace.errors import MapError
+from oracles import paper_edge_margin, winding_number
 
 RED, BLUE, BACK = "#ff0000", "#0000ff", "#000000"
 SQUARE = [[0, 0], [12, 0], [12, 9], [0, 9]]
@@ -38,7 +39,7 @@ def expected_colour(table, points):
     colour = np.repeat(table.background[None], len(points), axis=0)
     for area in np.flatnonzero(table.kind != segments.LINE):
         k = np.flatnonzero(table.polyline == area)
-        w = winding.winding_number(points, table.p1[k], table.p2[k], table.v1[k], table.v2[k])
+        w = winding_number(points, table.p1[k], table.p2[k], table.v1[k], table.v2[k])
         colour[winding.inside(w, table.kind[area])] = table.color[area, :3]
     return colour
 
@@ -133,7 +134,7 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
     size = (120, 90)
     got = r.render(cam, size, mode="paper")
     want = reference.render(sc.table, sc.grid, cam, size, mode="paper")
-    margin = reference.paper_edge_margin(sc.table, sc.grid, cam, size)
+    margin = paper_edge_margin(sc.table, sc.grid, cam, size)
     differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
     assert not (differs & (margin >= 1e-4)).any()
     smooth, smooth_ref = r.render(cam, size), reference.render(sc.table, sc.grid, cam, size)

@@ -17,9 +17,8 @@ from hypothesis import strategies as st
 from aerotrace import gpu, scene
 from aerotrace.errors import MapError, UserError
 from aerotrace.maps import sources
-from helpers import MAPS, TESTS
+from helpers import FIXTURES, MAPS
 
-FIXTURES = TESTS / "fixtures"
 EXTREMES = [1e300, -1e300, 1e-300, 0, -1, 2 ** 63, math.nan, math.inf, -math.inf, "", "x", "#ffffff", None, True,
             [], {}, [0, 0], [[0, 0]], [1e300, 0], {"points": []}]
 FIELD_EXTREMES = ["nan", "inf", "-1e999", "1e300", "-0", "91", "-181", "x", "", "99", "1e-300", "300", "-5"]

@@ -9,11 +9,11 @@ import pytest
 
 from aerotrace import camera, figures, gpu, image, mapfile, scene
 from aerotrace.camera import Camera
-from helpers import check_golden
+from helpers import FIXTURES, check_golden, load_png
 
 @pytest.fixture(scope="module")
 def demo():
-    return scene.load(mapfile.bundled("demo.json"))
+    return scene.load(FIXTURES / "demo.json")
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_figures(ctx, tmp_path, regen_golden):
     written = list(figures.write_all(ctx, tmp_path, (300, 300)))
     assert sorted(p.name for p in written) == sorted(f"{f}_{m}.png" for f in figures.FIGURES for m in gpu.MODES)
     for path in written:
-        check_golden(path.stem, image.load_png(path), regen_golden)
+        check_golden(path.stem, load_png(path), regen_golden)
 
 
 def test_the_check_fails_on_a_wrong_image(tmp_path):

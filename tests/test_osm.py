@@ -9,9 +9,7 @@ from aerotrace import mapfile, reference, scene
 from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps import osm, sources
-from helpers import SHARED_DATA, TESTS
-
-FIXTURES = TESTS / "fixtures"
+from helpers import FIXTURES, SHARED_DATA
 
 
 @pytest.mark.parametrize("name", ["small.overpass.json", "small.geojson"])

@@ -7,6 +7,7 @@ import pytest
 from aerotrace import gpu, mapfile, reference, scene
 from aerotrace.camera import Camera
 from helpers import CAMERAS, EDGE, MAPS, MIXED
+from oracles import paper_edge_margin
 
 SIZE = (160, 96)
 SMOOTH_MAX = 1e-2    # linear RGB: float32 hit points near the horizon, Newton against sampling
@@ -39,7 +40,7 @@ def shader_and_reference(both, view, mode):
 @pytest.mark.parametrize("view", CAMERAS)
 def test_paper_mode_agrees_pixel_for_pixel(both, view):
     sc, got, want = shader_and_reference(both, view, "paper")
-    margin = reference.paper_edge_margin(sc.table, sc.grid, CAMERAS[view], SIZE)
+    margin = paper_edge_margin(sc.table, sc.grid, CAMERAS[view], SIZE)
     differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
     painted = (np.abs(want.rgb - sc.table.background).max(axis=-1) > 1e-3) & \
               (np.abs(want.rgb - sc.table.sky).max(axis=-1) > 1e-3)

@@ -11,10 +11,10 @@ import time
 import numpy as np
 import pytest
 
-from aerotrace import gpu, image, scene
+from aerotrace import gpu, scene
 from aerotrace.window.flight import Flight
 from aerotrace.window.flightpath import FlightPath
-from helpers import TESTS, difference
+from helpers import TESTS, difference, load_png
 
 ROOT = TESTS.parent
 
@@ -65,7 +65,7 @@ def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aero
     out = tmp_path / "window.png"
     res = view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", out)
     assert res.returncode == 0, res.stderr
-    window = image.load_png(out)
+    window = load_png(out)
     renderer = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid)
     headless = renderer.render(p.at(p.duration).camera(), SIZE, far_field=True).srgb8()     # as the window draws
     assert window.shape == headless.shape
@@ -78,7 +78,7 @@ def test_on_screen_display_is_drawn(display, tmp_path):
     plain, osd = tmp_path / "plain.png", tmp_path / "osd.png"
     assert view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", plain).returncode == 0
     assert view(display, "--replay", path, "--exit-at-end", "--capture-at-end", osd).returncode == 0
-    a, b = image.load_png(plain), image.load_png(osd)
+    a, b = load_png(plain), load_png(osd)
     corner = difference(a, b)[:60, :160]
     assert (corner > 30).mean() > 0.2           # the text box in the top-left corner
     assert difference(a, b)[120:, 200:].max() <= 2    # and nothing elsewhere
@@ -128,7 +128,7 @@ def test_resize_viewpoints_and_screenshot_round_trip(display, tmp_path):
     res = subprocess.run([sys.executable, "-m", "aerotrace", "render", "--camera", shot.with_suffix(".json"), "--size",
                           "400x200", "--out", again], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert difference(image.load_png(shot), image.load_png(again)).max() == 0
+    assert difference(load_png(shot), load_png(again)).max() == 0
 
 
 def test_no_display_says_what_to_do_instead(tmp_path):
@@ -145,7 +145,7 @@ def test_headless_flyover(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     frames = sorted(out.glob("frame-*.png"))
-    assert len(frames) == 5 and image.load_png(frames[0]).shape == (54, 96, 3)
+    assert len(frames) == 5 and load_png(frames[0]).shape == (54, 96, 3)
     animated = [p for p in out.iterdir() if p.name.startswith("flyover.")]
     assert len(animated) == 1
     from PIL import Image
@@ -175,7 +175,7 @@ def test_flyover_video_is_the_frames(tmp_path, size):
         decoded = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
     assert len(decoded) == len(pngs) == 5
     for frame, png in zip(decoded, pngs):
-        want = image.load_png(png)
+        want = load_png(png)
         assert frame.shape == want.shape
         assert np.abs(frame.astype(int) - want).mean() < 4
     again = subprocess.run([sys.executable, "-m", "aerotrace", "flyover", path, "--out", out, "--video", video],

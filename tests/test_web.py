@@ -13,10 +13,11 @@ import urllib.request
 import numpy as np
 import pytest
 
-from aerotrace import camera, gpu, image, reference, scene
+from aerotrace import camera, gpu, image, scene
 from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
-from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference
+from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference, load_png
+from oracles import paper_edge_margin
 
 SIZE = (320, 180)
 SMOOTH_LEVELS, SMOOTH_MEAN = 3, 0.3     # smooth mode: every channel within 3 levels, mean under 0.3
@@ -66,7 +67,7 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
     assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
                                                                          frame_pass=programs.BASE)
     far = doc["far_field"]
-    coarse, fine = ([image.load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
+    coarse, fine = ([load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
     assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
     assert fine[0].shape[:2] == tuple(far["size"][::-1])
     assert coarse[0].shape[:2] == fine[-1].shape[:2]
@@ -190,7 +191,7 @@ def _compare(name, got, want, mode, sc=None, cam=None):
     if mode == "paper":
         bad = diff > 1
         if bad.any():
-            bad &= reference.paper_edge_margin(sc.table, sc.grid, cam, got.shape[1::-1], PAGE_CURVE_ERROR) >= EDGE
+            bad &= paper_edge_margin(sc.table, sc.grid, cam, got.shape[1::-1], PAGE_CURVE_ERROR) >= EDGE
         ok, what = not bad.any(), f"{int(bad.sum())} pixels away from edges differ by more than 1 level"
     else:
         ok = diff.max() <= SMOOTH_LEVELS and diff.mean() < SMOOTH_MEAN
@@ -329,7 +330,7 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
     out = tmp_path / "again.png"
     res = _cli("render", source, "--camera", files["json"], "--size", f"{SIZE[0]}x{SIZE[1]}", "--out", out)
     assert res.returncode == 0, res.stderr
-    _compare("screenshot", image.load_png(files["png"]), image.load_png(out), "smooth")
+    _compare("screenshot", load_png(files["png"]), load_png(out), "smooth")
 
 
 @needs_browser

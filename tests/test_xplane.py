@@ -15,9 +15,9 @@ from aerotrace import geometry, mapfile, reference, scene, segments
 from aerotrace.errors import MapError
 from aerotrace.maps import bezier, sources, xplane
 from aerotrace.maps.projection import LocalProjection
-from helpers import SHARED_DATA, TESTS
+from helpers import FIXTURES, SHARED_DATA
 
-FIXTURE = TESTS / "fixtures" / "small.apt.dat"
+FIXTURE = FIXTURES / "small.apt.dat"
 REAL = {"LFPG": 954, "EDDM": 507}    # painted linear features (rows 120) in each file
 TRACED = {"LFPG": (5_000, 15_000), "EDDM": (2_000, 8_000)}    # the whole airport, in the fewest segments
 
