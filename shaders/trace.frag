@@ -762,7 +762,7 @@ vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep) {
     return mix(sky, colour, px.ground);
 }
 
-#if PASS == 0
+#if PASS == SINGLE_PASS
 // One pass: every pixel walks its list.
 void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
@@ -772,7 +772,7 @@ void main() {
     float keep;
     frag = vec4(finish(px, colour, ground, keep), float(tested));
 }
-#elif PASS == 3
+#elif PASS == GROUND_PASS
 // A frame in which no pixel can be traced (app/visibility.py: the camera
 // sees none of the grid, or the far field takes all of what it sees): sky,
 // ground and the far field in one pass, with neither lists nor passes after.
@@ -782,7 +782,7 @@ void main() {
     float keep;
     frag = vec4(finish(px, ground, ground, keep), 0.0);
 }
-#elif PASS == 1
+#elif PASS == BASE_PASS
 // The base pass: the picture without lines (sky, ground, the far field), the
 // ground colour and its weight in the picture for the trace passes, and the
 // depth that routes the pixel to them: TRACE_DEPTH where its list holds
@@ -807,7 +807,7 @@ void main() {
                  : ((head >> COVERED_SHIFT) & 1u) != 0u ? COVER_DEPTH
                  : TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved));
 }
-#elif PASS == 4
+#elif PASS == COVER_PASS
 // The cover pass, over the cells whose list is one fill marker (an area that
 // covers the cell whole): what shade_domain gives for that list, the area's
 // fill over the ground at full coverage, without a list walked; added to the
@@ -825,7 +825,7 @@ void main() {
     vec3 colour = mix(under.rgb, line.rgb * area_factors(px.pos + grid_origin, px.jx, px.jy)[surface], line.a);
     frag = vec4(under.a * (colour - under.rgb), 1.0);
 }
-#else
+#elif PASS == TRACE_PASS
 // A trace pass, drawn at its depth with the depth test EQUAL, so only blocks
 // with pixels routed to it run it.  It adds what the lines change to
 // the base pass's picture, blended additively: the weight of the trace in

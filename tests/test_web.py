@@ -65,7 +65,7 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
         assert text.startswith("#version 300 es\n") and "#version 330" not in text and "#include" not in text
     assert all(f"#define {k} " in (folder / "shaders" / "trace.frag").read_text() for k in packing.shader_defines())
     assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
-                                                                         frame_pass=programs.BASE)
+                                                                         frame_pass=programs.BASE_PASS)
     far = doc["far_field"]
     coarse, fine = ([load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
     assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1

@@ -6,20 +6,20 @@ holds; only a block that fails an early depth test, or lies outside the
 scissor, skips the shader.  So a frame is drawn in rectangles
 (aerotrace.visibility.Plan): where no pixel has any ground, a clear to the
 sky's colour; where no pixel can be traced, the *ground pass* (sky, ground
-and its surface, the far field: PASS 3); elsewhere a *base pass* that draws
+and its surface, the far field: GROUND_PASS); elsewhere a *base pass* that draws
 the same and writes a depth that says which trace a pixel needs: the one
-with or without the code of dashes and caps (trace_depth), or none (PASS 1);
+with or without the code of dashes and caps (trace_depth), or none (BASE_PASS);
 each with or without the far field's taps; or, where one area covers the
 pixel's cell whole and nothing else is listed there, the cover pass's
-(PASS 4), which lays that fill without walking a list.  Each of these
+(COVER_PASS), which lays that fill without walking a list.  Each of these
 later passes is drawn over the box of the base pass's squares that may
 meet its class (the blocks' classes, visibility.Occupancy) at its depth
 with the depth test EQUAL, so blocks with none of its pixels never run it;
 it reads the base pass's ground colour and weight and adds what the lines
-change, blended additively (PASS 2 and 4).
+change, blended additively (TRACE_PASS and COVER_PASS).
 
 The grid view, the brute-force baseline and the far field's bake run as
-one pass (PASS 0), and so does a draw into a plain framebuffer.
+one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 """
 
 import moderngl

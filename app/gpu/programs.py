@@ -17,7 +17,9 @@ MODES = {"smooth": 0, "paper": 1}
 # shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
 # the ground alone (a frame that traces nothing, app/visibility.py), and the cover pass (cells one
 # area covers whole)
-SINGLE, BASE, TRACE, GROUND, COVER = 0, 1, 2, 3, 4
+SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS = 0, 1, 2, 3, 4
+PASSES = {"SINGLE_PASS": SINGLE_PASS, "BASE_PASS": BASE_PASS, "TRACE_PASS": TRACE_PASS, "GROUND_PASS": GROUND_PASS,
+          "COVER_PASS": COVER_PASS}     # trace.frag's PASS codes, #defined by name
 FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
 # trace.frag's far-field samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
 # window, the fine blocks' residency (gpu/farfield.py)
@@ -117,14 +119,14 @@ def scene_defines(table, packed):
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
-                    frame_pass=SINGLE, styled=True, taps=True, curved=True, tier=0):
+                    frame_pass=SINGLE_PASS, styled=True, taps=True, curved=True, tier=0):
     """The #defines that select one variant of trace.frag (beside the
     scene's shader_defines); taps=False: the far field without its taps, for
     a frame whose taps cannot reach the map; curved=False: a trace for
     blocks whose segments are all straight; tier, the far field's tiers its
     taps read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
-            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass,
+            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass, **PASSES,
             "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
             "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
 
@@ -150,7 +152,7 @@ class Programs:
         self._uniforms = scene_uniforms(packed, table)
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
-    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE,
+    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE_PASS,
             styled=True, taps=True, curved=True, tier=0):
         """The variant for a mode and grid view: brute_force tests every line
         segment at every pixel (a baseline), far_field (a farfield.Layout)

@@ -66,7 +66,7 @@ def variants(far_field):
         fars = (False, True) if far_field and mode == "smooth" else (False,)
         for far in fars:
             suffix = "-far" if far else ""
-            out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE)
+            out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE_PASS)
             out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
             out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # the default
         for name, depth, selection in later_passes():
@@ -79,9 +79,9 @@ def later_passes():
     renderer draws those a frame's blocks hold): (name, depth, the
     variant_defines that select it)."""
     out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", passes.trace_depth(styled, curved),
-            {"frame_pass": programs.TRACE, "styled": styled, "curved": curved})
+            {"frame_pass": programs.TRACE_PASS, "styled": styled, "curved": curved})
            for styled, curved in passes.TRACE_CLASSES]
-    return out + [("cover", passes.COVER_DEPTH, {"frame_pass": programs.COVER})]
+    return out + [("cover", passes.COVER_DEPTH, {"frame_pass": programs.COVER_PASS})]
 
 
 def _camera_entry(cam):
