@@ -127,10 +127,16 @@ def _segments(table):
 
 
 def parser():
+    """The command line: a subcommand per COMMANDS entry, each with its handler as ``run``."""
     top = _Parser(prog="aerotrace", description=__doc__.splitlines()[0])
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
-    backend, force, picture = _option_groups()
+    groups = _option_groups()
+    for add in COMMANDS:
+        add(sub, *groups)
+    return top
 
+
+def _add_render(sub, backend, force, picture):
     r = sub.add_parser("render", help="render a map to a PNG file", parents=[picture(), backend, force],
                        description="Render a map (default: the bundled aerodrome) to a PNG file.")
     _add_source(r)
@@ -140,7 +146,7 @@ def parser():
     r.add_argument("--look-at", type=_vector, metavar="X,Y,Z", help="point looked at")
     r.add_argument("--up", type=_vector, metavar="X,Y,Z", help="up direction (default 0,0,1)")
     r.add_argument("--fov", type=_checked(float, camera_mod.check_fov, _degrees), metavar="DEG",
-                   help="vertical field of view, degrees (default 45)")
+                   help=f"vertical field of view, degrees (default {camera_mod.DEFAULT_FOV:g})")
     r.add_argument("--grid", action="store_true", help="draw the domain grid over the image")
     r.add_argument("--cell-size", type=_cell_size, metavar="M",
                    help=f"domain size in metres, {api.MIN_CELL_SIZE:g} to {api.MAX_CELL_SIZE:g} (default: chosen "
@@ -149,7 +155,10 @@ def parser():
                    default=polylines.DEFAULT_CORNER_ANGLE, metavar="DEG",
                    help=f"turns sharper than this stay corners when normals are derived "
                         f"(default {polylines.DEFAULT_CORNER_ANGLE:g})")
+    r.set_defaults(run=render)
 
+
+def _add_view(sub, backend, force, picture):
     v = sub.add_parser("view", help="fly over a map in a window", parents=[force],
                        description="Fly over a map in a window (the bundled aerodrome by default).",
                        epilog="keys:\n" + "\n".join(flight.help_lines()),
@@ -171,7 +180,10 @@ def parser():
                                                         "ms_p50, ms_p95, scale_mean)")
     v.add_argument("--full-resolution", action="store_true",
                    help="always trace at the window's resolution (no lower resolution while moving)")
+    v.set_defaults(run=view)
 
+
+def _add_flyover(sub, backend, force, picture):
     fo = sub.add_parser("flyover", help="render a flight path headless to PNG frames (and a video)",
                         parents=[picture((640, 360)), backend, force],
                         description="Render a flight path headless to numbered PNG frames, an animated image "
@@ -184,7 +196,10 @@ def parser():
                          f"frames need --force)")
     fo.add_argument("--no-animation", action="store_true", help="no animated image (frames and any video only)")
     fo.add_argument("--video", metavar="FILE.mp4", help="also encode the frames as an H.264 MP4 at --fps")
+    fo.set_defaults(run=flyover)
 
+
+def _add_bench(sub, backend, force, picture):
     b = sub.add_parser("bench", help="frame times against baselines, and scaling with map size",
                        parents=[backend, force],
                        description="Benchmark the renderer on the current GL device: standard views of the bundled "
@@ -197,7 +212,10 @@ def parser():
     b.add_argument("--web", action="store_true",
                    help="also time the web page on the same flights in headless Chromium (needs chromium and "
                         "playwright)")
+    b.set_defaults(run=run_bench)
 
+
+def _add_import_xplane(sub, backend, force, picture):
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file", parents=[force],
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
                                    "installed, any airport by ICAO code) to a map file.")
@@ -207,12 +225,18 @@ def parser():
                    help=f"largest distance of the rendered curve from the true bezier, metres "
                         f"(default 0.01, at least {xplane.MIN_TOLERANCE:g})")
     x.add_argument("--out", required=True, help="map file to write (.json)")
+    x.set_defaults(run=import_xplane)
 
+
+def _add_import_osm(sub, backend, force, picture):
     o = sub.add_parser("import-osm", help="convert OpenStreetMap data to a map file", parents=[force],
                        description="Convert OpenStreetMap Overpass JSON (out geom) or GeoJSON to a map file.")
     o.add_argument("osm", help="Overpass JSON or GeoJSON file")
     o.add_argument("--out", required=True, help="map file to write (.json)")
+    o.set_defaults(run=import_osm)
 
+
+def _add_generate_aerodrome(sub, backend, force, picture):
     g = sub.add_parser("generate-aerodrome", help="write the generated aerodrome map", parents=[force],
                        description="Generate an aerodrome marked to ICAO Annex 14 as a map file.")
     g.add_argument("--seed", type=_seed, default=1, help="varies entry positions and stands (default 1)")
@@ -220,7 +244,10 @@ def parser():
                    help=f"sample lines every M metres, {aerodrome.MIN_SPACING:g} to {aerodrome.MAX_SPACING:g}, as a "
                         f"survey's database holds them (default: each line as its geometry, the fewest segments)")
     g.add_argument("--out", required=True, help="map file to write (.json)")
+    g.set_defaults(run=generate_aerodrome)
 
+
+def _add_export_web(sub, backend, force, picture):
     w = sub.add_parser("export-web", help="write a static site that flies over a map in a web browser (WebGL2)",
                        parents=[backend, force],
                        description="Write a static site (the page, its shaders, the packed textures and the far "
@@ -228,18 +255,24 @@ def parser():
                                    "aerotrace serve.")
     _add_source(w)
     w.add_argument("--out", required=True, metavar="DIR", help="folder to write the site into (created if missing)")
+    w.set_defaults(run=export_web)
 
+
+def _add_serve(sub, backend, force, picture):
     s = sub.add_parser("serve", help="serve an exported site on 127.0.0.1",
                        description="Serve a site written by export-web on 127.0.0.1 (a browser does not let a "
                                    "file:// page fetch its data); Ctrl-C stops it.")
     s.add_argument("site", metavar="DIR", help="the folder export-web wrote")
     s.add_argument("--port", type=_port, default=8000, help="TCP port (default 8000; 0 picks a free one)")
+    s.set_defaults(run=serve)
 
+
+def _add_figures(sub, backend, force, picture):
     f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
                        parents=[picture((900, 900)), backend, force],
                        description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
     f.add_argument("--out", required=True, help="folder to write into (created if missing)")
-    return top
+    f.set_defaults(run=write_figures)
 
 
 _NUMBER = re.compile(r"-\.?\d")
@@ -272,16 +305,13 @@ def _stop(signum, frame):
 
 def main(argv=None):
     args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(map(str, argv))))
-    commands = {"render": render, "figures": write_figures, "generate-aerodrome": generate_aerodrome,
-                "import-xplane": import_xplane, "import-osm": import_osm, "view": view,
-                "flyover": flyover, "bench": run_bench, "export-web": export_web, "serve": serve}
     handler = signal.signal(signal.SIGTERM, _stop) if threading.current_thread() is threading.main_thread() else None
     try:
         with warnings.catch_warnings():
             # Every input is checked before numpy meets it; a floating-point
             # warning that still comes is no message for the user.
             warnings.simplefilter("ignore", RuntimeWarning)
-            return commands[args.command](args)
+            return args.run(args)
     except UserError as exc:
         say(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
@@ -516,5 +546,11 @@ def write_figures(args):
     return 0
 
 
+# The commands, each registered once with its handler, in the order --help lists them.
+COMMANDS = (_add_render, _add_view, _add_flyover, _add_bench, _add_import_xplane, _add_import_osm,
+            _add_generate_aerodrome, _add_export_web, _add_serve, _add_figures)
+
+
 if __name__ == "__main__":
     sys.exit(main())
+
