@@ -102,8 +102,7 @@ def parse(lines, source, icao=None):
     """The airport with this ICAO code (the first one when None).  It ends at
     the next airport's header or the file's closing 99 row; a file that stops
     inside it was cut short."""
-    airport, chains_into, chain, ended = None, None, None, False
-    number = 0
+    reader, ended, number = None, False, 0
     for number, raw in enumerate(lines, start=1):
         if number == 1:
             raw = raw.removeprefix("\ufeff").removeprefix("ï»¿")    # a byte-order mark, as text or latin-1 bytes
@@ -112,57 +111,19 @@ def parse(lines, source, icao=None):
             continue
         row = int(fields[0])
         try:
-            if row in (1, 16, 17):
-                if airport is not None:
+            if row in AIRPORT_ROWS:
+                if reader is not None:
                     ended = True
                     break
                 if icao is None or fields[4].upper() == icao.upper():
-                    airport = Airport(icao=fields[4], name=" ".join(fields[5:]), source=str(source))
+                    reader = _Reader(Airport(icao=fields[4], name=" ".join(fields[5:]), source=str(source)))
                 continue
-            if airport is None:
+            if reader is None:
                 continue
             if row == 99:
                 ended = True
                 break
-            if row == 100:
-                width = _length(fields[1], "width")
-                ends = [(fields[8 + 9 * k], *_position(fields[9 + 9 * k], fields[10 + 9 * k]),
-                         int(fields[13 + 9 * k])) for k in (0, 1)]
-                overruns = tuple(_length(fields[12 + 9 * k], "overrun", zero=True) for k in (0, 1))
-                airport.runways.append({"width": width, "ends": ends, "surface": int(fields[2]),
-                                        "overruns": overruns})
-            elif row == 110:
-                airport.pavements.append({"surface": int(fields[1]), "name": " ".join(fields[4:]), "rings": []})
-                chains_into, chain = airport.pavements[-1]["rings"], None
-            elif row == 130:
-                chains_into, chain = [], None      # airport boundary: its nodes are read and left out
-            elif row == 120:
-                airport.features.append({"name": " ".join(fields[1:]), "chains": []})
-                chains_into, chain = airport.features[-1]["chains"], None
-            elif row in NODE_ROWS:
-                if chains_into is None:
-                    raise ValueError("a node row outside a pavement (110), linear feature (120) or boundary (130)")
-                node = _node(row, fields)
-                if chain is None:
-                    chain = Chain(nodes=[], closed=False)
-                    chains_into.append(chain)
-                chain.nodes.append(node)
-                if row in (113, 114, 115, 116):
-                    chain.closed = row in (113, 114)
-                    chain = None
-            else:
-                chains_into, chain = None, None      # any other row ends the pavement or feature
-                if row in (15, 1300):
-                    name = fields[4:] if row == 15 else fields[6:]
-                    lat, lon = _position(fields[1], fields[2])
-                    airport.ramps.append({"lat": lat, "lon": lon, "heading": _finite(fields[3], "heading"),
-                                          "name": " ".join(name)})
-                elif row == 1302 and len(fields) >= 3 and fields[1] in ("datum_lat", "datum_lon"):
-                    lat, lon = airport.datum or (None, None)
-                    if fields[1] == "datum_lat":
-                        airport.datum = (_position(fields[2], "0")[0], lon)
-                    else:
-                        airport.datum = (lat, _position("0", fields[2])[1])
+            ROWS.get(row, _Reader.other)(reader, row, fields)
         except IndexError:
             raise MapError(source, f"line {number}: row {row}: too few fields ({len(fields)}): {raw.strip()!r}") \
                 from None
@@ -170,12 +131,75 @@ def parse(lines, source, icao=None):
             why = "a field is not a number" if str(exc).startswith(("invalid literal", "could not convert",
                                                                     "Exceeds")) or not str(exc) else exc
             raise MapError(source, f"line {number}: row {row}: {why}: {raw.strip()!r}") from None
-    if airport is None:
+    if reader is None:
         raise MapError(source, f"no airport {icao!r} in this file" if icao else "no airport in this file")
     if not ended:
-        raise MapError(source, f"line {number}: the file ends inside airport {airport.icao} without the closing "
-                               f"99 row (cut short?)")
-    return airport
+        raise MapError(source, f"line {number}: the file ends inside airport {reader.airport.icao} without the "
+                               f"closing 99 row (cut short?)")
+    return reader.airport
+
+
+class _Reader:
+    """The rows of one airport after its header, each by its code (ROWS):
+    chains_into is the list the next chain of node rows goes into (a
+    pavement's rings, a feature's chains, or a boundary's, left out), chain
+    the chain the node rows are adding to."""
+
+    def __init__(self, airport):
+        self.airport, self.chains_into, self.chain = airport, None, None
+
+    def runway(self, row, fields):
+        width = _length(fields[1], "width")
+        ends = [(fields[8 + 9 * k], *_position(fields[9 + 9 * k], fields[10 + 9 * k]), int(fields[13 + 9 * k]))
+                for k in (0, 1)]
+        overruns = tuple(_length(fields[12 + 9 * k], "overrun", zero=True) for k in (0, 1))
+        self.airport.runways.append({"width": width, "ends": ends, "surface": int(fields[2]), "overruns": overruns})
+
+    def pavement(self, row, fields):
+        self.airport.pavements.append({"surface": int(fields[1]), "name": " ".join(fields[4:]), "rings": []})
+        self.chains_into, self.chain = self.airport.pavements[-1]["rings"], None
+
+    def feature(self, row, fields):
+        self.airport.features.append({"name": " ".join(fields[1:]), "chains": []})
+        self.chains_into, self.chain = self.airport.features[-1]["chains"], None
+
+    def boundary(self, row, fields):
+        self.chains_into, self.chain = [], None      # the airport's boundary: its nodes are read and left out
+
+    def node(self, row, fields):
+        if self.chains_into is None:
+            raise ValueError("a node row outside a pavement (110), linear feature (120) or boundary (130)")
+        node = _node(row, fields)
+        if self.chain is None:
+            self.chain = Chain(nodes=[], closed=False)
+            self.chains_into.append(self.chain)
+        self.chain.nodes.append(node)
+        if row in (113, 114, 115, 116):
+            self.chain.closed = row in (113, 114)
+            self.chain = None
+
+    def other(self, row, fields):
+        self.chains_into, self.chain = None, None      # any other row ends the pavement or feature
+
+    def ramp(self, row, fields):
+        self.other(row, fields)
+        lat, lon = _position(fields[1], fields[2])
+        self.airport.ramps.append({"lat": lat, "lon": lon, "heading": _finite(fields[3], "heading"),
+                                   "name": " ".join(fields[4:] if row == 15 else fields[6:])})
+
+    def metadata(self, row, fields):
+        self.other(row, fields)
+        if len(fields) >= 3 and fields[1] in ("datum_lat", "datum_lon"):
+            lat, lon = self.airport.datum or (None, None)
+            if fields[1] == "datum_lat":
+                self.airport.datum = (_position(fields[2], "0")[0], lon)
+            else:
+                self.airport.datum = (lat, _position("0", fields[2])[1])
+
+
+AIRPORT_ROWS = (1, 16, 17)      # an airport's, seaport's or heliport's header
+ROWS = {100: _Reader.runway, 110: _Reader.pavement, 120: _Reader.feature, 130: _Reader.boundary,
+        15: _Reader.ramp, 1300: _Reader.ramp, 1302: _Reader.metadata, **{row: _Reader.node for row in NODE_ROWS}}
 
 
 def _finite(text, what):
