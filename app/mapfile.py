@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aerotrace import camera as camera_mod
 from aerotrace.camera import Camera
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH
 from aerotrace.color import parse_hex
@@ -90,6 +91,18 @@ class Map:
     camera: dict | None = None  # the map's own default view: eye, look_at, up, fov
     areas: tuple = ()
     ground: str = "plain"       # the background's surface variation (SURFACES)
+
+
+def document(name, areas, polylines, approach=None):
+    """A map document as the importers and the generator write it: grass
+    around the pavements under the default sky, and the camera on the
+    final approach from end a to end b of a runway, approach = (a, b),
+    where one is given."""
+    doc = {"format": FORMAT, "name": name, "background": SURFACES["grass"], "ground": "grass", "sky": DEFAULT_SKY}
+    if approach is not None:
+        doc["camera"] = camera_mod.as_map_entry(camera_mod.approach(*approach))
+    doc.update(areas=areas, polylines=polylines)
+    return doc
 
 
 def bundled(name):

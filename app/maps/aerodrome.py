@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from aerotrace import camera, mapfile
+from aerotrace import mapfile
 from aerotrace.maps import markings
 from aerotrace.maps.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
 from aerotrace.maps.paths import Path, bar, path_line, polyline, steps
@@ -39,7 +39,6 @@ STOP_LINE = (6.0, 0.3)          # length across the lead-in line, width
 RED = "#d8342c"                 # stand safety lines
 RUNWAY_WIDTH = 45.0
 RUNWAY_END = 60.0               # paved beyond each threshold
-GRASS = mapfile.SURFACES["grass"]
 RUNWAY_ASPHALT = "#3f4143"
 APRON_MARGIN = 10.0             # concrete beyond the stands and the taxilane
 FILLET_STEP = 15.0              # degrees between a fillet's vertices written as geometry (its normals are derived)
@@ -200,7 +199,5 @@ def generate(seed=1, spacing=None):
             _stem(x, y_taxi, y_lane, spacing, out, areas)
         # Stands face the middle of the apron.
         stands += _stands(y_lane, sign, lane_x0 + 60.0 + float(rng.uniform(0, 20)), lane_x1 - 60.0, spacing, out)
-    return {"format": mapfile.FORMAT, "name": f"generated aerodrome (seed {seed}, {stands} stands)",
-            "background": GRASS, "ground": "grass", "sky": mapfile.DEFAULT_SKY,
-            "camera": camera.as_map_entry(camera.approach(THRESHOLD_09L, THRESHOLD_27R)),
-            "areas": areas, "polylines": out}
+    return mapfile.document(f"generated aerodrome (seed {seed}, {stands} stands)", areas, out,
+                            approach=(THRESHOLD_09L, THRESHOLD_27R))

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import camera, geometry, mapfile
+from aerotrace import geometry, mapfile
 from aerotrace.checks import MAX_LENGTH
 from aerotrace.maps import markings
 from aerotrace.errors import MapError
@@ -173,6 +173,9 @@ def _clean(xy):
 
 
 def to_map(doc, source="<osm>"):
+    """An Overpass JSON or GeoJSON document as a map document, and the
+    Report of what it held: the pavements' areas, taxiway centre lines with
+    their bands, stands, runways with their markings, holding positions."""
     start = time.perf_counter()
     lines, points, polygons = _elements(doc, source)
     coords = ([c for _, cs, _ in lines for c in cs] + [(lat, lon) for _, lat, lon in points]
@@ -182,8 +185,21 @@ def to_map(doc, source="<osm>"):
     lat, lon = np.array(coords).T
     project = LocalProjection((lat.min() + lat.max()) / 2, (lon.min() + lon.max()) / 2)
     report = Report()
-    out, taxi_lines, runways, areas = [], [], [], []
     polygons = polygons + [(tags, [cs]) for tags, cs, closed in lines if closed and tags.get("aeroway") in AREA_TYPES]
+    areas = _pavements(polygons, project, report)
+    out, taxi_lines, runways = _ways(lines, project, report)
+    runway_lines = _runways(runways, out, areas, report)
+    out += _holding_positions(points, project, taxi_lines, runway_lines, report)
+    if not out:
+        raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
+    report.seconds = time.perf_counter() - start
+    longest = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0]))) if runway_lines else None
+    return mapfile.document(str(doc.get("name", "OpenStreetMap aerodrome")), areas, out, approach=longest), report
+
+
+def _pavements(polygons, project, report):
+    """The areas of the pavement polygons (AREA_TYPES), rings in metres; runways and stopways over the rest."""
+    areas = []
     for tags, rings in polygons:
         aeroway = tags.get("aeroway")
         if aeroway not in AREA_TYPES:
@@ -195,6 +211,13 @@ def to_map(doc, source="<osm>"):
         if xy:
             areas.append(_area(xy, tags, aeroway, 1 if aeroway in ("runway", "stopway") else 0))
             report.areas += 1
+    return areas
+
+
+def _ways(lines, project, report):
+    """The open ways: (polylines of taxiway centre lines, their bands and
+    stands; the taxiways as (xy, width); the runways as (xy, tags))."""
+    out, taxi_lines, runways = [], [], []
     for tags, cs, closed in lines:
         aeroway = tags.get("aeroway")
         if closed and aeroway in AREA_TYPES:
@@ -215,6 +238,12 @@ def to_map(doc, source="<osm>"):
         elif aeroway == "parking_position":
             out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW, cap="butt"))
             report.stands += 1
+    return out, taxi_lines, runways
+
+
+def _runways(runways, out, areas, report):
+    """Each runway's markings into out and its pavement into areas (the
+    centre line alone where it has no width); returns their ends."""
     runway_lines = []
     for xy, tags in runways:
         width = _width(tags, None)
@@ -231,25 +260,22 @@ def to_map(doc, source="<osm>"):
         else:   # no width: the centre line alone
             out.append(polyline(xy, width=markings.CENTRE_WIDTH["non-precision"], color=markings.WHITE, cap="butt",
                                 dash=[markings.CENTRE_STRIPE, markings.CENTRE_GAP]))
+    return runway_lines
+
+
+def _holding_positions(points, project, taxi_lines, runway_lines, report):
+    """The holding position nodes' markings, each across its taxiway (_holding)."""
+    out = []
     for tags, lat_, lon_ in points:
         if tags.get("aeroway") != "holding_position":
             continue
-        p = project(lat_, lon_)
-        placed = _holding(p, tags, taxi_lines, runway_lines)
+        placed = _holding(project(lat_, lon_), tags, taxi_lines, runway_lines)
         if placed is None:
             report.holding_skipped += 1
         else:
             out.extend(placed)
             report.holding_positions += 1
-    if not out:
-        raise MapError(source, "no taxiway, runway, holding position or stand in this OpenStreetMap data")
-    report.seconds = time.perf_counter() - start
-    result = {"format": mapfile.FORMAT, "name": str(doc.get("name", "OpenStreetMap aerodrome")),
-              "background": mapfile.SURFACES["grass"], "ground": "grass", "sky": mapfile.DEFAULT_SKY, "areas": areas, "polylines": out}
-    if runway_lines:
-        a, b = max(runway_lines, key=lambda e: float(np.linalg.norm(e[1] - e[0])))
-        result["camera"] = camera.as_map_entry(camera.approach(a, b))
-    return result, report
+    return out
 
 
 def _width(tags, default):

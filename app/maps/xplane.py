@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import camera, geometry, mapfile, polylines
+from aerotrace import geometry, mapfile, polylines
 from aerotrace.maps import markings
 from aerotrace.errors import MapError
 from aerotrace.maps import bezier
@@ -57,7 +57,6 @@ SURFACE_TYPES = {1: ("asphalt", mapfile.SURFACES["asphalt"]), 2: ("concrete", ma
                  3: ("grass", mapfile.SURFACES["grass"]),
                  4: ("plain", "#7a6248"), 5: ("plain", "#8c8780"), 12: ("plain", "#c9b99a"),
                  13: ("plain", "#2f4f6f"), 14: ("plain", "#e8eef0")}
-GRASS = mapfile.SURFACES["grass"]      # the ground around the pavements
 
 
 @dataclass
@@ -296,12 +295,8 @@ def to_map(airport, tolerance=TOLERANCE, spacing=None):
             out.append(_checked(_styled(points, normals, offset, chain_closed, style), airport.source, report))
     areas = _pavement_areas(airport, project, tolerance, report) + areas    # runways over taxiways and aprons
     report.seconds = time.perf_counter() - start
-    doc = {"format": mapfile.FORMAT, "name": f"{airport.icao} {airport.name}", "background": GRASS, "ground": "grass",
-           "sky": mapfile.DEFAULT_SKY, "areas": areas, "polylines": out}
-    if runway_ends:
-        _, e1, e2 = max(runway_ends, key=lambda r: r[0])
-        doc["camera"] = camera.as_map_entry(camera.approach(e1, e2))
-    return doc, report
+    longest = max(runway_ends, key=lambda r: r[0])[1:] if runway_ends else None
+    return mapfile.document(f"{airport.icao} {airport.name}", areas, out, approach=longest), report
 
 
 def _runway_area(e1, e2, width, overruns, surface):
