@@ -389,7 +389,6 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     views = standard_views(sc)
     timer = Timer(ctx, frames)
     renderer = gpu.Renderer(ctx, sc.table, sc.grid)
-    flat = FlatFill(ctx, sc.table.background)
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
     gpu_bytes = renderer.packed.nbytes
@@ -397,8 +396,34 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
         f"grid {sc.grid.shape[0]}x{sc.grid.shape[1]} built in {sc.grid_seconds:.2f} s, "
         f"{gpu_bytes / 1e6:.2f} MB on the GPU; "
         f"raster plane {texels}^2 texels, {raster.metres_per_texel:.3f} m per texel (baked in {raster.bake_s:.1f} s)")
+    results = view_runs(ctx, sc, renderer, raster, timer, views, SIZES[:1] if quick else SIZES, quick, out)
+    brute = brute_runs(ctx, sc, timer, views, results, out)
+    farfield = far_field_runs(renderer, timer, quick, out)
+    fidelity_size = (320, 180) if quick else SIZES[0]
+    fidelity_views = {**{name: (cam, None) for name, cam in views.items()}, **fidelity.views(sc, THRESHOLD, FAR_END)}
+    fidelity_rows = fidelity.runs(renderer, fidelity_views, fidelity_size, out)
+    renderer.release()
+    scaling = scaling_runs(ctx, timer, views, quick, out)
+    report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
+              "segments": len(sc.table), "segments_given": sc.table.given, "grid_build_s": sc.grid_seconds,
+              "gpu_bytes": gpu_bytes,
+              "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
+              "results": results, "scaling": scaling, "farfield": farfield, "fidelity": fidelity_rows}
+    if viewer:
+        report["viewer"] = viewer_runs(sc, out, seconds=3.0 if quick else 8.0)
+    if web:
+        report["web"] = web_runs(sc, ctx, out, seconds=3.0 if quick else 8.0)
+    report["targets"] = targets(report)
+    for line in table_lines(report, brute):
+        out(line)
+    return report
+
+
+def view_runs(ctx, sc, renderer, raster, timer, views, sizes, quick, out):
+    """The standard views at each size: the flat fill, the raster plane
+    (anisotropic and trilinear) and every mode, with the segments tested."""
+    flat = FlatFill(ctx, sc.table.background)
     results = []
-    sizes = SIZES[:1] if quick else SIZES
     for size in sizes:
         target = timer.target(size)
         fbo = target.fbo
@@ -427,7 +452,13 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
             out(f"  {view} {size[0]}x{size[1]}: flat {flat_ms:.1f} ms, raster {raster_ms.get(view, float('nan')):.1f} ms "
                 f"(trilinear {trilinear_ms:.1f}), smooth {ms[view, 'smooth']:.1f} ms, paper {ms[view, 'paper']:.1f} ms, "
                 f"default {ms[view, 'default']:.1f} ms")
-    # Brute force, on a small map: the aerodrome cut down near the approach.
+    return results
+
+
+def brute_runs(ctx, sc, timer, views, results, out):
+    """Brute force against the grid, on a small map: the aerodrome cut down
+    near the approach (rows added to results); (view, segments, grid ms,
+    brute ms) per view."""
     small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400)
     small_grid = domains.build(small)
     small_r = gpu.Renderer(ctx, small, small_grid)
@@ -443,11 +474,15 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
         brute.append((view, len(small), grid_ms, brute_ms))
         out(f"  brute force, {view}, {len(small)} segments: {brute_ms:.1f} ms, with the grid {grid_ms:.1f} ms")
     small_r.release()
-    farfield = far_field_runs(renderer, timer, quick, out)
-    fidelity_size = (320, 180) if quick else SIZES[0]
-    fidelity_views = {**{name: (cam, None) for name, cam in views.items()}, **fidelity.views(sc, THRESHOLD, FAR_END)}
-    fidelity_rows = fidelity.runs(renderer, fidelity_views, fidelity_size, out)
-    renderer.release()
+    return brute
+
+
+def scaling_runs(ctx, timer, views, quick, out):
+    """Maps of copies of the surveyed aerodrome, 14 k to 4 M segments: grid
+    build time, GPU bytes and frame times, and whether the close view's
+    picture stays the same."""
+    size = SIZES[0]
+    target = timer.target(size)
     scaling, renderers = [], []
     survey = survey_scene()
     for wanted in SCALING[:2] if quick else SCALING:
@@ -474,19 +509,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
             f"approach {row['approach_ms']:.1f} ms, taxi {row['taxi_ms']:.1f} ms, grid built "
             f"in {row['build_s']:.2f} s, {row['bytes_per_segment']:.1f} GPU bytes per segment")
         r.release()
-    report = {"device": device, "quick": quick, "frames": frames, "date": time.strftime("%Y-%m-%d"),
-              "segments": len(sc.table), "segments_given": sc.table.given, "grid_build_s": sc.grid_seconds,
-              "gpu_bytes": gpu_bytes,
-              "raster": {"texels": texels, "metres_per_texel": raster.metres_per_texel},
-              "results": results, "scaling": scaling, "farfield": farfield, "fidelity": fidelity_rows}
-    if viewer:
-        report["viewer"] = viewer_runs(sc, out, seconds=3.0 if quick else 8.0)
-    if web:
-        report["web"] = web_runs(sc, ctx, out, seconds=3.0 if quick else 8.0)
-    report["targets"] = targets(report)
-    for line in table_lines(report, brute):
-        out(line)
-    return report
+    return scaling
 
 
 def draw_mode(renderer, target, cam, size, mode):
