@@ -123,11 +123,31 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     p1, p2, rr, seg = _pieces(table, r, size)
     p1, p2, rr = (p1 - origin) / size, (p2 - origin) / size, rr / size     # in cell units
 
+    s, i, j = _sweep(p1, p2, rr, nx, ny, size)
+    if len(seg) > len(table):          # a curve's pieces may share cells
+        s, cell = np.divmod(np.unique(seg[s] * (nx * ny) + j * nx + i), nx * ny)
+        j, i = np.divmod(cell, nx)
+    else:
+        s = seg[s]
+
+    cell, entry, pl, marker, reference = _entries(table, s, i, j, origin, size, (nx, ny))
+    order = np.lexsort((entry, ~marker, pl, cell))      # a marker before its area's edges
+    cell, entry = cell[order], entry[order]
+    count = np.bincount(cell, minlength=nx * ny).astype(np.uint32)
+    offset = (np.cumsum(count, dtype=np.uint64) - count).astype(np.uint32)
+    return DomainGrid(origin=origin, cell_size=size, shape=(nx, ny), offset=offset,
+                      count=count, index=entry, aa_margin=aa_margin, reference=reference)
+
+
+def _sweep(p1, p2, rr, nx, ny, size):
+    """The (chord, cell i, j) pairs of chords p1 -> p2 widened by rr (cell
+    units) swept row by row over the nx x ny cells, each kept only where the
+    cell's square really lies within rr of the chord."""
     # Rows each widened chord spans.
     j0 = np.floor(np.minimum(p1[:, 1], p2[:, 1]) - rr).astype(np.int64).clip(0, ny - 1)
     j1 = np.floor(np.maximum(p1[:, 1], p2[:, 1]) + rr).astype(np.int64).clip(0, ny - 1)
     _check_pairs(j1 - j0 + 1, size)
-    s, j = _expand(np.arange(len(seg)), j0, j1)
+    s, j = _expand(np.arange(len(p1)), j0, j1)
 
     # Within row j, the chord's part with y in [j - r, j + 1 + r] spans these columns.
     a, b = p1[s], p2[s]
@@ -149,20 +169,7 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     # In chunks: the temporaries stay small (fewer page faults on a cold start).
     keep = np.concatenate([_chord_to_square(p1[s[c]], p2[s[c]], i[c], j[c]) <= rr[s[c]]
                            for c in (slice(lo, lo + CHUNK) for lo in range(0, len(s), CHUNK))] or [np.zeros(0, bool)])
-    s, i, j = s[keep], i[keep], j[keep]
-    if len(seg) > len(table):          # a curve's pieces may share cells
-        s, cell = np.divmod(np.unique(seg[s] * (nx * ny) + j * nx + i), nx * ny)
-        j, i = np.divmod(cell, nx)
-    else:
-        s = seg[s]
-
-    cell, entry, pl, marker, reference = _entries(table, s, i, j, origin, size, (nx, ny))
-    order = np.lexsort((entry, ~marker, pl, cell))      # a marker before its area's edges
-    cell, entry = cell[order], entry[order]
-    count = np.bincount(cell, minlength=nx * ny).astype(np.uint32)
-    offset = (np.cumsum(count, dtype=np.uint64) - count).astype(np.uint32)
-    return DomainGrid(origin=origin, cell_size=size, shape=(nx, ny), offset=offset,
-                      count=count, index=entry, aa_margin=aa_margin, reference=reference)
+    return s[keep], i[keep], j[keep]
 
 
 def _pieces(table, reach_, size):

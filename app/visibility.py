@@ -367,6 +367,22 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
         layers = occupancy.any(tiles["lo"], tiles["hi"]) | ~tiles["below"][..., None]
         on_grid &= layers.any(axis=-1)
     traced = sees_grid & tiles["hits"] & (~tiles["below"] | on_grid)
+    all_far, far = _far_squares(tiles, taps, aa_margin, far_scale, far_texel, occupancy)
+    if far_box is not None:
+        traced &= ~all_far
+    sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
+    kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
+    tier = np.full(kind.shape, BOTH_TIERS) if tiers is None else _tiers(tiles, far, tiers, width, height)
+    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
+             for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
+    met = None if layers is None else tuple(_box((kind == BASE) & layers[..., k], width, height)
+                                            for k in range(layers.shape[-1]))
+    return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)
+
+
+def _far_squares(tiles, taps, aa_margin, far_scale, far_texel, occupancy):
+    """(all_far, far) per square: whether the far field takes all of every
+    pixel, and whether some pixel takes the far field's taps (plan)."""
     # The far field takes all of a pixel whose footprint's short side is at least FAR_ALL
     # aa_margin (the short side is at least area / long side); the correction along the
     # long side takes part of a pixel it does not take all of, whose long side is more than
@@ -384,25 +400,18 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
             reach = (2.0 * tiles["most"] + 1.5 * far_texel) * (1.0 + SAFETY)
         bounded = tiles["below"] & np.isfinite(reach)
         r = np.where(bounded, reach, 0.0)[..., None]
-        near = ~bounded | occupancy.any(tiles["lo"] - r, tiles["hi"] + r, union=True)
-        far &= near
-    if far_box is not None:
-        traced &= ~all_far
-    sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
-    kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
-    tier = np.full(kind.shape, BOTH_TIERS)
-    if tiers is not None:
-        below, settle = tiers
-        fine = far & tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
-        resident = settle(tiles["lo"][fine], tiles["hi"][fine], _box(far, width, height))
-        margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
-        coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
-        tier = np.where(fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
-    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
-             for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
-    met = None if layers is None else tuple(_box((kind == BASE) & layers[..., k], width, height)
-                                            for k in range(layers.shape[-1]))
-    return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)
+        far &= ~bounded | occupancy.any(tiles["lo"] - r, tiles["hi"] + r, union=True)
+    return all_far, far
+
+
+def _tiers(tiles, far, tiers, width, height):
+    """Per square, the far field's tiers its taps read (plan's tiers)."""
+    below, settle = tiers
+    fine = far & tiles["below"] & (tiles["most"] * (1.0 + SAFETY) < below)
+    resident = settle(tiles["lo"][fine], tiles["hi"][fine], _box(far, width, height))
+    margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
+    coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
+    return np.where(fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
 
 
 def _box(squares, width, height):
