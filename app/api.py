@@ -78,7 +78,7 @@ class Renderer:
         self._lock = threading.Lock()
         self.ctx = context.create(backend)
         try:
-            self._gpu = gpu.Renderer(self.ctx, self.scene.table, self.scene.grid)
+            self._gpu = gpu.Tracer(self.ctx, self.scene.table, self.scene.grid)
         except BaseException:
             context.release(self.ctx)
             raise

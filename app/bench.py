@@ -388,7 +388,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     sc = scene.load()
     views = standard_views(sc)
     timer = Timer(ctx, frames)
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     texels = 2048 if quick else min(ctx.info["GL_MAX_TEXTURE_SIZE"], 16384)
     raster = RasterPlane(ctx, renderer, sc, texels)
     gpu_bytes = renderer.packed.nbytes
@@ -461,7 +461,7 @@ def brute_runs(ctx, sc, timer, views, results, out):
     brute ms) per view."""
     small = crop(sc.table, THRESHOLD + np.array([600.0, 0.0]), 400)
     small_grid = domains.build(small)
-    small_r = gpu.Renderer(ctx, small, small_grid)
+    small_r = gpu.Tracer(ctx, small, small_grid)
     size = SIZES[0]
     target = timer.target(size)
     brute = []
@@ -490,7 +490,7 @@ def scaling_runs(ctx, timer, views, quick, out):
         start = time.perf_counter()
         grid = domains.build(table, cell_size=survey.grid.cell_size)     # the same cells, aligned in every map
         build_s = time.perf_counter() - start
-        renderers.append(gpu.Renderer(ctx, table, grid))
+        renderers.append(gpu.Tracer(ctx, table, grid))
         scaling.append({"segments": len(table), "build_s": build_s, "gpu_bytes": renderers[-1].packed.nbytes,
                         "bytes_per_segment": renderers[-1].packed.nbytes / len(table),
                         "cells": grid.cells, "entries": len(grid.index)})

@@ -363,7 +363,7 @@ def render(args):
     sc = _scene(args, corner_angle=args.corner_angle, cell_size=args.cell_size)
     cam = _camera(args, sc)
     ctx = context.create(args.backend)
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     start = time.perf_counter()
     tested = 0.0
     with image.PngWriter(out, *args.size) as png:
@@ -411,7 +411,7 @@ def flyover(args):
     if taken and not args.force:
         raise UserError(f"{taken[0]} exists; pass --force to overwrite")
     sc = _scene(args)
-    renderer = gpu.Renderer(context.create(args.backend), sc.table, sc.grid)
+    renderer = gpu.Tracer(context.create(args.backend), sc.table, sc.grid)
     with staged.writing(folder):
         folder.mkdir(parents=True, exist_ok=True)
     done = 0

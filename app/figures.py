@@ -97,7 +97,7 @@ def write_all(ctx, folder, size, samples=1):
         build, (lo, hi), show_grid = builders[name]
         sc = build()
         cam = top_down(lo, hi)
-        renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+        renderer = gpu.Tracer(ctx, sc.table, sc.grid)
         for mode in gpu.MODES:
             pixels = renderer.render(cam, size, mode=mode, samples=samples, show_grid=show_grid).srgb8()
             if name == "fig1":

@@ -1,6 +1,6 @@
 """The oracle: the whole pipeline in float64 numpy, equation by equation.
 
-Same inputs and same output as ``aerotrace.gpu.Renderer.render``; vectorised over
+Same inputs and same output as ``aerotrace.gpu.Tracer.render``; vectorised over
 (pixel, candidate segment) pairs, but each step is the paper's: paper mode
 evaluates (2)-(25) literally (reference circles by their centres, both roots
 of (18), the sign rule (19)-(21)); smooth mode measures the true distance to

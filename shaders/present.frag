@@ -1,6 +1,6 @@
 #version 330 core
 // The viewer's last step: the traced frame (linear RGB, segments tested in
-// alpha; app/gpu/__init__.py Renderer.draw) to the window, sRGB-encoded, or as
+// alpha; app/gpu/__init__.py Tracer.draw) to the window, sRGB-encoded, or as
 // a heat map of the segments tested per pixel.  The frame may be traced at a
 // lower resolution into the lower-left `traced` pixels of the texture (the
 // dynamic resolution of a moving camera): it is upscaled bilinearly, and at

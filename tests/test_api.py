@@ -30,7 +30,7 @@ def test_api_images_are_the_renderers(tmp_path):
     scene = aerotrace.load(path, cell_size=3.0)
     cam = CAMERAS["oblique"]
     from aerotrace import context, gpu
-    want = gpu.Renderer(context.create("egl"), scene.table, scene.grid).render(cam, (96, 64), mode="paper").srgb8()
+    want = gpu.Tracer(context.create("egl"), scene.table, scene.grid).render(cam, (96, 64), mode="paper").srgb8()
     got = aerotrace.render(scene, cam, size=(96, 64), mode="paper")
     assert got.dtype == np.uint8 and got.shape == (64, 96, 3) and np.array_equal(got, want)
     other = aerotrace.render(scene, cam, size=(96, 64), mode="paper", backend="osmesa")

@@ -22,7 +22,7 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
 @pytest.fixture(scope="module")
 def stripes(ctx):
     sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
-    return sc, gpu.Renderer(ctx, sc.table, sc.grid)
+    return sc, gpu.Tracer(ctx, sc.table, sc.grid)
 
 
 def test_layout_covers_the_grid_at_about_a_metre(stripes):
@@ -81,7 +81,7 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
         sc, renderer = stripes
     else:
         sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
-        renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+        renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     lay = farfield.layout(sc.grid)
     level = lay.coarse if coarse else 0
     assert lay.coarse > 0
@@ -132,7 +132,7 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     to rounding), and the frame plan, which leaves the taps out of squares
     that can reach no listed block, gives the picture of taps everywhere."""
     sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     cam = Camera(eye=(210.0, -60.0, 4.0), look_at=(210.0, 10.0, 0.0), fov=20)
     size = (96, 54)
     plan = renderer.plan(cam, *size, "smooth", renderer.far_field())
@@ -140,7 +140,7 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     planned = renderer.render(cam, size, far_field=True).rgb
     plain = renderer.render(cam, size).rgb
     assert np.abs(planned - plain).max() < 1e-6
-    monkeypatch.setattr(gpu.Renderer, "plan",
+    monkeypatch.setattr(gpu.Tracer, "plan",
                         lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:
                         visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
                                                                True),)))
@@ -178,12 +178,12 @@ def test_a_frame_reads_the_fine_window_where_it_needs_it_as_if_the_map_were_all_
     the whole map's fine levels resident."""
     sc, _ = stripes
     size = (200, 112)
-    lazy = gpu.Renderer(ctx, sc.table, sc.grid)
+    lazy = gpu.Tracer(ctx, sc.table, sc.grid)
     pictures = [lazy.render(cam, size, far_field=True).rgb for cam in FINE_VIEWS]
     assert 0 < lazy._far._shown.sum() < lazy._far._shown.size     # part of the map, not all of it
     lo, hi = sc.grid.origin - 1.0, sc.grid.origin + np.asarray(farfield.layout(sc.grid).size) * 2.0
     monkeypatch.setattr(visibility, "fine_boxes", lambda *args: (lo[None], hi[None]))
-    whole = gpu.Renderer(ctx, sc.table, sc.grid)
+    whole = gpu.Tracer(ctx, sc.table, sc.grid)
     for cam, picture in zip(FINE_VIEWS, pictures):
         assert np.array_equal(whole.render(cam, size, far_field=True).rgb, picture)
     assert whole._far._shown.all()
@@ -202,10 +202,10 @@ def test_a_picture_does_not_depend_on_what_was_drawn_before(ctx, stripes, monkey
     size = (200, 112)
     alone = []
     for cam in FINE_VIEWS:
-        fresh = gpu.Renderer(ctx, sc.table, sc.grid)
+        fresh = gpu.Tracer(ctx, sc.table, sc.grid)
         alone.append(fresh.render(cam, size, far_field=True).rgb)
         fresh.release()
-    shared = gpu.Renderer(ctx, sc.table, sc.grid)
+    shared = gpu.Tracer(ctx, sc.table, sc.grid)
     for k in (0, 2, 1, 0, 2):
         assert np.array_equal(shared.render(FINE_VIEWS[k], size, far_field=True).rgb, alone[k])
     assert max(shared._far._window.blocks) <= max_blocks
@@ -224,7 +224,7 @@ def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):
 def test_a_grid_too_large_renders_without_the_far_field(ctx, stripes, monkeypatch):
     sc, _ = stripes
     monkeypatch.setattr(farfield, "MAX_SIDE", 64)
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     assert renderer.far_field() is None
     cam = LOW[0]
     assert np.array_equal(renderer.render(cam, (64, 36), far_field=True).rgb, renderer.render(cam, (64, 36)).rgb)

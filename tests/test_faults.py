@@ -468,7 +468,7 @@ def test_a_far_dash_phase_draws_as_its_place_in_the_pattern(ctx):
     for phase in (0.4, 0.4 + period * 400_000):
         doc = {**STYLED, "polylines": [{**base, "dash_phase": phase}]}
         sc = scene.from_map(mapfile.from_dict(doc))
-        r = gpu.Renderer(ctx, sc.table, sc.grid)
+        r = gpu.Tracer(ctx, sc.table, sc.grid)
         pics.append(r.render(CAMERAS["overhead"].validate(), (160, 160)).srgb8())
         r.release()
     assert difference(*pics).max() <= 1
@@ -522,7 +522,7 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
     sc = scene.from_map(mapfile.from_dict(doc))
     assert sc.grid.count.max() > gpu.packing.MAX_LIST
     cam = aerotrace.Camera(eye=(0, -3, 4), look_at=(0, 0, 0)).validate()
-    r = gpu.Renderer(ctx, sc.table, sc.grid)
+    r = gpu.Tracer(ctx, sc.table, sc.grid)
     got = r.render(cam, (160, 90)).srgb8()
     r.release()
     want = reference.render(sc.table, sc.grid, cam, (160, 90)).srgb8()

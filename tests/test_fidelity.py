@@ -67,7 +67,7 @@ def test_a_near_trace_is_as_sharp_as_the_truth(ctx):
     """Top down at 6 cm a pixel, slanted lines: the trace's analytic
     anti-aliasing against the 16 x 16 box, every variant, every band."""
     sc = scene.from_map(mapfile.from_dict(LINES, "lines"))
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     cam = Camera(eye=(0.0, 0.0, 12.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=40.0)
     rows = fidelity.view_rows(renderer, "lines", cam, None, (160, 90))
     assert [r["variant"] for r in rows] == list(fidelity.VARIANTS)

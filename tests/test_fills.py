@@ -130,7 +130,7 @@ OBLIQUE = Camera(eye=(-4, -8, 6), look_at=(6, 4, 0), fov=60)
 @pytest.mark.parametrize("cam", [TOP, OBLIQUE], ids=["top", "oblique"])
 def test_shader_fills_like_the_reference(ctx, case, cam):
     sc = scene.from_map(fill_map(CASES[case]), cell_size=1.5)
-    r = gpu.Renderer(ctx, sc.table, sc.grid)
+    r = gpu.Tracer(ctx, sc.table, sc.grid)
     size = (120, 90)
     got = r.render(cam, size, mode="paper")
     want = reference.render(sc.table, sc.grid, cam, size, mode="paper")
@@ -144,7 +144,7 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
 
 def test_smooth_fill_edges_are_antialiased(ctx):
     sc = scene.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.5)
-    r = gpu.Renderer(ctx, sc.table, sc.grid)
+    r = gpu.Tracer(ctx, sc.table, sc.grid)
     paper, smooth = r.render(TOP, (120, 90), mode="paper").rgb, r.render(TOP, (120, 90)).rgb
     assert len(np.unique(paper[..., 0])) == 2
     partial = (smooth[..., 0] > 0.02) & (smooth[..., 0] < 0.98)
@@ -157,7 +157,7 @@ def test_surface_variation_is_subtle_and_averages_out(ctx, surface):
     sc = scene.from_map(fill_map([{"rings": [big], "surface": surface, "color": "#808080", "corner_angle": 0}]),
                         cell_size=4.0)
     cam = Camera(eye=(30, 30, 12), look_at=(30, 30, 0), up=(0, 1, 0), fov=60)
-    got = gpu.Renderer(ctx, sc.table, sc.grid).render(cam, (96, 96)).rgb[..., 1]
+    got = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, (96, 96)).rgb[..., 1]
     grey = sc.table.color[0, 1]
     assert got.std() > 0.005 * grey                  # visible texture
     assert np.abs(got / grey - 1).max() < 0.4        # but subtle

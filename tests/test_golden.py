@@ -28,13 +28,13 @@ def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
-    frame = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(cams[view], (480, 270), mode=mode)
+    frame = gpu.Tracer(ctx, aerodrome.table, aerodrome.grid).render(cams[view], (480, 270), mode=mode)
     check_golden(f"aerodrome_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
 def test_bundled_aerodrome_far_field(ctx, aerodrome, regen_golden):
     """The default view as `render` draws it: with the far-field pyramid."""
-    frame = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid).render(Camera(**aerodrome.map.camera), (480, 270),
+    frame = gpu.Tracer(ctx, aerodrome.table, aerodrome.grid).render(Camera(**aerodrome.map.camera), (480, 270),
                                                                       far_field=True)
     check_golden("aerodrome_approach_far_field", frame.srgb8(), regen_golden)
 
@@ -53,7 +53,7 @@ def demo_views(sc, size):
 def test_demo_map(ctx, demo, regen_golden, view, mode):
     size = (480, 270)
     cam = demo_views(demo, size)[view]
-    frame = gpu.Renderer(ctx, demo.table, demo.grid).render(cam, size, mode=mode)
+    frame = gpu.Tracer(ctx, demo.table, demo.grid).render(cam, size, mode=mode)
     check_golden(f"demo_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
@@ -62,7 +62,7 @@ def test_osmesa_matches_the_egl_golden(osmesa_ctx, demo, regen_golden):
         pytest.skip("the EGL test writes this golden image")
     size = (480, 270)
     cam = demo_views(demo, size)["apron"]
-    frame = gpu.Renderer(osmesa_ctx, demo.table, demo.grid).render(cam, size, mode="smooth")
+    frame = gpu.Tracer(osmesa_ctx, demo.table, demo.grid).render(cam, size, mode="smooth")
     check_golden("demo_apron_smooth", frame.srgb8(), False)
 
 
@@ -104,7 +104,7 @@ def test_real_airports(ctx, regen_golden, folder, name):
     pairs = np.unique(np.c_[cell, sc.table.polyline], axis=0)
     cells, counts = np.unique(pairs[:, :2], axis=0, return_counts=True)
     busiest = cells[np.argmax(counts)] * 1000.0
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     stem = f"{folder}_{name.split('.')[0]}"
     views = {"top": top_down(busiest, busiest + 1000.0), "approach": Camera(**sc.map.camera)}
     for view, cam in views.items():

@@ -21,14 +21,14 @@ def mixed():
 
 @pytest.fixture(scope="module")
 def renderer(ctx, mixed):
-    return gpu.Renderer(ctx, mixed.table, mixed.grid)
+    return gpu.Tracer(ctx, mixed.table, mixed.grid)
 
 
 @pytest.fixture(scope="module", params=list(MAPS))
 def both(request, ctx):
     """Each test map with its renderer."""
     sc = scene.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=3.0)
-    return sc, gpu.Renderer(ctx, sc.table, sc.grid)
+    return sc, gpu.Tracer(ctx, sc.table, sc.grid)
 
 
 def shader_and_reference(both, view, mode):
@@ -82,7 +82,7 @@ def test_smooth_mode_has_no_notch_at_a_bend(renderer, mixed):
 def test_tiles_and_supersampling_equal_the_whole_image(ctx, mixed, renderer):
     cam = CAMERAS["oblique"]
     whole = renderer.render(cam, SIZE, samples=2)
-    tiled = gpu.Renderer(ctx, mixed.table, mixed.grid, tile=50).render(cam, SIZE, samples=2)
+    tiled = gpu.Tracer(ctx, mixed.table, mixed.grid, tile=50).render(cam, SIZE, samples=2)
     assert np.abs(whole.rgb - tiled.rgb).max() < 1e-6
     big = renderer.render(cam, (SIZE[0] * 2, SIZE[1] * 2))
     down = big.rgb.reshape(SIZE[1], 2, SIZE[0], 2, 3).mean(axis=(1, 3))
@@ -101,8 +101,8 @@ def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, name):
     sc = scene.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
     cam = CAMERAS["oblique"]
     for mode in gpu.MODES:
-        a = gpu.Renderer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
-        b = gpu.Renderer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
+        a = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
+        b = gpu.Tracer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
         assert np.abs(a.srgb8().astype(int) - b.srgb8().astype(int)).max() <= 1
 
 
@@ -115,8 +115,8 @@ def test_far_from_the_origin_stays_exact(ctx):
                      look_at=tuple(np.r_[np.array(cam.look_at[:2]) + shift, 0.0]), fov=cam.fov)
     near = scene.from_map(mapfile.from_dict(MIXED, "near"), cell_size=3.0)
     far = scene.from_map(mapfile.from_dict(moved, "far"), cell_size=3.0)
-    a = gpu.Renderer(ctx, near.table, near.grid).render(cam, SIZE).rgb
-    b = gpu.Renderer(ctx, far.table, far.grid).render(far_cam, SIZE).rgb
+    a = gpu.Tracer(ctx, near.table, near.grid).render(cam, SIZE).rgb
+    b = gpu.Tracer(ctx, far.table, far.grid).render(far_cam, SIZE).rgb
     assert np.abs(a - b).max() < 0.02
 
 

@@ -175,7 +175,7 @@ def test_simplified_and_given_maps_draw_the_same_pictures(ctx, survey_and_traced
     given, traced = survey_and_traced
     assert given.table.given == len(given.table) > 100_000 and len(traced.table) <= 17_000
     size = (320, 180)
-    renderers = [gpu.Renderer(ctx, sc.table, sc.grid) for sc in (given, traced)]
+    renderers = [gpu.Tracer(ctx, sc.table, sc.grid) for sc in (given, traced)]
     try:
         for name, cam in bench.standard_views(given).items():
             a, b = (r.render(cam, size, far_field=True).srgb8().astype(np.int64) for r in renderers)

@@ -66,7 +66,7 @@ def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aero
     res = view(display, "--replay", path, "--exit-at-end", "--no-osd", "--capture-at-end", out)
     assert res.returncode == 0, res.stderr
     window = load_png(out)
-    renderer = gpu.Renderer(ctx, aerodrome.table, aerodrome.grid)
+    renderer = gpu.Tracer(ctx, aerodrome.table, aerodrome.grid)
     headless = renderer.render(p.at(p.duration).camera(), SIZE, far_field=True).srgb8()     # as the window draws
     assert window.shape == headless.shape
     diff = difference(window, headless)

@@ -188,7 +188,7 @@ FRAMES = {   # camera, and whether its 160 x 90 frame has rows for the base pass
 @pytest.fixture(scope="module")
 def stripes(ctx):
     sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
-    return gpu.Renderer(ctx, sc.table, sc.grid)
+    return gpu.Tracer(ctx, sc.table, sc.grid)
 
 
 @pytest.mark.parametrize("name", FRAMES)
@@ -203,7 +203,7 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
     assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
     assert any(r.far for r in plan.rects) == (far and far_field)
     planned = stripes.render(camera, size, mode, far_field=far_field)
-    monkeypatch.setattr(gpu.Renderer, "plan",
+    monkeypatch.setattr(gpu.Tracer, "plan",
                         lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:
                         visibility.Plan(rects=(visibility.Rect(0, 0, width, height, visibility.BASE,
                                                                layout is not None),)))
@@ -246,7 +246,7 @@ def test_a_planned_frame_is_the_same_tile_by_tile(ctx, stripes):
     size = (320, 180)
     plan = stripes.plan(camera, *size, "smooth", stripes.far_field())
     assert {r.kind for r in plan.rects} == {visibility.SKY, visibility.GROUND, visibility.BASE}
-    tiled = gpu.Renderer(ctx, stripes.table, stripes.grid, tile=48)
+    tiled = gpu.Tracer(ctx, stripes.table, stripes.grid, tile=48)
     assert np.array_equal(tiled.render(camera, size, far_field=True).rgb, stripes.render(camera, size, far_field=True).rgb)
     tiled.release()
 

@@ -150,7 +150,7 @@ def served(exports):
 def desktop(ctx):
     """scene -> its renderer on EGL (what aerotrace render draws with), made on first use."""
     made = {}
-    yield lambda sc: made.setdefault(id(sc), gpu.Renderer(ctx, sc.table, sc.grid))
+    yield lambda sc: made.setdefault(id(sc), gpu.Tracer(ctx, sc.table, sc.grid))
     for renderer in made.values():
         renderer.release()
 

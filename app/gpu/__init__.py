@@ -1,7 +1,7 @@
 """The GPU side of the pipeline: the scene packed into textures
 (``packing``, pure numpy), the trace program's variants and uniforms
 (``programs``), the tiled offscreen path (``offscreen``) and the far field
-(``farfield``), put together by ``Renderer`` for one scene on one context.
+(``farfield``), put together by ``Tracer`` for one scene on one context.
 """
 
 import functools
@@ -18,7 +18,7 @@ from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, tra
 from aerotrace.gpu.programs import BASE_PASS, COVER_PASS, GROUND_PASS, MODES, TRACE_PASS, Programs, bind, camera_uniforms, shader_source
 from aerotrace.image import Frame
 
-__all__ = ["MODES", "PackedScene", "Renderer", "Target", "pack_scene", "shader_source", "wrap_rows"]
+__all__ = ["MODES", "PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
 
 
 def _current(method):
@@ -39,7 +39,7 @@ def _texture(ctx, data, components, dtype):
     return tex
 
 
-class Renderer:
+class Tracer:
     """One scene's textures and programs on one context: draws a camera into
     a framebuffer (the viewer's), or renders it offscreen into an image."""
 

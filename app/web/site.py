@@ -60,7 +60,7 @@ def es_source(name, defines=None):
 
 def variants(far_field):
     """The trace variants the page draws with, by name: their selection
-    #defines (programs.variant_defines), chosen as Renderer._prepare does."""
+    #defines (programs.variant_defines), chosen as Tracer._prepare does."""
     out = {}
     for mode in gpu.MODES:
         fars = (False, True) if far_field and mode == "smooth" else (False,)
@@ -201,7 +201,7 @@ def export_site(sc, ctx, out):
     """Write the site for scene sc to the folder out (check_folder first):
     built beside it and swapped in whole (staged.StagedFolder).  ctx: a GL
     context, for the far field's bake.  Returns the manifest."""
-    renderer = gpu.Renderer(ctx, sc.table, sc.grid)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     try:
         with staged.StagedFolder(out) as folder:
             doc = _write_site(sc, renderer, folder.part)

@@ -3,7 +3,7 @@ renderer and shaders as ``render``.
 
 The window only gathers input and presents frames: each frame the flight
 (aerotrace.window.flight) is stepped by the measured clock, or read off a replayed path,
-traced by aerotrace.gpu.Renderer into a float framebuffer, and presented
+traced by aerotrace.gpu.Tracer into a float framebuffer, and presented
 sRGB-encoded (or as a heat map) with the on-screen display over it.
 Screenshots go through the renderer's tiled offscreen path.
 """
@@ -63,7 +63,7 @@ class Viewer:
         self.replay, self.record_path, self.exit_at_end, self.capture = replay, record, exit_at_end, capture
         self.window = _open_window(size, vsync, title)
         self.ctx = moderngl.create_context(require=330)
-        self.renderer = gpu.Renderer(self.ctx, sc.table, sc.grid)
+        self.renderer = gpu.Tracer(self.ctx, sc.table, sc.grid)
         self.present = self.ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
                                         fragment_shader=gpu.shader_source("present.frag"))
         self.present_vao = self.ctx.vertex_array(self.present, [])
