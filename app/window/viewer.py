@@ -64,16 +64,14 @@ class Viewer:
         self.window = _open_window(size, vsync, title)
         self.ctx = moderngl.create_context(require=330)
         self.renderer = gpu.Tracer(self.ctx, sc.table, sc.grid)
-        self.present = self.ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
-                                        fragment_shader=gpu.shader_source("present.frag"))
-        self.present_vao = self.ctx.vertex_array(self.present, [])
+        self.presenter = Presenter(self.ctx)
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
         self.frame = None          # the renderer's gpu.Target, at the window's size
         self.resolution = Resolution() if dynamic else None
         self.scale = 1.0           # linear resolution of the frame being drawn
         self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
-        self.stats_path, self.frame_log = stats, []      # (ms, scale) per frame shown
+        self.stats_path, self.stats = stats, Statistics()
         self.display = Display(osd=osd, far_field=far_field)
         # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
         self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
@@ -87,7 +85,6 @@ class Viewer:
         self.flight = flight_mod.Flight.from_camera(sc.default_camera(size[0] / size[1]))
         self.recorded = FlightPath() if record else None
         self.held, self.scroll, self.mouse, self.captured = set(), 0.0, None, False
-        self.tested_mean, self.frame_ms, self.fps = 0.0, 0.0, 0.0
         glfw.set_key_callback(self.window, self._on_key)
         glfw.set_scroll_callback(self.window, self._on_scroll)
         if replay is None:
@@ -158,15 +155,7 @@ class Viewer:
         if shown != self._drawn:
             self.renderer.draw(target, cam, traced, d.mode, d.grid, far_field=d.far_field)
             self._drawn = shown
-        self.ctx.screen.use()
-        self.ctx.viewport = (0, 0, *size)
-        target.picture.use(0)
-        self.present["frame"].value = 0
-        self.present["traced"].value = tuple(float(v) for v in traced)
-        self.present["screen"].value = tuple(float(v) for v in size)
-        self.present["heat"].value = d.heat
-        self.present["heat_max"].value = HEAT_MAX
-        self.present_vao.render(moderngl.TRIANGLES, vertices=3)
+        self.presenter.show(target, traced, size, d.heat)
         if d.osd:
             self.osd.set_lines(self.osd_lines())
             self.osd.draw(size)
@@ -174,10 +163,11 @@ class Viewer:
     def osd_lines(self):
         f, d = self.flight, self.display
         x, y, z = f.position
-        lines = [f"{self.fps:5.1f} fps  {self.frame_ms:6.1f} ms  resolution x{self.scale:.2f}",
+        stats = self.stats
+        lines = [f"{stats.fps:5.1f} fps  {stats.frame_ms:6.1f} ms  resolution x{self.scale:.2f}",
                  f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
                  f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
-                 f"{d.mode} mode   {self.tested_mean:.2f} segments tested per pixel"
+                 f"{d.mode} mode   {stats.tested_mean:.2f} segments tested per pixel"
                  + ("   [far field]" if d.far_field and not d.paper else "")
                  + ("   [grid]" if d.grid else "") + ("   [heat]" if d.heat else ""),
                  "F1 help  F2 hide"]
@@ -205,8 +195,8 @@ class Viewer:
             self.flight = self.replay.at(0.0)
         self.draw()
         glfw.swap_buffers(self.window)
-        start = last = stats_at = time.perf_counter()
-        frames = 0
+        start = last = time.perf_counter()
+        self.stats.start(start)
         dt, previous = 0.0, None
         while not glfw.window_should_close(self.window):
             glfw.poll_events()
@@ -223,7 +213,7 @@ class Viewer:
             if self.recorded is not None:
                 self.recorded.record(now - start, self.flight)
             if previous is not None:
-                self.frame_log.append((1000.0 * dt, self.scale))
+                self.stats.log.append((1000.0 * dt, self.scale))
             cam = self.flight.camera()
             # The last frame of a replay is the picture at rest: full resolution.
             moving = cam != previous and not glfw.window_should_close(self.window)
@@ -234,21 +224,12 @@ class Viewer:
             if glfw.window_should_close(self.window) and self.capture:
                 self.save_capture(self.capture)
             glfw.swap_buffers(self.window)
-            frames += 1
-            if now - stats_at >= STATS_EVERY:
-                self.ctx.finish()
-                self.fps = frames / (now - stats_at)
-                self.frame_ms = 1000.0 * (now - stats_at) / frames
-                if self._drawn is not None:       # (nothing traced while minimised)
-                    traced = self._drawn[-1]      # the part of the target the last frame traced
-                    alpha = np.frombuffer(self.frame.fbo.read((0, 0, *traced), components=4, dtype="f4"),
-                                          np.float32)[3::4]
-                    self.tested_mean = float(alpha.mean())
-                frames, stats_at = 0, now
+            # (nothing traced while minimised; the last frame traced the part of the target it names)
+            self.stats.shown(now, self.ctx, self.frame, None if self._drawn is None else self._drawn[-1])
         if self.recorded is not None:
             staged.write_text(self.record_path, self.recorded.to_json() + "\n")
         if self.stats_path:
-            staged.write_text(self.stats_path, json.dumps(frame_stats(self.frame_log)) + "\n")
+            staged.write_text(self.stats_path, json.dumps(frame_stats(self.stats.log)) + "\n")
         glfw.destroy_window(self.window)
         glfw.terminate()
         return 0
@@ -258,6 +239,56 @@ class Viewer:
         w, h = self.size()
         pixels = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
         image.save_png(path, pixels.reshape(h, w, 3)[::-1])
+
+
+class Presenter:
+    """The traced picture on the window: sRGB-encoded, or as a heat map of
+    the segments tested (shaders/present.frag), upscaled from the part of
+    the frame traced."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
+                                   fragment_shader=gpu.shader_source("present.frag"))
+        self.vao = ctx.vertex_array(self.program, [])
+
+    def show(self, target, traced, size, heat):
+        self.ctx.screen.use()
+        self.ctx.viewport = (0, 0, *size)
+        target.picture.use(0)
+        self.program["frame"].value = 0
+        self.program["traced"].value = tuple(float(v) for v in traced)
+        self.program["screen"].value = tuple(float(v) for v in size)
+        self.program["heat"].value = heat
+        self.program["heat_max"].value = HEAT_MAX
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+
+class Statistics:
+    """A flight's frame figures: the log of (ms, scale) per frame shown
+    (frame_stats), and every STATS_EVERY seconds the frame rate and the
+    segments tested per pixel, for the on-screen display."""
+
+    def __init__(self):
+        self.log = []
+        self.fps, self.frame_ms, self.tested_mean = 0.0, 0.0, 0.0
+        self._since, self._frames = 0.0, 0
+
+    def start(self, now):
+        self._since, self._frames = now, 0
+
+    def shown(self, now, ctx, target, traced):
+        """A frame is on screen; traced: the size of the target's part it traced (None: none)."""
+        self._frames += 1
+        if now - self._since < STATS_EVERY:
+            return
+        ctx.finish()
+        self.fps = self._frames / (now - self._since)
+        self.frame_ms = 1000.0 * (now - self._since) / self._frames
+        if traced is not None:
+            alpha = np.frombuffer(target.fbo.read((0, 0, *traced), components=4, dtype="f4"), np.float32)[3::4]
+            self.tested_mean = float(alpha.mean())
+        self.start(now)
 
 
 def frame_stats(log):
