@@ -15,7 +15,8 @@ from aerotrace.gpu.farfield import FarField
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
 from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, trace_depth
-from aerotrace.gpu.programs import BASE_PASS, COVER_PASS, GROUND_PASS, MODES, TRACE_PASS, Programs, bind, camera_uniforms, shader_source
+from aerotrace.gpu.programs import (BASE_PASS, COVER_PASS, GROUND_PASS, MODES, TRACE_PASS, Programs, bind,
+                                    camera_uniforms, shader_source)
 from aerotrace.image import Frame
 
 __all__ = ["MODES", "PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
@@ -125,8 +126,8 @@ class Tracer:
                           r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
                 # Each later pass over the box of the base squares that meet its class (no occupancy: all).
                 boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
-                later = [(get(mode, frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
-                         for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
+                later = [(get(mode, frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved),
+                          box) for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
                 later.append((get(mode, frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
                 later = [(variant, depth, box) for variant, depth, box in later
                          if box is not None and plan.trace_box is not None]

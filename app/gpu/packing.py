@@ -152,8 +152,8 @@ def _pack_cells(grid, offsets, styled, curved, covered):
     nx, ny = grid.shape
     nbx, nby = -(-nx // BLOCK), -(-ny // BLOCK)
     entry = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=np.uint32)
-    entry[:ny, :nx] = ((offsets.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT)
-                       | (covered << COVERED_SHIFT) | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
+    entry[:ny, :nx] = ((offsets.astype(np.uint32) << COUNT_BITS) | (styled << STYLED_SHIFT) | (covered << COVERED_SHIFT)
+                       | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
     listed = (tiles & MAX_LIST) > 0

@@ -126,8 +126,9 @@ def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field
     blocks whose segments are all straight; tier, the far field's tiers its
     taps read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
-            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake), "PASS": frame_pass, **PASSES,
-            "TRACE_DEPTH": repr(passes.TRACE_DEPTH), "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
+            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake),
+            "PASS": frame_pass, **PASSES, "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
+            "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
             "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
 
 
