@@ -154,7 +154,7 @@ function pathAt(samples, t) {
   const f = b.t === a.t ? 0 : (t - a.t) / (b.t - a.t);
   const turn = ((b.heading - a.heading + 180) % 360 + 360) % 360 - 180;
   return { position: a.eye.map((p, i) => p + (b.eye[i] - p) * f), heading: ((a.heading + turn * f) % 360 + 360) % 360,
-           pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: a.fov + (b.fov - a.fov) * f };   // checkSample's
+           pitch: a.pitch + (b.pitch - a.pitch) * f, speed: 1, fov: a.fov + (b.fov - a.fov) * f };   // (checkSample sets every fov)
 }
 
 // A file of this site by a relative name: nothing of another origin, no
