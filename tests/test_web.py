@@ -2,6 +2,7 @@
 (Debian's chromium, headless, WebGL2 on SwiftShader, through Playwright)
 against the desktop renderer on EGL, pixel by pixel."""
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 from aerotrace import camera, gpu, image, scene
+from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
 from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference, load_png
@@ -447,3 +449,63 @@ def test_page_screenshot_for_the_readme(served, chromium):
         assert "fps" in pg.inner_text("#osd")
     finally:
         context.close()
+
+
+@needs_browser
+def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
+    """Parity: the page's ports of Python rules give what Python gives on
+    the same inputs: the flight's step, a path's sampling and its checks,
+    the dynamic resolution (with the page's least scale) and the frame
+    statistics."""
+    from aerotrace.window import flight as flight_mod, flightpath, resolution, viewer
+    _, url = served("styled", doc=STYLED)
+    assert browser.open_view(page, url + "?osd=0") is None
+    js = lambda call, *args: page.evaluate(f"args => window.aerotrace.parity.{call}(...args)", list(args))
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        f = flight_mod.Flight(position=tuple(rng.uniform([-500, -500, 0.5], [500, 500, 800])),
+                              heading=float(rng.uniform(0, 360)), pitch=float(rng.uniform(-80, 80)),
+                              speed=float(rng.uniform(0.2, 4)), fov=float(rng.uniform(20, 90)))
+        inp = flight_mod.Inputs(forward=float(rng.choice([-1, 0, 1])), right=float(rng.choice([-1, 0, 1])),
+                                up=float(rng.choice([-1, 0, 1])), look_dx=float(rng.normal(0, 40)),
+                                look_dy=float(rng.normal(0, 40)), scroll=float(rng.integers(-2, 3)),
+                                fast=bool(rng.integers(2)))
+        dt = float(rng.uniform(0.001, 0.2))
+        want = f.step(dt, inp)
+        got = js("flightStep", {"position": list(f.position), "heading": f.heading, "pitch": f.pitch,
+                                "speed": f.speed, "fov": f.fov}, dt, dataclasses.asdict(inp))
+        assert np.allclose(got["position"], want.position, rtol=1e-12, atol=1e-9)
+        assert np.allclose([got["heading"], got["pitch"], got["speed"]], [want.heading, want.pitch, want.speed],
+                           rtol=1e-12, atol=1e-9)
+    samples = [{"t": 0.0, "eye": [0, 0, 50], "heading": 350, "pitch": -5},
+               {"t": 2.0, "eye": [100, 20, 30], "heading": 10, "pitch": -10, "fov": 60},
+               {"t": 2.0, "eye": [110, 20, 30], "heading": 20, "pitch": -10},
+               {"t": 5.5, "eye": [300, -40, 5], "heading": -170, "pitch": 0, "fov": 30}]
+    good = tmp_path / "good.path.json"
+    good.write_text(json.dumps({"format": flightpath.FORMAT, "samples": samples}))
+    path = flightpath.FlightPath.load(good)
+    checked = js("checkSamples", samples)
+    for t in (-1.0, 0.0, 0.7, 2.0, 3.3, 5.5, 9.0):
+        want, got = path.at(t), js("pathAt", checked, t)
+        assert np.allclose(got["position"], want.position, atol=1e-9)
+        assert np.allclose([got["heading"], got["pitch"], got["fov"]], [want.heading, want.pitch, want.fov],
+                           atol=1e-9)
+    bad = [dict(samples[1], t=1.0), dict(samples[1], eye=[0, 0, -1]), dict(samples[1], eye=[0, 0, 0]),
+           dict(samples[1], fov=500), dict(samples[1], pitch="x"), {"t": 3, "eye": [0, 0, 1]}]
+    why = ["must not decrease", "above the plane", "above the plane", None, None, "needs t, eye"]
+    for k, (sample, reason) in enumerate(zip(bad, why)):
+        rejected = tmp_path / f"bad{k}.path.json"
+        rejected.write_text(json.dumps({"format": flightpath.FORMAT, "samples": samples[:2] + [sample]}))
+        with pytest.raises(UserError, match=reason):
+            flightpath.FlightPath.load(rejected)
+        said = js("checkSamples", samples[:2] + [sample])
+        assert isinstance(said, str) and (reason or "") in said, (sample, said)
+    monkeypatch.setattr(resolution, "MIN_SCALE", resolution.WEB_MIN_SCALE)
+    frames = [[float(ms), float(drawn), True] for ms, drawn in zip(rng.uniform(5, 200, 30), rng.uniform(0.1, 1, 30))]
+    frames += [[40.0, 0.5, False], [300.0, 0.5, True], [0.0, 0.5, True]]
+    r = resolution.Resolution()
+    assert np.allclose(js("resolution", frames), [r.next(*f) for f in frames], atol=1e-12)
+    log = [[float(ms), float(s)] for ms, s in zip(rng.uniform(5, 90, 41), rng.uniform(0.1, 1, 41))]
+    want = viewer.frame_stats(log)
+    got = js("frameStats", log)
+    assert got.keys() == want.keys() and np.allclose([got[k] for k in want], list(want.values()), rtol=1e-12)

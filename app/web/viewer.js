@@ -190,6 +190,10 @@ async function loadPath(name) {
   if (!doc || doc.format !== "aerotrace-path/1" || !Array.isArray(samples) || !samples.length) {
     throw new PageError(`${name}: not a flight path (format aerotrace-path/1 with samples of t, eye, heading, pitch)`);
   }
+  return checkSamples(samples, name);
+}
+
+function checkSamples(samples, name) {
   let last = -Infinity;
   return samples.map((s, i) => { const out = checkSample(s, `${name}: sample ${i}`, last); last = out.t; return out; });
 }
@@ -726,6 +730,12 @@ async function start() {
   messageBox.hidden = true;
   draw(1);
   api.ready = true;
+  // The page's ports of the desktop's rules, on plain data, for the parity tests (tests/test_web.py).
+  api.parity = {
+    flightStep, pathAt, frameStats,
+    checkSamples: (samples) => { try { return checkSamples(samples, "path"); } catch (e) { return e.message; } },
+    resolution: (frames) => { const r = new Resolution(manifest.resolution); return frames.map((f) => r.next(...f)); },
+  };
   api.camera = () => currentCamera();
   api.stats = () => frameStats(frameLog);
   api.display = display;
