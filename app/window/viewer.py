@@ -73,60 +73,24 @@ class Viewer:
         self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
         self.stats_path, self.stats = stats, Statistics()
         self.display = Display(osd=osd, far_field=far_field)
-        # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
-        self.actions = {"quit": lambda: glfw.set_window_should_close(self.window, True),
-                        "capture": lambda: self._capture_mouse(not self.captured),
-                        "reset": lambda: self._fly_from(self.sc.default_camera()),
-                        "view": lambda k: self._fly_from(self.views[k]),
-                        "toggle": self.display.toggle,
-                        "shot": self.screenshot}
-        self.key_actions = {key: action for key, action, _ in flight_mod.ACTION_KEYS if action}
         self.views = viewpoints(sc, size[0] / size[1])
         self.flight = flight_mod.Flight.from_camera(sc.default_camera(size[0] / size[1]))
         self.recorded = FlightPath() if record else None
-        self.held, self.scroll, self.mouse, self.captured = set(), 0.0, None, False
-        glfw.set_key_callback(self.window, self._on_key)
-        glfw.set_scroll_callback(self.window, self._on_scroll)
-        if replay is None:
-            self._capture_mouse(True)
-
-    # ------------------------------------------------------------ input
-    def _capture_mouse(self, on):
-        self.captured = on
-        glfw.set_input_mode(self.window, glfw.CURSOR, glfw.CURSOR_DISABLED if on else glfw.CURSOR_NORMAL)
-        self.mouse = None
-
-    def _on_scroll(self, _window, _dx, dy):
-        self.scroll += dy
-
-    def _on_key(self, _window, key, _scancode, action, _mods):
-        name = _key_name(key)
-        if action == glfw.PRESS:
-            self.held.add(name)
-            self.act(name)
-        elif action == glfw.RELEASE:
-            self.held.discard(name)
+        # action -> what it does with its arguments (the keys: flight.ACTION_KEYS)
+        self.controls = Controls(self.window, {
+            "quit": lambda: glfw.set_window_should_close(self.window, True),
+            "capture": lambda: self.controls.capture_mouse(not self.controls.captured),
+            "reset": lambda: self._fly_from(self.sc.default_camera()),
+            "view": lambda k: self._fly_from(self.views[k]),
+            "toggle": self.display.toggle,
+            "shot": self.screenshot}, captured=replay is None)
 
     def act(self, name):
-        """What a key does once per press: its action from the key table."""
-        if name in self.key_actions:
-            verb, *arguments = self.key_actions[name]
-            self.actions[verb](*arguments)
+        """What a key does once per press (Controls.act)."""
+        self.controls.act(name)
 
     def _fly_from(self, camera):
         self.flight = flight_mod.Flight.from_camera(camera, self.flight.speed)
-
-    def inputs(self):
-        axes = flight_mod.axes_from_keys(self.held)
-        dx = dy = 0.0
-        if self.captured:
-            pos = glfw.get_cursor_pos(self.window)
-            if self.mouse is not None:
-                dx, dy = pos[0] - self.mouse[0], pos[1] - self.mouse[1]
-            self.mouse = pos
-        scroll, self.scroll = self.scroll, 0.0
-        return flight_mod.Inputs(fast="LEFT_SHIFT" in self.held or "RIGHT_SHIFT" in self.held,
-                                 look_dx=dx, look_dy=dy, scroll=scroll, **axes)
 
     # ------------------------------------------------------------ frames
     def size(self):
@@ -209,7 +173,7 @@ class Viewer:
                     glfw.set_window_should_close(self.window, True)
                 self.flight = self.replay.at(t)
             else:
-                self.flight = self.flight.step(dt, self.inputs())
+                self.flight = self.flight.step(dt, self.controls.inputs())
             if self.recorded is not None:
                 self.recorded.record(now - start, self.flight)
             if previous is not None:
@@ -239,6 +203,56 @@ class Viewer:
         w, h = self.size()
         pixels = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
         image.save_png(path, pixels.reshape(h, w, 3)[::-1])
+
+
+class Controls:
+    """The window's input: keys held, and each press's action from the key
+    table (flight.ACTION_KEYS) run from `actions`; the wheel; and mouse look
+    while the cursor is captured."""
+
+    def __init__(self, window, actions, captured):
+        self.window, self.actions = window, actions
+        self.key_actions = {key: action for key, action, _ in flight_mod.ACTION_KEYS if action}
+        self.held, self.scroll, self.mouse, self.captured = set(), 0.0, None, False
+        glfw.set_key_callback(window, self._on_key)
+        glfw.set_scroll_callback(window, self._on_scroll)
+        if captured:
+            self.capture_mouse(True)
+
+    def capture_mouse(self, on):
+        self.captured = on
+        glfw.set_input_mode(self.window, glfw.CURSOR, glfw.CURSOR_DISABLED if on else glfw.CURSOR_NORMAL)
+        self.mouse = None
+
+    def _on_scroll(self, _window, _dx, dy):
+        self.scroll += dy
+
+    def _on_key(self, _window, key, _scancode, action, _mods):
+        name = _key_name(key)
+        if action == glfw.PRESS:
+            self.held.add(name)
+            self.act(name)
+        elif action == glfw.RELEASE:
+            self.held.discard(name)
+
+    def act(self, name):
+        """What a key does once per press: its action from the key table."""
+        if name in self.key_actions:
+            verb, *arguments = self.key_actions[name]
+            self.actions[verb](*arguments)
+
+    def inputs(self):
+        """This frame's flight.Inputs: the held axes, the mouse's motion since the last call, the wheel's notches."""
+        axes = flight_mod.axes_from_keys(self.held)
+        dx = dy = 0.0
+        if self.captured:
+            pos = glfw.get_cursor_pos(self.window)
+            if self.mouse is not None:
+                dx, dy = pos[0] - self.mouse[0], pos[1] - self.mouse[1]
+            self.mouse = pos
+        scroll, self.scroll = self.scroll, 0.0
+        return flight_mod.Inputs(fast="LEFT_SHIFT" in self.held or "RIGHT_SHIFT" in self.held,
+                                 look_dx=dx, look_dy=dy, scroll=scroll, **axes)
 
 
 class Presenter:
