@@ -316,9 +316,11 @@ def main(argv=None):
         say(f"aerotrace: {exc}", file=sys.stderr)
         return exc.exit_status
     except KeyboardInterrupt:
+        context.settle()
         say("aerotrace: interrupted; no output was left half-written", file=sys.stderr)
         return 128 + signal.SIGINT
     except Stopped as exc:
+        context.settle()
         say(f"aerotrace: stopped by {exc}; no output was left half-written", file=sys.stderr)
         return exc.status
     except BrokenPipeError:

@@ -6,6 +6,7 @@ to moderngl as a function loader (any object with ``load_opengl_function``).
 
 import ctypes
 import ctypes.util
+import weakref
 
 import moderngl
 
@@ -13,6 +14,7 @@ from aerotrace.errors import UserError
 
 BACKENDS = ("egl", "osmesa")
 GL_VERSION = 330
+_LIVE = weakref.WeakSet()      # the contexts from create not yet released (settle)
 
 # OSMesa constants (GL/osmesa.h).
 _OSMESA_FORMAT = 0x22
@@ -40,7 +42,22 @@ def create(backend="egl"):
     else:
         raise UserError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     ctx.extra = {"backend": backend, **({"loader": loader} if backend == "osmesa" else {})}
+    _LIVE.add(ctx)
     return ctx
+
+
+def settle():
+    """Wait until every live context from create has done its GL work.  A
+    command stopped by a signal mid-frame would otherwise exit while
+    llvmpipe's threads still rasterize what it queued, and the driver's exit
+    handlers tear the device down under them: a crash instead of the exit
+    status."""
+    for ctx in list(_LIVE):
+        try:
+            make_current(ctx)
+            ctx.finish()
+        except Exception:       # a context lost on the way out: nothing left to wait for
+            pass
 
 
 def _backend(ctx):
@@ -81,6 +98,7 @@ def release_current(ctx):
 def release(ctx):
     """Free a context from `create` and what it holds."""
     loader = ctx.extra.get("loader") if isinstance(ctx.extra, dict) else None
+    _LIVE.discard(ctx)
     ctx.release()
     if loader is not None:
         loader.release()
