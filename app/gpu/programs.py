@@ -24,6 +24,7 @@ FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after t
 # trace.frag's far-field samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
 # window, the fine blocks' residency (gpu/farfield.py)
 FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
+FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
 
 
 def shader_source(name, defines=None):
@@ -135,7 +136,7 @@ def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field
 def far_field_uniforms(layout):
     """The far-field pyramid's uniforms for a farfield.Layout (far_scale:
     one sample a pixel; a supersampled render sets its own)."""
-    return {**{name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)},
+    return {**FAR_FIELD_UNITS,
             "far_texel": layout.texel, "far_scale": 1.0,
             "far_extent": tuple(float(v) * layout.texel for v in layout.size),
             "far_coarse": float(layout.coarse), "far_fine": float(layout.coarse),

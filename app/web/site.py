@@ -141,7 +141,7 @@ def manifest(sc, renderer, textures, far):
         "far_field": far, "variants": variants(far is not None),
         "later_passes": [[name, depth] for name, depth, _ in later_passes()],
         # Texture units past the scene's (its textures take 0.. in their order) and the widest row.
-        "units": {**{name: programs.FAR_FIELD_UNIT + k for k, name in enumerate(programs.FAR_FIELD_SAMPLERS)},
+        "units": {**programs.FAR_FIELD_UNITS,
                   "base_under": passes.UNDER_UNIT},
         "wrap_width": 1 << packing.WRAP_SHIFT,
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
