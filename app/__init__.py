@@ -2,7 +2,7 @@
 
 Data flows one way (docs/architecture.md):
 map file -> polylines with normals -> segment table -> domain grid -> GPU textures
--> fragment shader -> image.  ``aerotrace.reference`` runs the same steps in numpy.
+-> fragment shader -> image.  ``aerotrace.method.reference`` runs the same steps in numpy.
 
 The API (``aerotrace.api``)::
 
@@ -12,7 +12,7 @@ The API (``aerotrace.api``)::
 """
 
 from aerotrace.api import Error, Renderer, load, render
-from aerotrace.camera import Camera
+from aerotrace.scene.camera import Camera
 
 __version__ = "0.1.0"
 __all__ = ["Camera", "Error", "Renderer", "load", "render"]

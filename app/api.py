@@ -8,12 +8,14 @@ import threading
 
 import numpy as np
 
-from aerotrace import checks, context, gpu, simplify
-from aerotrace import scene as scene_mod
-from aerotrace.camera import Camera
-from aerotrace.color import to_srgb8
+from aerotrace import checks, gpu
+from aerotrace.gpu import context
+from aerotrace.map import simplify
+from aerotrace.scene import build
+from aerotrace.scene.camera import Camera
+from aerotrace.output.color import to_srgb8
 from aerotrace.errors import UserError as Error
-from aerotrace.polylines import DEFAULT_CORNER_ANGLE, check_corner_angle
+from aerotrace.map.polylines import DEFAULT_CORNER_ANGLE, check_corner_angle
 
 MAX_SAMPLES = 16
 MAX_SIDE = 65536           # pixels a side of an image
@@ -40,7 +42,7 @@ def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_s
         raise Error(f"source must be a path, got {source!r}")
     if airport is not None and not isinstance(airport, str):
         raise Error(f"airport must be an ICAO code, got {airport!r}")
-    return scene_mod.load(None if source is None else os.fspath(source), airport, corner_angle=corner_angle,
+    return build.load(None if source is None else os.fspath(source), airport, corner_angle=corner_angle,
                           cell_size=cell_size, tolerance=tolerance)
 
 
@@ -74,7 +76,7 @@ class Renderer:
     time.  Close it (or use it in a ``with`` block) to free its memory."""
 
     def __init__(self, scene, backend="egl"):
-        self.scene = scene if isinstance(scene, scene_mod.Scene) else load(scene)
+        self.scene = scene if isinstance(scene, build.Scene) else load(scene)
         self._lock = threading.Lock()
         self.ctx = context.create(backend)
         try:
@@ -133,6 +135,6 @@ def render(scene_or_source=None, camera=None, *, size=(1280, 720), mode="smooth"
            backend="egl"):
     """One image of a scene (or of any source ``load`` takes; None: the
     bundled aerodrome), as ``Renderer.render`` gives it."""
-    scene = scene_or_source if isinstance(scene_or_source, scene_mod.Scene) else load(scene_or_source)
+    scene = scene_or_source if isinstance(scene_or_source, build.Scene) else load(scene_or_source)
     with Renderer(scene, backend) as renderer:
         return renderer.render(camera, size=size, mode=mode, samples=samples, far_field=far_field)

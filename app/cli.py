@@ -19,14 +19,18 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, features
 
-from aerotrace import camera as camera_mod
-from aerotrace.color import to_srgb8
-from aerotrace import api, checks, context, figures, gpu, image, mapfile, polylines, scene, simplify, staged, terminal
+from aerotrace.scene import camera as camera_mod
+from aerotrace.output.color import to_srgb8
+from aerotrace import api, checks, gpu
+from aerotrace.gpu import context
+from aerotrace.output import figures, image, staged, terminal
+from aerotrace.map import mapfile, polylines, simplify
+from aerotrace.scene import build
 from aerotrace.window import flight
 from aerotrace.errors import UserError
-from aerotrace.video import VideoWriter
+from aerotrace.output.video import VideoWriter
 from aerotrace.window.flightpath import FlightPath
-from aerotrace.maps import aerodrome, sources, xplane
+from aerotrace.sources import aerodrome, dispatch, xplane
 
 def _vector(text):
     try:
@@ -118,7 +122,7 @@ def _add_source(p):
 
 def _scene(args, **options):
     """The scene of the map a command reads (_add_source's arguments)."""
-    return scene.load(args.map, args.airport, tolerance=args.tolerance, **options)
+    return build.load(args.map, args.airport, tolerance=args.tolerance, **options)
 
 
 def _segments(table):
@@ -477,13 +481,13 @@ def serve(args):
 
 
 def run_bench(args):
-    from aerotrace import bench
+    from aerotrace.bench import benchmark
     if args.json:
         _check_output(args.json, args.force, ".json")
-    report = bench.run(quick=args.quick, backend=args.backend, out=say,
+    report = benchmark.run(quick=args.quick, backend=args.backend, out=say,
                        viewer=args.viewer, web=args.web)
     if args.json:
-        bench.write_json(report, args.json)
+        benchmark.write_json(report, args.json)
         say(f"{args.json}: every figure")
     return 0
 
@@ -498,7 +502,7 @@ def _dropped(report):
 
 def import_xplane(args):
     out = _check_output(args.out, args.force, ".json")
-    doc, rep = sources.xplane_doc(args.apt, args.icao, args.tolerance)
+    doc, rep = dispatch.xplane_doc(args.apt, args.icao, args.tolerance)
     _write_map(out, doc)
     say(f"{out}: {doc['name']}: {rep.features} painted features, {rep.runways} runways, "
         f"{rep.pavements} pavements ({rep.pavement_segments} edge segments), {rep.ramps} ramp starts; "
@@ -514,7 +518,7 @@ def import_xplane(args):
 
 def import_osm(args):
     out = _check_output(args.out, args.force, ".json")
-    doc, rep = sources.osm_doc(mapfile.read_json(args.osm), args.osm)
+    doc, rep = dispatch.osm_doc(mapfile.read_json(args.osm), args.osm)
     _write_map(out, doc)
     say(f"{out}: {rep.taxiways} taxiway lines, {rep.runways} runways, {rep.holding_positions} holding positions "
         f"({rep.holding_skipped} not on a taxiway), {rep.stands} stands, {rep.areas} pavement areas, "

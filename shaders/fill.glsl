@@ -1,5 +1,5 @@
-// Filled areas: winding numbers in a cell (app/winding.py, the same
-// conventions), and the procedural variation of a surface (app/surfaces.py).
+// Filled areas: winding numbers in a cell (app/method/winding.py, the same
+// conventions), and the procedural variation of a surface (app/method/surfaces.py).
 // The codes, octaves and slab sizes are #defines from app/gpu/packing.py,
 // shader_defines: written once, in Python.
 
@@ -36,14 +36,14 @@ float cross2(vec2 a, vec2 b) {
 
 // Change of the chord polygon's winding number along the path r -> p due to
 // the edge a -> b: p_left is p's side of the chord, r_left r's (stored by
-// app/domains.py, so a reference point near an edge cannot be misjudged).
+// app/scene/domains.py, so a reference point near an edge cannot be misjudged).
 int path_crossing(vec2 r, bool r_left, vec2 p, bool p_left, vec2 a, vec2 b) {
     vec2 d = p - r;
     bool a_left = cross2(d, a - r) >= 0.0, b_left = cross2(d, b - r) >= 0.0;
     return (p_left != r_left && a_left != b_left) ? int(p_left) - int(r_left) : 0;
 }
 
-// fill_rule: FILL_EVENODD, or else nonzero (app/segments.py).
+// fill_rule: FILL_EVENODD, or else nonzero (app/scene/segments.py).
 bool inside_fill(int winding, int fill_rule) {
     return fill_rule == FILL_EVENODD ? (winding & 1) != 0 : winding != 0;
 }
@@ -101,7 +101,7 @@ float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
 // Brightness factors at pos (map metres) for a footprint
 // of fp metres, one per surface code (plain, asphalt, concrete, grass);
 // concrete adds slab joints, box filtered.  The octaves of each surface are
-// app/surfaces.py OCTAVES, as expressions.  A pixel's list computes them once
+// app/method/surfaces.py OCTAVES, as expressions.  A pixel's list computes them once
 // for all its areas: a SIMD rasterizer would run every surface's branch for
 // each area otherwise.
 vec4 surface_factors(vec2 pos, vec2 jx, vec2 jy) {

@@ -1,4 +1,4 @@
-// The method's geometry, function by function as in app/geometry.py
+// The method's geometry, function by function as in app/method/geometry.py
 // (method.md, equations (2)-(25)).  All positions are in metres, relative to
 // the corner of the domain that the pixel's hit point lies in.
 
@@ -25,7 +25,7 @@ bool interpolation_region(vec2 p0, vec2 p1, vec2 p2) {
 
 // ---------------------------------------------------------------- Step 4
 // (11)-(14): the reference circles as signed curvatures c1, c2 (see
-// aerotrace.geometry.circle_curvatures).  With the normal v_k at angle alpha_k from
+// aerotrace.method.geometry.circle_curvatures).  With the normal v_k at angle alpha_k from
 // the chord's normal n (v_k = cos(alpha_k) n + sin(alpha_k) u), solving (11)
 // with (12) gives c_1 = sin(alpha_1) / h and c_2 = -sin(alpha_2) / h.
 vec2 reference_circles(vec2 alpha, float h) {
@@ -67,7 +67,7 @@ float curve_slope(vec2 c, float h, float x) {
 }
 
 // Arc length of the curve from x = -h to x: 5-point Gauss-Legendre of
-// sqrt(1 + Y'^2), the rule aerotrace.geometry.arc_length defines dashes by.
+// sqrt(1 + Y'^2), the rule aerotrace.method.geometry.arc_length defines dashes by.
 float arc_length(vec2 c, float h, float x) {
     const float gx[5] = float[5](-0.9061798459, -0.5384693101, 0.0, 0.5384693101, 0.9061798459);
     const float gw[5] = float[5](0.2369268851, 0.4786286705, 0.5688888889, 0.4786286705, 0.2369268851);

@@ -1,7 +1,7 @@
 #version 330 core
 // Benchmark baseline: the map baked into one mipmapped, anisotropically
 // filtered texture over a square of the plane, sampled at each pixel's hit
-// point with the pixel's exact footprint as gradients (app/bench.py).
+// point with the pixel's exact footprint as gradients (app/bench/benchmark.py).
 
 #include "method.glsl"
 

@@ -22,7 +22,7 @@
 //                    fill marker, an area covering it whole (the cover pass); a
 //                    count of LONG_LIST: the list's length is the entry at
 //                    offset and its entries follow it (scenes with LONG_LISTS)
-//   indices  R32UI    list2 entries in draw order (app/domains.py): a segment
+//   indices  R32UI    list2 entries in draw order (app/scene/domains.py): a segment
 //                    number (SEGMENT_MASK, bits 0-27; for an area's edge,
 //                    LEFT_BIT 30: the cell's reference point r is left of its
 //                    chord, bits 28-29 from LENS_SHIFT: lens(r) + 1), or a
@@ -504,7 +504,7 @@ uniform vec2 far_window;       // metres the fine window spans before it repeats
 // outgrows it only next to the horizon, where it would reach behind the
 // eye; its long side is kept within dist there (the pixel's true footprint
 // never reaches behind the eye), so every tap stays in front of it
-// (app/visibility.py relies on this to leave out the taps of a frame that
+// (app/gpu/visibility.py relies on this to leave out the taps of a frame that
 // cannot reach the map).
 struct Axes {
     vec2 major;
@@ -560,7 +560,7 @@ void add_tap(inout Taps t, vec4 tap, int k, int taps, vec3 ground) {
 }
 
 // The level of a filter of `width` metres, FAR_LOD_BIAS below the level whose
-// texel is that wide (aerotrace.footprint: a level's texels are box averages
+// texel is that wide (aerotrace.gpu.footprint: a level's texels are box averages
 // under a bilinear tent as wide again, and the pixel still resolves some lines);
 // and whether the taps about pos read it from the fine window: below far_fine,
 // where pos's block is resident (a frame's blocks are baked with their
@@ -613,7 +613,7 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     // block of pixels that all read one tier runs the other's body once,
     // masked, not once a tap (a SIMD rasterizer fetches both sides of a
     // choice; a rectangle whose pixels all read one tier compiles that one
-    // alone: FAR_TIER, app/visibility.py).
+    // alone: FAR_TIER, app/gpu/visibility.py).
     int fine_taps = fine ? taps : 0, coarse_taps = fine ? 0 : taps;
     do {
         if (k < fine_taps) add_tap(t, fine_tap(first + float(k) * step, lod), k, taps, ground);
@@ -630,7 +630,7 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
 
 // How much of the far field a pixel takes, by its footprint's short side:
 // none up to FAR_FROM aa_margin (the trace's coverage resolves it), all
-// from FAR_ALL aa_margin on (aerotrace.footprint, weights).  Supersampled
+// from FAR_ALL aa_margin on (aerotrace.gpu.footprint, weights).  Supersampled
 // (far_scale N), the picture's pixel decides, not the sample: its N x N
 // samples then average to it, each filtered at its own footprint.
 float far_weight(vec2 jx, vec2 jy) {
@@ -753,7 +753,7 @@ vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep) {
         keep -= damp;
     }
 #else
-    // Pixels whose taps can reach no listed cell (app/visibility.py): the ground.
+    // Pixels whose taps can reach no listed cell (app/gpu/visibility.py): the ground.
     colour = mix(colour, ground, px.far);
     keep = 1.0 - px.far;
 #endif
@@ -773,7 +773,7 @@ void main() {
     frag = vec4(finish(px, colour, ground, keep), float(tested));
 }
 #elif PASS == GROUND_PASS
-// A frame in which no pixel can be traced (app/visibility.py: the camera
+// A frame in which no pixel can be traced (app/gpu/visibility.py: the camera
 // sees none of the grid, or the far field takes all of what it sees): sky,
 // ground and the far field in one pass, with neither lists nor passes after.
 void main() {

@@ -5,7 +5,7 @@ import os
 import pytest
 from hypothesis import settings
 
-from aerotrace import context
+from aerotrace.gpu import context
 
 
 def pytest_addoption(parser):

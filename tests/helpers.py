@@ -7,8 +7,8 @@ import pytest
 
 from PIL import Image
 
-from aerotrace import image
-from aerotrace.camera import Camera
+from aerotrace.output import image
+from aerotrace.scene.camera import Camera
 
 TESTS = Path(__file__).parent
 OUT = TESTS / "out"          # actual and diff images of failed golden comparisons

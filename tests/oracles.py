@@ -4,8 +4,8 @@ edges (no grid), and how near a paper-mode pixel lies to a decision edge
 
 import numpy as np
 
-from aerotrace import geometry, reference, winding
-from aerotrace.segments import LINE
+from aerotrace.method import geometry, reference, winding
+from aerotrace.scene.segments import LINE
 
 
 def winding_number(p, p1, p2, v1, v2):

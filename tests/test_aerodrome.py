@@ -5,10 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from aerotrace import geometry, mapfile, scene, winding
-from aerotrace.maps import markings
-from aerotrace.maps import aerodrome, strokes
-from aerotrace.maps.paths import Path
+from aerotrace.method import geometry, winding
+from aerotrace.map import mapfile
+from aerotrace.scene import build
+from aerotrace.sources import markings
+from aerotrace.sources import aerodrome, strokes
+from aerotrace.sources.paths import Path
 from oracles import winding_number
 
 
@@ -23,7 +25,7 @@ def test_bundled_map_is_the_generators_output(doc):
 
 
 def test_size_and_content(doc):
-    sc = scene.from_map(mapfile.from_dict(doc, "aerodrome"))
+    sc = build.from_map(mapfile.from_dict(doc, "aerodrome"))
     lo, hi = sc.table.bounds()
     assert hi[0] - lo[0] >= 4000 and hi[1] - lo[1] >= 3000
     # Lines written as their geometry: about two segments a polyline, one per straight run or quarter turn.
@@ -89,7 +91,7 @@ def test_every_runway_entry_has_a_holding_position(doc):
 
 def test_a_survey_density_map_traces_as_few_segments():
     dense = aerodrome.generate(1, spacing=0.5)
-    sc = scene.from_map(mapfile.from_dict(dense, "dense"))
+    sc = build.from_map(mapfile.from_dict(dense, "dense"))
     assert sc.table.given >= 100_000 and len(sc.table) <= 17_000
 
 
@@ -112,7 +114,7 @@ def test_stroke_font_has_every_designator_character():
 def test_pavements_under_the_markings(doc):
     """Runways and taxiways asphalt, aprons concrete, grass between, and a
     fillet paved inside a junction's turn but not beyond its inner edge."""
-    sc = scene.from_map(mapfile.from_dict(doc, "aerodrome"))
+    sc = build.from_map(mapfile.from_dict(doc, "aerodrome"))
     north_y, taxi_y = 1500.0, 1500.0 - aerodrome.PARALLEL_OFFSET
     x = -1800.0 + aerodrome.TURN_OFF            # an entry taxiway
     half = aerodrome.TAXIWAY_WIDTH / 2

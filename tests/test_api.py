@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import aerotrace
-from aerotrace import mapfile
+from aerotrace.map import mapfile
 from helpers import CAMERAS, MIXED, TESTS
 
 README = TESTS.parent / "README.md"
@@ -29,7 +29,8 @@ def test_api_images_are_the_renderers(tmp_path):
     path.write_text(json.dumps(MIXED))
     scene = aerotrace.load(path, cell_size=3.0)
     cam = CAMERAS["oblique"]
-    from aerotrace import context, gpu
+    from aerotrace import gpu
+    from aerotrace.gpu import context
     want = gpu.Tracer(context.create("egl"), scene.table, scene.grid).render(cam, (96, 64), mode="paper").srgb8()
     got = aerotrace.render(scene, cam, size=(96, 64), mode="paper")
     assert got.dtype == np.uint8 and got.shape == (64, 96, 3) and np.array_equal(got, want)

@@ -4,12 +4,14 @@ timings themselves come from `aerotrace bench`, not from tests)."""
 import numpy as np
 import pytest
 
-from aerotrace import bench, domains, gpu, scene
+from aerotrace import gpu
+from aerotrace.bench import benchmark
+from aerotrace.scene import domains, build
 
 
 @pytest.fixture(scope="module")
 def survey():
-    return bench.survey_scene()
+    return benchmark.survey_scene()
 
 
 @pytest.fixture(scope="module")
@@ -18,7 +20,7 @@ def base(survey):
 
 
 def test_crop_keeps_local_density(base):
-    small = bench.crop(base, bench.SCALING_CENTRE, 10_000, passing=True)
+    small = benchmark.crop(base, benchmark.SCALING_CENTRE, 10_000, passing=True)
     longest = np.bincount(base.polyline).max()
     assert 10_000 <= len(small) < 10_000 + longest
     # Every polyline kept whole, renumbered 0..P-1, in draw order.
@@ -29,7 +31,7 @@ def test_crop_keeps_local_density(base):
 
 
 def test_tiles_repeat_the_map(base):
-    tiled = bench.tiled(base, 2, 1)
+    tiled = benchmark.tiled(base, 2, 1)
     assert len(tiled) == 2 * len(base) and len(tiled.color) == 2 * len(base.color)
     lo, hi = base.bounds()
     assert np.allclose(tiled.p1[len(base):] - tiled.p1[:len(base)], [hi[0] - lo[0] + 200.0, 0.0])
@@ -39,26 +41,26 @@ def test_tiles_repeat_the_map(base):
 def test_scaling_maps_hold_the_same_map_in_view(ctx, survey, base):
     """The scaling maps: copies of one crop, the first where it was, about
     the sizes asked for; the scaling view shows the same picture in each."""
-    small = bench.scaling_table(base, 10_000)
-    assert abs(len(bench.scaling_table(base, 1_000_000)) - 1_000_000) < 0.1 * 1_000_000
-    big = bench.scaling_table(base, 100_000)
+    small = benchmark.scaling_table(base, 10_000)
+    assert abs(len(benchmark.scaling_table(base, 1_000_000)) - 1_000_000) < 0.1 * 1_000_000
+    big = benchmark.scaling_table(base, 100_000)
     assert abs(len(big) - 100_000) < 0.1 * 100_000 and len(big) % len(small) == 0
     assert np.array_equal(big.p1[:len(small)], small.p1)
     cell = survey.grid.cell_size
-    pictures = [gpu.Tracer(ctx, t, domains.build(t, cell_size=cell)).render(bench.scaling_view(), (160, 90))
+    pictures = [gpu.Tracer(ctx, t, domains.build(t, cell_size=cell)).render(benchmark.scaling_view(), (160, 90))
                 for t in (small, big)]
     assert pictures[0].tested.max() > 0
     assert np.array_equal(pictures[0].rgb, pictures[1].rgb)
 
 
 def test_standard_views_are_valid(base):
-    sc = scene.load()
-    views = bench.standard_views(sc)
-    assert set(views) == set(bench.VIEWS)
+    sc = build.load()
+    views = benchmark.standard_views(sc)
+    assert set(views) == set(benchmark.VIEWS)
     for cam in views.values():
         cam.validate()
     assert views["taxi"].eye[2] == 3.0
-    from aerotrace import reference
+    from aerotrace.method import reference
     _, _, p0, _, _ = reference.hit_points(views["empty"], 64, 36)      # nothing listed anywhere in view
     ground = np.isfinite(p0).all(axis=-1)
     cells = sc.grid.cell_of(p0[ground])
@@ -69,7 +71,7 @@ def test_standard_views_are_valid(base):
 def test_targets_and_table():
     res = []
     ratios = {"overhead": 1.2, "approach": 3.0, "taxi": 2.0, "grazing": 2.4, "empty": 1.2}   # default / trilinear
-    for view in bench.VIEWS:
+    for view in benchmark.VIEWS:
         for mode, ms in (("flat", 1.0), ("raster", 10.0), ("raster_trilinear", 5.0), ("paper", 8.0)):
             res.append({"view": view, "size": [1280, 720], "mode": mode, "ms": ms})
         for mode, ms in (("smooth", 25.0), ("default", 5.0 * ratios[view])):
@@ -91,7 +93,7 @@ def test_targets_and_table():
                 {"view": "empty", "variant": "default", "size": [1280, 720], **figures(None, None)},
                 {"view": "empty", "variant": "plain", "size": [1280, 720], **figures(None, None)}]
     report = {"results": res, "scaling": scaling, "farfield": farfield, "viewer": viewer, "fidelity": fidelity}
-    report["targets"] = bench.targets(report)
+    report["targets"] = benchmark.targets(report)
     met = {t["target"]: t["met"] for t in report["targets"]}
     assert met == {"default <= 2x raster trilinear, approach, 1280x720": False,
                    "default <= 1.3x raster trilinear, overhead, 1280x720": True,
@@ -110,7 +112,7 @@ def test_targets_and_table():
                    "fidelity, apron: default's sharpness >= 0.95": False,
                    "window >= 20 fps, taxi, 1280x720": False,
                    "GPU memory <= 48 bytes per segment, grid included": True}
-    lines = bench.table_lines(report, [("approach", 400, 10.0, 1000.0)])
+    lines = benchmark.table_lines(report, [("approach", 400, 10.0, 1000.0)])
     assert any("100.0x" in line for line in lines) and any("MISSED" in line for line in lines)
     assert any(line.startswith("empty") for line in lines) and any("window, taxi" in line for line in lines)
     assert any(line.split()[:2] == ["apron", "default"] and line.split()[3] == "4.00" for line in lines)

@@ -56,7 +56,7 @@ def test_camera_options_and_osmesa(tmp_path):
 
 
 def test_camera_file_round_trip(tmp_path):
-    from aerotrace.camera import Camera
+    from aerotrace.scene.camera import Camera
     cam = Camera(eye=(1.5, -2.0, 3.25), look_at=(4.0, 5.0, 0.0), up=(0.0, 0.0, 1.0), fov=37.5)
     path = tmp_path / "cam.json"
     path.write_text(cam.to_json())
@@ -138,10 +138,12 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     assert res.returncode == 0, res.stderr
     wheel = next(tmp_path.glob("aerotrace-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
-    for needed in ("aerotrace/shaders/trace.frag", "aerotrace/shaders/method.glsl", "aerotrace/shaders/fullscreen.vert",
-                   "aerotrace/data/aerodrome.json", "aerotrace/data/fig1.json", "aerotrace/maps/xplane.py",
-                   "aerotrace/web/index.html", "aerotrace/web/viewer.js"):
-        assert needed in names
+    shipped = {"app": "aerotrace", "shaders": "aerotrace/shaders", "data": "aerotrace/data"}
+    for folder, suffixes in (("app", (".py", ".js", ".html")), ("shaders", (".glsl", ".frag", ".vert")),
+                             ("data", (".json",))):
+        for path in (ROOT / folder).rglob("*"):
+            if path.suffix in suffixes:     # every module, shader, page file and map of the tree
+                assert f"{shipped[folder]}/{path.relative_to(ROOT / folder).as_posix()}" in names
     site = tmp_path / "site"
     res = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--target", site,
                           wheel], capture_output=True, text=True, timeout=300)
@@ -178,7 +180,8 @@ def test_generate_aerodrome(tmp_path):
 def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
     """A fresh process renders exactly what the reference does, whatever lazy work
     (the far field's bake) runs before the first frame."""
-    from aerotrace import reference, scene
+    from aerotrace.method import reference
+    from aerotrace.scene import build
     path = tmp_path / "mixed.json"
     path.write_text(json.dumps(MIXED))
     cam = CAMERAS["oblique"]
@@ -189,7 +192,7 @@ def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
               *([] if far_field else ["--no-far-field"]))
     assert res.returncode == 0, res.stderr
     got = load_png(out)
-    sc = scene.load(path, cell_size=3.0)
+    sc = build.load(path, cell_size=3.0)
     want = reference.render(sc.table, sc.grid, cam, size, mode=mode).srgb8()
     diff = difference(got, want)
     if mode == "paper":

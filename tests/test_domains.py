@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
-from aerotrace import domains, geometry, mapfile, segments
-from aerotrace.figures import fig1_scene
+from aerotrace.scene import domains, segments
+from aerotrace.method import geometry
+from aerotrace.map import mapfile
+from aerotrace.output.figures import fig1_scene
 
 
 def random_map(rng, n_lines=40, extent=60.0):

@@ -4,9 +4,15 @@ against the reference, and convergence to the footprint's average far away."""
 import numpy as np
 import pytest
 
-from aerotrace import bench, color, gpu, mapfile, reference, scene, visibility
+from aerotrace import gpu
+from aerotrace.bench import benchmark
+from aerotrace.output import color
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.scene import build
+from aerotrace.gpu import visibility
 from aerotrace.gpu import farfield
-from aerotrace.camera import Camera
+from aerotrace.scene.camera import Camera
 
 # Fine stripes across the view, dashed lines along it and a paved area with a
 # hole: what aliases at grazing angles.
@@ -21,7 +27,7 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
 
 @pytest.fixture(scope="module")
 def stripes(ctx):
-    sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
+    sc = build.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
     return sc, gpu.Tracer(ctx, sc.table, sc.grid)
 
 
@@ -80,7 +86,7 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
     if source == "stripes":
         sc, renderer = stripes
     else:
-        sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
+        sc = build.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
         renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     lay = farfield.layout(sc.grid)
     level = lay.coarse if coarse else 0
@@ -131,7 +137,7 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     nothing there, so the far field is the pixel's own ground (as the trace's,
     to rounding), and the frame plan, which leaves the taps out of squares
     that can reach no listed block, gives the picture of taps everywhere."""
-    sc = scene.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
+    sc = build.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
     renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     cam = Camera(eye=(210.0, -60.0, 4.0), look_at=(210.0, 10.0, 0.0), fov=20)
     size = (96, 54)
@@ -158,12 +164,12 @@ def test_far_field_converges_to_the_footprint_average(stripes):
     _, renderer = stripes
     size = (160, 90)
     srgb = lambda f: f.srgb8().astype(np.float64) / 255
-    masks = [bench.far_half(c, size) for c in LOW]
+    masks = [benchmark.far_half(c, size) for c in LOW]
     ref = [srgb(renderer.render(c, size, samples=12)) for c in LOW]
     plain = [srgb(renderer.render(c, size)) for c in LOW]
     far = [srgb(renderer.render(c, size, far_field=True)) for c in LOW]
-    plain_flicker, ref_flicker, plain_error = bench.sequence_metrics(plain, ref, masks)
-    far_flicker, _, far_error = bench.sequence_metrics(far, ref, masks)
+    plain_flicker, ref_flicker, plain_error = benchmark.sequence_metrics(plain, ref, masks)
+    far_flicker, _, far_error = benchmark.sequence_metrics(far, ref, masks)
     assert far_error < 0.02 and far_error < 0.5 * plain_error
     assert far_flicker <= 1.5 * ref_flicker < plain_flicker
 

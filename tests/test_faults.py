@@ -23,7 +23,11 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import aerotrace
-from aerotrace import gpu, image, mapfile, reference, scene, staged
+from aerotrace import gpu
+from aerotrace.output import image, staged
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.scene import build
 from aerotrace.web import site
 from helpers import CAMERAS, MIXED, SHARED_DATA, STYLED, difference, load_png
 
@@ -225,7 +229,7 @@ def served_site(tmp_path_factory, ctx):
     folder = tmp_path_factory.mktemp("served")
     source = folder / "mixed.json"
     source.write_text(json.dumps(MIXED))
-    site.export_site(scene.load(str(source)), ctx, folder / "site")
+    site.export_site(build.load(str(source)), ctx, folder / "site")
     (folder / "secret.txt").write_text("outside the site")
     (folder / "site" / "out.txt").symlink_to(folder / "secret.txt")
     (folder / "site" / "passwd").symlink_to("/etc/passwd")
@@ -467,7 +471,7 @@ def test_a_far_dash_phase_draws_as_its_place_in_the_pattern(ctx):
     pics = []
     for phase in (0.4, 0.4 + period * 400_000):
         doc = {**STYLED, "polylines": [{**base, "dash_phase": phase}]}
-        sc = scene.from_map(mapfile.from_dict(doc))
+        sc = build.from_map(mapfile.from_dict(doc))
         r = gpu.Tracer(ctx, sc.table, sc.grid)
         pics.append(r.render(CAMERAS["overhead"].validate(), (160, 160)).srgb8())
         r.release()
@@ -519,7 +523,7 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
         doc = {"format": "aerotrace-map/1", "areas": [
             {"rings": [[[-5 + 0.01 * k, -5], [5, -5], [5, 5], [-5, 5]]], "color": f"#{k % 256:02x}8040",
              "corner_angle": 0} for k in range(300)]}
-    sc = scene.from_map(mapfile.from_dict(doc))
+    sc = build.from_map(mapfile.from_dict(doc))
     assert sc.grid.count.max() > gpu.packing.MAX_LIST
     cam = aerotrace.Camera(eye=(0, -3, 4), look_at=(0, 0, 0)).validate()
     r = gpu.Tracer(ctx, sc.table, sc.grid)

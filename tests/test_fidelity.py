@@ -6,9 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from aerotrace import bench, fidelity, gpu, mapfile, scene
-from aerotrace.camera import Camera
-from aerotrace.image import Frame
+from aerotrace import gpu
+from aerotrace.bench import benchmark, fidelity
+from aerotrace.map import mapfile
+from aerotrace.scene import build
+from aerotrace.scene.camera import Camera
+from aerotrace.output.image import Frame
 
 
 def step_picture(blur=0):
@@ -51,8 +54,8 @@ def test_distances_straight_down_are_the_height_at_the_centre():
 
 
 def test_the_extra_views_are_valid_and_their_regions_hold_pixels():
-    sc = scene.load()
-    views = fidelity.views(sc, bench.THRESHOLD, bench.FAR_END)
+    sc = build.load()
+    views = fidelity.views(sc, benchmark.THRESHOLD, benchmark.FAR_END)
     assert set(views) == {"runway_far", "runway_3km", "high_oblique", "apron"}
     for cam, region in views.values():
         cam.validate()
@@ -66,7 +69,7 @@ LINES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass"
 def test_a_near_trace_is_as_sharp_as_the_truth(ctx):
     """Top down at 6 cm a pixel, slanted lines: the trace's analytic
     anti-aliasing against the 16 x 16 box, every variant, every band."""
-    sc = scene.from_map(mapfile.from_dict(LINES, "lines"))
+    sc = build.from_map(mapfile.from_dict(LINES, "lines"))
     renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     cam = Camera(eye=(0.0, 0.0, 12.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=40.0)
     rows = fidelity.view_rows(renderer, "lines", cam, None, (160, 90))

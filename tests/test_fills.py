@@ -5,8 +5,11 @@ edges on cell borders, self-touching rings; shader against reference."""
 import numpy as np
 import pytest
 
-from aerotrace import domains, geometry, gpu, mapfile, reference, scene, segments, winding
-from aerotrace.camera import Camera
+from aerotrace import gpu
+from aerotrace.scene import domains, build, segments
+from aerotrace.method import geometry, reference, winding
+from aerotrace.map import mapfile
+from aerotrace.scene.camera import Camera
 from aerotrace.errors import MapError
 from oracles import paper_edge_margin, winding_number
 
@@ -63,7 +66,7 @@ def paper_colour(sc, points):
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("cell_size", [1.5, 4.0])
 def test_cell_method_equals_the_direct_winding_number(case, cell_size):
-    sc = scene.from_map(fill_map(CASES[case]), cell_size=cell_size)
+    sc = build.from_map(fill_map(CASES[case]), cell_size=cell_size)
     rng = np.random.default_rng(7)
     points = rng.uniform([-3, -3], [16, 12], (3000, 2))
     away = boundary_distance(sc.table, points) > 1e-6
@@ -77,7 +80,7 @@ def test_fill_rules_and_holes():
     red = np.array([1.0, 0.0, 0.0])
     for case, hole_filled in (("evenodd hole", False), ("nonzero reversed hole", False),
                               ("nonzero same-way hole", True)):
-        sc = scene.from_map(fill_map(CASES[case]), cell_size=1.5)
+        sc = build.from_map(fill_map(CASES[case]), cell_size=1.5)
         c = paper_colour(sc, points)
         assert np.allclose(c[0], red) and np.allclose(c[2], 0.0)
         assert np.allclose(c[1], red if hole_filled else 0.0), case
@@ -86,7 +89,7 @@ def test_fill_rules_and_holes():
 def test_edges_exactly_on_cell_borders():
     """Cell borders on the integers; the square's and hole's edges lie on them,
     and points on borders (inside, outside, on the hole's edge lines) agree."""
-    sc = scene.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.0, bounds=((-2, -2), (14, 11)))
+    sc = build.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.0, bounds=((-2, -2), (14, 11)))
     assert np.allclose(sc.grid.origin, [-2, -2])
     xs = np.arange(-1.0, 13.5, 0.5)
     points = np.array([(x, y) for x in xs for y in (1.0, 2.5, 4.0, 4.5, 8.0, 10.0)])
@@ -95,7 +98,7 @@ def test_edges_exactly_on_cell_borders():
 
 
 def test_cells_fully_inside_list_just_the_marker():
-    sc = scene.from_map(fill_map([{"rings": [[[0, 0], [100, 0], [100, 80], [0, 80]]], "corner_angle": 0}]),
+    sc = build.from_map(fill_map([{"rings": [[[0, 0], [100, 0], [100, 80], [0, 80]]], "corner_angle": 0}]),
                         cell_size=2.0)
     g = sc.grid
     only_marker = (g.count == 1) & (g.index[np.minimum(g.offset, len(g.index) - 1)] >= domains.MARKER)
@@ -107,7 +110,7 @@ def test_cells_fully_inside_list_just_the_marker():
 
 def test_reference_point_avoids_edges():
     """A square whose edges pass through every cell's centre: the grid picks another reference point."""
-    sc = scene.from_map(fill_map([{"rings": [[[0.5, 0.5], [8.5, 0.5], [8.5, 6.5], [0.5, 6.5]]],
+    sc = build.from_map(fill_map([{"rings": [[[0.5, 0.5], [8.5, 0.5], [8.5, 6.5], [0.5, 6.5]]],
                                    "corner_angle": 0}]), cell_size=1.0, bounds=((-2, -2), (11, 9)))
     assert sc.grid.reference != (0.5, 0.5)
     points = np.random.default_rng(3).uniform([-1, -1], [10, 8], (2000, 2))
@@ -117,7 +120,7 @@ def test_reference_point_avoids_edges():
 
 def test_areas_draw_below_lines_and_in_their_order():
     line = {"points": [[-2, 4.5], [16, 4.5]], "width": 1.0, "color": "#00ff00"}
-    sc = scene.from_map(fill_map(CASES["overlapping areas"], [line]), cell_size=2.0)
+    sc = build.from_map(fill_map(CASES["overlapping areas"], [line]), cell_size=2.0)
     c = paper_colour(sc, np.array([[10.0, 4.5], [10.0, 2.0], [1.0, 1.0]]))
     assert np.allclose(c, [[0, 1, 0], [0, 0, 1], [1, 0, 0]])    # line over both; blue over red
 
@@ -129,7 +132,7 @@ OBLIQUE = Camera(eye=(-4, -8, 6), look_at=(6, 4, 0), fov=60)
 @pytest.mark.parametrize("case", ["evenodd hole", "self-touching", "smoothed", "overlapping areas"])
 @pytest.mark.parametrize("cam", [TOP, OBLIQUE], ids=["top", "oblique"])
 def test_shader_fills_like_the_reference(ctx, case, cam):
-    sc = scene.from_map(fill_map(CASES[case]), cell_size=1.5)
+    sc = build.from_map(fill_map(CASES[case]), cell_size=1.5)
     r = gpu.Tracer(ctx, sc.table, sc.grid)
     size = (120, 90)
     got = r.render(cam, size, mode="paper")
@@ -143,7 +146,7 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
 
 
 def test_smooth_fill_edges_are_antialiased(ctx):
-    sc = scene.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.5)
+    sc = build.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.5)
     r = gpu.Tracer(ctx, sc.table, sc.grid)
     paper, smooth = r.render(TOP, (120, 90), mode="paper").rgb, r.render(TOP, (120, 90)).rgb
     assert len(np.unique(paper[..., 0])) == 2
@@ -154,7 +157,7 @@ def test_smooth_fill_edges_are_antialiased(ctx):
 @pytest.mark.parametrize("surface", ["asphalt", "concrete", "grass"])
 def test_surface_variation_is_subtle_and_averages_out(ctx, surface):
     big = [[0, 0], [60, 0], [60, 60], [0, 60]]
-    sc = scene.from_map(fill_map([{"rings": [big], "surface": surface, "color": "#808080", "corner_angle": 0}]),
+    sc = build.from_map(fill_map([{"rings": [big], "surface": surface, "color": "#808080", "corner_angle": 0}]),
                         cell_size=4.0)
     cam = Camera(eye=(30, 30, 12), look_at=(30, 30, 0), up=(0, 1, 0), fov=60)
     got = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, (96, 96)).rgb[..., 1]
@@ -177,7 +180,7 @@ def test_surface_variation_is_subtle_and_averages_out(ctx, surface):
 ])
 def test_bad_areas_are_named(doc, words, where):
     with pytest.raises(MapError) as err:
-        scene.from_map(mapfile.from_dict({"format": "aerotrace-map/1", **doc}, "bad.json"))
+        build.from_map(mapfile.from_dict({"format": "aerotrace-map/1", **doc}, "bad.json"))
     assert words in str(err.value)
     for key, value in where.items():
         assert getattr(err.value, key) == value

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerotrace.window import flight
-from aerotrace.camera import Camera
+from aerotrace.scene.camera import Camera
 from aerotrace.window.flight import Flight, Inputs
 
 
@@ -81,7 +81,7 @@ def test_flight_path_round_trip_and_interpolation(tmp_path):
 
 def test_bundled_path_is_the_builders():
     from aerotrace.window.flightpath import FlightPath, approach_and_taxi
-    from aerotrace.mapfile import bundled
+    from aerotrace.map.mapfile import bundled
     shipped = FlightPath.load(bundled("approach-taxi.path.json"))
     fresh = approach_and_taxi()
     assert len(shipped.samples) == len(fresh.samples)
@@ -128,7 +128,7 @@ def test_dynamic_resolution_holds_the_budget_and_refines_at_rest():
 
 
 def test_forward_from_a_viewpoint_moves_on_and_turns():
-    from aerotrace.camera import Camera
+    from aerotrace.scene.camera import Camera
     from aerotrace.window.flightpath import forward_from
     path = forward_from(Camera(eye=(0.0, 0.0, 10.0), look_at=(100.0, 0.0, 0.0)), seconds=2.0)
     start, end = path.at(0.0), path.at(2.0)

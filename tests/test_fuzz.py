@@ -14,9 +14,10 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from aerotrace import gpu, scene
+from aerotrace import gpu
+from aerotrace.scene import build
 from aerotrace.errors import MapError, UserError
-from aerotrace.maps import sources
+from aerotrace.sources import dispatch
 from helpers import FIXTURES, MAPS
 
 EXTREMES = [1e300, -1e300, 1e-300, 0, -1, 2 ** 63, math.nan, math.inf, -math.inf, "", "x", "#ffffff", None, True,
@@ -99,7 +100,7 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[Hea
 def test_mutated_map_files(tmp_path, text):
     path = tmp_path / "fuzz.json"
     path.write_text(text)
-    event(loads_or_says_why(path, scene.load))
+    event(loads_or_says_why(path, build.load))
 
 
 OSM_DOCS = [json.loads((FIXTURES / name).read_text()) for name in ("small.overpass.json", "small.geojson")]
@@ -110,7 +111,7 @@ OSM_DOCS = [json.loads((FIXTURES / name).read_text()) for name in ("small.overpa
 def test_mutated_openstreetmap_data(tmp_path, text):
     path = tmp_path / "fuzz.osm.json"
     path.write_text(text)
-    event(loads_or_says_why(path, scene.load))
+    event(loads_or_says_why(path, build.load))
 
 
 APT_LINES = (FIXTURES / "small.apt.dat").read_text(encoding="latin-1").splitlines()
@@ -141,24 +142,24 @@ def apt_texts(draw):
 def test_mutated_apt_dat(tmp_path, text):
     path = tmp_path / "fuzz.apt.dat"
     path.write_text(text, encoding="latin-1")
-    event(loads_or_says_why(path, scene.load))
+    event(loads_or_says_why(path, build.load))
 
 
 @pytest.mark.parametrize("name", ["small.apt.dat", "small.overpass.json", "small.geojson"])
 def test_the_unmutated_inputs_load(name):
     """The property's other side: the fixtures the mutations start from load."""
-    assert loads_or_says_why(FIXTURES / name, scene.load) == "loaded"
+    assert loads_or_says_why(FIXTURES / name, build.load) == "loaded"
 
 
 def test_the_unmutated_maps_load(tmp_path):
     for name, doc in MAPS.items():
         path = tmp_path / f"{name}.json"
         path.write_text(json.dumps(doc))
-        assert loads_or_says_why(path, scene.load) == "loaded"
+        assert loads_or_says_why(path, build.load) == "loaded"
 
 
 def test_sources_reject_a_map_file_named_like_apt_dat(tmp_path):
     path = tmp_path / "map.apt.dat"
     path.write_text(json.dumps(MAPS["mixed"]))
     with pytest.raises(MapError):
-        sources.load(path)
+        dispatch.load(path)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from aerotrace import geometry as g
-from aerotrace import mapfile, polylines
+from aerotrace.method import geometry as g
+from aerotrace.map import mapfile, polylines
 
 rng = np.random.default_rng(20261213)
 

@@ -7,24 +7,27 @@ a diff picture (differences in red, amplified) to tests/out/.
 import numpy as np
 import pytest
 
-from aerotrace import camera, figures, gpu, image, mapfile, scene
-from aerotrace.camera import Camera
+from aerotrace import gpu
+from aerotrace.scene import camera, build
+from aerotrace.output import figures, image
+from aerotrace.map import mapfile
+from aerotrace.scene.camera import Camera
 from helpers import FIXTURES, check_golden, load_png
 
 @pytest.fixture(scope="module")
 def demo():
-    return scene.load(FIXTURES / "demo.json")
+    return build.load(FIXTURES / "demo.json")
 
 
 @pytest.fixture(scope="module")
 def aerodrome():
-    return scene.load()
+    return build.load()
 
 
 @pytest.mark.parametrize("mode", gpu.MODES)
 @pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
 def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
-    from aerotrace.camera import top_down
+    from aerotrace.scene.camera import top_down
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
@@ -93,12 +96,12 @@ REAL_AIRPORTS = [("xplane", "LFPG.apt.dat"), ("xplane", "EDDM.apt.dat"), ("osm",
 def test_real_airports(ctx, regen_golden, folder, name):
     """Real airports from ../shared/data: top-down on the busiest square
     kilometre and from the approach to the longest runway."""
-    from aerotrace.camera import top_down
+    from aerotrace.scene.camera import top_down
     from helpers import SHARED_DATA
     path = SHARED_DATA / folder / name
     if not path.exists():
         pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")
-    sc = scene.load(path)
+    sc = build.load(path)
     # The square kilometre with the most distinct lines in it.
     cell = np.floor((sc.table.p1 + sc.table.p2) / 2000.0)
     pairs = np.unique(np.c_[cell, sc.table.polyline], axis=0)

@@ -5,10 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from aerotrace import mapfile, reference, scene
-from aerotrace.maps import markings
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.scene import build
+from aerotrace.sources import markings
 from aerotrace.errors import MapError
-from aerotrace.maps import osm, sources
+from aerotrace.sources import osm, dispatch
 from helpers import FIXTURES, SHARED_DATA
 
 
@@ -17,7 +19,7 @@ def test_small_fixture(name):
     doc, rep = osm.to_map(json.loads((FIXTURES / name).read_text()), name)
     assert (rep.taxiways, rep.runways, rep.stands, rep.areas, rep.bands) == (1, 1, 1, 3, 1)
     assert (rep.holding_positions, rep.holding_skipped) == (1, 1)     # the second is on no taxiway
-    sc = scene.from_map(mapfile.from_dict(doc, name))
+    sc = build.from_map(mapfile.from_dict(doc, name))
     assert len(sc.table) > 100
     holds = [p for p in doc["polylines"] if p.get("width") == markings.HOLD_LINE and len(p["points"]) == 2]
     assert len(holds) == 4
@@ -52,7 +54,7 @@ def test_pavements_become_filled_areas(name):
     assert hangar["surface"] == "asphalt" and len(outer) == 4 and len(hole) == 4
     assert abs(_shoelace(outer) - 288.4 * 111.2) < 300          # 0.004 deg lon x 0.001 deg lat at 50 N
     assert abs(_shoelace(runway["rings"][0]) - 45 * 2866) < 2000
-    sc = scene.from_map(mapfile.from_dict(doc, name))
+    sc = build.from_map(mapfile.from_dict(doc, name))
     centre = np.mean(np.array(hole), axis=0)
     inside_outer = np.array(outer[0]) + 5.0 * np.sign(centre - np.array(outer[0]))
     t0 = np.zeros(2)
@@ -65,7 +67,7 @@ def test_pavements_become_filled_areas(name):
 
 
 def test_render_loads_osm_directly():
-    m = sources.load(FIXTURES / "small.overpass.json")
+    m = dispatch.load(FIXTURES / "small.overpass.json")
     assert len(m.polylines) > 10 and m.camera is not None
 
 
@@ -85,6 +87,6 @@ def test_real_lfpg():
     assert rep.tags["taxiway"] == 779 and rep.taxiways == 779 + rep.tags["taxilane"]
     assert rep.stands == 526 and rep.holding_positions + rep.holding_skipped == 156
     assert rep.holding_positions >= 150
-    sc = scene.from_map(mapfile.from_dict(doc, "LFPG"))
+    sc = build.from_map(mapfile.from_dict(doc, "LFPG"))
     # The whole airport; its ways' straight runs traced as fewer segments than given.
     assert 15_000 < len(sc.table) < sc.table.given

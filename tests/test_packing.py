@@ -5,7 +5,8 @@ back the segment table and the domain grid."""
 import numpy as np
 import pytest
 
-from aerotrace import mapfile, scene
+from aerotrace.map import mapfile
+from aerotrace.scene import build
 from aerotrace.gpu import packing
 from helpers import MAPS
 
@@ -33,7 +34,7 @@ def fetch(texture, k):
 
 @pytest.fixture(scope="module", params=["filled", "styled"])
 def packed(request):
-    sc = scene.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=1.5)
+    sc = build.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=1.5)
     # A small texture limit wraps every array over several rows.
     return sc, packing.pack_scene(sc.table, sc.grid, max_size=64), defines()
 
@@ -121,8 +122,8 @@ def test_styles_decode_to_the_table(packed):
 
 
 def test_surface_octaves_are_the_references():
-    """The shader's octave expressions come from aerotrace.surfaces.OCTAVES, value for value."""
-    from aerotrace import surfaces
+    """The shader's octave expressions come from aerotrace.method.surfaces.OCTAVES, value for value."""
+    from aerotrace.method import surfaces
     d = packing.shader_defines()
     for name, code in (("ASPHALT", surfaces.ASPHALT), ("CONCRETE", surfaces.CONCRETE), ("GRASS", surfaces.GRASS)):
         expected = [f"octave(pos, {w!r}, {a!r}, fp, {s})" for w, a, s in surfaces.OCTAVES[code]]
@@ -136,9 +137,9 @@ def test_every_generated_define_is_used_by_a_shader():
     kept twice for nothing."""
     from importlib import resources
     import re
-    from aerotrace import footprint
+    from aerotrace.gpu import footprint
     from aerotrace.gpu import programs
-    sc = scene.from_map(mapfile.from_dict(MAPS["filled"], "filled"), cell_size=1.5)
+    sc = build.from_map(mapfile.from_dict(MAPS["filled"], "filled"), cell_size=1.5)
     p = packing.pack_scene(sc.table, sc.grid)
     written = {**packing.shader_defines(), **footprint.shader_defines(), **programs.scene_defines(sc.table, p),
                **programs.variant_defines()}

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from aerotrace import mapfile, polylines
+from aerotrace.map import mapfile, polylines
 from aerotrace.errors import MapError
 
 
@@ -72,7 +72,7 @@ def test_corner_normals_as_arriving_and_leaving_pairs():
 
 def test_normals_are_lines_either_sign_gives_the_same_curve():
     """An ellipse's outward normals, inward ones, and any mixture: one curve."""
-    from aerotrace import segments
+    from aerotrace.scene import segments
     t = np.linspace(0, 2 * np.pi, 7)[:-1]
     points = np.c_[10 * np.cos(t), 5 * np.sin(t)]
     outward = np.c_[np.cos(t) / 10, np.sin(t) / 5]

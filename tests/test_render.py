@@ -4,8 +4,11 @@ renderer's own invariants (tiles, supersampling, backends)."""
 import numpy as np
 import pytest
 
-from aerotrace import gpu, mapfile, reference, scene
-from aerotrace.camera import Camera
+from aerotrace import gpu
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.scene import build
+from aerotrace.scene.camera import Camera
 from helpers import CAMERAS, EDGE, MAPS, MIXED
 from oracles import paper_edge_margin
 
@@ -16,7 +19,7 @@ SMOOTH_MEAN = 1e-5
 
 @pytest.fixture(scope="module")
 def mixed():
-    return scene.from_map(mapfile.from_dict(MIXED, "mixed"), cell_size=3.0)
+    return build.from_map(mapfile.from_dict(MIXED, "mixed"), cell_size=3.0)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +30,7 @@ def renderer(ctx, mixed):
 @pytest.fixture(scope="module", params=list(MAPS))
 def both(request, ctx):
     """Each test map with its renderer."""
-    sc = scene.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=3.0)
+    sc = build.from_map(mapfile.from_dict(MAPS[request.param], request.param), cell_size=3.0)
     return sc, gpu.Tracer(ctx, sc.table, sc.grid)
 
 
@@ -98,7 +101,7 @@ def test_supersampled_reference_agrees(renderer, mixed):
 
 @pytest.mark.parametrize("name", ["mixed", "filled"])
 def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, name):
-    sc = scene.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
+    sc = build.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
     cam = CAMERAS["oblique"]
     for mode in gpu.MODES:
         a = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
@@ -113,8 +116,8 @@ def test_far_from_the_origin_stays_exact(ctx):
     cam = CAMERAS["low"]
     far_cam = Camera(eye=tuple(np.r_[np.array(cam.eye[:2]) + shift, cam.eye[2]]),
                      look_at=tuple(np.r_[np.array(cam.look_at[:2]) + shift, 0.0]), fov=cam.fov)
-    near = scene.from_map(mapfile.from_dict(MIXED, "near"), cell_size=3.0)
-    far = scene.from_map(mapfile.from_dict(moved, "far"), cell_size=3.0)
+    near = build.from_map(mapfile.from_dict(MIXED, "near"), cell_size=3.0)
+    far = build.from_map(mapfile.from_dict(moved, "far"), cell_size=3.0)
     a = gpu.Tracer(ctx, near.table, near.grid).render(cam, SIZE).rgb
     b = gpu.Tracer(ctx, far.table, far.grid).render(far_cam, SIZE).rgb
     assert np.abs(a - b).max() < 0.02

@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from aerotrace import domains, geometry, mapfile, polylines, segments, simplify
+from aerotrace.scene import domains, segments
+from aerotrace.method import geometry
+from aerotrace.map import mapfile, polylines, simplify
 from aerotrace.errors import UserError
 
 
@@ -164,20 +166,21 @@ def test_a_long_arc_is_listed_along_its_band_not_over_its_lens():
 def survey_and_traced():
     """The aerodrome at a survey's density (a vertex every 0.5 m) as given, and
     simplified at the default tolerance, each on the grid it gets by itself."""
-    from aerotrace import scene
-    from aerotrace.maps import aerodrome
+    from aerotrace.scene import build
+    from aerotrace.sources import aerodrome
     m = mapfile.from_dict(aerodrome.generate(spacing=0.5), "survey")
-    return scene.from_map(m, tolerance=0.0), scene.from_map(m)
+    return build.from_map(m, tolerance=0.0), build.from_map(m)
 
 
 def test_simplified_and_given_maps_draw_the_same_pictures(ctx, survey_and_traced):
-    from aerotrace import bench, gpu
+    from aerotrace import gpu
+    from aerotrace.bench import benchmark
     given, traced = survey_and_traced
     assert given.table.given == len(given.table) > 100_000 and len(traced.table) <= 17_000
     size = (320, 180)
     renderers = [gpu.Tracer(ctx, sc.table, sc.grid) for sc in (given, traced)]
     try:
-        for name, cam in bench.standard_views(given).items():
+        for name, cam in benchmark.standard_views(given).items():
             a, b = (r.render(cam, size, far_field=True).srgb8().astype(np.int64) for r in renderers)
             diff = np.abs(a - b).max(axis=-1)
             assert diff.mean() <= 0.5 and np.mean(diff > 24) <= 0.002, (name, diff.mean(), np.mean(diff > 24))

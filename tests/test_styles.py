@@ -3,12 +3,15 @@
 import numpy as np
 import pytest
 
-from aerotrace import geometry, gpu, mapfile, reference, scene
-from aerotrace.camera import Camera
+from aerotrace import gpu
+from aerotrace.method import geometry, reference
+from aerotrace.map import mapfile
+from aerotrace.scene import build
+from aerotrace.scene.camera import Camera
 
 
 def make(polylines, **kw):
-    return scene.from_map(mapfile.from_dict({"format": "aerotrace-map/1", "background": "#000000",
+    return build.from_map(mapfile.from_dict({"format": "aerotrace-map/1", "background": "#000000",
                                              "polylines": polylines}, "styles"), **kw)
 
 

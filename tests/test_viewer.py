@@ -11,7 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from aerotrace import gpu, scene
+from aerotrace import gpu
+from aerotrace.scene import build
 from aerotrace.window.flight import Flight
 from aerotrace.window.flightpath import FlightPath
 from helpers import TESTS, difference, load_png
@@ -57,7 +58,7 @@ def view(env, *args):
 
 @pytest.fixture(scope="module")
 def aerodrome():
-    return scene.load()
+    return build.load()
 
 
 def test_replayed_window_equals_the_headless_render(display, tmp_path, ctx, aerodrome):
@@ -96,9 +97,9 @@ def test_record_while_replaying_round_trips(display, tmp_path):
 
 SCRIPT = textwrap.dedent("""
     import glfw, json, sys
-    from aerotrace import scene
+    from aerotrace.scene import build
     from aerotrace.window.viewer import Viewer
-    v = Viewer(scene.load(), size=(320, 180), replay=None, osd=True, shots=sys.argv[1], samples=1)
+    v = Viewer(build.load(), size=(320, 180), replay=None, osd=True, shots=sys.argv[1], samples=1)
     v.draw(); glfw.swap_buffers(v.window)
     glfw.set_window_size(v.window, 400, 200)
     for _ in range(20):

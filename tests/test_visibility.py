@@ -9,8 +9,12 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from aerotrace import footprint, gpu, mapfile, reference, scene, visibility
-from aerotrace.camera import Camera
+from aerotrace import gpu
+from aerotrace.gpu import footprint, visibility
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.scene import build
+from aerotrace.scene.camera import Camera
 from aerotrace.errors import UserError
 
 LO, HI = np.array([0.0, -30.0]), np.array([600.0, 30.0])
@@ -187,7 +191,7 @@ FRAMES = {   # camera, and whether its 160 x 90 frame has rows for the base pass
 
 @pytest.fixture(scope="module")
 def stripes(ctx):
-    sc = scene.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
+    sc = build.from_map(mapfile.from_dict(STRIPES, "stripes"), cell_size=4.0)
     return gpu.Tracer(ctx, sc.table, sc.grid)
 
 

@@ -14,7 +14,9 @@ import urllib.request
 import numpy as np
 import pytest
 
-from aerotrace import camera, gpu, image, scene
+from aerotrace import gpu
+from aerotrace.scene import camera, build
+from aerotrace.output import image
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
@@ -43,7 +45,7 @@ def exports(tmp_path_factory, ctx):
             if doc is not None:
                 source = folder.parent / f"{name}.json"
                 source.write_text(json.dumps(doc))
-            sc = scene.load(None if source is None else str(source))
+            sc = build.load(None if source is None else str(source))
             site.export_site(sc, ctx, folder / "site")
             made[name] = (sc, folder / "site")
         return made[name]

@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from aerotrace import geometry, mapfile, reference, scene, segments
+from aerotrace.method import geometry, reference
+from aerotrace.map import mapfile
+from aerotrace.scene import build, segments
 from aerotrace.errors import MapError
-from aerotrace.maps import bezier, sources, xplane
-from aerotrace.maps.projection import LocalProjection
+from aerotrace.sources import bezier, dispatch, xplane
+from aerotrace.sources.projection import LocalProjection
 from helpers import FIXTURES, SHARED_DATA
 
 FIXTURE = FIXTURES / "small.apt.dat"
@@ -147,7 +149,7 @@ def test_airport_selection_and_faults(tmp_path):
     bare = tmp_path / "bare.apt.dat"
     bare.write_text("1 0 0 0 XNOL No lines\n100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0\n99\n")
     with pytest.raises(MapError, match="has no painted lines"):
-        sources.xplane_doc(bare, "XNOL")
+        dispatch.xplane_doc(bare, "XNOL")
 
 
 RUNWAY = "100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0"
@@ -187,7 +189,7 @@ def test_cli_import_and_direct_render(tmp_path):
     res = run("import-xplane", FIXTURE, "--out", out)
     assert res.returncode == 0, res.stderr
     assert "interpolated segments" in res.stdout and "straight chords would need" in res.stdout
-    assert scene.load(out).table is not None
+    assert build.load(out).table is not None
     assert run("render", FIXTURE, "--out", tmp_path / "s.png", "--size", "64x36").returncode == 0
 
 
@@ -210,20 +212,20 @@ def test_any_airport_by_icao_code(tmp_path):
 
 def test_missing_world_package_is_named(monkeypatch):
     from aerotrace.errors import UserError
-    from aerotrace.maps import world
+    from aerotrace.sources import world
     monkeypatch.setattr(world, "MODULE", "aerotrace_no_such_package.navdata")
     with pytest.raises(UserError, match=r"bluesky-navdata: pip install bluesky-navdata"):
         world.apt_lines("KSEA")
 
 
 def test_pavements_and_runways_become_filled_areas():
-    doc, rep = sources.xplane_doc(FIXTURE)
+    doc, rep = dispatch.xplane_doc(FIXTURE)
     runways = [a for a in doc["areas"] if a["order"] == 1]
     pavement = [a for a in doc["areas"] if a["order"] == 0]
     assert len(runways) == 2 and all(a["surface"] == "asphalt" for a in runways)
     assert len(pavement) == 1 and len(pavement[0]["rings"]) == 2 and pavement[0]["surface"] == "asphalt"
     assert doc["ground"] == "grass" and rep.pavement_segments >= 7
-    sc = scene.from_map(mapfile.from_dict(doc, "small"))
+    sc = build.from_map(mapfile.from_dict(doc, "small"))
     outer, hole = (np.array(r["points"] if isinstance(r, dict) else r) for r in pavement[0]["rings"])
     centre = hole.mean(axis=0)
     near_corner = outer[0] + 10.0 * np.sign(outer.mean(axis=0) - outer[0])
@@ -241,10 +243,10 @@ def test_real_airports_import_whole(icao):
     path = SHARED_DATA / "xplane" / f"{icao}.apt.dat"
     if not path.exists():
         pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")
-    doc, rep = sources.xplane_doc(path)
+    doc, rep = dispatch.xplane_doc(path)
     assert rep.features == REAL[icao] and not rep.unknown_types
     assert rep.segments < rep.chords / 4
-    sc = scene.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
+    sc = build.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
     least, most = TRACED[icao]
     assert least < len(sc.table) <= most
     assert len(doc["areas"]) >= 50 and sc.table.area_count == len(doc["areas"])

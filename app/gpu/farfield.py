@@ -6,7 +6,7 @@ metres: more than the trace's coverage can resolve (it clamps footprints to
 then samples lines and dashes at random, which shimmers as the camera moves.
 The footprint is a long thin parallelogram there, and its two sides fail
 differently (shaders/trace.frag, far_mean, finish and the weights;
-aerotrace.footprint):
+aerotrace.gpu.footprint):
 
 - across, its short side: the trace resolves it exactly up to FAR_FROM
   aa_margin, sharper than any pyramid of metre texels could; from there to
@@ -29,7 +29,7 @@ lists something hold a colour, with coverage 1; the others hold nothing
 (coverage 0), and the shader lays the pixel's own ground colour, filtered as
 the trace filters it, under the pyramid's coverage.  So the far field over
 bare ground is the ground exactly, and a frame leaves the taps out wherever
-they can reach no listed block (app/visibility.py) without changing a pixel.
+they can reach no listed block (app/gpu/visibility.py) without changing a pixel.
 Level n + 1 averages 2 x 2 texels of level n in linear light, colour
 premultiplied by coverage: with the base padded by empty texels to a
 multiple of 2^LEVELS, every level is an exact average, so the level of a
@@ -64,8 +64,8 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from aerotrace import visibility
-from aerotrace.color import linear_to_srgb
+from aerotrace.gpu import visibility
+from aerotrace.output.color import linear_to_srgb
 from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import bind
 

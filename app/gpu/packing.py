@@ -1,16 +1,17 @@
 """The scene packed into texture contents: pure numpy, the one place that
 knows the texture layouts.  They are documented again, with the same names,
 at the top of shaders/trace.frag, which reads every constant below (and the
-list-entry bits of aerotrace.domains, the codes of aerotrace.segments and
-aerotrace.surfaces) through ``shader_defines``: each is written once.
+list-entry bits of aerotrace.scene.domains, the codes of aerotrace.scene.segments and
+aerotrace.method.surfaces) through ``shader_defines``: each is written once.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import domains, surfaces
-from aerotrace import segments as segment_table
+from aerotrace.scene import domains
+from aerotrace.method import surfaces
+from aerotrace.scene import segments as segment_table
 from aerotrace.errors import UserError
 
 WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texels wide

@@ -4,7 +4,7 @@ On a SIMD software rasterizer (llvmpipe) every pixel of a block runs all the
 straight-line code and the first iteration of every loop, whatever its list
 holds; only a block that fails an early depth test, or lies outside the
 scissor, skips the shader.  So a frame is drawn in rectangles
-(aerotrace.visibility.Plan): where no pixel has any ground, a clear to the
+(aerotrace.gpu.visibility.Plan): where no pixel has any ground, a clear to the
 sky's colour; where no pixel can be traced, the *ground pass* (sky, ground
 and its surface, the far field: GROUND_PASS); elsewhere a *base pass* that draws
 the same and writes a depth that says which trace a pixel needs: the one

@@ -7,15 +7,15 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from aerotrace import footprint
-from aerotrace.domains import GRID_COLOR
+from aerotrace.gpu import footprint
+from aerotrace.scene.domains import GRID_COLOR
 from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
 from aerotrace.gpu import passes
-from aerotrace.segments import LINE
+from aerotrace.scene.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 # shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
-# the ground alone (a frame that traces nothing, app/visibility.py), and the cover pass (cells one
+# the ground alone (a frame that traces nothing, app/gpu/visibility.py), and the cover pass (cells one
 # area covers whole)
 SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS = 0, 1, 2, 3, 4
 PASSES = {"SINGLE_PASS": SINGLE_PASS, "BASE_PASS": BASE_PASS, "TRACE_PASS": TRACE_PASS, "GROUND_PASS": GROUND_PASS,

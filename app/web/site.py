@@ -25,8 +25,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from aerotrace import camera as camera_mod
-from aerotrace import checks, footprint, gpu, staged, terminal
+from aerotrace.scene import camera as camera_mod
+from aerotrace import checks, gpu
+from aerotrace.gpu import footprint
+from aerotrace.output import staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
 from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints

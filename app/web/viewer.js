@@ -46,7 +46,7 @@ const radians = (d) => d * Math.PI / 180;
 const degrees = (r) => r * 180 / Math.PI;
 const clamp = (x, lo, hi) => Math.max(lo, Math.min(hi, x));
 
-// ------------------------------------------------------------ camera (app/camera.py)
+// ------------------------------------------------------------ camera (app/scene/camera.py)
 const isVector = (v) => Array.isArray(v) && v.length === 3 && v.every(Number.isFinite);
 
 // Camera.validate: the camera checked, its up vector made a unit one (scaled

@@ -13,10 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import camera, checks, mapfile
+from aerotrace import checks
+from aerotrace.scene import camera
+from aerotrace.map import mapfile
 from aerotrace.errors import UserError
 from aerotrace.window.flight import MAX_PITCH, MOUSE_DEGREES, Flight, Inputs
-from aerotrace.maps import aerodrome
+from aerotrace.sources import aerodrome
 
 FORMAT = "aerotrace-path/1"
 

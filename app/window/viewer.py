@@ -20,7 +20,8 @@ import moderngl
 import numpy as np
 
 from aerotrace.window import flight as flight_mod
-from aerotrace import gpu, image, staged
+from aerotrace import gpu
+from aerotrace.output import image, staged
 from aerotrace.errors import UserError
 from aerotrace.window.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
@@ -349,5 +350,5 @@ def _open_window(size, vsync, title):
 
 
 def _default_path():
-    from aerotrace.mapfile import bundled
+    from aerotrace.map.mapfile import bundled
     return bundled("approach-taxi.path.json")

@@ -10,7 +10,7 @@ segments the tolerance would need instead.
 
 import numpy as np
 
-from aerotrace import geometry
+from aerotrace.method import geometry
 
 SAMPLES = 12          # interior samples per piece for the deviation check
 BISECTIONS = 8        # a piece's end is found to 2^-8 of the curve's parameter

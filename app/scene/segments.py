@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import geometry, mapfile, polylines, simplify
-from aerotrace.color import srgb_to_linear
+from aerotrace.method import geometry
+from aerotrace.map import mapfile, polylines, simplify
+from aerotrace.output.color import srgb_to_linear
 
 START_IS_END = 1   # flags: p1 is the free end of an open polyline
 END_IS_END = 2     #        p2 is the free end of an open polyline

@@ -19,12 +19,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import geometry, mapfile, polylines
-from aerotrace.maps import markings
+from aerotrace.method import geometry
+from aerotrace.map import mapfile, polylines
+from aerotrace.sources import markings
 from aerotrace.errors import MapError
-from aerotrace.maps import bezier
-from aerotrace.maps.paths import polyline, rectangle
-from aerotrace.maps.projection import LocalProjection
+from aerotrace.sources import bezier
+from aerotrace.sources.paths import polyline, rectangle
+from aerotrace.sources.projection import LocalProjection
 
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
 MIN_TOLERANCE = 1e-4     # metres: finer, the bezier pieces split without end (time and memory)

@@ -11,9 +11,12 @@ Fig. 4: the interpolating curve through the nine points of Fig. 1.
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from aerotrace import gpu, image, mapfile, scene
-from aerotrace.color import parse_hex
-from aerotrace.camera import top_down
+from aerotrace import gpu
+from aerotrace.output import image
+from aerotrace.map import mapfile
+from aerotrace.scene import build
+from aerotrace.output.color import parse_hex
+from aerotrace.scene.camera import top_down
 
 FIGURES = ("fig1", "fig3", "fig4")
 FIG1_BOUNDS = ((-2.0, -2.0), (10.0, 10.0))
@@ -43,7 +46,7 @@ AS_GIVEN = 0.0
 
 
 def fig1_scene():
-    return scene.from_map(mapfile.load(mapfile.bundled("fig1.json")), corner_angle=0.0,
+    return build.from_map(mapfile.load(mapfile.bundled("fig1.json")), corner_angle=0.0,
                           cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
 
 
@@ -56,14 +59,14 @@ def fig3_scene():
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     chords = _line(m.polylines[0].points, 0.02, CHORD_COLOR, corner_angle=0.0)
     # Domains of 0.5 m: the dense true curve (720 points) stays a few dozen segments a domain.
-    return scene.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]),
+    return build.from_map(_with_polylines(m, under=[chords], over=[_line(true, 0.02, TRUE_COLOR, normals=normals)]),
                           cell_size=0.5, tolerance=AS_GIVEN)
 
 
 def fig4_scene():
     m = mapfile.load(mapfile.bundled("fig1.json"))
     straight = _line(m.polylines[0].points, 0.03, CHORD_COLOR, corner_angle=0.0)
-    return scene.from_map(_with_polylines(m, under=[straight]), corner_angle=180.0,
+    return build.from_map(_with_polylines(m, under=[straight]), corner_angle=180.0,
                           cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
 
 

@@ -1,17 +1,17 @@
 """Who draws a pixel's footprint on the plane: the trace, the far field, or
 the trace with the far field's correction along the footprint's long side
 (aerotrace.gpu.farfield says why).  The weights are trace.frag's far_weight
-and along_weight; app/visibility.py bounds them per square of the image.
+and along_weight; app/gpu/visibility.py bounds them per square of the image.
 """
 
 import numpy as np
 
-from aerotrace.color import LUMA
+from aerotrace.output.color import LUMA
 
 # The far field's share of a pixel: 0 up to FAR_FROM aa_margin of the footprint's short
 # side, 1 from FAR_ALL (trace.frag far_weight); the correction along the long side: 0 up
 # to ALONG_FROM aa_margin of the long side, 1 from ALONG_ALL (along_weight).  Chosen by
-# the fidelity benchmark (aerotrace.fidelity, docs/performance.md).
+# the fidelity benchmark (aerotrace.bench.fidelity, docs/performance.md).
 FAR_FROM, FAR_ALL = 4.0, 8.0
 ALONG_FROM, ALONG_ALL = 4.0, 8.0
 # Taps along the long side, at most (odd: the middle one lies at the hit point): for a

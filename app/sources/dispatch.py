@@ -3,9 +3,9 @@
 
 from pathlib import Path
 
-from aerotrace import mapfile, polylines
+from aerotrace.map import mapfile, polylines
 from aerotrace.errors import MapError, UserError
-from aerotrace.maps import osm, world, xplane
+from aerotrace.sources import osm, world, xplane
 
 
 def xplane_doc(path=None, icao=None, tolerance=xplane.TOLERANCE):

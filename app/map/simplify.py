@@ -26,8 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import checks, geometry
-from aerotrace.polylines import Strand
+from aerotrace import checks
+from aerotrace.method import geometry
+from aerotrace.map.polylines import Strand
 
 DEFAULT_TOLERANCE = 0.01    # metres: a tenth of a thin taxiway line's width
 MAX_TOLERANCE = 1.0

@@ -90,7 +90,7 @@ class Camera:
     @classmethod
     def from_dict(cls, doc, source="<camera>"):
         """A camera file's document (format aerotrace-camera/1), checked like a map's view."""
-        from aerotrace import mapfile
+        from aerotrace.map import mapfile
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
         return cls(**mapfile.camera_entry(doc, source, mapfile.CAMERA_FILE_KEYS)).validate()

@@ -23,8 +23,8 @@ of it.  Points exactly on an edge are boundary: either answer is right there.
 
 import numpy as np
 
-from aerotrace import geometry
-from aerotrace.segments import FILL_EVENODD
+from aerotrace.method import geometry
+from aerotrace.scene.segments import FILL_EVENODD
 
 
 def chord_frame_coords(p, p1, p2):

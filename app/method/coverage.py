@@ -6,7 +6,7 @@ has the same functions (shaders/method.glsl).
 
 import numpy as np
 
-from aerotrace import geometry
+from aerotrace.method import geometry
 
 
 def band_coverage(dist, w, fw):

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace.color import to_srgb8
-from aerotrace.staged import StagedFile, writing
+from aerotrace.output.color import to_srgb8
+from aerotrace.output.staged import StagedFile, writing
 
 
 @dataclass

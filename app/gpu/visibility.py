@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import footprint
-from aerotrace.camera import Camera
+from aerotrace.gpu import footprint
+from aerotrace.scene.camera import Camera
 
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 FINE_SAFETY = 0.25     # relative: a footprint's filter width across a square, below its corners' (fine_boxes)

@@ -2,7 +2,7 @@
 against baselines run in the same process (a flat fill, the map baked into a
 mipmapped anisotropic raster texture, brute force over all segments), how
 frame time, grid build time and GPU memory grow with the map, and the
-pictures' fidelity against a supersampled truth (aerotrace.fidelity).
+pictures' fidelity against a supersampled truth (aerotrace.bench.fidelity).
 """
 
 import json
@@ -12,9 +12,15 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
-from aerotrace import camera, context, domains, fidelity, gpu, mapfile, reference, scene, staged
+from aerotrace import gpu
+from aerotrace.scene import camera, domains, build
+from aerotrace.gpu import context
+from aerotrace.bench import fidelity
+from aerotrace.map import mapfile
+from aerotrace.method import reference
+from aerotrace.output import staged
 from aerotrace.errors import UserError
-from aerotrace.maps import aerodrome
+from aerotrace.sources import aerodrome
 
 SIZES = ((1280, 720), (1920, 1080))
 MODES = ("smooth", "paper", "default")       # default: what render does (smooth, far field on)
@@ -203,7 +209,7 @@ def survey_scene():
     traced as given: the scaling maps' local density, which a simplified map
     would reach only over a far larger ground than the domain grid covers."""
     doc = aerodrome.generate(spacing=SURVEY_SPACING)
-    return scene.from_map(mapfile.from_dict(doc, "survey"), tolerance=0.0)
+    return build.from_map(mapfile.from_dict(doc, "survey"), tolerance=0.0)
 
 
 def scaling_table(base, wanted):
@@ -385,7 +391,7 @@ def run(quick=False, backend="egl", out=print, viewer=False, web=False):
     ctx = context.create(backend)
     device = f"{context.renderer_name(ctx)} ({ctx.info.get('GL_VERSION', '')})"
     out(f"device: {device}")
-    sc = scene.load()
+    sc = build.load()
     views = standard_views(sc)
     timer = Timer(ctx, frames)
     renderer = gpu.Tracer(ctx, sc.table, sc.grid)

@@ -3,8 +3,9 @@
 import time
 from dataclasses import dataclass
 
-from aerotrace import camera, domains, mapfile, polylines, segments, simplify
-from aerotrace.maps import sources
+from aerotrace.scene import camera, domains, segments
+from aerotrace.map import mapfile, polylines, simplify
+from aerotrace.sources import dispatch
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,6 @@ def from_map(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, cell_size=None,
 
 
 def load(path=None, icao=None, **options):
-    """Load any map source (aerotrace.maps.sources): a map file, an apt.dat file, an
+    """Load any map source (aerotrace.sources.dispatch): a map file, an apt.dat file, an
     airport by ICAO code, OpenStreetMap data; the bundled map when none is given."""
-    return from_map(sources.load(path, icao), **options)
+    return from_map(dispatch.load(path, icao), **options)

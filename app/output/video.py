@@ -4,7 +4,7 @@ frames of a flyover as an MP4 at the flight's frame rate, frame for frame."""
 from fractions import Fraction
 
 from aerotrace.errors import UserError
-from aerotrace.staged import StagedFile
+from aerotrace.output.staged import StagedFile
 
 CRF = 18            # x264's constant rate factor: visually lossless for rendered frames
 

@@ -10,11 +10,12 @@ iteration.  Slow, and meant for small images.
 
 import numpy as np
 
-from aerotrace import domains, geometry, surfaces, winding
-from aerotrace.domains import GRID_COLOR
-from aerotrace.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
-from aerotrace.image import Frame
-from aerotrace.segments import CAPS, END_IS_END, LINE, START_IS_END
+from aerotrace.scene import domains
+from aerotrace.method import geometry, surfaces, winding
+from aerotrace.scene.domains import GRID_COLOR
+from aerotrace.method.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
+from aerotrace.output.image import Frame
+from aerotrace.scene.segments import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
 
@@ -125,7 +126,7 @@ def candidate_pairs(grid, t0, p0):
 
 
 def decode(table, entry):
-    """List entries (aerotrace.domains) -> (is_marker, segment, polyline, winding at r
+    """List entries (aerotrace.scene.domains) -> (is_marker, segment, polyline, winding at r
     for markers, r left of the chord and lens(r) for area edges)."""
     entry = entry.astype(np.int64)
     marker = entry >= domains.MARKER
@@ -173,7 +174,7 @@ def shade(table, grid, t0, p0, jx, jy, mode, fringe=None):
 
 
 def fill_edge(table, fringe, seg, r, r_left, r_lens, p0, jx, jy, mode):
-    """An area's edge seen from p0 (aerotrace.winding): the change of the winding
+    """An area's edge seen from p0 (aerotrace.method.winding): the change of the winding
     number along the path from the cell's reference point r, and for smooth
     mode the distance to the edge's curve (edge_distance) and the footprint
     across it."""
@@ -238,7 +239,7 @@ def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
     if mode == "paper":
         return paper_hit(table, seg, p0)
     # The shader's cheap rejection, conservative: beyond its reach from the
-    # chord (aerotrace.domains.reach, the grid's own bound) a segment covers nothing.
+    # chord (aerotrace.scene.domains.reach, the grid's own bound) a segment covers nothing.
     p1, p2 = table.p1[seg], table.p2[seg]
     u, n, length = geometry.chord_frame(p1, p2)
     q = p0 - (p1 + p2) / 2

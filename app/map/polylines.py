@@ -1,7 +1,7 @@
 """Polylines with normals: the geometric checks, and normals where the map has none.
 
 Output per polyline: its segments as end points and end normals (1), ready for
-``aerotrace.segments``.  At a corner the two segments meeting there carry different
+``aerotrace.scene.segments``.  At a corner the two segments meeting there carry different
 normals at the shared point, so the curve is not smoothed through it.
 """
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from aerotrace import checks
 from aerotrace.errors import MapError
-from aerotrace.geometry import dot, norm, perp
+from aerotrace.method.geometry import dot, norm, perp
 
 # Turns sharper than this (degrees) are corners: stand boxes and threshold bars
 # (90 degrees) stay sharp, digitized curves (a few tens of degrees per vertex) are smoothed.

@@ -8,7 +8,7 @@ c = j * nx + i.  An entry (uint32) is one of
 
 * a segment: its number in bits 0-27; for an edge of an area, bit 30 says
   whether the cell's reference point r lies left of the edge's chord and
-  bits 28-29 hold lens(r) + 1 (aerotrace.winding);
+  bits 28-29 hold lens(r) + 1 (aerotrace.method.winding);
 * a fill marker, bit 31 set: an area (its polyline number, bits 8-30) that
   covers or crosses the cell, and in bits 0-7 (int8) its winding number at r.
   The area's edges in the cell follow it.
@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import geometry, winding
+from aerotrace.method import geometry, winding
 from aerotrace.errors import UserError
-from aerotrace.segments import CAPS, LINE
+from aerotrace.scene.segments import CAPS, LINE
 
 CAP_SQUARE = CAPS["square"]
 
@@ -202,7 +202,7 @@ def _check_pairs(counts, size):
                         f"(at most {MAX_PAIRS}); choose a larger --cell-size")
 
 
-# A list entry's bits (the module docstring; read back by aerotrace.reference and,
+# A list entry's bits (the module docstring; read back by aerotrace.method.reference and,
 # as #defines, by shaders/trace.frag).
 MARKER = 1 << 31
 SEGMENT_BITS = 28
@@ -275,7 +275,7 @@ def _reference_windings(table, origin, size, shape, reference):
     """The chord polygons' winding numbers at every cell's reference point r,
     by scanlines: a row's r lie on one horizontal line, and the winding number
     at r is the signed count of edges crossing that line to its right (y in
-    [y_lo, y_hi)), as aerotrace.winding.chord_winding.  Returns (cell * P + area,
+    [y_lo, y_hi)), as aerotrace.method.winding.chord_winding.  Returns (cell * P + area,
     winding) for the nonzero ones."""
     nx, ny = shape
     k = np.flatnonzero(table.kind[table.polyline] != LINE)

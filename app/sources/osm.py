@@ -2,7 +2,7 @@
 (``out geom``) and GeoJSON (properties are the OSM tags).
 
 Tags read (OSM wiki, Key:aeroway): ``taxiway`` and ``taxilane`` ways become
-yellow centre lines; ``runway`` ways get the markings of aerotrace.maps.markings from
+yellow centre lines; ``runway`` ways get the markings of aerotrace.sources.markings from
 their end nodes, ``width`` and ``ref`` (designators "09L/27R"); a
 ``holding_position`` node on a taxiway gets a pattern A holding position
 across it (pattern B rails where ``holding_position:type=ILS``), its dashed
@@ -22,12 +22,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import geometry, mapfile
+from aerotrace.method import geometry
+from aerotrace.map import mapfile
 from aerotrace.checks import MAX_LENGTH
-from aerotrace.maps import markings
+from aerotrace.sources import markings
 from aerotrace.errors import MapError
-from aerotrace.maps.paths import polyline, rectangle
-from aerotrace.maps.projection import LocalProjection
+from aerotrace.sources.paths import polyline, rectangle
+from aerotrace.sources.projection import LocalProjection
 
 DEFAULT_TAXIWAY_WIDTH = 23.0     # when a taxiway has no width tag (code E, Annex 14 3.9.3)
 NEAR_TAXIWAY = 2.0               # metres: a holding position this close to a taxiway lies on it

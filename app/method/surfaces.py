@@ -7,9 +7,9 @@ wavelength, so a far pixel gets the average instead of an alias.
 
 import numpy as np
 
-from aerotrace.coverage import band_coverage
+from aerotrace.method.coverage import band_coverage
 
-PLAIN, ASPHALT, CONCRETE, GRASS = range(4)   # aerotrace.mapfile.SURFACES, in order
+PLAIN, ASPHALT, CONCRETE, GRASS = range(4)   # aerotrace.map.mapfile.SURFACES, in order
 # (wavelength m, amplitude, seed) per octave.
 OCTAVES = {
     ASPHALT: ((0.35, 0.05, 1), (1.7, 0.035, 2), (9.0, 0.05, 3)),

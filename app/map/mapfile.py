@@ -1,7 +1,7 @@
 """Map files, format ``aerotrace-map/1``: JSON in metres on the plane z = 0.
 
 Reading checks the file's structure (keys, types, colours, widths); the
-geometric checks on points and normals belong to ``aerotrace.polylines``.  Every
+geometric checks on points and normals belong to ``aerotrace.map.polylines``.  Every
 fault raises ``MapError`` naming the file, polyline and vertex.
 """
 
@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from aerotrace import camera as camera_mod
-from aerotrace.camera import Camera
+from aerotrace.scene import camera as camera_mod
+from aerotrace.scene.camera import Camera
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH
-from aerotrace.color import parse_hex
-from aerotrace import polylines
+from aerotrace.output.color import parse_hex
+from aerotrace.map import polylines
 from aerotrace.errors import MapError, UserError
 
 FORMAT = "aerotrace-map/1"
@@ -46,7 +46,7 @@ class Polyline:
     """One painted line as the map file gives it (normals still optional)."""
 
     points: np.ndarray          # (n, 2) float64, metres
-    normals: np.ndarray | None  # (n, 2, 2) float64 (arriving, leaving) or None: derived by aerotrace.polylines
+    normals: np.ndarray | None  # (n, 2, 2) float64 (arriving, leaving) or None: derived by aerotrace.map.polylines
     closed: bool
     width: float                # full painted width, metres (the paper's w is half)
     color: tuple                # sRGB (r, g, b, a) in [0, 1]

@@ -8,8 +8,8 @@ their ends, width and marking class.
 
 import numpy as np
 
-from aerotrace.maps import strokes
-from aerotrace.maps.paths import bar, polyline, steps
+from aerotrace.sources import strokes
+from aerotrace.sources.paths import bar, polyline, steps
 
 WHITE = "#f4f4f0"      # runway markings are white (5.2.1.4)
 YELLOW = "#f2c200"     # taxiway and holding markings are yellow (5.2.1.5)

@@ -22,10 +22,10 @@ import math
 
 import numpy as np
 
-from aerotrace import mapfile
-from aerotrace.maps import markings
-from aerotrace.maps.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
-from aerotrace.maps.paths import Path, bar, path_line, polyline, steps
+from aerotrace.map import mapfile
+from aerotrace.sources import markings
+from aerotrace.sources.markings import TAXI_CENTRE, TAXI_EDGE, TAXI_EDGE_GAP, YELLOW
+from aerotrace.sources.paths import Path, bar, path_line, polyline, steps
 
 TAXIWAY_WIDTH = 23.0            # Annex 14 3.9.3: code E taxiway, 23 m
 FILLET_RADIUS = 50.0            # centre-line turn radius at junctions

@@ -1,0 +1,1 @@
+"""The benchmark: frame times against baselines, and pictures against a supersampled truth."""

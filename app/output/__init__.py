@@ -1,0 +1,1 @@
+"""What leaves the renderer: colour conversion, PNG files and video, written only when complete."""
