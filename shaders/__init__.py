@@ -1,1 +1,1 @@
-"""GLSL sources of the reverse tracer, shipped with the package (see trace.frag)."""
+"""GLSL sources of the reverse tracer, shipped with the package (see trace.glsl)."""

@@ -158,7 +158,7 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     res = subprocess.run([sys.executable, "-m", "aerotrace", "export-web", site / "aerotrace" / "data" / "fig1.json",
                           "--out", web], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert (web / "viewer.js").is_file() and (web / "shaders" / "trace.frag").is_file()
+    assert (web / "viewer.js").is_file() and (web / "shaders" / "single_pass.frag").is_file()
     where = subprocess.run([sys.executable, "-c", "import aerotrace; print(aerotrace.__file__)"], capture_output=True,
                            text=True, cwd=tmp_path, env=env).stdout
     assert where.startswith(str(site))

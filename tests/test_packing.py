@@ -1,5 +1,5 @@
 """The CPU-GPU contract: pack_scene's textures, decoded in numpy the way
-shaders/trace.frag decodes them with the #defines it is compiled with, give
+shaders/layout.glsl decodes them with the #defines it is compiled with, give
 back the segment table and the domain grid."""
 
 import numpy as np
@@ -148,3 +148,16 @@ def test_every_generated_define_is_used_by_a_shader():
                     if f.name.endswith((".frag", ".vert", ".glsl")))
     unused = [name for name in written if not re.search(rf"\b{name}\b", code)]
     assert not unused
+
+
+def test_every_pass_is_an_entry_file_over_the_trace_library():
+    """programs.PASSES names exactly the shaders that include trace.glsl, each
+    with one main() of its own, and the library has none."""
+    from importlib import resources
+    from aerotrace.gpu import programs
+    folder = resources.files("aerotrace.shaders")
+    over_trace = {f.name for f in folder.iterdir() if f.name.endswith(".frag")
+                  and '#include "trace.glsl"' in f.read_text(encoding="utf-8")}
+    assert over_trace == set(programs.PASSES)
+    for name in programs.PASSES:
+        assert programs.shader_source(name).count("void main()") == 1

@@ -34,7 +34,7 @@ def valid(camera):
 
 
 def pixels(camera, size):
-    """Per pixel, as trace.frag's pixel_of: hits, hit point, footprint's long
+    """Per pixel, as pixel.glsl's pixel_of: hits, hit point, footprint's long
     side, and its distance from below the eye."""
     _, t0, p0, jx, jy = reference.hit_points(camera, *size)
     hits = np.isfinite(t0)
@@ -96,7 +96,7 @@ def test_the_least_footprint_is_exact_straight_down():
 @settings(max_examples=150, deadline=None)
 @given(cameras, st.sampled_from(SIZES))
 def test_no_tap_falls_on_the_map_where_none_can_reach_it(camera, size):
-    """trace.frag's test for the map (the box of the taps' span, the long
+    """farfield.glsl's test for the map (the box of the taps' span, the long
     side kept within the distance from below the eye) fails at every pixel
     of a frame whose taps visibility says cannot reach the map."""
     camera = valid(camera)
@@ -139,7 +139,7 @@ class Occupied:
 @settings(max_examples=150, deadline=None)
 @given(cameras, st.sampled_from(SIZES), st.booleans(), st.booleans(), st.booleans())
 def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, paper, occupied):
-    """Every pixel that trace.frag would trace lies in a BASE rectangle,
+    """Every pixel that the trace would trace lies in a BASE rectangle,
     every pixel that the far field takes part of (in a frame whose taps can
     reach the map) in one with the taps, every pixel with some ground in
     one that is not SKY; the rectangles tile the image."""

@@ -67,9 +67,10 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
     for name in site.SHADERS:
         text = (folder / "shaders" / name).read_text()
         assert text.startswith("#version 300 es\n") and "#version 330" not in text and "#include" not in text
-    assert all(f"#define {k} " in (folder / "shaders" / "trace.frag").read_text() for k in packing.shader_defines())
-    assert doc["variants"]["smooth-base-far"] == programs.variant_defines("smooth", far_field=True,
-                                                                         frame_pass=programs.BASE_PASS)
+    for name in site.PAGE_PASSES:
+        assert all(f"#define {k} " in (folder / "shaders" / name).read_text() for k in packing.shader_defines())
+    assert doc["variants"]["smooth-base-far"] == {"shader": programs.BASE_PASS,
+                                                  "defines": programs.variant_defines("smooth", far_field=True)}
     far = doc["far_field"]
     coarse, fine = ([load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
     assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
@@ -85,11 +86,10 @@ def test_every_variant_compiles_as_glsl_es(exports, tmp_path):
     valid GLSL ES 3.00 (the browser tests compile only those they use)."""
     _, folder = exports("styled", doc=STYLED)
     doc = json.loads((folder / "manifest.json").read_text())
-    trace = (folder / "shaders" / "trace.frag").read_text()
-    head, rest = trace.split("\n", 1)
-    for name, defines in doc["variants"].items():
+    for name, variant in doc["variants"].items():
+        head, rest = (folder / "shaders" / variant["shader"]).read_text().split("\n", 1)
         path = tmp_path / f"{name}.frag"
-        path.write_text("\n".join([head, *(f"#define {k} {v}" for k, v in defines.items()), rest]))
+        path.write_text("\n".join([head, *(f"#define {k} {v}" for k, v in variant["defines"].items()), rest]))
         res = subprocess.run(["glslangValidator", str(path)], capture_output=True, text=True)
         assert res.returncode == 0, f"{name}: {res.stdout}"
     for name in ("fullscreen.vert", "present.frag"):

@@ -5,7 +5,7 @@ metres: more than the trace's coverage can resolve (it clamps footprints to
 2 aa_margin so fringes stay inside listed cells), and a single ray per pixel
 then samples lines and dashes at random, which shimmers as the camera moves.
 The footprint is a long thin parallelogram there, and its two sides fail
-differently (shaders/trace.frag, far_mean, finish and the weights;
+differently (shaders/farfield.glsl: far_mean and the weights; pixel.glsl: finish;
 aerotrace.gpu.footprint):
 
 - across, its short side: the trace resolves it exactly up to FAR_FROM
@@ -67,7 +67,7 @@ import numpy as np
 from aerotrace.gpu import visibility
 from aerotrace.output.color import linear_to_srgb
 from aerotrace.gpu.passes import Passes
-from aerotrace.gpu.programs import bind
+from aerotrace.gpu.programs import BAKE_PASS, bind
 
 TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
 COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
@@ -260,7 +260,7 @@ class FarField:
 
     def _bake_variant(self, grid_layout, level):
         """The BAKE variant set for a level's texels, the scene's textures bound."""
-        variant = self.programs.get("smooth", bake=True)
+        variant = self.programs.get("smooth", frame_pass=BAKE_PASS)
         variant.set_all(bake_uniforms(grid_layout, level))
         bind(self.textures)
         return variant

@@ -1,6 +1,6 @@
 """Who draws a pixel's footprint on the plane: the trace, the far field, or
 the trace with the far field's correction along the footprint's long side
-(aerotrace.gpu.farfield says why).  The weights are trace.frag's far_weight
+(aerotrace.gpu.farfield says why).  The weights are farfield.glsl's far_weight
 and along_weight; app/gpu/visibility.py bounds them per square of the image.
 """
 
@@ -9,7 +9,7 @@ import numpy as np
 from aerotrace.output.color import LUMA
 
 # The far field's share of a pixel: 0 up to FAR_FROM aa_margin of the footprint's short
-# side, 1 from FAR_ALL (trace.frag far_weight); the correction along the long side: 0 up
+# side, 1 from FAR_ALL (farfield.glsl far_weight); the correction along the long side: 0 up
 # to ALONG_FROM aa_margin of the long side, 1 from ALONG_ALL (along_weight).  Chosen by
 # the fidelity benchmark (aerotrace.bench.fidelity, docs/performance.md).
 FAR_FROM, FAR_ALL = 4.0, 8.0
@@ -30,7 +30,7 @@ FAR_LOD_BIAS = -1.5
 
 
 def weights(jx, jy, aa_margin, scale=1.0):
-    """(far, along) of footprints with steps jx, jy (..., 2), as trace.frag's
+    """(far, along) of footprints with steps jx, jy (..., 2), as farfield.glsl's
     far_weight and along_weight times (1 - far): the far field's share of
     each pixel and the share of the correction along its long side; scale,
     the picture's pixel side over the sample's (far_scale)."""
@@ -57,7 +57,7 @@ def least_width(jx, jy, dist, texel, aa_margin, scale=1.0):
 
 
 def shader_defines():
-    """The far field's constants as #defines for trace.frag."""
+    """The far field's constants as #defines for farfield.glsl."""
     return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),
             "ALONG_ALL": repr(ALONG_ALL), "FAR_MAX_TAPS": FAR_MAX_TAPS, "ALONG_MAX_TAPS": ALONG_MAX_TAPS,
             "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD),

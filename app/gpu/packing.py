@@ -1,6 +1,6 @@
 """The scene packed into texture contents: pure numpy, the one place that
 knows the texture layouts.  They are documented again, with the same names,
-at the top of shaders/trace.frag, which reads every constant below (and the
+in shaders/layout.glsl, which reads every constant below (and the
 list-entry bits of aerotrace.scene.domains, the codes of aerotrace.scene.segments and
 aerotrace.method.surfaces) through ``shader_defines``: each is written once.
 """
@@ -51,7 +51,7 @@ class PackedScene:
     origin: np.ndarray
     aa_margin: float
     reference: tuple        # the cells' reference point, cell units
-    long_lists: bool        # some cell's list is continued (LONG_LIST): trace.frag's LONG_LISTS code
+    long_lists: bool        # some cell's list is continued (LONG_LIST): shade.glsl's LONG_LISTS code
     block_classes: np.ndarray   # (nby, nbx, 5) bool: the trace classes a block's cells hold (not a texture:
                                 # passes.TRACE_CLASSES order, styled + 2 curved, then covered), for
                                 # visibility.Occupancy

@@ -14,14 +14,15 @@ from aerotrace.gpu import passes
 from aerotrace.scene.segments import LINE
 
 MODES = {"smooth": 0, "paper": 1}
-# shaders/trace.frag PASS: one pass, the frame's base pass and trace passes (gpu/passes.py), or
-# the ground alone (a frame that traces nothing, app/gpu/visibility.py), and the cover pass (cells one
-# area covers whole)
-SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS = 0, 1, 2, 3, 4
-PASSES = {"SINGLE_PASS": SINGLE_PASS, "BASE_PASS": BASE_PASS, "TRACE_PASS": TRACE_PASS, "GROUND_PASS": GROUND_PASS,
-          "COVER_PASS": COVER_PASS}     # trace.frag's PASS codes, #defined by name
+# The passes, each an entry file of shaders/ with its main() over trace.glsl:
+# one pass; the frame's base, trace and cover passes (gpu/passes.py); the
+# ground alone (a frame that traces nothing, gpu/visibility.py); the far
+# field's bake (gpu/farfield.py).
+SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS = (
+    "single_pass.frag", "base_pass.frag", "trace_pass.frag", "ground_pass.frag", "cover_pass.frag", "bake.frag")
+PASSES = (SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS)
 FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
-# trace.frag's far-field samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
+# farfield.glsl's samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
 # window, the fine blocks' residency (gpu/farfield.py)
 FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
 FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
@@ -62,10 +63,10 @@ def bind(textures, far_textures=()):
 class Variant:
     """One compiled variant: its program and vertex array (a full-screen triangle)."""
 
-    def __init__(self, ctx, defines, uniforms):
+    def __init__(self, ctx, entry, defines, uniforms):
         self.ctx = ctx
         self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
-                                   fragment_shader=shader_source("trace.frag", defines))
+                                   fragment_shader=shader_source(entry, defines))
         self.vao = ctx.vertex_array(self.program, [])
         # The uniforms the compiler kept, looked up once: `name in program`
         # walks every member, and a frame sets dozens.
@@ -112,23 +113,22 @@ def scene_uniforms(packed, table):
 
 def scene_defines(table, packed):
     """The #defines of one scene: its ground's surface and the surfaces its
-    areas use, a bit per code (trace.frag compiles only those surfaces'
+    areas use, a bit per code (the trace compiles only those surfaces'
     code), and whether a cell's list is continued (packing.LONG_LIST)."""
     used = np.unique(table.surface[table.kind != LINE]).astype(int)
     return {"GROUND_SURFACE": int(table.ground), "AREA_SURFACES": int(np.bitwise_or.reduce(1 << used, initial=0)),
             "LONG_LISTS": int(packed.long_lists)}
 
 
-def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, bake=False,
-                    frame_pass=SINGLE_PASS, styled=True, taps=True, curved=True, tier=0):
-    """The #defines that select one variant of trace.frag (beside the
-    scene's shader_defines); taps=False: the far field without its taps, for
-    a frame whose taps cannot reach the map; curved=False: a trace for
-    blocks whose segments are all straight; tier, the far field's tiers its
-    taps read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
+def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, styled=True, taps=True,
+                    curved=True, tier=0):
+    """The #defines that select one variant of a pass (beside the scene's
+    shader_defines); taps=False: the far field without its taps, for a
+    frame whose taps cannot reach the map; curved=False: a trace for blocks
+    whose segments are all straight; tier, the far field's tiers its taps
+    read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
-            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "BAKE": int(bake),
-            "PASS": frame_pass, **PASSES, "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
+            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
             "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
             "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
 
@@ -154,25 +154,24 @@ class Programs:
         self._uniforms = scene_uniforms(packed, table)
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
-    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, bake=False, frame_pass=SINGLE_PASS,
+    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, frame_pass=SINGLE_PASS,
             styled=True, taps=True, curved=True, tier=0):
-        """The variant for a mode and grid view: brute_force tests every line
-        segment at every pixel (a baseline), far_field (a farfield.Layout)
-        blends in the pyramid (taps=False: pixels whose taps can reach no
-        listed block), bake is the pyramid's own top-down pass; frame_pass
-        SINGLE, BASE, TRACE (aerotrace.gpu.passes) or GROUND; styled=False
-        leaves out the code of dashes and caps (for cells that list none),
-        curved=False the curve's (for blocks of straight segments); tier, the
-        far field's tiers the taps read."""
-        key = (mode, bool(show_grid), bool(brute_force), far_field, bool(bake), frame_pass, bool(styled), bool(taps),
+        """The variant of a pass (PASSES) for a mode and grid view:
+        brute_force tests every line segment at every pixel (a baseline),
+        far_field (a farfield.Layout) blends in the pyramid (taps=False:
+        pixels whose taps can reach no listed block); styled=False leaves out
+        the code of dashes and caps (for cells that list none), curved=False
+        the curve's (for blocks of straight segments); tier, the far field's
+        tiers the taps read."""
+        key = (mode, bool(show_grid), bool(brute_force), far_field, frame_pass, bool(styled), bool(taps),
                bool(curved), int(tier))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             bake, frame_pass, styled, taps, curved, tier)}
+                                                             styled, taps, curved, tier)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))
-            self._variants[key] = Variant(self.ctx, defines, uniforms)
+            self._variants[key] = Variant(self.ctx, frame_pass, defines, uniforms)
         return self._variants[key]
 
     def release(self):

@@ -37,7 +37,7 @@ CORNERS = [(..., slice(0, -1), slice(0, -1)), (..., slice(1, None), slice(0, -1)
            (..., slice(0, -1), slice(1, None)), (..., slice(1, None), slice(1, None))]
 SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
 # Which tiers of the far field a rectangle's taps read (gpu/farfield.py): either, by each
-# pixel's level and block (trace.frag far_lod); the fine window alone; the coarse pyramid alone.
+# pixel's level and block (farfield.glsl far_lod); the fine window alone; the coarse pyramid alone.
 BOTH_TIERS, FINE_TIER, COARSE_TIER = 0, 1, 2
 
 
@@ -183,7 +183,7 @@ def ground_directions(camera, width, height):
 
 def taps_can_reach(camera, width, height, lo, hi):
     """Whether a far-field tap of some pixel can fall on the rectangle lo..hi
-    of the plane.  trace.frag keeps a footprint's long side within the hit
+    of the plane.  farfield.glsl keeps a footprint's long side within the hit
     point's distance from below the eye, so a pixel's taps, and the box its
     test for the map spans, lie within half that distance of its hit point:
     within 30 degrees (asin 1/2) of its direction from the eye."""
@@ -261,7 +261,7 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
 
 def tile_bounds(camera, width, height):
     """Per square of TILE x TILE pixels (an array of tile rows, bottom-up, by
-    tile columns), bounds over its pixel centres' rays v (trace.frag's
+    tile columns), bounds over its pixel centres' rays v (pixel.glsl's
     pixel_of): hits, some ray goes down; below, all do; least, the square
     root of the footprint's area at least, and most, its long side at most;
     lo and hi, the box of the hit points where below (the corner rays' hits:
@@ -300,7 +300,7 @@ def tile_bounds(camera, width, height):
 
 def sky_above(camera, width, height, paper):
     """The least ray z of a pixel with any ground in it, with float32's
-    rounding on the GPU: trace.frag's pixel_of gives a pixel ground
+    rounding on the GPU: pixel.glsl's pixel_of gives a pixel ground
     clamp(0.5 - v_z / spread) (smooth) or v_z < 0 (paper)."""
     _, dir00, ddx, ddy = _rays(camera, width, height)
     scale = 1e-5 * (abs(dir00[2]) + width * abs(ddx[2]) + height * abs(ddy[2]))
@@ -346,14 +346,14 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     ground is the far field's colour: gpu/farfield.py; far_texel, the
     pyramid's base texel).  far_scale: the picture's pixel side over a
     sample's, by which the far field's weights scale the footprints
-    (trace.frag far_scale).  tiers: (below, settle), for the far field's
+    (farfield.glsl far_weight).  tiers: (below, settle), for the far field's
     tiers in a frame with taps: a square reads the fine window alone where
     every pixel's filter is narrower than `below` metres (no wider than its
     long side, at most `most`); settle(lo, hi, region) makes the frame's fine
     blocks those squares' boxes (lo, hi) and what the pixels of the image's
     region (x0, y0, x1, y1) around the squares with taps need, and returns
     resident(lo, hi), whether boxes meet them; a square reads the coarse
-    pyramid alone where its hit points meet none (trace.frag far_lod reads
+    pyramid alone where its hit points meet none (farfield.glsl far_lod reads
     the fine window at the frame's blocks alone), either tier elsewhere.  The
     plan's layers: the box of the BASE squares that meet each of the
     occupancy's layers (its trace pass is drawn over that box alone)."""

@@ -203,7 +203,7 @@ def _check_pairs(counts, size):
 
 
 # A list entry's bits (the module docstring; read back by aerotrace.method.reference and,
-# as #defines, by shaders/trace.frag).
+# as #defines, by shaders/layout.glsl).
 MARKER = 1 << 31
 SEGMENT_BITS = 28
 SEGMENT_MASK = (1 << SEGMENT_BITS) - 1

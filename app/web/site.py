@@ -1,7 +1,8 @@
 """The web viewer: a static site that flies over one scene in a browser
 (WebGL2), from the same shaders and packed textures as the desktop.
 
-``export_site`` writes the page (index.html and viewer.js of this package), the trace shaders assembled from shaders/ with a GLSL ES
+``export_site`` writes the page (index.html and its modules, app/web/page), the
+passes' shaders assembled from shaders/ (an entry file and its includes) with a GLSL ES
 3.00 preamble in place of ``#version 330 core`` (the scene's #defines and
 the method are those of the desktop; the page adds only each variant's
 selection #defines, listed in the manifest), the packed textures as
@@ -33,8 +34,10 @@ from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
 from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints
 
-FORMAT = "aerotrace-web/1"
-PAGE_FILES = ("index.html", "viewer.js")
+FORMAT = "aerotrace-web/2"
+# The page: index.html and its ES modules (app/web/page), copied to the site's top.
+PAGE = resources.files("aerotrace.web").joinpath("page")
+PAGE_FILES = tuple(sorted(f.name for f in PAGE.iterdir() if f.name.endswith((".html", ".js"))))
 # The preamble of every exported shader: GLSL ES 3.00 has no default
 # precision for float in fragment shaders, nor for integer samplers.
 ES_PREAMBLE = "\n".join([
@@ -44,7 +47,10 @@ ES_PREAMBLE = "\n".join([
     "precision highp sampler2D;",
     "precision highp usampler2D;",
 ])
-SHADERS = ("trace.frag", "fullscreen.vert", "present.frag")
+# The passes the page draws (programs.PASSES but the bake: the page reads the
+# pyramid the export baked), and its other shaders.
+PAGE_PASSES = (programs.SINGLE_PASS, programs.BASE_PASS, programs.TRACE_PASS, programs.COVER_PASS)
+SHADERS = (*PAGE_PASSES, "fullscreen.vert", "present.frag")
 # The browser's texture limit is only known in the page; the far field is
 # exported for textures up to this side (WebGL2 guarantees 2048, common
 # hardware and SwiftShader give 8192 or more).
@@ -61,29 +67,33 @@ def es_source(name, defines=None):
 
 
 def variants(far_field):
-    """The trace variants the page draws with, by name: their selection
-    #defines (programs.variant_defines), chosen as Tracer._prepare does."""
+    """The trace variants the page draws with, by name: their pass (the
+    entry file) and selection #defines (programs.variant_defines), chosen as
+    Tracer._prepare does."""
+    def variant(frame_pass, mode, **selection):
+        return {"shader": frame_pass, "defines": programs.variant_defines(mode, **selection)}
+
     out = {}
     for mode in gpu.MODES:
         fars = (False, True) if far_field and mode == "smooth" else (False,)
         for far in fars:
             suffix = "-far" if far else ""
-            out[f"{mode}-base{suffix}"] = programs.variant_defines(mode, far_field=far, frame_pass=programs.BASE_PASS)
-            out[f"{mode}-grid{suffix}"] = programs.variant_defines(mode, show_grid=True, far_field=far)
-            out[f"{mode}-single{suffix}"] = programs.variant_defines(mode, far_field=far)   # the default
-        for name, depth, selection in later_passes():
-            out[f"{mode}-{name}"] = programs.variant_defines(mode, **selection)
+            out[f"{mode}-base{suffix}"] = variant(programs.BASE_PASS, mode, far_field=far)
+            out[f"{mode}-grid{suffix}"] = variant(programs.SINGLE_PASS, mode, show_grid=True, far_field=far)
+            out[f"{mode}-single{suffix}"] = variant(programs.SINGLE_PASS, mode, far_field=far)   # the default
+        for name, depth, frame_pass, selection in later_passes():
+            out[f"{mode}-{name}"] = variant(frame_pass, mode, **selection)
     return out
 
 
 def later_passes():
     """The passes after the base pass as the page draws them, every one (the
-    renderer draws those a frame's blocks hold): (name, depth, the
+    renderer draws those a frame's blocks hold): (name, depth, the pass, the
     variant_defines that select it)."""
     out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", passes.trace_depth(styled, curved),
-            {"frame_pass": programs.TRACE_PASS, "styled": styled, "curved": curved})
+            programs.TRACE_PASS, {"styled": styled, "curved": curved})
            for styled, curved in passes.TRACE_CLASSES]
-    return out + [("cover", passes.COVER_DEPTH, {"frame_pass": programs.COVER_PASS})]
+    return out + [("cover", passes.COVER_DEPTH, programs.COVER_PASS, {})]
 
 
 def _camera_entry(cam):
@@ -141,7 +151,7 @@ def manifest(sc, renderer, textures, far):
         "format": FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
         "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
         "far_field": far, "variants": variants(far is not None),
-        "later_passes": [[name, depth] for name, depth, _ in later_passes()],
+        "later_passes": [[name, depth] for name, depth, _, _ in later_passes()],
         # Texture units past the scene's (its textures take 0.. in their order) and the widest row.
         "units": {**programs.FAR_FIELD_UNITS,
                   "base_under": passes.UNDER_UNIT},
@@ -215,11 +225,11 @@ def export_site(sc, ctx, out):
 def _write_site(sc, renderer, folder):
     (folder / "shaders").mkdir()
     for name in PAGE_FILES:
-        shutil.copyfile(resources.files("aerotrace.web").joinpath(name), folder / name)
+        shutil.copyfile(PAGE.joinpath(name), folder / name)
     scene_defines = {**packing.shader_defines(), **footprint.shader_defines(),
                      **programs.scene_defines(sc.table, renderer.packed)}
     for name in SHADERS:
-        defines = scene_defines if name == "trace.frag" else None
+        defines = scene_defines if name in PAGE_PASSES else None
         (folder / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
     doc = manifest(sc, renderer, _textures(renderer.packed, folder), _write_far_field(renderer, folder))
     (folder / "manifest.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")

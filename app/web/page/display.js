@@ -1,0 +1,122 @@
+// What the page shows: the view drawn (traced unless the picture already
+// shows it), the on-screen display, the view kept in the address bar, the
+// segments tested per pixel, and screenshots.
+import { flightCamera, flightFrom } from "./flight.js";
+import { presentFrame, Target, trace } from "./frame.js";
+import { api, elements, params, state } from "./state.js";
+
+export const currentCamera = () => state.fixed || flightCamera(state.flight);
+
+function resize() {
+  const canvas = elements.canvas, ratio = window.devicePixelRatio || 1;
+  const w = Math.max(1, Math.round(canvas.clientWidth * ratio)), h = Math.max(1, Math.round(canvas.clientHeight * ratio));
+  if (canvas.width !== w || canvas.height !== h || !state.target) {
+    canvas.width = w; canvas.height = h;
+    if (state.target) state.target.release();
+    state.target = new Target(w, h);
+    state.drawn = null;
+  }
+}
+
+// The display's lines (the desktop's, window/viewer.py), with the help and the page's own keys under F1.
+function osdLines(cam) {
+  const d = state.display, manifest = state.manifest;
+  const f = state.fixed ? flightFrom(state.fixed, state.flight.speed) : state.flight;
+  const [x, y, z] = cam.eye;
+  const n = (v, w, p = 1) => v.toFixed(p).padStart(w);
+  const far = !d.far_field || d.paper ? ""
+    : state.farTextures ? `   [far field${api.farFirstLevel ? ` from level ${api.farFirstLevel}` : ""}]`
+    : manifest.far_field ? "   [far field: too large for this browser's textures]"
+    : "   [far field: none, the grid is too large]";
+  const lines = [
+    `${n(state.fps, 5)} fps  ${n(state.frameMs, 6)} ms  resolution x${state.resolution.scale.toFixed(2)}`,
+    `x ${n(x, 9)}  y ${n(y, 9)}  height ${n(z, 7)} m`,
+    `heading ${n(((90 - f.heading) % 360 + 360) % 360, 5)}  pitch ${n(f.pitch, 5)}  speed x${f.speed.toFixed(2)}`,
+    `${d.paper ? "paper" : "smooth"} mode   ${state.testedMean.toFixed(2)} segments tested per pixel` + far +
+      (d.grid ? "   [grid]" : "") + (d.heat ? "   [heat]" : ""),
+    `${manifest.name}   F1 help  F2 hide`];
+  const page = ["In this page: F12 or the Screenshot button downloads the PNG and its camera JSON;",
+                "Esc or C releases the mouse; a click captures it; the address holds the view."];
+  return d.help ? lines.concat([`WebGL2 on ${api.renderer}`], manifest.keys.help, page) : lines;
+}
+
+// Trace the view at a scale of the canvas unless the picture already shows it, then present it.
+export function draw(scale) {
+  resize();
+  const canvas = elements.canvas, d = state.display, cam = currentCamera();
+  const traced = [Math.max(1, Math.round(canvas.width * scale)), Math.max(1, Math.round(canvas.height * scale))];
+  const shown = JSON.stringify([cam, d.paper, d.grid, d.far_field, traced]);
+  if (shown !== state.drawn) {
+    trace(cam, traced[0], traced[1], d);
+    state.drawn = shown;
+    api.traced += 1;
+  }
+  presentFrame(traced, d);
+  api.rest = scale === 1 && shown === state.drawn;
+  if (api.rest) keepAddress(cam);
+  // For a headless screenshot: the canvas says when it holds the view at full resolution.
+  canvas.toggleAttribute("data-full-resolution", api.rest);
+  api.tracedSize = state.tracedSize = traced;
+  elements.osd.hidden = !d.osd;
+  elements.tools.hidden = !d.osd;        // osd=0: nothing but the picture
+  if (d.osd) elements.osd.textContent = osdLines(cam).join("\n");
+}
+
+// The view in the address bar, so that a link shows it again.
+function keepAddress(cam) {
+  const view = new URLSearchParams(params);
+  for (const key of ["eye", "look_at", "up"]) view.set(key, cam[key].join(","));
+  view.set("fov", String(cam.fov));
+  view.set("mode", state.display.paper ? "paper" : "smooth");
+  const text = `?${view.toString().replace(/%2C/g, ",")}`;
+  if (text !== state.address) {
+    state.address = text;
+    history.replaceState(null, "", text);
+  }
+}
+
+// The segments tested per pixel, read back from the picture's alpha now and then.
+export function readTested() {
+  const gl = state.gl, [w, h] = state.tracedSize;
+  const data = new Float32Array(w * h * 4);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, state.target.fbo);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.FLOAT, data);
+  let sum = 0;
+  for (let i = 3; i < data.length; i += 4) sum += data[i];
+  state.testedMean = sum / (w * h);
+}
+
+function download(blob, name) {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+
+// The view at full resolution as PNG, with its camera (aerotrace render --camera FILE reproduces it).
+export function screenshot() {
+  draw(1);
+  const cam = currentCamera();
+  const stamp = new Date().toISOString().replace(/[-:]/g, "").replace("T", "-").replace(/\..*/, "");
+  const name = `aerotrace-${stamp}`;
+  const text = JSON.stringify({ format: state.manifest.camera_format, eye: cam.eye, look_at: cam.look_at, up: cam.up,
+                                fov: cam.fov }, null, 2);
+  elements.canvas.toBlob((png) => {
+    download(png, `${name}.png`);
+    download(new Blob([text + "\n"], { type: "application/json" }), `${name}.json`);
+  }, "image/png");
+}
+
+// The canvas as presented: RGBA rows bottom-up, base64 (api.pixels, for the tests).
+export function pixels() {
+  const gl = state.gl, canvas = elements.canvas;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  const data = new Uint8Array(canvas.width * canvas.height * 4);
+  gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, data);
+  let text = "";
+  for (let i = 0; i < data.length; i += 0x8000) text += String.fromCharCode.apply(null, data.subarray(i, i + 0x8000));
+  return { width: canvas.width, height: canvas.height, rgba: btoa(text) };
+}

@@ -1,0 +1,125 @@
+// A frame in the desktop's passes (app/gpu/passes.py): a base pass that
+// writes a depth routing each pixel to the trace pass it needs, the trace
+// passes drawn with the depth test EQUAL and added (additive blend into
+// RGBA32F: EXT_float_blend), or one pass (the default, see start); then the
+// present pass (sRGB) into the canvas.
+import { cameraUniforms } from "./camera.js";
+import { Program } from "./program.js";
+import { sampling } from "./textures.js";
+import { elements, PageError, state } from "./state.js";
+
+// The variant of the manifest by name, compiled on first use with its uniforms.
+function variant(name) {
+  if (!state.programs[name]) {
+    const { shader, defines } = state.manifest.variants[name];
+    const p = new Program(shader, defines, `${shader} (${name})`);
+    p.setAll(state.sceneUniforms);
+    if (name.endsWith("-far")) p.setAll(state.farUniforms);
+    state.programs[name] = p;
+  }
+  return state.programs[name];
+}
+
+// The frame's float picture, the base pass's ground under it, and a depth buffer.
+export class Target {
+  constructor(width, height) {
+    const gl = state.gl;
+    this.width = width; this.height = height;
+    const texture = (filter) => {
+      const tex = gl.createTexture();
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, width, height);
+      sampling(filter);
+      return tex;
+    };
+    this.picture = texture(gl.getExtension("OES_texture_float_linear") ? gl.LINEAR : gl.NEAREST);   // upscaled
+    this.under = texture(gl.NEAREST);
+    this.depth = gl.createRenderbuffer();
+    gl.bindRenderbuffer(gl.RENDERBUFFER, this.depth);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT32F, width, height);
+    const fbo = (colours) => {
+      const f = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, f);
+      colours.forEach((tex, i) => gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0 + i, gl.TEXTURE_2D, tex, 0));
+      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, this.depth);
+      gl.drawBuffers(colours.map((_, i) => gl.COLOR_ATTACHMENT0 + i));
+      if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) {
+        throw new PageError("the frame's float framebuffer is not complete on this browser");
+      }
+      return f;
+    };
+    this.base = fbo([this.picture, this.under]);
+    this.fbo = fbo([this.picture]);
+  }
+
+  release() {
+    const gl = state.gl;
+    [this.base, this.fbo].forEach((f) => gl.deleteFramebuffer(f));
+    [this.picture, this.under].forEach((t) => gl.deleteTexture(t));
+    gl.deleteRenderbuffer(this.depth);
+  }
+}
+
+function bindTextures(far) {
+  const gl = state.gl;
+  Object.keys(state.manifest.textures).forEach((name, unit) => {
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    gl.bindTexture(gl.TEXTURE_2D, state.textures[name].tex);
+  });
+  if (far) {
+    state.farTextures.forEach((tex, k) => {
+      gl.activeTexture(gl.TEXTURE0 + state.manifest.units.farfield + k);
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+    });
+  }
+}
+
+// One frame of camera cam into the lower-left width x height pixels of the target.
+export function trace(cam, width, height, d) {
+  const gl = state.gl, units = state.manifest.units, target = state.target;
+  const mode = d.paper ? "paper" : "smooth";
+  const far = d.far_field && !d.paper && state.farTextures !== null;
+  const suffix = far ? "-far" : "";
+  const uniforms = { ...cameraUniforms(cam, width, height), tile_origin: [0, 0] };
+  bindTextures(far);
+  if (d.grid || !state.classed) {             // one pass (the grid view, and by default)
+    const p = variant(`${mode}-${d.grid ? "grid" : "single"}${suffix}`);
+    p.setAll(uniforms);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
+    p.draw(width, height);
+    return;
+  }
+  const base = variant(`${mode}-base${suffix}`);
+  base.setAll(uniforms);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, target.base);
+  gl.enable(gl.DEPTH_TEST);
+  gl.depthFunc(gl.ALWAYS);
+  gl.depthMask(true);
+  base.draw(width, height);
+  gl.activeTexture(gl.TEXTURE0 + units.base_under);
+  gl.bindTexture(gl.TEXTURE_2D, target.under);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
+  gl.depthFunc(gl.EQUAL);
+  gl.depthMask(false);
+  gl.enable(gl.BLEND);
+  gl.blendFunc(gl.ONE, gl.ONE);
+  for (const [name, depth] of state.manifest.later_passes) {   // site.later_passes
+    const p = variant(`${mode}-${name}`);
+    p.setAll({ ...uniforms, base_under: units.base_under, pass_depth: depth });
+    p.draw(width, height);
+  }
+  gl.disable(gl.BLEND);
+  gl.disable(gl.DEPTH_TEST);
+  gl.depthMask(true);
+}
+
+// The traced part of the picture, upscaled to the canvas through the sRGB curve.
+export function presentFrame(traced, d) {
+  const gl = state.gl, canvas = elements.canvas;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.activeTexture(gl.TEXTURE0);
+  gl.bindTexture(gl.TEXTURE_2D, state.target.picture);
+  state.present.setAll({ frame: 0, traced, screen: [canvas.width, canvas.height], heat: d.heat,
+                         heat_max: state.manifest.heat_max });
+  state.present.draw(canvas.width, canvas.height);
+}

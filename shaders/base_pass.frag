@@ -1,0 +1,27 @@
+#version 330 core
+#include "trace.glsl"
+
+// The base pass: the picture without lines (sky, ground, the far field), the
+// ground colour and its weight in the picture for the trace passes, and the
+// depth that routes the pixel to them: TRACE_DEPTH where its list holds
+// anything, one more where it lists a dashed or capped line and two more
+// where its block lists a curved segment (the trace variants with that
+// code), 1 where the base pass is all.
+layout(location = 1) out vec4 under;
+
+void main() {
+    Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
+    vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
+    float keep;
+    frag = vec4(finish(px, ground, ground, keep), 0.0);
+    under = vec4(ground, px.ground * keep);
+    bool curved;
+    uint head = list_head(px.cell, curved);
+    bool listed = px.listed && (head & COUNT_MASK) != 0u;
+    // Cells with dashes or caps, and cells of blocks with curved segments, go
+    // to the trace variants that have their code (passes.trace_depth); cells
+    // one area covers whole to the cover pass.
+    gl_FragDepth = !listed ? 1.0
+                 : ((head >> COVERED_SHIFT) & 1u) != 0u ? COVER_DEPTH
+                 : TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved));
+}

@@ -1,0 +1,103 @@
+// A pixel's ray, its hit on the plane and its footprint (method.md, steps
+// 1-2), and the picture finished from the plane's colour there.
+
+uniform ivec2 eye_cell;        // the eye's cell (may lie outside the grid)
+uniform vec3 eye_local;        // the eye relative to that cell's corner; z = height
+uniform vec3 dir00;            // ray direction at the image's pixel corner (0, 0)
+uniform vec3 ddx;              // its change per pixel to the right
+uniform vec3 ddy;              // its change per pixel up
+uniform vec2 tile_origin;      // this tile's lower-left pixel in the whole image
+
+// What a pixel's ray gives, before any list is walked.
+struct Pixel {
+    float ground;    // the part of the pixel below the horizon (smooth), or 0 / 1 (paper)
+    ivec2 cell;      // list1: the domain of p0, clamped to the grid
+    bool listed;     // p0 on the grid (and, with the far field, not all far field)
+    bool hits;       // the ray meets the plane (within a million cells of the grid)
+    bool traced;     // it does, and the far field does not take all
+    vec2 p0;         // the hit point from its cell's corner
+    vec2 pos;        // the hit point from the grid's origin
+    vec2 jx, jy;     // its footprint: steps per pixel right and up
+    float far;       // how much the far field takes (0 without it)
+    float along;     // how much of the correction along the long side the traced part takes (finish)
+    float dist;      // the hit point's distance from the point below the eye
+};
+
+Pixel pixel_of(vec2 pixel) {
+    Pixel px;
+    vec3 v = dir00 + pixel.x * ddx + pixel.y * ddy;          // the ray (3) through this pixel
+    float t0 = plane_hit(eye_local.z, v);                     // (4)-(5)
+    // Part of the pixel below the horizon (smooth) or all or nothing (paper).
+    float spread = max(abs(ddx.z) + abs(ddy.z), 1e-12);
+    px.ground = paper_mode ? float(v.z < 0.0) : clamp(0.5 - v.z / spread, 0.0, 1.0);
+    // Off the plane (t0 < 0) the hit point is meaningless; it is kept finite
+    // and its list empty instead of branching around the work.
+    bool hits = t0 > 0.0;
+    float t = hits ? t0 : 0.0;
+    vec2 rel = eye_local.xy + v.xy * t;                       // p0 from the eye's cell corner
+    vec2 steps = floor(rel / cell_size);
+    vec2 cell_f = vec2(eye_cell) + steps;                     // list1: the domain of p0
+    px.listed = hits && all(greaterThanEqual(cell_f, vec2(0.0))) && all(lessThan(cell_f, vec2(grid_shape)));
+#if BRUTE_FORCE
+    px.cell = ivec2(clamp(cell_f, vec2(-1e6), vec2(1e6)));   // off the grid too
+#else
+    px.cell = ivec2(clamp(cell_f, vec2(0.0), vec2(grid_shape - 1)));
+#endif
+    px.p0 = rel - (vec2(px.cell) - vec2(eye_cell)) * cell_size;  // p0 from its own cell's corner
+    px.jx = hits ? hit_step(v, ddx, t) : vec2(0.0);
+    px.jy = hits ? hit_step(v, ddy, t) : vec2(0.0);
+    px.pos = rel + vec2(eye_cell) * cell_size;                // p0 from the grid's origin
+    px.dist = length(v.xy) * t;
+    px.far = 0.0;
+    px.along = 0.0;
+#if FAR_FIELD
+    // Where the far field takes all, the trace is skipped (its list left empty).
+    px.far = hits ? far_weight(px.jx, px.jy) : 0.0;
+    px.along = hits ? along_weight(px.jx, px.jy) * (1.0 - px.far) : 0.0;
+    px.listed = px.listed && px.far < 1.0;
+#endif
+    px.hits = hits && all(lessThan(abs(cell_f), vec2(1e6)));
+    px.traced = px.hits && px.far < 1.0;
+    return px;
+}
+
+// The picture from the plane's colour at a pixel: the far field blended in
+// and the averaging along the footprint's long side, the sky above the horizon.
+vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep) {
+    keep = 1.0;
+#if FAR_FIELD
+#if FAR_TAPS
+    // The far field's share; and for the traced share, what averaging along the
+    // footprint's long side changes: the trace resolves the footprint's short
+    // side, but its lists reach only 2 aa_margin along the long one, so lines
+    // crossing a long footprint come out sampled, not averaged.  The pyramid at
+    // the same filter width gives the mean along the long axis and the value at
+    // the hit point; their difference carries the averaging over to the trace.
+    // Lines along the axis do not change along it: the difference is zero there,
+    // and they keep the trace's sharpness.  Where the pyramid itself varies along
+    // the axis (lines across it, finer than its texels can hold, so the
+    // difference misses them), the trace's own detail gives way to the mean, by
+    // the taps' spread.  Over bare ground every tap is the ground, and the
+    // picture is the trace's exactly, as in a variant without the taps.  keep:
+    // the trace's weight in the result (the trace passes add theirs with it).
+    float width, spread;
+    vec3 here;
+    vec3 mean = far_mean(px.pos, px.jx, px.jy, ground, px.far > 0.0 || px.along > 0.0, px.far > 0.0, px.dist,
+                         width, here, spread);
+    vec3 trace = colour;
+    colour = mix(colour, mean, px.far);
+    keep = 1.0 - px.far;
+    if (px.along > 0.0) {
+        float damp = px.along * clamp(spread / ALIAS_SPREAD, 0.0, 1.0);
+        colour += px.along * (mean - here) - damp * (trace - here);
+        keep -= damp;
+    }
+#else
+    // Pixels whose taps can reach no listed cell (app/gpu/visibility.py): the ground.
+    colour = mix(colour, ground, px.far);
+    keep = 1.0 - px.far;
+#endif
+#endif
+    if (show_grid && px.listed) colour = mix(colour, grid_color.rgb, grid_color.a * grid_lines(px.p0, px.jx, px.jy));
+    return mix(sky, colour, px.ground);
+}
