@@ -39,6 +39,35 @@ def _texture(ctx, data, components, dtype):
     return tex
 
 
+def _planned(ctx, plan, get, layout, sky):
+    """A frame's Passes from its visibility.Plan, the variants from get(**selection)
+    (Tracer._prepare): its rectangles of sky, ground and base pass, then each
+    later pass over the box of the base squares that meet its class (no
+    occupancy: the trace box)."""
+    passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
+    rects = [(None if r.kind == visibility.SKY
+              else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
+              r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
+    boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
+    later = [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
+             for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
+    later.append((get(frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
+    later = [(variant, depth, box) for variant, depth, box in later if box is not None and plan.trace_box is not None]
+    return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
+
+
+def _fine_bounds(layout, samples, aa_margin):
+    """visibility.fine_boxes' bounds for a far-field Layout, `samples` to a
+    pixel's side: a tap reads the fine window below a filter width of
+    2^(coarse - FAR_LOD_BIAS) texels (far_lod); the taps of a filter that
+    narrow lie within half a long side of at most the most taps times
+    that width from the hit point (the block of a tap is needed, and its
+    neighbours for its texels: FarField.need)."""
+    below = layout.texel * 2.0 ** (layout.coarse - footprint.FAR_LOD_BIAS)
+    reach = 0.5 * max(footprint.FAR_MAX_TAPS, footprint.ALONG_MAX_TAPS) * below
+    return below, reach, lambda jx, jy, dist: footprint.least_width(jx, jy, dist, layout.texel, aa_margin, samples)
+
+
 class Tracer:
     """One scene's textures and programs on one context: draws a camera into
     a framebuffer (the viewer's), or renders it offscreen into an image."""
@@ -98,7 +127,7 @@ class Tracer:
         layout = self._far.get() if far_field and mode == "smooth" else None
         tiers = None
         if layout is not None:
-            below, reach, least_width = self._fine_bounds(layout, samples)
+            below, reach, least_width = _fine_bounds(layout, samples, self.packed.aa_margin)
             origin = self.packed.origin
 
             def settle(lo, hi, region):
@@ -119,19 +148,8 @@ class Tracer:
             if single and plan.trace_box is not None:
                 passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=any(r.far for r in plan.rects)))
             else:
-                passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
-                rects = [(None if r.kind == visibility.SKY
-                          else get(mode, far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
-                          r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
-                # Each later pass over the box of the base squares that meet its class (no occupancy: all).
-                boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
-                later = [(get(mode, frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved),
-                          box) for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
-                later.append((get(mode, frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
-                later = [(variant, depth, box) for variant, depth, box in later
-                         if box is not None and plan.trace_box is not None]
-                passes = Passes(self.ctx, rects=rects, trace_box=plan.trace_box, later=later,
-                                sky=tuple(self.table.sky))
+                passes = _planned(self.ctx, plan, lambda **selection: get(mode, **selection), layout,
+                                  tuple(self.table.sky))
         uniforms = camera_uniforms(self.packed, camera.validate(), width, height)
         far_textures = ()
         if layout is not None:
@@ -140,18 +158,6 @@ class Tracer:
         passes.set_uniforms(uniforms)
         bind(self.textures, far_textures)
         return passes
-
-    def _fine_bounds(self, layout, samples):
-        """visibility.fine_boxes' bounds for a far-field Layout, `samples` to a
-        pixel's side: a tap reads the fine window below a filter width of
-        2^(coarse - FAR_LOD_BIAS) texels (far_lod); the taps of a filter that
-        narrow lie within half a long side of at most the most taps times
-        that width from the hit point (the block of a tap is needed, and its
-        neighbours for its texels: FarField.need)."""
-        below = layout.texel * 2.0 ** (layout.coarse - footprint.FAR_LOD_BIAS)
-        reach = 0.5 * max(footprint.FAR_MAX_TAPS, footprint.ALONG_MAX_TAPS) * below
-        return below, reach, lambda jx, jy, dist: footprint.least_width(jx, jy, dist, layout.texel,
-                                                                        self.packed.aa_margin, samples)
 
     def plan(self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None):
         """visibility.plan of a camera's image of this scene's grid in a

@@ -208,8 +208,7 @@ class FarField:
         self._window = None
         self._resident = None     # R8 texture, one texel per block of the map
         self._baked = None        # (rows + 2, columns + 2) bool: block (bx, by) at [by + 1, bx + 1]
-        self._shown = None        # the blocks far_resident marks, and a visibility.Occupancy of them
-        self._shown_boxes = None
+        self._shown = self._shown_boxes = None   # the blocks far_resident marks, and an Occupancy of them
 
     def layout(self):
         """The pyramid's Layout, or None where the grid is too large for one texture."""
@@ -288,30 +287,18 @@ class FarField:
         lay = self._layout
         if not lay or lay.coarse == 0:
             return
-        cols, rows = lay.blocks
-        core = np.zeros((rows + 2, cols + 2), bool)
-        if len(lo):
-            # Rectangles of blocks summed into a difference array: boxes may be many.
-            b0 = np.clip(np.floor(np.asarray(lo) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 1
-            b1 = np.clip(np.floor(np.asarray(hi) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 2
-            width = cols + 3
-            marks = sum(sign * np.bincount(y * width + x, minlength=(rows + 3) * width)
-                        for (y, x), sign in (((b0[:, 1], b0[:, 0]), 1), ((b0[:, 1], b1[:, 0]), -1),
-                                             ((b1[:, 1], b0[:, 0]), -1), ((b1[:, 1], b1[:, 0]), 1)))
-            core = marks.reshape(rows + 3, width).cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0
+        core = _met_blocks(lay, lo, hi)
         want = _dilated(core)
         if want.any():
-            ys, xs = np.nonzero(want)
-            span = (xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
-            limit = [min(_pow2(t + 2), WINDOW_MAX_BLOCKS) for t in (cols, rows)]
-            grown = tuple(min(max(b, _pow2(s)), m) for s, b, m in zip(span, self._window.blocks, limit))
+            grown = _window_blocks(lay, want, self._window.blocks)
             if grown != self._window.blocks:
                 self._window.release()
                 self._window = Window(self.ctx, lay, grown)
                 self._baked[:] = False
             # Beyond the largest window, the blocks from the lowest on (the rest read the coarse pyramid).
+            ys, xs = np.nonzero(want)
             keep = np.zeros_like(want)
-            (wx, wy), (x0, y0) = self._window.blocks, (xs.min(), ys.min())
+            (wx, wy), (x0, y0) = grown, (xs.min(), ys.min())
             keep[y0:y0 + wy, x0:x0 + wx] = True
             want &= keep
             core &= _eroded(want)
@@ -358,6 +345,32 @@ class FarField:
         for obj in (self._coarse, self._window, self._resident):
             if obj is not None:
                 obj.release()
+
+
+def _met_blocks(lay, lo, hi):
+    """The blocks that boxes (lo, hi: (K, 2) metres from the grid's origin)
+    meet, as FarField._baked indexes them (the ring beyond the map included)."""
+    cols, rows = lay.blocks
+    if not len(lo):
+        return np.zeros((rows + 2, cols + 2), bool)
+    # Rectangles of blocks summed into a difference array: boxes may be many.
+    b0 = np.clip(np.floor(np.asarray(lo) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 1
+    b1 = np.clip(np.floor(np.asarray(hi) / lay.block_side).astype(np.int64), -1, [cols, rows]) + 2
+    width = cols + 3
+    marks = sum(sign * np.bincount(y * width + x, minlength=(rows + 3) * width)
+                for (y, x), sign in (((b0[:, 1], b0[:, 0]), 1), ((b0[:, 1], b1[:, 0]), -1),
+                                     ((b1[:, 1], b0[:, 0]), -1), ((b1[:, 1], b1[:, 0]), 1)))
+    return marks.reshape(rows + 3, width).cumsum(axis=0).cumsum(axis=1)[:-1, :-1] > 0
+
+
+def _window_blocks(lay, want, blocks):
+    """The window's (columns, rows) of blocks for the blocks `want` marks:
+    never smaller than `blocks`, grown by powers of two to their span, at
+    most WINDOW_MAX_BLOCKS or the map's a side."""
+    ys, xs = np.nonzero(want)
+    span = (xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
+    limit = [min(_pow2(t + 2), WINDOW_MAX_BLOCKS) for t in lay.blocks]
+    return tuple(int(min(max(b, _pow2(s)), m)) for s, b, m in zip(span, blocks, limit))
 
 
 def _pow2(n):
