@@ -30,45 +30,19 @@ vec2 to_chord(Chord f, vec2 v) {
 // chord itself, written out: no compiler folds the curve's code away from
 // zero angles (0 * x is not 0 for every float x), and a SIMD rasterizer
 // would run all of it.
-vec2 circles(Segment s, Chord f) {
 #if TRACE_CURVED
-    return reference_circles(s.alpha, f.h);
+vec2 circles(Segment s, Chord f) { return reference_circles(s.alpha, f.h); }
+vec3 offset_at(vec2 c, float h, float x) { return curve_offset(c, h, x); }
+float length_to(vec2 c, float h, float x) { return arc_length(c, h, x); }
+float bulge_of(vec2 c, float h) { return bulge(c, h); }
+vec3 closest_point(vec2 c, float h, vec2 q, float reach) { return closest_on_curve(c, h, q, reach); }
 #else
-    return vec2(0.0);
+vec2 circles(Segment s, Chord f) { return vec2(0.0); }
+vec3 offset_at(vec2 c, float h, float x) { return vec3(0.0); }
+float length_to(vec2 c, float h, float x) { return x + h; }
+float bulge_of(vec2 c, float h) { return 0.0; }
+vec3 closest_point(vec2 c, float h, vec2 q, float reach) { return vec3(clamp(q.x, -h, h), 0.0, 0.0); }
 #endif
-}
-
-vec3 offset_at(vec2 c, float h, float x) {
-#if TRACE_CURVED
-    return curve_offset(c, h, x);
-#else
-    return vec3(0.0);
-#endif
-}
-
-float length_to(vec2 c, float h, float x) {
-#if TRACE_CURVED
-    return arc_length(c, h, x);
-#else
-    return x + h;
-#endif
-}
-
-float bulge_of(vec2 c, float h) {
-#if TRACE_CURVED
-    return bulge(c, h);
-#else
-    return 0.0;
-#endif
-}
-
-vec3 closest_point(vec2 c, float h, vec2 q, float reach) {
-#if TRACE_CURVED
-    return closest_on_curve(c, h, q, reach);
-#else
-    return vec3(clamp(q.x, -h, h), 0.0, 0.0);
-#endif
-}
 
 // What one segment says about the pixel: the distance that decides its
 // coverage, the footprint across the line there, and the factor of its caps
