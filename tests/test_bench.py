@@ -30,6 +30,22 @@ def test_crop_keeps_local_density(base):
     assert g.count.max() <= gpu.packing.MAX_LIST
 
 
+def test_every_array_of_the_segment_table_is_a_segment_s_or_a_polyline_s(base):
+    """segments.PER_SEGMENT and PER_POLYLINE name every array of a table
+    (beside `polyline` and the scene's own), with as many rows as they say, so
+    a sub-table or its copies (crop, tiled) carry every field."""
+    from dataclasses import fields
+    from aerotrace.scene import segments
+    arrays = {f.name for f in fields(base) if isinstance(getattr(base, f.name), np.ndarray)}
+    assert arrays == {*segments.PER_SEGMENT, *segments.PER_POLYLINE, "polyline", "background", "sky"}
+    assert all(len(getattr(base, name)) == len(base) for name in segments.PER_SEGMENT)
+    assert all(len(getattr(base, name)) == len(base.color) for name in segments.PER_POLYLINE)
+    two = base.of_polylines(np.array([3, 7]))
+    for name in segments.PER_SEGMENT:
+        assert np.array_equal(getattr(two, name), getattr(base, name)[np.isin(base.polyline, [3, 7])])
+    assert np.array_equal(np.unique(two.polyline), [0, 1]) and np.array_equal(two.cap, base.cap[[3, 7]])
+
+
 def test_tiles_repeat_the_map(base):
     tiled = benchmark.tiled(base, 2, 1)
     assert len(tiled) == 2 * len(base) and len(tiled.color) == 2 * len(base.color)

@@ -7,7 +7,6 @@ pictures' fidelity against a supersampled truth (aerotrace.bench.fidelity).
 
 import json
 import time
-from dataclasses import replace
 
 import moderngl
 import numpy as np
@@ -151,20 +150,6 @@ def tested_stats(fbo):
 
 # ------------------------------------------------------------------ scaling maps
 
-# SegmentTable's arrays: one row per segment (besides `polyline`), one per polyline.
-PER_SEGMENT = ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")
-PER_POLYLINE = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index", "kind", "surface")
-
-def _take(table, polylines_kept):
-    """The sub-table of the given polylines (ascending)."""
-    keep = np.isin(table.polyline, polylines_kept)
-    renumber = np.full(len(table.color), -1, np.int64)
-    renumber[polylines_kept] = np.arange(len(polylines_kept))
-    fields = {name: getattr(table, name)[keep] for name in PER_SEGMENT}
-    fields.update({name: getattr(table, name)[polylines_kept] for name in PER_POLYLINE})
-    return replace(table, polyline=renumber[table.polyline[keep]].astype(np.int32), **fields)
-
-
 def crop(table, centre, segments_wanted, passing=False):
     """The polylines nearest a point, by their first vertex (passing: by
     their nearest, so that all that pass by it come first, long ones too),
@@ -178,7 +163,7 @@ def crop(table, centre, segments_wanted, passing=False):
     order = np.argsort(dist)
     counts = np.bincount(table.polyline, minlength=len(table.color))[order]
     k = int(np.searchsorted(np.cumsum(counts), segments_wanted)) + 1
-    return _take(table, np.sort(order[:k]))
+    return table.of_polylines(np.sort(order[:k]))
 
 
 TILE_GAP = 200.0          # metres between copies of a map
@@ -188,13 +173,7 @@ def tiled(table, nx, ny, gap=TILE_GAP):
     """nx x ny copies of a map side by side: the same local density, more of it."""
     lo, hi = table.bounds()
     step = hi - lo + gap
-    n_pl = len(table.color)
-    shifts = [np.array([i * step[0], j * step[1]]) for j in range(ny) for i in range(nx)]
-    cat = lambda name: np.concatenate([getattr(table, name)] * len(shifts))
-    return replace(table,
-                   p1=np.concatenate([table.p1 + s for s in shifts]), p2=np.concatenate([table.p2 + s for s in shifts]),
-                   polyline=np.concatenate([table.polyline + k * n_pl for k in range(len(shifts))]).astype(np.int32),
-                   **{name: cat(name) for name in PER_SEGMENT[2:] + PER_POLYLINE})
+    return table.copies([(i * step[0], j * step[1]) for j in range(ny) for i in range(nx)])
 
 
 SCALING_CENTRE = THRESHOLD + np.array([600.0, 0.0])     # the scaling maps' common ground

@@ -12,7 +12,7 @@ quantised to 16 bits over (-90, 90) degrees; the table holds the quantised
 normals, so the shader and the reference see exactly the same curve.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -27,6 +27,10 @@ LINE, FILL_EVENODD, FILL_NONZERO = 0, 1, 2           # kind of a polyline
 KINDS = {"evenodd": FILL_EVENODD, "nonzero": FILL_NONZERO}
 SURFACES = {name: k for k, name in enumerate(mapfile.SURFACES)}
 ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
+# SegmentTable's arrays by what a row of them is: a segment's (besides
+# `polyline`, which numbers them) or a polyline's.
+PER_SEGMENT = ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")
+PER_POLYLINE = ("color", "border", "rings", "dash", "dash_phase", "cap", "source_index", "kind", "surface")
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,25 @@ class SegmentTable:
         """(min xy, max xy) of all end points."""
         pts = np.concatenate([self.p1, self.p2])
         return pts.min(axis=0), pts.max(axis=0)
+
+    def of_polylines(self, kept):
+        """The table of the polylines `kept` (ascending numbers) alone, renumbered in that order."""
+        keep = np.isin(self.polyline, kept)
+        renumber = np.full(len(self.color), -1, np.int64)
+        renumber[kept] = np.arange(len(kept))
+        rows = {name: getattr(self, name)[keep] for name in PER_SEGMENT}
+        rows.update({name: getattr(self, name)[kept] for name in PER_POLYLINE})
+        return replace(self, polyline=renumber[self.polyline[keep]].astype(np.int32), **rows)
+
+    def copies(self, shifts):
+        """The table drawn again moved by each of shifts ((K, 2) metres), one copy after another."""
+        shifts = np.asarray(shifts, float)
+        again = lambda name: np.concatenate([getattr(self, name)] * len(shifts))
+        count = len(self.color)
+        return replace(self, p1=np.concatenate([self.p1 + s for s in shifts]),
+                       p2=np.concatenate([self.p2 + s for s in shifts]),
+                       polyline=np.concatenate([self.polyline + k * count for k in range(len(shifts))]).astype(np.int32),
+                       **{name: again(name) for name in PER_SEGMENT[2:] + PER_POLYLINE})
 
 
 def linear_rgba(rgba):
