@@ -43,7 +43,7 @@ def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_s
     if airport is not None and not isinstance(airport, str):
         raise Error(f"airport must be an ICAO code, got {airport!r}")
     return build.load(None if source is None else os.fspath(source), airport, corner_angle=corner_angle,
-                          cell_size=cell_size, tolerance=tolerance)
+                      cell_size=cell_size, tolerance=tolerance)
 
 
 def check_size(size):

@@ -485,7 +485,7 @@ def run_bench(args):
     if args.json:
         _check_output(args.json, args.force, ".json")
     report = benchmark.run(quick=args.quick, backend=args.backend, out=say,
-                       viewer=args.viewer, web=args.web)
+                           viewer=args.viewer, web=args.web)
     if args.json:
         benchmark.write_json(report, args.json)
         say(f"{args.json}: every figure")
