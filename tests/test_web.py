@@ -52,6 +52,27 @@ def exports(tmp_path_factory, ctx):
     return get
 
 
+def test_the_page_is_small_modules_each_reached_from_its_entry():
+    """The page's modules (app/web/page) each under 300 lines, every one
+    reached by the imports from viewer.js, and every name imported exported
+    by its module: a page that cannot load is caught before a browser runs."""
+    import re
+    page = site.PAGE
+    modules = {f.name: f.read_text(encoding="utf-8") for f in page.iterdir() if f.name.endswith(".js")}
+    assert set(site.PAGE_FILES) == {"index.html", *modules}
+    assert all(text.count("\n") <= 300 for text in modules.values())
+    reached, todo = set(), ["viewer.js"]
+    while todo:
+        name = todo.pop()
+        reached.add(name)
+        for names, module in re.findall(r'^import \{([^}]*)\} from "\./([\w.]+)";', modules[name], flags=re.M):
+            exported = set(re.findall(r"^export (?:async )?(?:function|class|const|let) (\w+)", modules[module], flags=re.M))
+            assert {n.strip() for n in names.split(",")} <= exported, (name, module)
+            if module not in reached:
+                todo.append(module)
+    assert reached == set(modules)
+
+
 def test_export_writes_the_packed_scene_and_es_shaders(exports):
     sc, folder = exports("styled", doc=STYLED)
     doc = json.loads((folder / "manifest.json").read_text())
