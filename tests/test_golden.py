@@ -76,6 +76,17 @@ def test_figures(ctx, tmp_path, regen_golden):
         check_golden(path.stem, load_png(path), regen_golden)
 
 
+def test_png_files_hold_the_pixels_given_rgb_and_rgba(tmp_path):
+    """image.save_png's files, as another reader decodes them: the same pixels
+    (RGB and RGBA, written in strips), first row first."""
+    from PIL import Image
+    rng = np.random.default_rng(7)
+    for channels in (3, 4):
+        pixels = rng.integers(0, 256, (image.STRIP_PIXELS // 300 + 5, 300, channels), dtype=np.uint8)
+        image.save_png(tmp_path / f"{channels}.png", pixels, effort=1)
+        assert np.array_equal(np.asarray(Image.open(tmp_path / f"{channels}.png")), pixels)
+
+
 def test_the_check_fails_on_a_wrong_image(tmp_path):
     """The comparison itself: a changed picture fails and leaves its diff behind."""
     folders = {"golden": tmp_path, "out": tmp_path / "out"}

@@ -22,36 +22,42 @@ class Frame:
         return to_srgb8(self.rgb)
 
 
-class PngWriter(StagedFile):
-    """An 8-bit RGB PNG written strip by strip, top row first, so that an image
-    of any size needs memory for one strip only.  Rows take PNG's "Up" filter
-    (the difference to the row above, PNG specification 9.2), are deflated as
-    they come and written as IDAT chunks (staged: the target is replaced
-    only when every row is in)."""
+STRIP_PIXELS = 1 << 20     # pixels deflated at a time by save_png: its memory, whatever the image
+COLOUR_TYPES = {3: 2, 4: 6}     # PNG colour types by channels: truecolour, truecolour with alpha
 
-    def __init__(self, path, width, height):
+
+class PngWriter(StagedFile):
+    """An 8-bit RGB (or RGBA) PNG written strip by strip, first row first, so
+    that an image of any size needs memory for one strip only.  Rows take
+    PNG's "Up" filter (the difference to the row above, PNG specification
+    9.2), are deflated as they come (zlib's `effort`, 1 to 9) and written as
+    IDAT chunks (staged: the target is replaced only when every row is in)."""
+
+    def __init__(self, path, width, height, channels=3, effort=6):
         super().__init__(path, ".png")
-        self.width, self.height = int(width), int(height)
+        self.width, self.height, self.channels = int(width), int(height), int(channels)
         self._rows = 0
-        self._above = np.zeros((self.width, 3), dtype=np.uint8)
-        self._deflate = zlib.compressobj(6)
+        self._above = np.zeros((self.width, self.channels), dtype=np.uint8)
+        self._deflate = zlib.compressobj(effort)
         try:
             with writing(self.path):
                 self._file = open(self.part, "wb")
                 self._file.write(b"\x89PNG\r\n\x1a\n")
-                self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8, 2, 0, 0, 0))
+                self._chunk(b"IHDR", struct.pack(">IIBBBBB", self.width, self.height, 8,
+                                                 COLOUR_TYPES[self.channels], 0, 0, 0))
         except BaseException:
             self.abandon()
             raise
 
     def write(self, rows):
-        """The next (k, width, 3) uint8 rows."""
+        """The next (k, width, channels) uint8 rows."""
         rows = np.asarray(rows, dtype=np.uint8)
-        if rows.shape[1:] != (self.width, 3) or self._rows + len(rows) > self.height:
-            raise ValueError(f"rows of shape {rows.shape} do not continue a {self.width}x{self.height} RGB image")
+        if rows.shape[1:] != (self.width, self.channels) or self._rows + len(rows) > self.height:
+            raise ValueError(f"rows of shape {rows.shape} do not continue a {self.width}x{self.height} "
+                             f"image of {self.channels} channels")
         if not len(rows):
             return
-        lines = np.empty((len(rows), 1 + 3 * self.width), dtype=np.uint8)
+        lines = np.empty((len(rows), 1 + self.channels * self.width), dtype=np.uint8)
         lines[:, 0] = 2                                          # filter type Up
         up = np.diff(rows, axis=0, prepend=self._above[None])    # uint8 arithmetic wraps mod 256, as PNG's does
         lines[:, 1:] = up.reshape(len(rows), -1)
@@ -76,8 +82,10 @@ class PngWriter(StagedFile):
             self._file.write(struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data)))
 
 
-def save_png(path, srgb8):
-    """A whole (h, w, 3) uint8 image as a PNG file."""
-    srgb8 = np.asarray(srgb8)
-    with PngWriter(path, srgb8.shape[1], srgb8.shape[0]) as png:
-        png.write(srgb8)
+def save_png(path, pixels, effort=6):
+    """A whole (h, w, 3 or 4) uint8 image as a PNG file, its first row first."""
+    pixels = np.asarray(pixels)
+    strip = max(1, STRIP_PIXELS // max(1, pixels.shape[1]))
+    with PngWriter(path, pixels.shape[1], pixels.shape[0], pixels.shape[2], effort) as png:
+        for y in range(0, pixels.shape[0], strip):
+            png.write(pixels[y:y + strip])
