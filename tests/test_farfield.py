@@ -111,6 +111,29 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
         renderer.release()
 
 
+def test_the_exported_levels_are_the_whole_map_s_bake_averaged_and_encoded(ctx):
+    """farfield.encoded_levels (the web export's pyramid), which bakes only
+    the tiles whose cells list anything (a map with an empty middle), gives
+    to the bit what baking the whole level, averaging it (pyramid) and
+    encoding it gives, for the fine levels and the coarse ones; and its
+    tiles cover every listed cell, not every cell."""
+    sc = build.from_map(mapfile.from_dict(GAP, "gap"), cell_size=4.0)
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
+    lay = renderer.far_field()
+    nx, ny = sc.grid.shape
+    covered = np.zeros((ny, nx), bool)
+    for x0, y0, w, h in farfield._listed_rects(sc.grid, lay.shift):
+        covered[y0 >> lay.shift:(y0 + h) >> lay.shift, x0 >> lay.shift:(x0 + w) >> lay.shift] = True
+    assert covered[sc.grid.count.reshape(ny, nx) > 0].all() and not covered.all()
+    for first, count in ((0, lay.coarse + 1), (lay.coarse, farfield.LEVELS - lay.coarse + 1)):
+        got = farfield.encoded_levels(renderer._far, lay, first, count)
+        want = farfield.pyramid(renderer.bake(lay, first), lay.level_size(first), count - 1)
+        assert len(got) == len(want) == count
+        for g, w in zip(got, want):
+            assert np.array_equal(g, np.frombuffer(farfield.encode(w), np.uint8).reshape(w.shape))
+    renderer.release()
+
+
 def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(stripes):
     """The coarse pyramid's texture holds its first level's bake and exact
     2 x 2 averages above it (in linear light, to the 8-bit encoding's

@@ -98,15 +98,16 @@ class Tracer:
     @_current
     def far_field_levels(self, max_size):
         """(layout, coarse, fine) of the far-field pyramid for a texture limit
-        of max_size: the coarse pyramid's levels (FarField.levels) and the
-        fine levels below them over the whole map, as arrays, for the web
-        export; None where the grid is too large."""
+        of max_size: the coarse pyramid's levels and the fine levels below
+        them over the whole map, as the textures hold them (farfield.encoded_levels),
+        for the web export; None where the grid is too large."""
         grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         if grid_layout is None:
             return None
-        coarse = self._far.levels(grid_layout, grid_layout.coarse)
-        fine = farfield.pyramid(self._far.bake(grid_layout), grid_layout.size, grid_layout.coarse)
-        return grid_layout, coarse, fine if grid_layout.coarse else []
+        coarse = farfield.encoded_levels(self._far, grid_layout, grid_layout.coarse,
+                                         farfield.LEVELS - grid_layout.coarse + 1)
+        fine = farfield.encoded_levels(self._far, grid_layout, 0, grid_layout.coarse + 1) if grid_layout.coarse else []
+        return grid_layout, coarse, fine
 
     @_current
     def bake(self, layout, level=0):

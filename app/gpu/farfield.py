@@ -230,21 +230,8 @@ class FarField:
         return lay
 
     def _coarse_pyramid(self, lay):
-        """The coarse pyramid's texture: its first level baked into it on the
-        GPU (the padding cleared to nothing; written through the sRGB curve),
-        the levels above averaged there (glGenerateMipmap: 2 x 2 box averages
-        in linear light, the sizes being even)."""
-        texture = _srgb_texture(self.ctx, lay.level_size(lay.coarse), LEVELS - lay.coarse + 1)
-        fbo = self.ctx.framebuffer(color_attachments=[texture])
-        self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
-        try:
-            fbo.clear(0.0, 0.0, 0.0, 0.0)
-            width, height = (v >> lay.coarse for v in lay.samples)
-            self._bake_variant(lay, lay.coarse).draw(fbo, 0, 0, width, height)
-        finally:
-            self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
-            fbo.release()
-        texture.build_mipmaps(0, LEVELS - lay.coarse)
+        """The coarse pyramid's texture (_baked_texture from level lay.coarse up)."""
+        texture = _baked_texture(self, lay, lay.coarse, LEVELS - lay.coarse + 1)
         texture.repeat_x = texture.repeat_y = False
         return texture
 
@@ -263,11 +250,6 @@ class FarField:
         variant.set_all(bake_uniforms(grid_layout, level))
         bind(self.textures)
         return variant
-
-    def levels(self, grid_layout, first=0):
-        """Level `first` of the pyramid baked over the whole map and the
-        levels above it (``pyramid``), as arrays."""
-        return pyramid(self.bake(grid_layout, first), grid_layout.level_size(first), LEVELS - first)
 
     def textures_and_uniforms(self):
         """The far field's textures in unit order (coarse, fine, resident) and
@@ -345,6 +327,62 @@ class FarField:
         for obj in (self._coarse, self._window, self._resident):
             if obj is not None:
                 obj.release()
+
+
+def _baked_texture(far, lay, level, levels):
+    """An sRGB texture of `levels` levels over the whole map: level `level`
+    of a FarField's pyramid baked into its first on the GPU (the padding cleared to
+    nothing; written through the sRGB curve), the levels above averaged
+    there (glGenerateMipmap: 2 x 2 box averages in linear light, the sizes
+    being even)."""
+    texture = _srgb_texture(far.ctx, lay.level_size(level), levels)
+    fbo = far.ctx.framebuffer(color_attachments=[texture])
+    far.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+    try:
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        variant = far._bake_variant(lay, level)
+        for rect in _listed_rects(far.grid, lay.shift - level):
+            variant.draw_at(fbo, *rect)
+    finally:
+        far.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+        fbo.release()
+    texture.build_mipmaps(0, levels - 1)
+    return texture
+
+
+def encoded_levels(far, grid_layout, first, count):
+    """Levels first .. first + count - 1 of a FarField's pyramid over the whole map,
+    encoded (h, w, 4) uint8 arrays, rows bottom-up: level `first` baked and
+    the levels above averaged and encoded as the fine window's are
+    (pyramid, encode), tile by tile over the tiles whose cells list
+    anything (the rest hold nothing), so the same bytes cost only the
+    listed part of the map."""
+    sizes = [grid_layout.level_size(first + k) for k in range(count)]
+    out = [np.zeros((h, w, 4), np.uint8) for w, h in sizes]
+    tile = max(FINE_BLOCK, 1 << (count - 1))      # each tile halves count - 1 times
+    for x0, y0, w, h in _listed_rects(far.grid, grid_layout.shift - first, tile):
+        for k, level in enumerate(pyramid(far.bake(grid_layout, first, (x0, y0, w, h)), (w, h), count - 1)):
+            out[k][y0 >> k:(y0 >> k) + level.shape[0], x0 >> k:(x0 >> k) + level.shape[1]] = \
+                np.frombuffer(encode(level), np.uint8).reshape(level.shape)
+    return out
+
+
+def _listed_rects(grid, shift, tile=FINE_BLOCK):
+    """Rectangles (x0, y0, width, height) of a level's texels, 2^shift a cell
+    side, that cover every cell listing anything: runs along each row of
+    tiles of about `tile` texels a side.  The rest hold nothing, so a bake
+    need not draw them (a software rasterizer runs a shader's every branch
+    for every pixel it draws)."""
+    cells = max(1, tile >> shift)           # cells a tile side
+    nx, ny = grid.shape
+    listed = np.zeros((-(-ny // cells) * cells, -(-nx // cells) * cells), bool)
+    listed[:ny, :nx] = grid.count.reshape(ny, nx) > 0
+    tiles = listed.reshape(listed.shape[0] // cells, cells, -1, cells).any(axis=(1, 3))
+    side = cells << shift
+    for ty in np.flatnonzero(tiles.any(axis=1)):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], tiles[ty].astype(np.int8), [0]])))
+        for start, end in zip(edges[0::2], edges[1::2]):
+            yield (int(start) * side, int(ty) * side, int(end - start) * side, side)
 
 
 def _met_blocks(lay, lo, hi):

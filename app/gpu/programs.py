@@ -90,6 +90,14 @@ class Variant:
         self.set("tile_origin", (float(x0), float(y0)))
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
+    def draw_at(self, fbo, x0, y0, width, height):
+        """One pass over the rectangle of the framebuffer itself from (x0, y0):
+        its pixels are the image's (gl_FragCoord, tile_origin 0)."""
+        fbo.use()
+        self.ctx.viewport = (x0, y0, width, height)
+        self.set("tile_origin", (0.0, 0.0))
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
     def release(self):
         self.vao.release()
         self.program.release()

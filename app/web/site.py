@@ -12,6 +12,7 @@ level, and manifest.json that says how they fit together (docs/web.md).
 ``file://`` page fetch its data.
 """
 
+import concurrent.futures
 import functools
 import http
 import http.server
@@ -24,12 +25,11 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from aerotrace.scene import camera as camera_mod
 from aerotrace import checks, gpu
 from aerotrace.gpu import footprint
-from aerotrace.output import staged, terminal
+from aerotrace.output import image, staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
 from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints
@@ -55,6 +55,7 @@ SHADERS = (*PAGE_PASSES, "fullscreen.vert", "present.frag")
 # exported for textures up to this side (WebGL2 guarantees 2048, common
 # hardware and SwiftShader give 8192 or more).
 FAR_FIELD_SIDE = farfield.MAX_SIDE
+PNG_EFFORT = 1           # zlib's, for the pyramid's PNG files (mostly nothing: more effort saves little)
 
 
 def es_source(name, defines=None):
@@ -111,14 +112,14 @@ def _write_far_field(renderer, folder):
     if got is None:
         return None
     layout, coarse, fine = got
-    files = {}
-    for tier, levels in (("coarse", coarse), ("fine", fine)):
-        files[tier] = []
-        for k, level in enumerate(levels):
-            rgba = np.frombuffer(farfield.encode(level), np.uint8).reshape(level.shape[0], level.shape[1], 4)
-            name = f"far-{tier}-{k}.png"
-            Image.fromarray(rgba).save(folder / name, optimize=False, compress_level=6)
-            files[tier].append(name)
+    files = {tier: [f"far-{tier}-{k}.png" for k in range(len(levels))]
+             for tier, levels in (("coarse", coarse), ("fine", fine))}
+    # The files deflated side by side: zlib lets the other threads run.
+    with concurrent.futures.ThreadPoolExecutor(max(1, min(4, os.cpu_count() or 1))) as pool:
+        done = [pool.submit(image.save_png, folder / name, rgba, PNG_EFFORT)
+                for tier, levels in (("fine", fine), ("coarse", coarse)) for name, rgba in zip(files[tier], levels)]
+        for job in done:
+            job.result()
     uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in programs.FAR_FIELD_SAMPLERS}
     uniforms["far_window"] = [float(v) * layout.texel for v in layout.size]
     return {**files, "size": list(layout.size), "coarse_level": layout.coarse, "uniforms": uniforms}
