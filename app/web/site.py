@@ -47,10 +47,6 @@ ES_PREAMBLE = "\n".join([
     "precision highp sampler2D;",
     "precision highp usampler2D;",
 ])
-# The passes the page draws (programs.PASSES but the bake: the page reads the
-# pyramid the export baked), and its other shaders.
-PAGE_PASSES = (programs.SINGLE_PASS, programs.BASE_PASS, programs.TRACE_PASS, programs.COVER_PASS)
-SHADERS = (*PAGE_PASSES, "fullscreen.vert", "present.frag")
 # The browser's texture limit is only known in the page; the far field is
 # exported for textures up to this side (WebGL2 guarantees 2048, common
 # hardware and SwiftShader give 8192 or more).
@@ -95,6 +91,12 @@ def later_passes():
             programs.TRACE_PASS, {"styled": styled, "curved": curved})
            for styled, curved in passes.TRACE_CLASSES]
     return out + [("cover", passes.COVER_DEPTH, programs.COVER_PASS, {})]
+
+
+# The passes the page draws, as its variants name them (not the bake: the page
+# reads the pyramid the export baked), and its other shaders.
+PAGE_PASSES = tuple(sorted({v["shader"] for v in variants(far_field=True).values()}))
+SHADERS = (*PAGE_PASSES, "fullscreen.vert", "present.frag")
 
 
 def _camera_entry(cam):
