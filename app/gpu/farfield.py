@@ -151,7 +151,7 @@ def encode(level):
 
 
 def bake_uniforms(grid_layout, level):
-    """The BAKE variant's uniforms for the texels of a level: their spacing
+    """The bake pass's uniforms for the texels of a level: their spacing
     (bake_shift texels per cell side, log2) and a footprint of one texel,
     unclamped (fringe: half its diagonal)."""
     return {"bake_shift": grid_layout.shift - level, "fringe": grid_layout.texel * (1 << level) * math.sqrt(0.5)}
@@ -197,7 +197,7 @@ class Window:
 
 class FarField:
     """The pyramid of one scene: the coarse pyramid, baked on first use by
-    the scene's own trace (the BAKE variant), and the fine window, baked a
+    the scene's own trace (the bake pass, bake.frag), and the fine window, baked a
     block at a time as frames need (``need``)."""
 
     def __init__(self, ctx, grid, programs, offscreen, textures):
@@ -245,7 +245,7 @@ class FarField:
         return self.offscreen.read(Passes(self.ctx, single=self._bake_variant(grid_layout, level)), *rect)
 
     def _bake_variant(self, grid_layout, level):
-        """The BAKE variant set for a level's texels, the scene's textures bound."""
+        """The bake pass (bake.frag) set for a level's texels, the scene's textures bound."""
         variant = self.programs.get("smooth", frame_pass=BAKE_PASS)
         variant.set_all(bake_uniforms(grid_layout, level))
         bind(self.textures)
