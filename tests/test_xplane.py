@@ -90,6 +90,67 @@ def test_g1_through_bezier_nodes_and_corners_at_plain_nodes(small):
     assert len(pairs) == 1            # only the plain node between the curve and the last piece is a corner
 
 
+def piece_deviation(ctrl, ts, start_turn):
+    """Largest distance, densely sampled both ways, between a cubic and the
+    interpolating curves of its pieces ts (the first piece's start normal
+    turned by start_turn)."""
+    worst = 0.0
+    for k, (a, b) in enumerate(zip(ts[:-1], ts[1:])):
+        p1, p2 = bezier.evaluate(ctrl, a), bezier.evaluate(ctrl, b)
+        v1 = bezier.turned(geometry.perp(bezier.tangent(ctrl, a)), start_turn if k == 0 else 0.0)
+        v2 = geometry.perp(bezier.tangent(ctrl, b))
+        on_bezier = bezier.evaluate(ctrl, np.linspace(a, b, 201))
+        rep = lambda v: np.repeat(v[None], len(on_bezier), axis=0)
+        there, _ = geometry.true_distance(on_bezier, rep(p1), rep(p2), rep(v1), rep(v2), samples=129, refine=40)
+        curve = geometry.curve_points(p1, p2, v1, v2, np.linspace(0.0, 1.0, 201))
+        dense = bezier.evaluate(ctrl, np.linspace(a, b, 2001))
+        back = geometry.to_segment(curve[:, None], dense[None, :-1], dense[None, 1:]).min(axis=1)
+        worst = max(worst, there.max(), back.max())
+    return worst
+
+
+def test_a_normal_at_a_corner_is_fitted_within_the_tolerance():
+    """A cubic leaving its node with the handle on it (curvature unbounded
+    there: no circle follows it) needs fewer pieces where that normal joins
+    nothing smoothly and may be fitted; both stay within the tolerance,
+    sampled densely, and the fitted normal turns no more than FREE_TURN."""
+    ctrl = np.array([[[0.0, 0.0], [0.0, 0.0], [30.0, 0.0], [40.0, 25.0]],
+                     [[0.0, 0.0], [0.0, 0.0], [60.0, 10.0], [80.0, 60.0]]])
+    own, zero = bezier.split(ctrl, xplane.TOLERANCE)
+    fitted, turn = bezier.split(ctrl, xplane.TOLERANCE, free=[True, True])
+    assert not zero.any() and 0 < np.abs(turn).max() <= bezier.FREE_TURN
+    assert sum(len(t) for t in fitted) < sum(len(t) for t in own)
+    for c, ts, t in [*zip(ctrl, own, zero), *zip(ctrl, fitted, turn)]:
+        assert piece_deviation(c, ts, t) < xplane.TOLERANCE * 1.05
+
+
+def test_only_corners_and_free_ends_take_fitted_normals(small):
+    """In the importer's lines, a normal differs from the curve's own only
+    at a corner or a free end: a bezier node stays smooth (one normal, the
+    curve's), and a corner keeps two, the straight piece's its chord's."""
+    doc, _ = xplane.to_map(small)
+    middle = [p for p in doc["polylines"] if p.get("normals")][3]   # 111 (handle on it), 112, 111, 111, 115
+    project = LocalProjection(*small.datum)
+    nodes = small.features[3]["chains"][0].nodes
+    p = [project(n.lat, n.lon) for n in nodes[:3]]
+    handle = project(*nodes[1].ctrl)
+    cubics = np.array([[p[0], p[0], 2 * p[1] - handle, p[1]], [p[1], handle, p[2], p[2]]])
+    angle = lambda a, b: np.degrees(np.arccos(np.clip(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+    points, normals = [np.array(q) for q in middle["points"]], middle["normals"]
+    own_start = geometry.perp(bezier.tangent(cubics[0], 0.0))
+    assert 0.01 < angle(normals[0], own_start) <= np.degrees(bezier.FREE_TURN)       # the free end: fitted
+    corner = next(k for k, q in enumerate(points) if np.linalg.norm(q - p[2]) < 1e-3)
+    assert isinstance(normals[corner][0], list)                                     # the corner keeps two
+    chord = project(nodes[3].lat, nodes[3].lon) - p[2]
+    assert angle(normals[corner][1], geometry.perp(chord)) < 1e-3                  # leaving: straight
+    assert 0.01 < angle(normals[corner][0], geometry.perp(bezier.tangent(cubics[1], 1.0))) <= 30.0   # fitted
+    node = next(k for k, q in enumerate(points) if np.linalg.norm(q - p[1]) < 1e-3)   # the bezier node: smooth
+    assert not isinstance(normals[node][0], list)
+    assert angle(normals[node], geometry.perp(bezier.tangent(cubics[1], 0.0))) < 1e-3
+    for k in range(1, corner):        # every vertex between the ends: the curve's own normal
+        assert not isinstance(normals[k][0], list)
+
+
 def test_interpolation_needs_fewer_segments_than_chords(small):
     _, rep = xplane.to_map(small)
     assert rep.bezier_pieces == 6 and rep.segments < rep.chords / 4

@@ -4,8 +4,13 @@ Each curve is split (all curves at once) into the pieces, greedily the
 longest from its start, whose end points and end normals come from the Bezier
 itself and whose interpolating curve stays within a tolerance of the Bezier
 (checked both ways on samples), its end tangents within 90 degrees of its
-chord.  The same splitting with plain chords tells how many straight
-segments the tolerance would need instead.
+chord.  Where a curve starts at a corner or at a free end of its line, the
+normal there joins nothing smoothly: it is fitted to the first piece
+instead (turned from the curve's own, within FREE_TURN), which matters
+most where a handle lies on its node and the curvature there is unbounded
+(the cubic leaves its node as y ~ x^1.5, which no circle follows).  The
+same splitting with plain chords tells how many straight segments the
+tolerance would need instead.
 """
 
 import numpy as np
@@ -14,6 +19,9 @@ from aerotrace.method import geometry
 
 SAMPLES = 12          # interior samples per piece for the deviation check
 BISECTIONS = 8        # a piece's end is found to 2^-8 of the curve's parameter
+FREE_TURN = np.pi / 6    # radians a fitted start normal may turn from the curve's own
+FIT_SAMPLES = 32      # samples of the quick offset error a fitted normal minimises
+FIT_STEPS = 16        # golden-section steps of that fit (to about 1e-3 of FREE_TURN)
 
 
 def evaluate(ctrl, t):
@@ -46,7 +54,18 @@ def tangent(ctrl, t, eps=1e-9):
     return d / geometry.norm(d)[..., None]
 
 
-def _deviation(ctrl, a, b, interpolate):
+def turned(v, angle):
+    """Vectors v (..., 2) turned by angle (radians, anticlockwise)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def _normals(ctrl, a, b, turn):
+    """The piece's end normals: the curve's own, the start's turned by `turn`."""
+    return turned(geometry.perp(tangent(ctrl, a)), turn), geometry.perp(tangent(ctrl, b))
+
+
+def _deviation(ctrl, a, b, interpolate, turn):
     """Largest distance between the Bezier on [a, b] and its replacement:
     the interpolating curve (interpolate=True) or the chord."""
     ts = a[:, None] + (b - a)[:, None] * np.linspace(0, 1, SAMPLES + 2)[None, 1:-1]
@@ -54,7 +73,7 @@ def _deviation(ctrl, a, b, interpolate):
     p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
     if not interpolate:
         return geometry.to_segment(on_bezier, p1[:, None], p2[:, None]).max(axis=1)
-    v1, v2 = geometry.perp(tangent(ctrl, a)), geometry.perp(tangent(ctrl, b))
+    v1, v2 = _normals(ctrl, a, b, turn)
     rep = lambda x: np.repeat(x, SAMPLES, axis=0)
     there, _ = geometry.true_distance(on_bezier.reshape(-1, 2), rep(p1), rep(p2), rep(v1), rep(v2),
                                       samples=17, refine=18)
@@ -71,37 +90,76 @@ def _to_polyline(points, vertices):
     return geometry.to_segment(points[:, :, None], vertices[:, None, :-1], vertices[:, None, 1:]).min(axis=2)
 
 
-def _valid(ctrl, a, b):
+def _offset_error(ctrl, a, b, turn):
+    """A quick measure of how far the interpolating curve strays from the
+    Bezier on [a, b]: the largest gap between the two along the chord's
+    normal at the Bezier's samples (the curve is a function of the chord
+    coordinate, (23)); 1 where a sample lies beyond the chord's ends."""
+    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
+    v1, v2 = _normals(ctrl, a, b, turn)
+    q = evaluate(ctrl[:, None], a[:, None] + (b - a)[:, None] * np.linspace(0, 1, FIT_SAMPLES + 2)[None, 1:-1])
+    u, n, length = geometry.chord_frame(p1, p2)
+    x = geometry.dot(q - p1[:, None], u[:, None]) - length[:, None] / 2
+    y = geometry.dot(q - p1[:, None], n[:, None])
+    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
+    gap = np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h[:, None], x))
+    return np.where(np.abs(x) > h[:, None], 1.0, gap).max(axis=1)
+
+
+def _fitted_turn(ctrl, a, b):
+    """The start normal's turn, within FREE_TURN, that _offset_error is least
+    at (golden-section search: the error is unimodal in the turn near its least)."""
+    lo, hi = np.full(len(a), -FREE_TURN), np.full(len(a), FREE_TURN)
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(FIT_STEPS):
+        x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        left = _offset_error(ctrl, a, b, x1) < _offset_error(ctrl, a, b, x2)
+        lo, hi = np.where(left, lo, x1), np.where(left, x2, hi)
+    return (lo + hi) / 2
+
+
+def _valid(ctrl, a, b, turn):
     """The piece's end tangents lie within 90 degrees of its chord (a margin kept)."""
     p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
     d = p2 - p1
     length = geometry.norm(d)
     u = d / np.maximum(length, 1e-300)[:, None]
-    return (length > 1e-6) & (geometry.dot(tangent(ctrl, a), u) > 0.05) & (geometry.dot(tangent(ctrl, b), u) > 0.05)
+    return ((length > 1e-6) & (geometry.dot(turned(tangent(ctrl, a), turn), u) > 0.05)
+            & (geometry.dot(tangent(ctrl, b), u) > 0.05))
 
 
-def _fits(ctrl, a, b, tolerance, interpolate):
-    """Whether the piece [a, b] of each curve may be one segment."""
-    ok = _valid(ctrl, a, b) if interpolate else np.ones(len(a), bool)
+def _fits(ctrl, a, b, tolerance, interpolate, free):
+    """Whether the piece [a, b] of each curve may be one segment, and its
+    start normal's turn (fitted where `free`, else 0)."""
+    turn = np.zeros(len(a))
+    if interpolate and free.any():
+        turn[free] = _fitted_turn(ctrl[free], a[free], b[free])
+    ok = _valid(ctrl, a, b, turn) if interpolate else np.ones(len(a), bool)
     k = np.flatnonzero(ok)
     if len(k):
-        ok[k] = _deviation(ctrl[k], a[k], b[k], interpolate) <= tolerance
-    return ok
+        ok[k] = _deviation(ctrl[k], a[k], b[k], interpolate, turn[k]) <= tolerance
+    return ok, turn
 
 
-def split(ctrl, tolerance, interpolate=True):
-    """Parameters of the piece ends for each curve: a list of arrays [0, ..., 1].
-    Greedy from each curve's start, all curves at once: each piece reaches as
-    far along the curve as the tolerance allows (bisection on its end, to
-    2^-BISECTIONS of the parameter), so the pieces end where the curve needs
-    them rather than at halvings."""
+def split(ctrl, tolerance, interpolate=True, free=None):
+    """Parameters of the piece ends for each curve, a list of arrays
+    [0, ..., 1], and the turn (radians) of each curve's start normal.
+    Greedy from each curve's start, all curves at once: each piece reaches
+    as far along the curve as the tolerance allows (bisection on its end,
+    to 2^-BISECTIONS of the parameter), so the pieces end where the curve
+    needs them rather than at halvings.  free (per curve, bool): its start
+    normal joins nothing smoothly (a corner, a free end) and is fitted to
+    the first piece (turned 0 elsewhere)."""
     ctrl = np.asarray(ctrl, float).reshape(-1, 4, 2)
+    free = np.zeros(len(ctrl), bool) if free is None else np.asarray(free, bool)
     ends = [[0.0] for _ in range(len(ctrl))]
+    turns = np.zeros(len(ctrl))
     owner = np.arange(len(ctrl))
     a = np.zeros(len(ctrl))
+    first = free.copy()                    # the curves still on their first piece, with a free start
     while len(owner):
         c = ctrl[owner]
-        whole = _fits(c, a, np.ones(len(owner)), tolerance, interpolate)
+        whole, turn = _fits(c, a, np.ones(len(owner)), tolerance, interpolate, first)
         lo = a.copy()                      # lo: the farthest end known to fit (a: none yet)
         hi = np.ones(len(owner))
         lo[whole] = 1.0
@@ -110,13 +168,16 @@ def split(ctrl, tolerance, interpolate=True):
             if not len(k):
                 break
             mid = (lo[k] + hi[k]) / 2
-            fit = _fits(c[k], a[k], mid, tolerance, interpolate)
+            fit, mid_turn = _fits(c[k], a[k], mid, tolerance, interpolate, first[k])
             lo[k[fit]], hi[k[~fit]] = mid[fit], mid[~fit]
+            turn[k[fit]] = mid_turn[fit]
         # Where no piece fits (a handle on its node turns the tangent at the
         # very end), the shortest piece bisection reaches is taken as it is.
-        b = np.where(lo > a, lo, np.minimum(np.maximum(hi, a + 0.5 ** BISECTIONS), 1.0))
+        reached = lo > a
+        b = np.where(reached, lo, np.minimum(np.maximum(hi, a + 0.5 ** BISECTIONS), 1.0))
+        turns[owner[first & reached]] = turn[first & reached]
         for i, t in zip(owner, b):
             ends[i].append(float(t))
         more = b < 1.0
-        owner, a = owner[more], b[more]
-    return [np.array(e) for e in ends]
+        owner, a, first = owner[more], b[more], np.zeros(int(more.sum()), bool)
+    return [np.array(e) for e in ends], turns

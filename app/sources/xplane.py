@@ -399,11 +399,18 @@ def _flatten(runs, project, tolerance, report):
     ctrl = np.array(ctrl, float).reshape(-1, 4, 2)
     curved = np.array([not (np.allclose(c[1], c[0]) and np.allclose(c[2], c[3])) for c in ctrl], bool)
     splits = [np.array([0.0, 1.0])] * len(ctrl)
+    turns = np.zeros((len(ctrl), 2))      # each piece's start and end normal turned from the curve's own
     if curved.any():
         k = np.flatnonzero(curved)
-        for i, ts in zip(k, bezier.split(ctrl[k], tolerance)):
-            splits[i] = ts
-        report.chords += sum(len(ts) - 1 for ts in bezier.split(ctrl[k], tolerance, interpolate=False))
+        free = _free_ends(ctrl, np.array(owner), [r[2] for r in runs])[k]
+        # A piece free only at its end is split from that end (reversed), its normal fitted there.
+        back = free[:, 1] & ~free[:, 0]
+        cubics = np.where(back[:, None, None], ctrl[k, ::-1], ctrl[k])
+        parts, turn = bezier.split(cubics, tolerance, free=free[:, 0] | back)
+        for i, ts, t, flip in zip(k, parts, turn, back):
+            splits[i] = 1.0 - ts[::-1] if flip else ts
+            turns[i, int(flip)] = t
+        report.chords += sum(len(ts) - 1 for ts in bezier.split(ctrl[k], tolerance, interpolate=False)[0])
     report.pieces = len(ctrl)
     report.bezier_pieces = int(curved.sum())
     report.chords += int((~curved).sum())
@@ -418,6 +425,7 @@ def _flatten(runs, project, tolerance, report):
             ts = splits[i]
             p = bezier.evaluate(ctrl[i], ts)
             n = geometry.perp(bezier.tangent(ctrl[i], ts))      # left normals of the direction of travel
+            n[0], n[-1] = bezier.turned(n[0], turns[i, 0]), bezier.turned(n[-1], turns[i, 1])
             if points and np.linalg.norm(points[-1] - p[0]) < 1e-3:
                 normals[-1] = (normals[-1][0], n[0])         # shared node: arriving, leaving
                 p, n = p[1:], n[1:]
@@ -425,6 +433,26 @@ def _flatten(runs, project, tolerance, report):
             normals.extend((v, v) for v in n)
         out.append(_merge_close(np.array(points), normals))
     return out
+
+
+CORNER = np.radians(2.0)   # pieces whose tangents at a node differ by more meet at a corner
+
+
+def _free_ends(ctrl, owner, closed):
+    """Per piece (ctrl (n, 4, 2), in run order; owner: each piece's run; closed:
+    per run), whether its start and its end join nothing smoothly: a free
+    end of its run, or a corner (tangents more than CORNER apart) with the
+    piece before or after it.  The normal there may be fitted (bezier.split)."""
+    start, end = bezier.tangent(ctrl, np.zeros(len(ctrl))), bezier.tangent(ctrl, np.ones(len(ctrl)))
+    free = np.ones((len(ctrl), 2), bool)
+    for r in np.unique(owner):
+        k = np.flatnonzero(owner == r)
+        prev = np.roll(k, 1) if closed[r] else k[:-1]
+        here = k if closed[r] else k[1:]
+        smooth = geometry.dot(end[prev], start[here]) > np.cos(CORNER)
+        free[here, 0] &= ~smooth
+        free[prev, 1] &= ~smooth
+    return free
 
 
 MIN_STEP = 0.005     # metres: closer vertices (tiny bezier loops, repeated nodes) are merged
