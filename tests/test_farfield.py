@@ -220,6 +220,45 @@ def test_a_frame_reads_the_fine_window_where_it_needs_it_as_if_the_map_were_all_
     whole.release()
 
 
+def test_blocks_that_list_nothing_are_left_empty_without_a_bake(ctx, monkeypatch):
+    """Two patches of stripes 400 m apart and nothing between: the fine
+    blocks over the gap list nothing (listed_blocks, against the cells they
+    cover), the window holds them empty without a bake, and the pictures
+    are the ones a window that bakes every block gives."""
+    doc = {**STRIPES, "areas": [], "polylines": [{"points": [[x, -25], [x, 25]], "width": 0.6, "color": "#ffffff"}
+                                                 for x in [*range(0, 60, 3), *range(460, 520, 3)]]}
+    sc = build.from_map(mapfile.from_dict(doc, "patches"), cell_size=4.0)
+    lay = farfield.layout(sc.grid)
+    listed = farfield.listed_blocks(sc.grid, lay)
+    nx, ny = sc.grid.shape
+    cells = (sc.grid.count.reshape(ny, nx) > 0)
+    side = farfield.FINE_BLOCK >> lay.shift          # cells per block side
+    for by in range(lay.blocks[1]):
+        for bx in range(lay.blocks[0]):
+            assert listed[by + 1, bx + 1] == cells[by * side:(by + 1) * side, bx * side:(bx + 1) * side].any()
+    assert not listed[0].any() and not listed[-1].any() and not listed[:, 0].any() and not listed[:, -1].any()
+    assert 0 < listed.sum() < listed[1:-1, 1:-1].size
+    views = [Camera(eye=(-30.0, -40.0, 6.0), look_at=(300.0, 0.0, 0.0), fov=40),
+             Camera(eye=(560.0, 30.0, 5.0), look_at=(200.0, 0.0, 0.0), fov=50)]
+    size = (200, 112)
+    bakes = []
+    monkeypatch.setattr(farfield.FarField, "bake", lambda self, *args, _bake=farfield.FarField.bake:
+                        bakes.append(args) or _bake(self, *args))
+    skipping = gpu.Tracer(ctx, sc.table, sc.grid)
+    pictures = [skipping.render(cam, size, far_field=True).rgb for cam in views]
+    skipped = len(bakes)
+    bakes.clear()
+    within = np.zeros_like(listed)
+    within[1:-1, 1:-1] = True
+    monkeypatch.setattr(farfield, "listed_blocks", lambda grid, lay: within)
+    every = gpu.Tracer(ctx, sc.table, sc.grid)
+    for cam, picture in zip(views, pictures):
+        assert np.array_equal(every.render(cam, size, far_field=True).rgb, picture)
+    assert len(bakes) > skipped      # the coarse pyramid's bake, and the fine blocks that list something
+    skipping.release()
+    every.release()
+
+
 @pytest.mark.parametrize("max_blocks", [4, farfield.WINDOW_MAX_BLOCKS])
 def test_a_picture_does_not_depend_on_what_was_drawn_before(ctx, stripes, monkeypatch, max_blocks):
     """Views in turn, back and forth, through a window that grows, wraps and

@@ -224,6 +224,7 @@ class FarField:
             self._coarse = self._coarse_pyramid(lay)
             cols, rows = lay.blocks
             self._baked = np.zeros((rows + 2, cols + 2), bool)
+            self._listed = listed_blocks(self.grid, lay)
             self._resident = self.ctx.texture((cols, rows), 1, bytes(cols * rows), internal_format=GL_R8)
             self._resident.filter = (moderngl.NEAREST, moderngl.NEAREST)
             self._window = Window(self.ctx, lay, (1, 1))       # grown to what frames need (need)
@@ -285,9 +286,10 @@ class FarField:
             want &= keep
             core &= _eroded(want)
             missing = want & ~self._baked
-            for by, runs in _runs(missing, self._window.blocks[0]):
-                for bx, count in runs:
-                    self._bake_blocks(lay, bx, by, count)
+            for listed in (True, False):
+                for by, runs in _runs(missing & (self._listed == listed), self._window.blocks[0]):
+                    for bx, count in runs:
+                        self._bake_blocks(lay, bx, by, count, listed)
             self._mark(missing)
         resident = core[1:-1, 1:-1]
         if self._shown is None or not np.array_equal(resident, self._shown):
@@ -302,10 +304,12 @@ class FarField:
             return np.zeros(np.shape(lo)[:-1], bool)
         return self._shown_boxes.any(lo, hi, union=True)
 
-    def _bake_blocks(self, lay, bx, by, count):
-        """A run of `count` blocks along row by from bx into the window (the
-        ring beyond the map: empty)."""
-        if 0 <= by < lay.blocks[1] and bx >= 0 and bx + count <= lay.blocks[0]:
+    def _bake_blocks(self, lay, bx, by, count, listed):
+        """A run of `count` blocks along row by from bx into the window:
+        baked where their cells list something (listed_blocks), else empty
+        without a bake (as the ring beyond the map is), which is what the
+        bake would give: a texel whose cell lists nothing holds nothing."""
+        if listed:
             base = self.bake(lay, 0, (bx * FINE_BLOCK, by * FINE_BLOCK, count * FINE_BLOCK, FINE_BLOCK))
         else:
             base = np.zeros((FINE_BLOCK, count * FINE_BLOCK, 4), np.float32)
@@ -429,6 +433,21 @@ def _dilated(mask):
 def _eroded(mask):
     """The blocks of a mask whose eight neighbours are in it too."""
     return ~_dilated(~mask)
+
+
+def listed_blocks(grid, lay):
+    """Per fine block, indexed as FarField._baked is (the ring beyond the map
+    included, listing nothing), whether a cell it covers lists anything."""
+    nx, ny = grid.shape
+    table = np.zeros((ny + 1, nx + 1), np.int64)          # summed over the cells that list anything
+    table[1:, 1:] = (grid.count.reshape(ny, nx) > 0).cumsum(axis=0).cumsum(axis=1)
+    span = lambda n, cells: (np.minimum((np.arange(n) * FINE_BLOCK) >> lay.shift, cells),
+                             np.minimum((((np.arange(n) + 1) * FINE_BLOCK - 1) >> lay.shift) + 1, cells))
+    (x0, x1), (y0, y1) = span(lay.blocks[0], nx), span(lay.blocks[1], ny)
+    count = (table[np.ix_(y1, x1)] - table[np.ix_(y0, x1)] - table[np.ix_(y1, x0)] + table[np.ix_(y0, x0)])
+    out = np.zeros((lay.blocks[1] + 2, lay.blocks[0] + 2), bool)
+    out[1:-1, 1:-1] = count > 0
+    return out
 
 
 def _runs(mask, period):
