@@ -377,12 +377,7 @@ def _listed_rects(grid, shift, tile=FINE_BLOCK):
     tiles of about `tile` texels a side.  The rest hold nothing, so a bake
     need not draw them (a software rasterizer runs a shader's every branch
     for every pixel it draws)."""
-    cells = max(1, tile >> shift)           # cells a tile side
-    nx, ny = grid.shape
-    listed = np.zeros((-(-ny // cells) * cells, -(-nx // cells) * cells), bool)
-    listed[:ny, :nx] = grid.count.reshape(ny, nx) > 0
-    tiles = listed.reshape(listed.shape[0] // cells, cells, -1, cells).any(axis=(1, 3))
-    side = cells << shift
+    tiles, side = _listed_tiles(grid, shift, tile)
     for ty in np.flatnonzero(tiles.any(axis=1)):
         edges = np.flatnonzero(np.diff(np.concatenate([[0], tiles[ty].astype(np.int8), [0]])))
         for start, end in zip(edges[0::2], edges[1::2]):
@@ -437,17 +432,28 @@ def _eroded(mask):
 
 def listed_blocks(grid, lay):
     """Per fine block, indexed as FarField._baked is (the ring beyond the map
-    included, listing nothing), whether a cell it covers lists anything."""
-    nx, ny = grid.shape
-    table = np.zeros((ny + 1, nx + 1), np.int64)          # summed over the cells that list anything
-    table[1:, 1:] = (grid.count.reshape(ny, nx) > 0).cumsum(axis=0).cumsum(axis=1)
-    span = lambda n, cells: (np.minimum((np.arange(n) * FINE_BLOCK) >> lay.shift, cells),
-                             np.minimum((((np.arange(n) + 1) * FINE_BLOCK - 1) >> lay.shift) + 1, cells))
-    (x0, x1), (y0, y1) = span(lay.blocks[0], nx), span(lay.blocks[1], ny)
-    count = (table[np.ix_(y1, x1)] - table[np.ix_(y0, x1)] - table[np.ix_(y1, x0)] + table[np.ix_(y0, x0)])
-    out = np.zeros((lay.blocks[1] + 2, lay.blocks[0] + 2), bool)
-    out[1:-1, 1:-1] = count > 0
+    included, listing nothing), whether a cell it covers lists anything:
+    the tile of _listed_tiles that holds it (a block, or a cell larger than
+    a block)."""
+    tiles, side = _listed_tiles(grid, lay.shift, FINE_BLOCK)
+    held = np.zeros((tiles.shape[0] + 1, tiles.shape[1] + 1), bool)    # the padding beyond the grid: nothing
+    held[:-1, :-1] = tiles
+    at = lambda n, count: np.minimum(np.arange(n) * FINE_BLOCK // side, count)
+    cols, rows = lay.blocks
+    out = np.zeros((rows + 2, cols + 2), bool)
+    out[1:-1, 1:-1] = held[np.ix_(at(rows, tiles.shape[0]), at(cols, tiles.shape[1]))]
     return out
+
+
+def _listed_tiles(grid, shift, tile):
+    """Which tiles of a level's texels, 2^shift a cell side, cover a cell
+    listing anything ((rows, columns) bool), and their side in texels: `tile`,
+    or a cell's where cells are larger."""
+    cells = max(1, tile >> shift)           # cells a tile side
+    nx, ny = grid.shape
+    listed = np.zeros((-(-ny // cells) * cells, -(-nx // cells) * cells), bool)
+    listed[:ny, :nx] = grid.count.reshape(ny, nx) > 0
+    return listed.reshape(listed.shape[0] // cells, cells, -1, cells).any(axis=(1, 3)), cells << shift
 
 
 def _runs(mask, period):
