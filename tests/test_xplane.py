@@ -143,7 +143,8 @@ def test_only_corners_and_free_ends_take_fitted_normals(small):
     assert isinstance(normals[corner][0], list)                                     # the corner keeps two
     chord = project(nodes[3].lat, nodes[3].lon) - p[2]
     assert angle(normals[corner][1], geometry.perp(chord)) < 1e-3                  # leaving: straight
-    assert 0.01 < angle(normals[corner][0], geometry.perp(bezier.tangent(cubics[1], 1.0))) <= 30.0   # fitted
+    arriving = geometry.perp(bezier.tangent(cubics[1], 1.0))
+    assert 0.01 < angle(normals[corner][0], arriving) <= np.degrees(bezier.FREE_TURN)               # fitted
     node = next(k for k, q in enumerate(points) if np.linalg.norm(q - p[1]) < 1e-3)   # the bezier node: smooth
     assert not isinstance(normals[node][0], list)
     assert angle(normals[node], geometry.perp(bezier.tangent(cubics[1], 0.0))) < 1e-3
