@@ -86,7 +86,11 @@ float value_noise(vec2 x) {
 
 // One octave of wavelength `wave` metres, zero-mean, faded out as the pixel's
 // footprint grows past half the wavelength (then it averages to 0 anyway).
+// FOOTPRINT_FLOOR (a variant's #define, visibility.Rect's floor): every pixel
+// of the pass has a footprint at least that long, so an octave no longer than
+// it is 0 at every pixel, and compiles away (a SIMD rasterizer would run it).
 float octave(vec2 pos, float wave, float amplitude, float fp, int seed) {
+    if (wave <= FOOTPRINT_FLOOR) return 0.0;
     float fade = clamp(2.0 - 2.0 * fp / wave, 0.0, 1.0);
     return fade == 0.0 ? 0.0 : amplitude * fade * (2.0 * value_noise(pos / wave + vec2(float(seed) * 17.0, 0.0)) - 1.0);
 }

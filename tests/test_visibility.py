@@ -12,7 +12,7 @@ from hypothesis import assume, given, settings, strategies as st
 from aerotrace import gpu
 from aerotrace.gpu import footprint, visibility
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace.method import reference, surfaces
 from aerotrace.scene import build
 from aerotrace.scene.camera import Camera
 from aerotrace.errors import UserError
@@ -69,7 +69,7 @@ def per_square(values, size):
 @given(cameras, st.sampled_from(SIZES))
 def test_the_footprint_bounds_hold_at_every_pixel_of_their_square(camera, size):
     """tile_bounds: the square root of every footprint's area is at least
-    `least`, its long side at most `most`."""
+    `least`, its long side at least `longest` and at most `most`."""
     camera = valid(camera)
     assume(camera is not None)
     _, t0, _, jx, jy = reference.hit_points(camera, *size)
@@ -81,6 +81,8 @@ def test_the_footprint_bounds_hold_at_every_pixel_of_their_square(camera, size):
         assert root.min() >= tiles["least"][r, c] * (1 - 1e-9)
     for (r, c), side in per_square(np.where(hits, long_side, 0.0), size).items():
         assert side.max() <= tiles["most"][r, c] * (1 + 1e-9)
+    for (r, c), side in per_square(np.where(hits, long_side, np.inf), size).items():
+        assert side.min() >= tiles["longest"][r, c] * (1 - 1e-9)
 
 
 def test_the_least_footprint_is_exact_straight_down():
@@ -126,6 +128,7 @@ STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "gras
            + [{"points": [[0, 0], [600, 0]], "width": 0.3, "dash": [3, 2], "color": "#f2c200"}]}
 
 FAR_TEXEL = 1.1       # metres, the pyramid's base texel in the plan's test
+WAVES = tuple(wave for wave, _, _ in surfaces.OCTAVES[surfaces.GRASS])    # the stripes' ground's octaves
 
 
 class Occupied:
@@ -142,22 +145,28 @@ def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, 
     """Every pixel that the trace would trace lies in a BASE rectangle,
     every pixel that the far field takes part of (in a frame whose taps can
     reach the map) in one with the taps, every pixel with some ground in
-    one that is not SKY; the rectangles tile the image."""
+    one that is not SKY, every hit's footprint at least as long as its
+    rectangle's floor; the rectangles tile the image."""
     camera = valid(camera)
     assume(camera is not None)
     aa_margin = 0.5
     far_box = (LO - 40.0, HI + 40.0) if far_field else None
     plan = visibility.plan(camera, *size, (LO, HI), aa_margin, far_box, Occupied() if occupied else None, paper,
-                           far_texel=FAR_TEXEL)
+                           far_texel=FAR_TEXEL, waves=WAVES)
     kind = np.full(size[::-1], "", dtype=object)
     far = np.zeros(size[::-1], bool)
+    floor = np.zeros(size[::-1])
     for r in plan.rects:
         assert (kind[r.y0:r.y1, r.x0:r.x1] == "").all()
         kind[r.y0:r.y1, r.x0:r.x1] = r.kind
         far[r.y0:r.y1, r.x0:r.x1] = r.far
+        floor[r.y0:r.y1, r.x0:r.x1] = r.floor
+        assert r.floor in (0.0, *WAVES)
     assert (kind != "").all()
     v, t0, p0, jx, jy = reference.hit_points(camera, *size)
     hits = np.isfinite(t0)
+    long_side = np.maximum(np.linalg.norm(jx, axis=-1), np.linalg.norm(jy, axis=-1))
+    assert (long_side[hits] >= floor[hits]).all()
     far_weight, along = footprint.weights(jx, jy, aa_margin) if far_field else (np.zeros(hits.shape),) * 2
     far_weight, along = (np.where(hits, w, 0.0) for w in (far_weight, along))
     traced = hits & np.all((p0 >= LO) & (p0 < HI), axis=-1) & (far_weight < 1)
@@ -199,13 +208,15 @@ def stripes(ctx):
 @pytest.mark.parametrize("mode", ["smooth", "paper"])
 def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch, name, mode):
     """The planned frame against one that runs the base pass, the trace
-    passes and (smooth) the far field's taps over every pixel."""
+    passes, (smooth) the far field's taps and every octave of the ground
+    over every pixel."""
     camera, base, far = FRAMES[name]
     size = (160, 90)
     far_field = mode == "smooth"
     plan = stripes.plan(camera, *size, mode, stripes.far_field() if far_field else None)
     assert any(r.kind == visibility.BASE for r in plan.rects) == (base or (name == "high above" and not far_field))
     assert any(r.far for r in plan.rects) == (far and far_field)
+    assert any(r.floor > 0 for r in plan.rects)      # octaves of the grass left out
     planned = stripes.render(camera, size, mode, far_field=far_field)
     monkeypatch.setattr(gpu.Tracer, "plan",
                         lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:

@@ -12,6 +12,7 @@ import numpy as np
 from aerotrace.gpu import context, footprint, visibility
 from aerotrace.gpu import farfield
 from aerotrace.gpu.farfield import FarField
+from aerotrace.method import surfaces
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
 from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, trace_depth
@@ -47,7 +48,7 @@ def _planned(ctx, plan, get, layout, sky):
     occupancy: the trace box)."""
     passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
     rects = [(None if r.kind == visibility.SKY
-              else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier),
+              else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier, floor=r.floor),
               r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
     boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
     later = [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
@@ -88,6 +89,7 @@ class Tracer:
         self.offscreen = Offscreen(ctx, tile)
         self._far = FarField(ctx, grid, self.programs, self.offscreen, self.textures)
         self._occupancy = visibility.Occupancy(p.block_classes, p.origin, p.cell_size * BLOCK)
+        self._ground_waves = [wave for wave, _, _ in surfaces.OCTAVES.get(int(table.ground), ())]
 
     @_current
     def far_field(self):
@@ -170,7 +172,7 @@ class Tracer:
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
         return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box, self._occupancy,
                                paper=mode == "paper", far_texel=0.0 if layout is None else layout.texel,
-                               far_scale=samples, tiers=tiers)
+                               far_scale=samples, tiers=tiers, waves=self._ground_waves)
 
     @_current
     def target(self, size):

@@ -129,16 +129,17 @@ def scene_defines(table, packed):
 
 
 def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, styled=True, taps=True,
-                    curved=True, tier=0):
+                    curved=True, tier=0, floor=0.0):
     """The #defines that select one variant of a pass (beside the scene's
     shader_defines); taps=False: the far field without its taps, for a
     frame whose taps cannot reach the map; curved=False: a trace for blocks
     whose segments are all straight; tier, the far field's tiers its taps
-    read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER)."""
+    read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER); floor, metres that
+    every footprint of its pixels is at least as long as (visibility.Rect)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
             "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
             "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
-            "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier)}
+            "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier), "FOOTPRINT_FLOOR": repr(float(floor))}
 
 
 def far_field_uniforms(layout):
@@ -163,19 +164,20 @@ class Programs:
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
     def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, frame_pass=SINGLE_PASS,
-            styled=True, taps=True, curved=True, tier=0):
+            styled=True, taps=True, curved=True, tier=0, floor=0.0):
         """The variant of a pass (PASSES) for a mode and grid view:
         brute_force tests every line segment at every pixel (a baseline),
         far_field (a farfield.Layout) blends in the pyramid (taps=False:
         pixels whose taps can reach no listed block); styled=False leaves out
         the code of dashes and caps (for cells that list none), curved=False
         the curve's (for blocks of straight segments); tier, the far field's
-        tiers the taps read."""
+        tiers the taps read; floor, the footprints' least long side (the
+        ground's octaves no longer than it are left out)."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, frame_pass, bool(styled), bool(taps),
-               bool(curved), int(tier))
+               bool(curved), int(tier), float(floor))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             styled, taps, curved, tier)}
+                                                             styled, taps, curved, tier, floor)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))

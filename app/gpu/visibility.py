@@ -48,7 +48,9 @@ class Rect:
     (the base pass, with the trace passes after it); far, with the far
     field's taps (some pixel may take part of the far field or of the
     correction along its footprint's long side); tier, which of the far
-    field's tiers they read."""
+    field's tiers they read; floor, metres that every pixel's footprint is
+    at least as long as (the ground's octaves no longer than that fade out
+    at every pixel: fill.glsl FOOTPRINT_FLOOR)."""
     x0: int
     y0: int
     x1: int
@@ -56,6 +58,7 @@ class Rect:
     kind: str
     far: bool
     tier: int = BOTH_TIERS
+    floor: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -263,9 +266,9 @@ def tile_bounds(camera, width, height):
     """Per square of TILE x TILE pixels (an array of tile rows, bottom-up, by
     tile columns), bounds over its pixel centres' rays v (pixel.glsl's
     pixel_of): hits, some ray goes down; below, all do; least, the square
-    root of the footprint's area at least, and most, its long side at most;
-    lo and hi, the box of the hit points where below (the corner rays' hits:
-    the square's hit points are their convex hull).
+    root of the footprint's area at least; longest, its long side at least,
+    and most, at most; lo and hi, the box of the hit points where below (the
+    corner rays' hits: the square's hit points are their convex hull).
 
     The footprint's sides jx, jy span a parallelogram of area
     t^2 |det(ddx, ddy, v)| / |v_z| (the pixel's solid angle times the
@@ -274,7 +277,11 @@ def tile_bounds(camera, width, height):
     h sqrt(K) / |v_z|^1.5, least at the steepest ray; it bounds the long
     side from below, and area / long side the short one.  Each side is
     t |d_xy - v_xy d_z / v_z| <= t (|d_xy| + |v_xy| |d_z| / |v_z|), most at
-    the shallowest ray (inf unless all go down)."""
+    the shallowest ray (inf unless all go down), and at least
+    t (|v_xy| |d_z| / |v_z| - |d_xy|): t and 1 / |v_z| least at the steepest
+    ray, |v_xy| at least its component along the square's mean direction,
+    which is affine in the pixel, so least at a corner.  The long side is at
+    least either side and sqrt(area)."""
     _, dir00, ddx, ddy = _rays(camera, width, height)
     eye = np.asarray(camera.eye, float)
     first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
@@ -294,8 +301,13 @@ def tile_bounds(camera, width, height):
         step_z = max(abs(ddx[2]), abs(ddy[2]))
         most = np.where(below, eye[2] / shallow * (step_xy + reach * step_z / shallow), np.inf)
         hit = eye[:2] + v[..., :2] * (eye[2] / np.where(below, -vz, 1.0))[..., None]
-    return {"hits": hits, "below": below, "least": least, "most": most, "lowest": vz.min(axis=0),
-            "lo": hit.min(axis=0), "hi": hit.max(axis=0)}
+        mean = v[..., :2].sum(axis=0)
+        mean /= np.maximum(np.hypot(mean[..., 0], mean[..., 1]), 1e-300)[..., None]
+        across = np.maximum((v[..., :2] * mean).sum(axis=-1).min(axis=0), 0.0)   # |v_xy| at least
+        side = lambda d: np.maximum(across * abs(d[2]) / steep - np.hypot(*d[:2]), 0.0) * eye[2] / steep
+        longest = np.where(hits, np.maximum(least, np.maximum(side(ddx), side(ddy))), np.inf)
+    return {"hits": hits, "below": below, "least": least, "longest": longest, "most": most,
+            "lowest": vz.min(axis=0), "lo": hit.min(axis=0), "hi": hit.max(axis=0)}
 
 
 def sky_above(camera, width, height, paper):
@@ -308,17 +320,18 @@ def sky_above(camera, width, height, paper):
     return (0.0 if paper else 0.5 * spread * (1.0 + SAFETY)) + scale
 
 
-def _rects(kind, far, tier):
-    """Tiles of equal (kind, far, tier) merged: runs along each tile row, then
-    equal runs of consecutive rows, as (column, row, end column, end row,
-    kind, far, tier)."""
-    code = (((kind == GROUND) + 2 * (kind == BASE)) * 2 + far) * 3 + tier
+def _rects(kind, far, tier, floor):
+    """Tiles of equal (kind, far, tier, floor) merged: runs along each tile
+    row, then equal runs of consecutive rows, as (column, row, end column,
+    end row, kind, far, tier, floor)."""
+    levels, level = np.unique(floor, return_inverse=True)
+    code = ((((kind == GROUND) + 2 * (kind == BASE)) * 2 + far) * 3 + tier) * len(levels) + level.reshape(floor.shape)
     rows, cols = code.shape
     change = np.ones(code.shape, bool)
     change[:, 1:] = code[:, 1:] != code[:, :-1]
     # Every run's start (row-major), and what its tiles hold, in one pass.
     run_rows, run_starts = (a.tolist() for a in np.nonzero(change))
-    held = list(zip(kind[change].tolist(), far[change].tolist(), tier[change].tolist()))
+    held = list(zip(kind[change].tolist(), far[change].tolist(), tier[change].tolist(), floor[change].tolist()))
     out, open_runs, k = [], {}, 0
     for row in range(rows):
         current = {}
@@ -333,7 +346,7 @@ def _rects(kind, far, tier):
 
 
 def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=None, paper=False, far_texel=0.0,
-         far_scale=1.0, tiers=None):
+         far_scale=1.0, tiers=None, waves=()):
     """The image of width x height pixels in rectangles (Plan), square by
     square: BASE where some pixel may hit a listed cell of the grid (the
     rectangle grid_box = (lo, hi); occupancy, an Occupancy whose layers
@@ -356,7 +369,10 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     pyramid alone where its hit points meet none (farfield.glsl far_lod reads
     the fine window at the frame's blocks alone), either tier elsewhere.  The
     plan's layers: the box of the BASE squares that meet each of the
-    occupancy's layers (its trace pass is drawn over that box alone)."""
+    occupancy's layers (its trace pass is drawn over that box alone).
+    waves: the wavelengths of the ground's octaves; a square's floor is the
+    longest of them that every pixel's footprint is at least as long as, 0
+    where none."""
     lo, hi = (np.asarray(a, float) for a in grid_box)
     sees_grid = bool(visible_part(camera, width, height, lo, hi))
     taps = far_box is not None and bool(taps_can_reach(camera, width, height, *far_box))
@@ -373,11 +389,22 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     sky = tiles["lowest"] >= sky_above(camera, width, height, paper)
     kind = np.where(traced, BASE, np.where(sky, SKY, GROUND))
     tier = np.full(kind.shape, BOTH_TIERS) if tiers is None else _tiers(tiles, far, tiers, width, height)
-    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t)
-             for c0, r0, c1, r1, k, f, t in _rects(kind, far, tier)]
+    floor = _floors(tiles["longest"], waves, kind != SKY)
+    rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t, w)
+             for c0, r0, c1, r1, k, f, t, w in _rects(kind, far, tier, floor)]
     met = None if layers is None else tuple(_box((kind == BASE) & layers[..., k], width, height)
                                             for k in range(layers.shape[-1]))
     return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)
+
+
+def _floors(longest, waves, drawn):
+    """Per square drawn, the longest of the waves that every pixel's
+    footprint (its long side at least `longest`, less float32's rounding)
+    is at least as long as, 0 where none; 0 where not drawn, so those merge
+    with any."""
+    waves = np.sort(np.asarray(waves, float))
+    count = np.searchsorted(waves, np.where(drawn, longest, 0.0) * (1.0 - SAFETY), side="right")
+    return np.concatenate([[0.0], waves])[count]
 
 
 def _far_squares(tiles, taps, aa_margin, far_scale, far_texel, occupancy):
