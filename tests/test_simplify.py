@@ -96,6 +96,21 @@ def test_the_tolerance_holds_under_dense_sampling(shape, tolerance):
     assert hausdorff(out.strand, given) <= tolerance * 1.02      # the samples' own spacing, 2 %
 
 
+def test_a_segment_thousands_of_kilometres_long_costs_a_bounded_sampling():
+    """A mistyped coordinate makes a line 5,000 km long (a latitude of 0 in an
+    airport at 50 degrees): its curve is sampled MAX_SAMPLES times, not every
+    quarter metre (20 million samples, seconds and gigabytes), and its bound,
+    looser for it, still holds under dense sampling."""
+    points = np.array([[0.0, 0.0], [40.0, 1.0], [80.0, 0.0], [5.0e6, 3.0e3]])
+    given = strand_of(points)
+    lengths = simplify.given_lengths(given)
+    samples = simplify._Samples(given, lengths)
+    assert len(samples.points) <= 2 * simplify.MAX_SAMPLES + 2 * lengths[:2].sum() / simplify.SAMPLE_SPACING + 1
+    out = simplify.simplify(given, 0.01)
+    assert np.array_equal(out.strand.p2[-1], points[-1])
+    assert hausdorff(out.strand, given) <= 0.01 * 1.02
+
+
 def test_dashes_keep_their_phase_along_the_given_curve():
     x = np.arange(0.0, 150.0, 0.5)
     given = strand_of(np.c_[x, 8 * np.sin(x / 20)])

@@ -11,7 +11,10 @@ are always kept, so caps stay exactly where they were.
 
 ``fits`` bounds, rather than estimates, the distance between the two curves
 (method.md, "How the simplification keeps the tolerance"): the given curve is
-sampled at most SAMPLE_SPACING apart; each sample's offset from the candidate,
+sampled at most SAMPLE_SPACING apart (MAX_SAMPLES to a given segment at most,
+so a segment thousands of kilometres long costs no more than one of a
+kilometre: its bound is looser, and it is kept rather than merged); each
+sample's offset from the candidate,
 measured across the candidate's chord at the sample's chord coordinate, bounds
 its distance to the candidate; between samples each curve stays within
 max|Y''| d^2 / 8 of its sub-chord (``geometry.bend_bound``), so the sum bounds the
@@ -34,6 +37,7 @@ DEFAULT_TOLERANCE = 0.01    # metres: a tenth of a thin taxiway line's width
 MAX_TOLERANCE = 1.0
 SAMPLE_SPACING = 0.25       # metres between samples of the given curve
 MIN_SAMPLES = 4             # per given segment
+MAX_SAMPLES = 4096          # per given segment: time and memory stay bounded whatever its length
 # A traced segment's normals stay within this angle of its chord's normal: its
 # curve is then a gentle graph over the chord (the slope at an end is
 # tan(angle)), which the shader's closest-point iteration follows.
@@ -64,7 +68,7 @@ class _Samples:
 
     def __init__(self, s, lengths):
         c1, c2, h = geometry.circle_curvatures(s.p1, s.p2, s.v1, s.v2)
-        steps = np.maximum(MIN_SAMPLES, np.ceil(lengths / SAMPLE_SPACING)).astype(np.int64)
+        steps = np.clip(np.ceil(lengths / SAMPLE_SPACING), MIN_SAMPLES, MAX_SAMPLES).astype(np.int64)
         self.vertex = np.concatenate([[0], np.cumsum(steps)])        # sample index of vertex j
         piece = np.repeat(np.arange(len(steps)), steps)
         t = (np.arange(self.vertex[-1]) - self.vertex[piece]) / steps[piece]
