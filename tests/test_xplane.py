@@ -226,6 +226,11 @@ RUNWAY = "100 30 1 0 0 0 0 0 09 50 8 0 0 1 0 0 0 27 50 8.01 0 0 1 0 0 0"
     (["120 line", "111 50.0 1e999 1", "115 50.0 8.0 1", "99"], "line 3: row 111: longitude 1e999 is not a finite"),
     (["120 line", "112 50.0 8.0 -95 8 1", "115 50.0 8.0 1", "99"], "line 3: row 112: latitude -95 is outside"),
     (["1302 datum_lat 123", "99"], "line 2: row 1302: latitude 123 is outside"),
+    # A mistyped latitude: a line 5,500 km long, and a map of half a continent.
+    ([RUNWAY, "120 line", "111 50.0 8.0 1", "111 0 8.0 1", "115 50.0 8.005 1", "99"],
+     "line 5: row 111: the position 0, 8 lies 5,541 km from the rest of airport XBAD"),
+    ([RUNWAY, "120 line", "112 50.0 8.0 50.0 9.0 1", "115 50.0 8.005 1", "99"],
+     "line 4: row 112: the position 50, 9 lies 71 km from the rest"),
 ])
 def test_apt_dat_faults_name_the_line(tmp_path, rows, words):
     path = tmp_path / "bad.apt.dat"
@@ -233,6 +238,15 @@ def test_apt_dat_faults_name_the_line(tmp_path, rows, words):
     with pytest.raises(MapError) as err:
         xplane.parse(xplane.read_lines(path), path)
     assert words in str(err.value) and str(path) in str(err.value)
+
+
+def test_an_airport_on_the_antimeridian_stays_whole(tmp_path):
+    """Longitudes 179.99 and -179.99 lie 1.4 km apart, not half the Earth."""
+    path = tmp_path / "fiji.apt.dat"
+    path.write_text("1 0 0 0 XFJI Antimeridian\n100 30 1 0 0 0 0 0 09 -16.8 179.995 0 0 1 0 0 0 27 -16.8 -179.995 0 0 "
+                    "1 0 0 0\n120 line\n111 -16.801 179.999 1\n115 -16.801 -179.999 1\n99\n")
+    airport = xplane.parse(xplane.read_lines(path), path)
+    assert len(airport.positions) == 4
 
 
 def test_a_byte_order_mark_is_no_fault(tmp_path):

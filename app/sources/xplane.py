@@ -30,6 +30,7 @@ from aerotrace.sources.projection import LocalProjection
 TOLERANCE = 0.01          # metres between the rendered curve and the true bezier
 MIN_TOLERANCE = 1e-4     # metres: finer, the bezier pieces split without end (time and memory)
 MAX_LENGTH = 10_000.0     # metres: the longest runway width or overrun accepted
+MAX_SPAN = 50_000.0       # metres from the median of an airport's positions that any of them may lie
 NODE_ROWS = {111, 112, 113, 114, 115, 116}
 BEZIER_ROWS = {112, 114, 116}
 RUNWAY_MARKINGS = {0: None, 1: "visual", 2: "non-precision", 3: "precision", 4: "non-precision", 5: "precision"}
@@ -86,6 +87,7 @@ class Airport:
     pavements: list = field(default_factory=list)   # dicts: surface, name, rings [Chain]
     features: list = field(default_factory=list)    # dicts: name, chains [Chain]
     ramps: list = field(default_factory=list)       # dicts: lat, lon, heading, name
+    positions: list = field(default_factory=list)   # (line number, row, lat, lon) of every position read
 
 
 def read_lines(path):
@@ -123,6 +125,7 @@ def parse(lines, source, icao=None):
             if row == 99:
                 ended = True
                 break
+            reader.number = number
             ROWS.get(row, _Reader.other)(reader, row, fields)
         except IndexError:
             raise MapError(source, f"line {number}: row {row}: too few fields ({len(fields)}): {raw.strip()!r}") \
@@ -136,7 +139,27 @@ def parse(lines, source, icao=None):
     if not ended:
         raise MapError(source, f"line {number}: the file ends inside airport {reader.airport.icao} without the "
                                f"closing 99 row (cut short?)")
+    _check_span(reader.airport)
     return reader.airport
+
+
+def _check_span(airport):
+    """Refuse a position that lies more than MAX_SPAN from the median of the
+    airport's positions (longitudes taken about the first, so an airport on
+    the antimeridian stays whole): a mistyped coordinate, which would make
+    lines thousands of kilometres long and a map of the whole region."""
+    if not airport.positions:
+        return
+    numbers, rows, lats, lons = (np.array(column) for column in zip(*airport.positions))
+    turns = (lons - lons[0] + 180.0) % 360.0 - 180.0
+    centre = LocalProjection(np.median(lats), (lons[0] + np.median(turns) + 180.0) % 360.0 - 180.0)
+    distance = np.linalg.norm(centre(lats, lons), axis=-1)
+    k = int(np.argmax(distance))
+    if distance[k] > MAX_SPAN:
+        raise MapError(airport.source, f"line {numbers[k]}: row {rows[k]}: the position {lats[k]:g}, {lons[k]:g} lies "
+                                       f"{distance[k] / 1000:,.0f} km from the rest of airport {airport.icao}; "
+                                       f"an airport's positions lie within {MAX_SPAN / 1000:g} km of their median "
+                                       f"(a mistyped coordinate?)")
 
 
 class _Reader:
@@ -147,11 +170,17 @@ class _Reader:
 
     def __init__(self, airport):
         self.airport, self.chains_into, self.chain = airport, None, None
+        self.number = 0         # the line being read
+
+    def _at(self, row, lat, lon):
+        """A position read on the current line, for _check_span."""
+        self.airport.positions.append((self.number, row, lat, lon))
+        return lat, lon
 
     def runway(self, row, fields):
         width = _length(fields[1], "width")
-        ends = [(fields[8 + 9 * k], *_position(fields[9 + 9 * k], fields[10 + 9 * k]), int(fields[13 + 9 * k]))
-                for k in (0, 1)]
+        ends = [(fields[8 + 9 * k], *self._at(row, *_position(fields[9 + 9 * k], fields[10 + 9 * k])),
+                 int(fields[13 + 9 * k])) for k in (0, 1)]
         overruns = tuple(_length(fields[12 + 9 * k], "overrun", zero=True) for k in (0, 1))
         self.airport.runways.append({"width": width, "ends": ends, "surface": int(fields[2]), "overruns": overruns})
 
@@ -170,6 +199,9 @@ class _Reader:
         if self.chains_into is None:
             raise ValueError("a node row outside a pavement (110), linear feature (120) or boundary (130)")
         node = _node(row, fields)
+        self._at(row, node.lat, node.lon)
+        if node.ctrl is not None:
+            self._at(row, *node.ctrl)
         if self.chain is None:
             self.chain = Chain(nodes=[], closed=False)
             self.chains_into.append(self.chain)
@@ -183,7 +215,7 @@ class _Reader:
 
     def ramp(self, row, fields):
         self.other(row, fields)
-        lat, lon = _position(fields[1], fields[2])
+        lat, lon = self._at(row, *_position(fields[1], fields[2]))
         self.airport.ramps.append({"lat": lat, "lon": lon, "heading": _finite(fields[3], "heading"),
                                    "name": " ".join(fields[4:] if row == 15 else fields[6:])})
 
