@@ -276,11 +276,17 @@ def true_distance(p0, p1, p2, v1, v2, samples=65, refine=40):
     def dist_at(t):
         return norm(curve_points(p1, p2, v1, v2, t) - p0)
 
+    t_best = golden_section(dist_at, lo, hi, refine)
+    return dist_at(t_best), t_best
+
+
+def golden_section(f, lo, hi, steps):
+    """Where f, unimodal on each interval [lo, hi] (arrays, elementwise), is
+    least: golden-section search, `steps` shrinkings of the bracket."""
     ratio = (np.sqrt(5) - 1) / 2
     a, b = lo, hi
-    for _ in range(refine):
+    for _ in range(steps):
         x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
-        left = dist_at(x1) < dist_at(x2)
+        left = f(x1) < f(x2)
         a, b = np.where(left, a, x1), np.where(left, x2, b)
-    t_best = (a + b) / 2
-    return dist_at(t_best), t_best
+    return (a + b) / 2

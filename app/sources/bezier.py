@@ -108,14 +108,9 @@ def _offset_error(ctrl, a, b, turn):
 
 def _fitted_turn(ctrl, a, b):
     """The start normal's turn, within FREE_TURN, that _offset_error is least
-    at (golden-section search: the error is unimodal in the turn near its least)."""
-    lo, hi = np.full(len(a), -FREE_TURN), np.full(len(a), FREE_TURN)
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(FIT_STEPS):
-        x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-        left = _offset_error(ctrl, a, b, x1) < _offset_error(ctrl, a, b, x2)
-        lo, hi = np.where(left, lo, x1), np.where(left, x2, hi)
-    return (lo + hi) / 2
+    at (the error is unimodal in the turn near its least)."""
+    return geometry.golden_section(lambda turn: _offset_error(ctrl, a, b, turn),
+                                   np.full(len(a), -FREE_TURN), np.full(len(a), FREE_TURN), FIT_STEPS)
 
 
 def _valid(ctrl, a, b, turn):
