@@ -57,6 +57,13 @@ def chord_frame(p1, p2):
     return u, perp(u), length
 
 
+def chord_frame_coords(p, p1, p2):
+    """p in a segment's chord frame: q = ((p - p12).u, (p - p12).n), and the half chord h."""
+    u, n, length = chord_frame(p1, p2)
+    d = p - (p1 + p2) / 2
+    return dot(d, u), dot(d, n), length / 2
+
+
 # ---------------------------------------------------------------- literal steps
 
 def region_planes(r, p1, p2):

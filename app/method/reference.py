@@ -194,7 +194,7 @@ def edge_distance(p0, p1, p2, v1, v2):
     the chord frame, the distance to the nearer end beyond it; and the unit
     vector across the curve towards p0 (plane coordinates)."""
     u, n, _ = geometry.chord_frame(p1, p2)
-    qx, qy, h = winding.chord_frame_coords(p0, p1, p2)
+    qx, qy, h = geometry.chord_frame_coords(p0, p1, p2)
     c1, c2, _ = geometry.circle_curvatures(p1, p2, v1, v2)
     x = np.clip(qx, -h, h)
     y, slope = geometry.curve_offset(c1, c2, h, x), geometry.curve_slope(c1, c2, h, x)

@@ -27,22 +27,15 @@ from aerotrace.method import geometry
 from aerotrace.scene.segments import FILL_EVENODD
 
 
-def chord_frame_coords(p, p1, p2):
-    """p in an edge's chord frame: q = ((p - p12).u, (p - p12).n), and the half chord h."""
-    u, n, length = geometry.chord_frame(p1, p2)
-    d = p - (p1 + p2) / 2
-    return geometry.dot(d, u), geometry.dot(d, n), length / 2
-
-
 def left_of_chord(p, p1, p2):
     """True where p is left of (or on) the chord p1 -> p2."""
-    return chord_frame_coords(p, p1, p2)[1] >= 0
+    return geometry.chord_frame_coords(p, p1, p2)[1] >= 0
 
 
 def lens(p, p1, p2, v1, v2):
     """+1 where p lies between the chord and a curve bulging to its right,
     -1 between the chord and a curve bulging to its left, 0 elsewhere."""
-    qx, qy, h = chord_frame_coords(p, p1, p2)
+    qx, qy, h = geometry.chord_frame_coords(p, p1, p2)
     c1, c2, _ = geometry.circle_curvatures(p1, p2, v1, v2)
     slab = np.abs(qx) < h
     y = geometry.curve_offset(c1, c2, h, np.clip(qx, -h, h))

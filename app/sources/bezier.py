@@ -98,9 +98,7 @@ def _offset_error(ctrl, a, b, turn):
     p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
     v1, v2 = _normals(ctrl, a, b, turn)
     q = evaluate(ctrl[:, None], a[:, None] + (b - a)[:, None] * np.linspace(0, 1, FIT_SAMPLES + 2)[None, 1:-1])
-    u, n, length = geometry.chord_frame(p1, p2)
-    x = geometry.dot(q - p1[:, None], u[:, None]) - length[:, None] / 2
-    y = geometry.dot(q - p1[:, None], n[:, None])
+    x, y, _ = geometry.chord_frame_coords(q, p1[:, None], p2[:, None])
     c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
     gap = np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h[:, None], x))
     return np.where(np.abs(x) > h[:, None], 1.0, gap).max(axis=1)
