@@ -241,7 +241,7 @@ def test_apt_dat_faults_name_the_line(tmp_path, rows, words):
 
 
 def test_an_airport_on_the_antimeridian_stays_whole(tmp_path):
-    """Longitudes 179.99 and -179.99 lie 1.4 km apart, not half the Earth."""
+    """Longitudes 179.995 and -179.995 lie 1.1 km apart, not half the Earth."""
     path = tmp_path / "fiji.apt.dat"
     path.write_text("1 0 0 0 XFJI Antimeridian\n100 30 1 0 0 0 0 0 09 -16.8 179.995 0 0 1 0 0 0 27 -16.8 -179.995 0 0 "
                     "1 0 0 0\n120 line\n111 -16.801 179.999 1\n115 -16.801 -179.999 1\n99\n")
