@@ -118,6 +118,23 @@ def _rays(camera, width, height):
     return corners, dir00, ddx, ddy
 
 
+# The frame's few corner rays and polygons in floats: numpy costs more per call
+# than such arithmetic does.
+
+def _corners(camera, width, height):
+    """The image's corner rays in order around it, as tuples."""
+    corners, *_ = _rays(camera, width, height)
+    return [tuple(map(float, c)) for c in corners]
+
+
+def _dot(a, b):
+    return sum(x * y for x, y in zip(a, b))
+
+
+def _lerp(p, q, t):
+    return tuple(a + (b - a) * t for a, b in zip(p, q))
+
+
 def _clip(polygon, side):
     """Sutherland-Hodgman: the part of a convex polygon where side(p) >= 0."""
     out = []
@@ -126,37 +143,40 @@ def _clip(polygon, side):
         if sp >= 0:
             out.append(p)
         if (sp >= 0) != (sq >= 0):
-            out.append(p + (q - p) * (sp / (sp - sq)))
+            out.append(_lerp(p, q, sp / (sp - sq)))
     return out
 
 
 def visible_part(camera, width, height, lo, hi):
     """The part of the rectangle lo..hi of the plane z = 0 inside the image's
     frustum (the four planes through the eye and the image's edges), as a
-    convex polygon of 3-D points; empty where the image shows none of it."""
-    eye = np.asarray(camera.eye, float)
-    corners, *_ = _rays(camera, width, height)
-    inside = sum(corners)
-    polygon = [np.array([x, y, 0.0]) for x, y in ((lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1]))]
+    convex polygon of 3-D points (tuples); empty where the image shows none
+    of it."""
+    eye = tuple(map(float, camera.eye))
+    corners = _corners(camera, width, height)
+    inside = tuple(map(sum, zip(*corners)))
+    (x0, y0), (x1, y1) = map(float, lo[:2]), map(float, hi[:2])
+    polygon = [(x0, y0, 0.0), (x1, y0, 0.0), (x1, y1, 0.0), (x0, y1, 0.0)]
     for a, b in zip(corners, corners[1:] + corners[:1]):
-        normal = _cross(a, b)
-        normal = normal if normal @ inside > 0 else -normal
-        polygon = _clip(polygon, lambda p: float((p - eye) @ normal))
+        normal = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        if _dot(normal, inside) <= 0:
+            normal = tuple(-c for c in normal)
+        polygon = _clip(polygon, lambda p, normal=normal: _dot((p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]), normal))
         if not polygon:
             break
     return polygon
 
 
 def _arc(directions):
-    """(centre angle, half width) of the directions' arc, or None where they
-    are not all within less than a half turn of their mean."""
-    d = np.asarray(directions, float)
-    mean = d.sum(axis=0)
-    if np.hypot(*mean) == 0.0 or np.any(d @ mean <= 0.0):
+    """(centre angle, half width) of the directions' arc (2-D tuples), or
+    None where they are not all within less than a half turn of their mean."""
+    mean = tuple(map(sum, zip(*directions)))
+    along = [_dot(d, mean) for d in directions]
+    if math.hypot(*mean) == 0.0 or min(along) <= 0.0:
         return None
-    angles = np.arctan2(mean[0] * d[:, 1] - mean[1] * d[:, 0], d @ mean)
-    centre = math.atan2(mean[1], mean[0]) + 0.5 * (angles.min() + angles.max())
-    return centre, 0.5 * (angles.max() - angles.min())
+    angles = [math.atan2(mean[0] * d[1] - mean[1] * d[0], a) for d, a in zip(directions, along)]
+    centre = math.atan2(mean[1], mean[0]) + 0.5 * (min(angles) + max(angles))
+    return centre, 0.5 * (max(angles) - min(angles))
 
 
 def ground_directions(camera, width, height):
@@ -165,13 +185,13 @@ def ground_directions(camera, width, height):
     (the image shows the point below the eye), an empty list where no ray
     goes down.  The rays that go down are the cone of the corner rays below
     the horizon and the horizon crossings of the image's edges."""
-    corners, *_ = _rays(camera, width, height)
+    corners = _corners(camera, width, height)
     generators = []
     for a, b in zip(corners, corners[1:] + corners[:1]):
         if a[2] < 0.0:
             generators.append(a[:2])
         if (a[2] < 0.0) != (b[2] < 0.0):
-            generators.append((a + (b - a) * (a[2] / (a[2] - b[2])))[:2])
+            generators.append(_lerp(a, b, a[2] / (a[2] - b[2]))[:2])
     return _arc(generators) if generators else []
 
 
@@ -181,13 +201,14 @@ def taps_can_reach(camera, width, height, lo, hi):
     point's distance from below the eye, so a pixel's taps, and the box its
     test for the map spans, lie within half that distance of its hit point:
     within 30 degrees (asin 1/2) of its direction from the eye."""
-    eye = np.asarray(camera.eye, float)[:2]
-    if np.all(eye >= lo) and np.all(eye <= hi):
+    ex, ey = float(camera.eye[0]), float(camera.eye[1])
+    (x0, y0), (x1, y1) = map(float, lo[:2]), map(float, hi[:2])
+    if x0 <= ex <= x1 and y0 <= ey <= y1:
         return True
     seen = ground_directions(camera, width, height)
     if seen == []:
         return False
-    rect = _arc([np.array([x, y]) - eye for x in (lo[0], hi[0]) for y in (lo[1], hi[1])])
+    rect = _arc([(x - ex, y - ey) for x in (x0, x1) for y in (y0, y1)])
     if seen is None or rect is None:
         return True
     apart = abs((seen[0] - rect[0] + math.pi) % (2.0 * math.pi) - math.pi)
