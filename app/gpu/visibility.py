@@ -270,6 +270,8 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     # Squares across the horizon with a narrow corner below it (the filter widens
     # towards the horizon), by quarters (their corners above it hit nothing).
     rows, cols = np.nonzero(across & narrow_corner)
+    if not len(rows):      # (no horizon in the image, or none narrow next to it)
+        return lo - reach, hi + reach
     quarters = np.linspace(0.0, 1.0, 5)
     x0, y0 = xs[cols], ys[rows]
     qx = x0[:, None, None] + (xs[cols + 1] - x0)[:, None, None] * quarters[None, None, :]
@@ -413,8 +415,7 @@ def plan(camera, width, height, grid_box, aa_margin, far_box=None, occupancy=Non
     floor = _floors(tiles["longest"], waves, kind != SKY)
     rects = [Rect(c0 * TILE, r0 * TILE, min(c1 * TILE, width), min(r1 * TILE, height), str(k), f, t, w)
              for c0, r0, c1, r1, k, f, t, w in _rects(kind, far, tier, floor)]
-    met = None if layers is None else tuple(_box((kind == BASE) & layers[..., k], width, height)
-                                            for k in range(layers.shape[-1]))
+    met = None if layers is None else _boxes((kind == BASE)[..., None] & layers, width, height)
     return Plan(rects=tuple(sorted(rects, key=lambda r: (r.y0, r.x0))), layers=met)
 
 
@@ -460,6 +461,16 @@ def _tiers(tiles, far, tiers, width, height):
     margin = SAFETY * (1.0 + np.abs(tiles["lo"]) + np.abs(tiles["hi"]))
     coarse = tiles["below"] & ~resident(tiles["lo"] - margin, tiles["hi"] + margin)
     return np.where(fine, FINE_TIER, np.where(far & coarse, COARSE_TIER, BOTH_TIERS))
+
+
+def _boxes(squares, width, height):
+    """_box of each layer of masks of squares (rows, columns, L), as a tuple."""
+    rows, cols = squares.any(axis=1), squares.any(axis=0)      # (rows, L), (columns, L)
+    first_row, last_row = rows.argmax(axis=0), len(rows) - 1 - rows[::-1].argmax(axis=0)
+    first_col, last_col = cols.argmax(axis=0), len(cols) - 1 - cols[::-1].argmax(axis=0)
+    return tuple((int(c0) * TILE, int(r0) * TILE, min(int(c1 + 1) * TILE, width), min(int(r1 + 1) * TILE, height))
+                 if any_ else None
+                 for any_, r0, r1, c0, c1 in zip(rows.any(axis=0).tolist(), first_row, last_row, first_col, last_col))
 
 
 def _box(squares, width, height):
