@@ -106,8 +106,8 @@ class Occupancy:
 
 
 def _cross(a, b):
-    """The cross product of two 3-vectors (numpy's is slow for one pair)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    """The cross product of two 3-vectors, a tuple (numpy's is slow for one pair)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def _rays(camera, width, height):
@@ -158,7 +158,7 @@ def visible_part(camera, width, height, lo, hi):
     (x0, y0), (x1, y1) = map(float, lo[:2]), map(float, hi[:2])
     polygon = [(x0, y0, 0.0), (x1, y0, 0.0), (x1, y1, 0.0), (x0, y1, 0.0)]
     for a, b in zip(corners, corners[1:] + corners[:1]):
-        normal = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        normal = _cross(a, b)
         if _dot(normal, inside) <= 0:
             normal = tuple(-c for c in normal)
         polygon = _clip(polygon, lambda p, normal=normal: _dot((p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]), normal))
@@ -311,7 +311,7 @@ def tile_bounds(camera, width, height):
     vx, vy, vz = ((dir00[k] + gx * ddx[k] + gy * ddy[k]).reshape(4, len(first_y), len(first_x)) for k in range(3))
     lowest, highest = vz.min(axis=0), vz.max(axis=0)
     hits, below = lowest < 0.0, highest < 0.0
-    k = abs(float(_cross(ddx, ddy) @ dir00))
+    k = abs(float(_dot(_cross(ddx, ddy), dir00)))
     with np.errstate(divide="ignore", invalid="ignore"):
         steep = np.where(hits, -lowest, np.nan)
         least = np.where(hits, eye[2] * math.sqrt(k) / steep ** 1.5, np.inf)
@@ -464,7 +464,8 @@ def _tiers(tiles, far, tiers, width, height):
 
 
 def _boxes(squares, width, height):
-    """_box of each layer of masks of squares (rows, columns, L), as a tuple."""
+    """The pixels' box (x0, y0, x1, y1) around each layer of a mask of
+    squares (rows, columns, L), or None where it holds none, as a tuple."""
     rows, cols = squares.any(axis=1), squares.any(axis=0)      # (rows, L), (columns, L)
     first_row, last_row = rows.argmax(axis=0), len(rows) - 1 - rows[::-1].argmax(axis=0)
     first_col, last_col = cols.argmax(axis=0), len(cols) - 1 - cols[::-1].argmax(axis=0)
@@ -475,9 +476,4 @@ def _boxes(squares, width, height):
 
 def _box(squares, width, height):
     """The pixels' box (x0, y0, x1, y1) around a mask of squares, or None."""
-    rows = np.flatnonzero(squares.any(axis=1))
-    if not len(rows):
-        return None
-    cols = np.flatnonzero(squares.any(axis=0))
-    return (int(cols[0]) * TILE, int(rows[0]) * TILE, min(int(cols[-1] + 1) * TILE, width),
-            min(int(rows[-1] + 1) * TILE, height))
+    return _boxes(squares[..., None], width, height)[0]
