@@ -185,7 +185,7 @@ def test_the_plan_covers_every_pixel_that_needs_a_pass(camera, size, far_field, 
         assert far[((far_weight > 0) | (along > 0)) & meets].all()
     else:
         assert not far.any()
-    _, dir00, ddx, ddy = visibility._rays(camera, *size)
+    dir00, ddx, ddy = camera.rays(*size)
     spread = abs(ddx[2]) + abs(ddy[2])
     ground = v[..., 2] < 0 if paper else np.clip(0.5 - v[..., 2] / spread, 0, 1) > 0
     assert (kind[ground] != visibility.SKY).all()

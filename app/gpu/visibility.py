@@ -110,21 +110,15 @@ def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _rays(camera, width, height):
-    """The image's corner rays in order around it, and dir00, ddx, ddy
-    (Camera.rays: computed once per camera and size)."""
-    dir00, ddx, ddy = camera.rays(width, height)
-    corners = [dir00, dir00 + width * ddx, dir00 + width * ddx + height * ddy, dir00 + height * ddy]
-    return corners, dir00, ddx, ddy
-
-
 # The frame's few corner rays and polygons in floats: numpy costs more per call
 # than such arithmetic does.
 
 def _corners(camera, width, height):
-    """The image's corner rays in order around it, as tuples."""
-    corners, *_ = _rays(camera, width, height)
-    return [tuple(map(float, c)) for c in corners]
+    """The image's corner rays in order around it, as tuples (Camera.rays:
+    computed once per camera and size)."""
+    dir00, ddx, ddy = (tuple(map(float, a)) for a in camera.rays(width, height))
+    return [tuple(d + width * x * i + height * y * j for d, x, y in zip(dir00, ddx, ddy))
+            for i, j in ((0, 0), (1, 0), (1, 1), (0, 1))]
 
 
 def _dot(a, b):
@@ -228,7 +222,7 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     towards the horizon; a block this misses reads the coarse pyramid
     instead, never nothing)."""
     tile = max(FINE_TILE, -(-max(width, height) // FINE_SQUARES))
-    _, dir00, ddx, ddy = _rays(camera, width, height)
+    dir00, ddx, ddy = camera.rays(width, height)
     eye = np.asarray(camera.eye, float)
 
     def squares(xs, ys):
@@ -300,7 +294,7 @@ def tile_bounds(camera, width, height):
     ray, |v_xy| at least its component along the square's mean direction,
     which is affine in the pixel, so least at a corner.  The long side is at
     least either side and sqrt(area)."""
-    _, dir00, ddx, ddy = _rays(camera, width, height)
+    dir00, ddx, ddy = camera.rays(width, height)
     eye = np.asarray(camera.eye, float)
     first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
     xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
@@ -337,7 +331,7 @@ def sky_above(camera, width, height, paper):
     """The least ray z of a pixel with any ground in it, with float32's
     rounding on the GPU: pixel.glsl's pixel_of gives a pixel ground
     clamp(0.5 - v_z / spread) (smooth) or v_z < 0 (paper)."""
-    _, dir00, ddx, ddy = _rays(camera, width, height)
+    dir00, ddx, ddy = camera.rays(width, height)
     scale = 1e-5 * (abs(dir00[2]) + width * abs(ddx[2]) + height * abs(ddy[2]))
     spread = max(abs(ddx[2]) + abs(ddy[2]), 1e-12)
     return (0.0 if paper else 0.5 * spread * (1.0 + SAFETY)) + scale
