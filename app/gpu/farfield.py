@@ -131,9 +131,10 @@ def bake_uniforms(grid_layout, level):
 
 def _srgb_texture(ctx, size, levels):
     """An sRGB8_ALPHA8 texture of `levels` levels (allocated, not filled),
-    trilinear: llvmpipe samples it faster than half floats, and the
-    colour's 8 bits go where the eye needs them (written through the sRGB
-    curve, read back in linear light)."""
+    trilinear: half the memory of half floats, which llvmpipe samples at
+    most a few percent faster (docs/performance.md), and the colour's 8 bits
+    go where the eye needs them (written through the sRGB curve, read back
+    in linear light)."""
     texture = ctx.texture(size, 4, internal_format=GL_SRGB8_ALPHA8)
     texture.build_mipmaps(0, levels - 1)
     texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
