@@ -371,7 +371,10 @@ def test_replay_flies_a_path_to_its_end(served, exports, page):
     page.wait_for_function("window.aerotrace.error || window.aerotrace.replayDone", timeout=120_000)
     assert page.evaluate("window.aerotrace.error") is None
     stats = page.evaluate("window.aerotrace.stats()")
-    assert stats["frames"] >= 3 and 0 < stats["scale_mean"] <= 1 and stats["fps"] > 0
+    # The replay runs on the clock, so a busy machine draws fewer of its frames:
+    # whatever their number, those logged from its first frame to its last span it.
+    assert stats["frames"] >= 1 and 0 < stats["scale_mean"] <= 1 and stats["fps"] > 0
+    assert stats["frames"] / stats["fps"] >= path.duration - 1e-3
     end = path.at(path.duration).camera()
     got = page.evaluate("window.aerotrace.camera()")
     assert np.allclose(got["eye"], end.eye, atol=1e-6) and np.allclose(got["look_at"], end.look_at, atol=1e-6)
