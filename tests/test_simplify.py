@@ -104,7 +104,7 @@ def test_a_segment_thousands_of_kilometres_long_costs_a_bounded_sampling():
     points = np.array([[0.0, 0.0], [40.0, 1.0], [80.0, 0.0], [5.0e6, 3.0e3]])
     given = strand_of(points)
     lengths = simplify.given_lengths(given)
-    samples = simplify._Samples(given, lengths)
+    samples = simplify._Samples(given, [len(given.p1)], lengths)
     assert len(samples.points) <= 2 * simplify.MAX_SAMPLES + 2 * lengths[:2].sum() / simplify.SAMPLE_SPACING + 1
     out = simplify.simplify(given, 0.01)
     assert np.array_equal(out.strand.p2[-1], points[-1])

@@ -1,9 +1,9 @@
 """Simplification: the fewest segments whose interpolated curve stays within a
 tolerance of the curve through every vertex given.
 
-Input: one polyline with its normals (a ``polylines.Strand``).  A run of
-segments between two corners is replaced, greedily from its start, by the
-longest segment ``{{p_a, v_a}, {p_b, v_b}}`` (method.md (1), the normals the
+Input: polylines with their normals (``polylines.Strand``s), all simplified
+at once.  A run of segments between two corners is replaced, greedily from its
+start, by the longest segment ``{{p_a, v_a}, {p_b, v_b}}`` (method.md (1), the normals the
 strand has at those vertices) that passes the test ``fits``.  Straight runs
 become one segment, a circular arc with its exact normals one segment; corners,
 the ends of open polylines and the vertex where a ring without corners starts
@@ -42,6 +42,7 @@ MAX_SAMPLES = 4096          # per given segment: time and memory stay bounded wh
 # curve is then a gentle graph over the chord (the slope at an end is
 # tan(angle)), which the shader's closest-point iteration follows.
 MAX_NORMAL_ANGLE = 60.0
+CHUNK = 1 << 17             # samples a step of the search takes at once
 SMOOTH_JOIN = 1e-9          # |sin| between the two normals at a vertex that is no corner
 
 
@@ -62,95 +63,193 @@ def given_lengths(s):
     return geometry.arc_length(c1, c2, h, h)
 
 
-class _Samples:
-    """The given curve of one strand, sampled: points, the spacing term of each
-    step and where each given vertex falls."""
+def _joined(strands):
+    """The segments of many strands one after another, as one strand."""
+    return Strand(*(np.concatenate([getattr(s, f) for s in strands]) for f in ("p1", "p2", "v1", "v2")), False)
 
-    def __init__(self, s, lengths):
+
+class _Samples:
+    """The given curves of many strands (s: their segments one after another,
+    counts: how many each has), sampled: points, the spacing term of each
+    step, where each given vertex falls and the given arc length there.
+    Vertex j of strand k is slot ``first[k] + k + j`` (a strand of n segments
+    has n + 1 vertices)."""
+
+    def __init__(self, s, counts, lengths):
+        counts = np.asarray(counts)
+        owner = np.repeat(np.arange(len(counts)), counts)
+        u, n, length = geometry.chord_frame(s.p1, s.p2)
         c1, c2, h = geometry.circle_curvatures(s.p1, s.p2, s.v1, s.v2)
         steps = np.clip(np.ceil(lengths / SAMPLE_SPACING), MIN_SAMPLES, MAX_SAMPLES).astype(np.int64)
-        self.vertex = np.concatenate([[0], np.cumsum(steps)])        # sample index of vertex j
-        piece = np.repeat(np.arange(len(steps)), steps)
-        t = (np.arange(self.vertex[-1]) - self.vertex[piece]) / steps[piece]
-        inner = geometry.curve_points(s.p1[piece], s.p2[piece], s.v1[piece], s.v2[piece], t)
-        self.points = np.concatenate([inner, s.p2[-1:]])
+        # Each strand's samples, then its last point: one more sample per strand.
+        slot_steps = np.insert(steps, np.cumsum(counts), 1)
+        self.vertex = np.concatenate([[0], np.cumsum(slot_steps)])         # sample index of each slot
+        self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])        # each strand's first segment
+        start = self.vertex[np.arange(len(steps)) + owner]                 # each segment's first sample
+        self.points = np.empty((self.vertex[-1], 2))
+        bend = np.zeros(len(self.points))
+        bound = geometry.bend_bound(c1, c2, h)
+        # geometry.curve_points, each segment's frame taken once; a straight one has no offset.
+        # Segments CHUNK samples at a time, which bounds the memory.
+        cut = np.searchsorted(np.cumsum(steps), np.arange(CHUNK, steps.sum(), CHUNK))
+        for seg in np.split(np.arange(len(steps)), np.unique(cut)):
+            piece = np.repeat(seg, steps[seg])
+            within = np.arange(len(piece)) - np.repeat(np.cumsum(steps[seg]) - steps[seg], steps[seg])
+            t = within / steps[piece]
+            inner = start[piece] + within
+            along = s.p1[piece] + u[piece] * (t * length[piece])[:, None]
+            bent = np.flatnonzero(((c1 != 0) | (c2 != 0))[piece])
+            pb = piece[bent]
+            along[bent] += n[pb] * geometry.curve_offset(c1[pb], c2[pb], h[pb], (t[bent] - 0.5) * 2 * h[pb])[:, None]
+            self.points[inner] = along
+            bend[inner] = bound[piece]
+        ends = self.first + counts + np.arange(len(counts))               # each strand's last slot
+        self.points[self.vertex[ends]] = s.p2[self.first + counts - 1]
         gap = geometry.norm(np.diff(self.points, axis=0))
-        self.gap2 = gap * gap                                          # squared chord of each step
-        self.bend = geometry.bend_bound(c1, c2, h)[piece] * self.gap2 / 8       # the given curve off its sub-chords
-        self.arc = np.concatenate([[0.0], np.cumsum(lengths)])         # given arc length at vertex j
+        self.gap2 = gap * gap                                              # squared chord of each step
+        self.bend = bend[:-1] * self.gap2 / 8                             # the given curve off its sub-chords
+        arc = np.zeros(len(lengths) + len(counts))
+        arc[np.arange(len(lengths)) + owner + 1] = lengths
+        arc = np.cumsum(arc)
+        self.arc = arc - np.repeat(arc[self.first + np.arange(len(counts))], counts + 1)   # given arc length at each slot
+        self.p1, self.p2, self.v1, self.v2 = s.p1, s.p2, s.v1, s.v2
 
 
-def fits(s, samples, a, b, tolerance):
-    """Whether segment p1[a] -> p2[b - 1], with the normals there, stays within
-    tolerance of given segments a .. b - 1 (see the module docstring)."""
-    p1, p2 = s.p1[a], s.p2[b - 1]
-    if geometry.norm(p2 - p1) <= 0:
-        return False         # a ring's whole run: no chord
-    u, n, _ = geometry.chord_frame(p1, p2)
+def _ranges(lo, hi):
+    """Concatenated ranges lo[i] .. hi[i] - 1, and the index i of each."""
+    count = hi - lo
+    which = np.repeat(np.arange(len(lo)), count)
+    return lo[which] + np.arange(len(which)) - np.repeat(np.cumsum(count) - count, count), which
+
+
+def fits(samples, strand, a, b, tolerance):
+    """For each candidate i: whether segment p1[a] -> p2[b - 1] of strand
+    strand[i] (a, b its segment numbers within the strand), with the normals
+    there, stays within tolerance of given segments a .. b - 1 (see the
+    module docstring).  Candidates are taken CHUNK samples at a time, which
+    bounds the memory a step takes."""
+    first = samples.first[strand]
+    size = samples.vertex[first + b + strand] - samples.vertex[first + a + strand] + 1
+    cut = np.searchsorted(np.cumsum(size), np.arange(CHUNK, size.sum(), CHUNK))
+    parts = np.split(np.arange(len(a)), np.unique(cut))
+    return np.concatenate([_fits(samples, strand[i], a[i], b[i], tolerance) for i in parts if len(i)] or [np.zeros(0, bool)])
+
+
+def _fits(samples, strand, a, b, tolerance):
+    ga, gb = samples.first[strand] + a, samples.first[strand] + b - 1      # global segment numbers
+    p1, p2, v1, v2 = samples.p1[ga], samples.p2[gb], samples.v1[ga], samples.v2[gb]
+    out = np.zeros(len(a), bool)
+    chord = geometry.norm(p2 - p1) > 0           # else a ring's whole run: no chord
+    u, n, _ = geometry.chord_frame(p1[chord], p2[chord])
     limit = np.cos(np.radians(MAX_NORMAL_ANGLE))
-    v1, v2 = s.v1[a], s.v2[b - 1]
-    if abs(geometry.dot(v1, n)) < limit or abs(geometry.dot(v2, n)) < limit:
-        return False
+    steady = (np.abs(geometry.dot(v1[chord], n)) >= limit) & (np.abs(geometry.dot(v2[chord], n)) >= limit)
+    k = np.flatnonzero(chord)[steady]
+    u, n = u[steady], n[steady]
+    p1, p2, v1, v2, ga, gb, strand = p1[k], p2[k], v1[k], v2[k], ga[k], gb[k], strand[k]
+    ok = np.ones(len(k), bool)
     c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    lo, hi = samples.vertex[a], samples.vertex[b]
-    rel = samples.points[lo:hi + 1] - (p1 + p2) / 2
-    x, y = geometry.dot(rel, u), geometry.dot(rel, n)
-    if np.any(np.diff(x) <= 0) or x[0] < -h * (1 + 1e-9) or x[-1] > h * (1 + 1e-9):
-        return False         # the given curve is no graph over the new chord
-    x = np.clip(x, -h, h)
-    off = np.abs(y - geometry.curve_offset(c1, c2, h, x))
-    between = samples.bend[lo:hi] + geometry.bend_bound(c1, c2, h) * samples.gap2[lo:hi] / 8
-    if np.max(np.maximum(off[:-1], off[1:]) + between) > tolerance:
-        return False
-    at = samples.vertex[a + 1:b] - lo            # the dropped vertices
-    arc = geometry.arc_length(c1, c2, h, x[at])
-    return bool(np.all(np.abs(arc - (samples.arc[a + 1:b] - samples.arc[a])) <= tolerance))
+    lo, hi = samples.vertex[ga + strand], samples.vertex[gb + strand + 1]
+    at, which = _ranges(lo, hi + 1)
+    rel = samples.points[at] - ((p1 + p2) / 2)[which]
+    x, y = geometry.dot(rel, u[which]), geometry.dot(rel, n[which])
+    # The given curve must be a graph over the new chord.
+    backwards = (np.diff(x) <= 0) & (which[1:] == which[:-1])
+    ok[which[1:][backwards]] = False
+    first, last = np.cumsum(hi - lo + 1) - (hi - lo + 1), np.cumsum(hi - lo + 1) - 1
+    ok &= (x[first] >= -h * (1 + 1e-9)) & (x[last] <= h * (1 + 1e-9))
+    x = np.clip(x, -h[which], h[which])
+    off = np.abs(y - geometry.curve_offset(c1[which], c2[which], h[which], x))
+    step = np.ones(len(at), bool)
+    step[last] = False
+    step = np.flatnonzero(step)                  # each candidate's steps, MIN_SAMPLES at least
+    between = samples.bend[at[step]] + geometry.bend_bound(c1, c2, h)[which[step]] * samples.gap2[at[step]] / 8
+    ok &= np.maximum.reduceat(np.maximum(off[step], off[step + 1]) + between, first - np.arange(len(k))) <= tolerance
+    # Dashes: the arc lengths at the dropped vertices.
+    dropped, of = _ranges(ga + strand + 1, gb + strand + 1)
+    arc = geometry.arc_length(c1[of], c2[of], h[of], x[first[of] + samples.vertex[dropped] - lo[of]])
+    wrong = np.abs(arc - (samples.arc[dropped] - samples.arc[(ga + strand)[of]])) > tolerance
+    ok[of[wrong]] = False
+    out[k] = ok
+    return out
 
 
-def _longest(s, samples, a, end, tolerance):
-    """The farthest b in (a, end] with fits(a, b): doubling, then halving."""
-    good, step = a + 1, 1
-    while good < end:
-        probe = min(a + 2 * step, end)
-        if not fits(s, samples, a, probe, tolerance):
-            bad = probe
+def _runs(strands, tolerance):
+    """Per strand: the order its segments are walked in (a ring from a corner
+    where it has one) and the runs between corners, as (strand, start, end)."""
+    orders, runs = [], []
+    for i, s in enumerate(strands):
+        count = len(s.p1)
+        # Vertex j starts segment j and ends segment j - 1: a corner where their normals differ.
+        corner = np.abs(geometry.cross(np.roll(s.v2, 1, axis=0), s.v1)) > SMOOTH_JOIN
+        first = 0
+        if s.open_ends:
+            corner[0] = False
+        elif corner.any():
+            first = int(np.argmax(corner))           # a ring starts at a corner, where it may
+        order = (np.arange(count) + first) % count
+        orders.append(order)
+        bounds = np.concatenate([[0], np.flatnonzero(corner[order][1:]) + 1, [count]])
+        runs.extend((i, a, b) for a, b in zip(bounds[:-1], bounds[1:]))
+    return orders, np.array(runs, dtype=np.int64).reshape(-1, 3)
+
+
+def _kept(samples, runs, tolerance):
+    """The first segment of each traced segment, run by run: greedily from the
+    run's start the farthest b with fits(a, b), by doubling then halving; all
+    runs advance together, one call of fits per step."""
+    strand, a, end = runs[:, 0], runs[:, 1].copy(), runs[:, 2]
+    kept_strand, kept = [strand], [a.copy()]
+    good, step, bad = a + 1, np.ones(len(a), np.int64), np.zeros(len(a), np.int64)
+    halving = np.zeros(len(a), bool)
+    live = np.ones(len(a), bool)
+    while True:
+        # A run whose piece is found takes its next piece, or is done.
+        found = live & np.where(halving, bad - good <= 1, good >= end)
+        if found.any():
+            a[found] = good[found]
+            live &= ~(found & (a >= end))
+            again = found & live
+            kept_strand.append(strand[again])
+            kept.append(a[again])
+            good[again], step[again], halving[again] = a[again] + 1, 1, False
+            continue
+        i = np.flatnonzero(live)
+        if not len(i):
             break
-        good, step = probe, 2 * step
-    else:
-        return good
-    while bad - good > 1:
-        mid = (good + bad) // 2
-        if fits(s, samples, a, mid, tolerance):
-            good = mid
-        else:
-            bad = mid
-    return good
+        probe = np.where(halving[i], (good[i] + bad[i]) // 2, np.minimum(a[i] + 2 * step[i], end[i]))
+        fit = fits(samples, strand[i], a[i], probe, tolerance)
+        good[i[fit]] = probe[fit]
+        step[i[fit & ~halving[i]]] *= 2
+        bad[i[~fit]] = probe[~fit]
+        halving[i[~fit]] = True
+    strand, kept = np.concatenate(kept_strand), np.concatenate(kept)
+    order = np.lexsort((kept, strand))
+    return np.split(kept[order], np.cumsum(np.bincount(strand, minlength=len(samples.first)))[:-1])
 
 
 def simplify(s, tolerance=DEFAULT_TOLERANCE):
     """The traced segments of strand s (tolerance 0: every segment as given)."""
-    count = len(s.p1)
-    arc = np.concatenate([[0.0], np.cumsum(given_lengths(s))])
-    if tolerance <= 0 or count < 2:
-        return Simplified(s, arc[:-1], count)
-    # Vertex j starts segment j and ends segment j - 1: a corner where their normals differ.
-    corner = np.abs(geometry.cross(np.roll(s.v2, 1, axis=0), s.v1)) > SMOOTH_JOIN
-    first = 0
-    if s.open_ends:
-        corner[0] = False
-    elif corner.any():
-        first = int(np.argmax(corner))           # a ring starts at a corner, where it may
-    order = (np.arange(count) + first) % count
-    ring = Strand(s.p1[order], s.p2[order], s.v1[order], s.v2[order], s.open_ends)
-    samples = _Samples(ring, np.diff(arc)[order])
-    kept, a = [], 0
-    for end in np.append(np.flatnonzero(corner[order][1:]) + 1, count):
-        while a < end:
-            kept.append(a)
-            a = _longest(ring, samples, a, end, tolerance)
-    if not s.open_ends and len(kept) < 3:
-        return Simplified(s, arc[:-1], count)    # a ring keeps three vertices at least
-    kept = np.array(kept)
-    last = np.append(kept[1:], count) - 1
-    out = Strand(ring.p1[kept], ring.p2[last], ring.v1[kept], ring.v2[last], s.open_ends)
-    return Simplified(out, arc[order[kept]], count)
+    return simplify_all([s], tolerance)[0]
+
+
+def simplify_all(strands, tolerance=DEFAULT_TOLERANCE):
+    """The traced segments of each strand, all strands at once."""
+    counts = np.array([len(s.p1) for s in strands], dtype=np.int64)
+    lengths = given_lengths(_joined(strands)) if len(strands) else np.zeros(0)
+    arcs = [np.concatenate([[0.0], np.cumsum(part)]) for part in np.split(lengths, np.cumsum(counts)[:-1])]
+    out = [Simplified(s, arc[:-1], len(s.p1)) for s, arc in zip(strands, arcs)]
+    todo = [i for i, s in enumerate(strands) if tolerance > 0 and len(s.p1) >= 2]
+    if not todo:
+        return out
+    orders, runs = _runs([strands[i] for i in todo], tolerance)
+    rings = [Strand(*(getattr(strands[i], f)[o] for f in ("p1", "p2", "v1", "v2")), strands[i].open_ends)
+             for i, o in zip(todo, orders)]
+    samples = _Samples(_joined(rings), counts[todo], np.concatenate([np.diff(arcs[i])[o] for i, o in zip(todo, orders)]))
+    for i, ring, order, kept in zip(todo, rings, orders, _kept(samples, runs, tolerance)):
+        s, count = strands[i], len(strands[i].p1)
+        if not s.open_ends and len(kept) < 3:
+            continue                                 # a ring keeps three vertices at least
+        last = np.append(kept[1:], count) - 1
+        out[i] = Simplified(Strand(ring.p1[kept], ring.p2[last], ring.v1[kept], ring.v2[last], s.open_ends),
+                            arcs[i][order[kept]], count)
+    return out

@@ -163,8 +163,9 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.
     areas = [map_.areas[i] for i in areas_order]
     pls = [map_.polylines[i] for i in lines_order]
     # One strand per area (its rings' edges one after another), then one per line.
-    traced = [[simplify.simplify(r, tolerance) for r in area_rings[i]] for i in areas_order]
-    traced += [[simplify.simplify(line_strands[i], tolerance)] for i in lines_order]
+    groups = [area_rings[i] for i in areas_order] + [[line_strands[i]] for i in lines_order]
+    flat = iter(simplify.simplify_all([s for g in groups for s in g], tolerance))
+    traced = [[next(flat) for _ in g] for g in groups]
     strands = [polylines.Strand(*(np.concatenate([getattr(t.strand, f) for t in ts]) for f in ("p1", "p2", "v1", "v2")),
                                 open_ends=ts[0].strand.open_ends) for ts in traced]
     counts = [len(s.p1) for s in strands]
