@@ -537,7 +537,7 @@ def import_xplane(args):
     if rep.unknown_types:
         say(f"line types drawn as solid yellow, not known: {rep.unknown_types}")
     if rep.repaired:
-        say(f"{rep.repaired} lines had data normals failing the checks; their normals were derived")
+        say(f"{rep.repaired} lines or rings had data normals failing the checks; their normals were derived")
     return 0
 
 

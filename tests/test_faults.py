@@ -24,6 +24,7 @@ from aerotrace.output import image, staged
 from aerotrace.map import mapfile
 from aerotrace.method import reference
 from aerotrace.scene import build
+from aerotrace.sources import dispatch
 from aerotrace.web import site
 from helpers import CAMERAS, MIXED, STYLED, difference, leftovers, http_status, load_png, one_line, run, serving, started
 
@@ -466,6 +467,29 @@ def test_features_the_loader_refuses_are_dropped_by_the_importer(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "1 degenerate features dropped" in res.stdout
     assert run("render", out, "--out", tmp_path / "t.png", "--size", "32x18").returncode == 0
+
+
+def test_an_imported_item_whose_own_normals_fail_gets_derived_ones():
+    """A line whose normal lies along its segment and a ring with a cusp (an
+    importer's data normals can be so): both kept, their normals derived and
+    counted; a line with a repeated vertex is dropped; a clean document is
+    taken whole, as it is."""
+    square = [[0, 0], [10, 0], [10, 10], [0, 10]]
+    bad_ring = {"points": square, "normals": [[0, 1], [1, 0], [0, 1], [0, 1]]}     # a cusp at vertex 1
+    doc = {"format": mapfile.FORMAT, "areas": [{"rings": [bad_ring], "color": "#404040"}],
+           "polylines": [{"points": [[0, 0], [5, 0], [10, 0]], "normals": [[0, 1], [1, 0], [0, 1]], "width": 0.2},
+                         {"points": [[0, 1], [0, 1], [3, 1]], "width": 0.2},
+                         {"points": [[0, 2], [4, 2]], "normals": [[0, 1], [0, 1]], "width": 0.2}]}
+    with pytest.raises(aerotrace.Error):
+        dispatch._checked(doc, "m.json")             # the document as given: refused
+    checked = dispatch.loadable(doc, "m.json")
+    assert (checked.repaired, checked.dropped) == (2, 1)
+    assert checked.doc["areas"][0]["rings"] == [square]
+    assert [pl.get("normals") for pl in checked.doc["polylines"]] == [None, [[0, 1], [0, 1]]]
+    assert len(checked.map.polylines) == 2 and len(checked.map.areas) == 1
+    clean = {**doc, "areas": [], "polylines": doc["polylines"][2:]}
+    again = dispatch.loadable(clean, "m.json")
+    assert again.doc is clean and (again.repaired, again.dropped) == (0, 0)
 
 
 @pytest.mark.parametrize("what", ["star", "areas"])

@@ -61,94 +61,145 @@ def turned(v, angle):
     return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
-def _normals(ctrl, a, b, turn):
-    """The piece's end normals: the curve's own, the start's turned by `turn`."""
-    return turned(geometry.perp(tangent(ctrl, a)), turn), geometry.perp(tangent(ctrl, b))
+class _Piece:
+    """Pieces [a, b] of curves ctrl: their end points and the curve's own end
+    tangents, each evaluated once however many checks use them (start: the
+    (point, tangent) at a, shared by every end a bisection tries)."""
+
+    def __init__(self, ctrl, a, b, start=None):
+        self.ctrl, self.a, self.b = ctrl, a, b
+        self.p1, self.t1 = start if start is not None else (evaluate(ctrl, a), tangent(ctrl, a))
+        self.p2, self.t2 = evaluate(ctrl, b), tangent(ctrl, b)
+
+    def take(self, k):
+        piece = object.__new__(_Piece)
+        for name in ("ctrl", "a", "b", "p1", "t1", "p2", "t2"):
+            setattr(piece, name, getattr(self, name)[k])
+        return piece
+
+    def normals(self, turn):
+        """The piece's end normals: the curve's own, the start's turned by `turn`."""
+        return turned(geometry.perp(self.t1), turn), geometry.perp(self.t2)
+
+    def samples(self, count):
+        """count interior points of the Bezier on [a, b], evenly in its parameter."""
+        return evaluate(self.ctrl[:, None], self.a[:, None] + (self.b - self.a)[:, None]
+                        * np.linspace(0, 1, count + 2)[None, 1:-1])
 
 
-def _deviation(ctrl, a, b, interpolate, turn, tolerance):
-    """Largest distance between the Bezier on [a, b] and its replacement:
-    the interpolating curve (interpolate=True) or the chord; exact where it
-    decides the piece, an upper bound at most `tolerance` where it does not.
+def _slope_bound(c1, c2, h):
+    """An upper bound of the interpolating curve's |Y'| over its chord: each
+    arc's slope is largest at the chord's ends, and the blend adds
+    (y2 - y1) / 2h, at most the two sagittas over the chord."""
+    q = [np.sqrt(np.maximum(1 - (c * h) ** 2, 1e-12)) for c in (c1, c2)]
+    return np.maximum(np.abs(c1 * h) / q[0], np.abs(c2 * h) / q[1]) + 2 * geometry.bulge(c1, c2, h) / (2 * h)
+
+
+def _within(piece, interpolate, turn, tolerance):
+    """Whether the Bezier on [a, b] and its replacement (the interpolating
+    curve, interpolate=True, or the chord) are within `tolerance` of each
+    other, both ways, on samples.
     The distance from a sample of the Bezier to the curve, a function of the
-    chord coordinate (23), is at most their gap along the chord's normal:
-    where that gap is within the tolerance, the costly true distance is not
-    needed, nor anywhere on a piece whose way back already exceeds it."""
-    ts = a[:, None] + (b - a)[:, None] * np.linspace(0, 1, SAMPLES + 2)[None, 1:-1]
-    on_bezier = evaluate(ctrl[:, None], ts)                                     # (n, S, 2)
-    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
+    chord coordinate (23), is at most their gap along the chord's normal,
+    and at least that gap over sqrt(1 + Y'^2) at its steepest: where the gap
+    decides it, the costly true distance is not needed, nor the way back on
+    a piece whose way there already fails."""
+    on_bezier = piece.samples(SAMPLES)                                           # (n, S, 2)
+    p1, p2 = piece.p1, piece.p2
     if not interpolate:
-        return geometry.to_segment(on_bezier, p1[:, None], p2[:, None]).max(axis=1)
-    v1, v2 = _normals(ctrl, a, b, turn)
-    # Back: points of the interpolating curve against a dense polyline of the Bezier piece.
-    curve = geometry.curve_points(p1[:, None], p2[:, None], v1[:, None], v2[:, None],
-                                  np.linspace(0, 1, SAMPLES + 2)[None, 1:-1])
-    dense = evaluate(ctrl[:, None], a[:, None] + (b - a)[:, None] * np.linspace(0, 1, 65)[None])
-    back = _to_polyline(curve, dense).max(axis=1)
+        return geometry.to_segment(on_bezier, p1[:, None], p2[:, None]).max(axis=1) <= tolerance
+    v1, v2 = piece.normals(turn)
     x, y, h = geometry.chord_frame_coords(on_bezier, p1[:, None], p2[:, None])
     c1, c2, _ = geometry.circle_curvatures(p1, p2, v1, v2)
-    gap = np.where(np.abs(x) <= h, np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h, x)), np.inf)
-    there = np.where(gap <= tolerance, gap, 0.0)
-    i, j = np.nonzero((gap > tolerance) & (back <= tolerance)[:, None])
+    inside = np.abs(x) <= h
+    gap = np.where(inside, np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h, x)), np.inf)
+    fails = np.any(inside & (gap > tolerance * (1 + 1e-6) * np.sqrt(1 + _slope_bound(c1, c2, h[:, 0]) ** 2)[:, None]),
+                   axis=1)
+    ok = ~fails
+    k = np.flatnonzero(ok)
+    # Back: points of the interpolating curve against a dense polyline of the Bezier piece.
+    curve = geometry.curve_points(p1[k, None], p2[k, None], v1[k, None], v2[k, None],
+                                  np.linspace(0, 1, SAMPLES + 2)[None, 1:-1])
+    dense = evaluate(piece.ctrl[k, None], piece.a[k, None] + (piece.b - piece.a)[k, None] * np.linspace(0, 1, 65)[None])
+    ok[k] = _near_polyline(curve, dense, p1[k], p2[k], tolerance)
+    # There: the true distance where the gap does not decide it.
+    i, j = np.nonzero((gap > tolerance) & ok[:, None])
     if len(i):
-        there[i, j], _ = geometry.true_distance(on_bezier[i, j], p1[i], p2[i], v1[i], v2[i], samples=17, refine=18)
-    return np.maximum(there.max(axis=1), back)
+        there, _ = geometry.true_distance(on_bezier[i, j], p1[i], p2[i], v1[i], v2[i], samples=17, refine=18)
+        ok[i[there > tolerance]] = False
+    return ok
 
 
-def _to_polyline(points, vertices):
-    """Distance from points (n, S, 2) to the polylines through vertices (n, V, 2):
-    geometry.to_segment's closest points, coordinate by coordinate, the least
-    square distance taken before the one square root (an (n, S, V) array each
-    step: this is the import's largest)."""
-    ax, ay = vertices[:, None, :-1, 0], vertices[:, None, :-1, 1]
-    dx, dy = vertices[:, None, 1:, 0] - ax, vertices[:, None, 1:, 1] - ay
-    px, py = points[:, :, None, 0] - ax, points[:, :, None, 1] - ay
+def _near_polyline(points, vertices, p1, p2, tolerance):
+    """Whether every point (n, S, 2) lies within tolerance of the polyline
+    through vertices (n, V, 2), its row's: first against the few segments
+    around the point's chord coordinate (p1-p2 the row's chord), where it
+    usually is decided; the rest against every segment."""
+    x, _, _ = geometry.chord_frame_coords(points, p1[:, None], p2[:, None])
+    along, _, _ = geometry.chord_frame_coords(vertices, p1[:, None], p2[:, None])
+    at = (along[:, None, :] < x[:, :, None]).sum(axis=2)                     # (n, S): vertices before each point
+    rows = np.arange(len(points))[:, None, None]
+    seg = np.clip(at[:, :, None] + np.arange(-2, 1), 0, vertices.shape[1] - 2)    # (n, S, 3)
+    near = _to_segments(points[:, :, None], vertices[rows, seg], vertices[rows, seg + 1]).min(axis=2) <= tolerance
+    ok = near.all(axis=1)
+    rest = np.flatnonzero(~ok)
+    if len(rest):
+        v = vertices[rest, None]
+        ok[rest] = (_to_segments(points[rest, :, None], v[:, :, :-1], v[:, :, 1:]).min(axis=2) <= tolerance).all(axis=1)
+    return ok
+
+
+def _to_segments(points, a, b):
+    """Distance from points to the segments a-b (broadcast): geometry.to_segment's
+    closest points, coordinate by coordinate (the back check's arrays, (n, S, V),
+    are the import's largest)."""
+    ax, ay = a[..., 0], a[..., 1]
+    dx, dy = b[..., 0] - ax, b[..., 1] - ay
+    px, py = points[..., 0] - ax, points[..., 1] - ay
     t = np.clip((px * dx + py * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
     ex, ey = dx * t - px, dy * t - py
-    return np.sqrt((ex * ex + ey * ey).min(axis=2))
+    return np.sqrt(ex * ex + ey * ey)
 
 
-def _offset_error(ctrl, a, b, turn):
-    """A quick measure of how far the interpolating curve strays from the
-    Bezier on [a, b]: the largest gap between the two along the chord's
-    normal at the Bezier's samples (the curve is a function of the chord
-    coordinate, (23)); 1 where a sample lies beyond the chord's ends."""
-    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
-    v1, v2 = _normals(ctrl, a, b, turn)
-    q = evaluate(ctrl[:, None], a[:, None] + (b - a)[:, None] * np.linspace(0, 1, FIT_SAMPLES + 2)[None, 1:-1])
-    x, y, _ = geometry.chord_frame_coords(q, p1[:, None], p2[:, None])
-    c1, c2, h = geometry.circle_curvatures(p1, p2, v1, v2)
-    gap = np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h[:, None], x))
-    return np.where(np.abs(x) > h[:, None], 1.0, gap).max(axis=1)
+def _fitted_turn(piece):
+    """The start normal's turn, within FREE_TURN, that a quick measure of how
+    far the interpolating curve strays from the Bezier is least at (the
+    measure is unimodal in the turn near its least): the largest gap between
+    the two along the chord's normal at the Bezier's samples (the curve is a
+    function of the chord coordinate, (23)); 1 where a sample lies beyond the
+    chord's ends.  Only the start normal turns, so the samples, the chord
+    frame and the end's normal are taken once."""
+    q = piece.samples(FIT_SAMPLES)
+    x, y, _ = geometry.chord_frame_coords(q, piece.p1[:, None], piece.p2[:, None])
+    own, v2 = piece.normals(0.0)
+
+    def error(turn):
+        c1, c2, h = geometry.circle_curvatures(piece.p1, piece.p2, turned(own, turn), v2)
+        gap = np.abs(y - geometry.curve_offset(c1[:, None], c2[:, None], h[:, None], x))
+        return np.where(np.abs(x) > h[:, None], 1.0, gap).max(axis=1)
+
+    n = len(piece.a)
+    return geometry.golden_section(error, np.full(n, -FREE_TURN), np.full(n, FREE_TURN), FIT_STEPS)
 
 
-def _fitted_turn(ctrl, a, b):
-    """The start normal's turn, within FREE_TURN, that _offset_error is least
-    at (the error is unimodal in the turn near its least)."""
-    return geometry.golden_section(lambda turn: _offset_error(ctrl, a, b, turn),
-                                   np.full(len(a), -FREE_TURN), np.full(len(a), FREE_TURN), FIT_STEPS)
-
-
-def _valid(ctrl, a, b, turn):
+def _valid(piece, turn):
     """The piece's end tangents lie within 90 degrees of its chord (a margin kept)."""
-    p1, p2 = evaluate(ctrl, a), evaluate(ctrl, b)
-    d = p2 - p1
+    d = piece.p2 - piece.p1
     length = geometry.norm(d)
     u = d / np.maximum(length, 1e-300)[:, None]
-    return ((length > 1e-6) & (geometry.dot(turned(tangent(ctrl, a), turn), u) > 0.05)
-            & (geometry.dot(tangent(ctrl, b), u) > 0.05))
+    return (length > 1e-6) & (geometry.dot(turned(piece.t1, turn), u) > 0.05) & (geometry.dot(piece.t2, u) > 0.05)
 
 
-def _fits(ctrl, a, b, tolerance, interpolate, free):
+def _fits(piece, tolerance, interpolate, free):
     """Whether the piece [a, b] of each curve may be one segment, and its
     start normal's turn (fitted where `free`, else 0)."""
-    turn = np.zeros(len(a))
+    turn = np.zeros(len(piece.a))
     if interpolate and free.any():
-        turn[free] = _fitted_turn(ctrl[free], a[free], b[free])
-    ok = _valid(ctrl, a, b, turn) if interpolate else np.ones(len(a), bool)
+        turn[free] = _fitted_turn(piece.take(free))
+    ok = _valid(piece, turn) if interpolate else np.ones(len(piece.a), bool)
     k = np.flatnonzero(ok)
     if len(k):
-        ok[k] = _deviation(ctrl[k], a[k], b[k], interpolate, turn[k], tolerance) <= tolerance
+        ok[k] = _within(piece.take(k), interpolate, turn[k], tolerance)
     return ok, turn
 
 
@@ -170,7 +221,8 @@ def split(ctrl, tolerance, interpolate=True, free=None):
     first = free.copy()                    # the curves still on their first piece, with a free start
     while len(owner):
         c = ctrl[owner]
-        whole, turn = _fits(c, a, np.ones(len(owner)), tolerance, interpolate, first)
+        start = (evaluate(c, a), tangent(c, a))
+        whole, turn = _fits(_Piece(c, a, np.ones(len(owner)), start), tolerance, interpolate, first)
         lo = a.copy()                      # lo: the farthest end known to fit (a: none yet)
         hi = np.ones(len(owner))
         lo[whole] = 1.0
@@ -179,7 +231,7 @@ def split(ctrl, tolerance, interpolate=True, free=None):
             if not len(k):
                 break
             mid = (lo[k] + hi[k]) / 2
-            fit, mid_turn = _fits(c[k], a[k], mid, tolerance, interpolate, first[k])
+            fit, mid_turn = _fits(_Piece(c[k], a[k], mid, (start[0][k], start[1][k])), tolerance, interpolate, first[k])
             lo[k[fit]], hi[k[~fit]] = mid[fit], mid[~fit]
             turn[k[fit]] = mid_turn[fit]
         # Where no piece fits (a handle on its node turns the tangent at the

@@ -24,6 +24,12 @@ def identity(path=None, icao=None):
 def xplane_doc(path=None, icao=None, tolerance=xplane.TOLERANCE):
     """(map document, report) of an airport from an apt.dat file or by ICAO
     code, from the cache where this source was imported so before."""
+    return _xplane(path, icao, tolerance)[:2]
+
+
+def _xplane(path, icao, tolerance):
+    """xplane_doc, and the document's Map where it was imported just now
+    (checked on the way, so not read again), else None."""
     if path is None and not icao:
         raise UserError("give an apt.dat file or an ICAO code")
     try:
@@ -34,11 +40,11 @@ def xplane_doc(path=None, icao=None, tolerance=xplane.TOLERANCE):
     kept = cache.read(entry) if entry else None
     if kept is not None:
         doc, fields = json.loads(kept)
-        return doc, xplane.Report(**{**fields, "cached": True})
-    doc, report = _import_xplane(path, icao, tolerance)
+        return doc, xplane.Report(**{**fields, "cached": True}), None
+    doc, report, map_ = _import_xplane(path, icao, tolerance)
     if entry:
         cache.write(entry, json.dumps([doc, dataclasses.asdict(report)], separators=(",", ":")).encode())
-    return doc, report
+    return doc, report, map_
 
 
 def _import_xplane(path, icao, tolerance):
@@ -48,43 +54,84 @@ def _import_xplane(path, icao, tolerance):
         lines, source = xplane.read_lines(path), str(path)
     airport = xplane.parse(lines, source, icao)
     doc, report = xplane.to_map(airport, tolerance)
-    doc, report.dropped = loadable(doc, source)
-    if not doc["polylines"] and not doc["areas"]:
+    checked = loadable(doc, source)
+    report.dropped, report.repaired = checked.dropped, checked.repaired
+    if not checked.doc["polylines"] and not checked.doc["areas"]:
         raise MapError(source, f"airport {airport.icao} ({airport.name}) has nothing to draw: no runways, helipads, "
                                f"pavements or painted lines")
-    return doc, report
+    return checked.doc, report, checked.map
 
 
 def osm_doc(doc, source):
     """(map document, report) of OpenStreetMap data."""
     doc, report = osm.to_map(doc, source)
-    doc, report.dropped = loadable(doc, source)
-    return doc, report
+    checked = loadable(doc, source)
+    report.dropped = checked.dropped
+    return checked.doc, report
+
+
+@dataclasses.dataclass
+class Loadable:
+    doc: dict          # the document the loader takes
+    map: mapfile.Map   # and what it makes of it
+    dropped: int       # items left out: the loader refuses them
+    repaired: int      # items whose own normals failed their checks, derived instead
 
 
 def loadable(doc, source):
-    """(doc, dropped): an imported map document without the polylines and
-    areas the loader would refuse (too few points, a repeated vertex,
-    normals that fail their checks), so that what an importer writes
-    renders; the count of those dropped goes into its summary."""
-    empty = {**doc, "polylines": [], "areas": []}
-    try:                       # all at once where nothing is refused (the checks are item by item)
-        whole = mapfile.from_dict(doc, source)
-        polylines.prepare(whole)
-        polylines.prepare_areas(whole)
-        return doc, 0
+    """An imported map document as the loader takes it, so that what an
+    importer writes renders: checked whole where it passes (the checks are
+    item by item), else item by item, where an item (a line, an area's ring)
+    whose own normals fail their checks (a cusp in the data) gets derived
+    ones, and one the loader refuses even so (too few points, a repeated
+    vertex) is dropped; the counts of both go into the importer's summary."""
+    try:
+        return Loadable(doc, _checked(doc, source), 0, 0)
     except MapError:
         pass
-    kept = {"polylines": [], "areas": []}
-    for key, prepare in (("polylines", polylines.prepare), ("areas", polylines.prepare_areas)):
-        for item in doc.get(key, []):
-            try:
-                prepare(mapfile.from_dict({**empty, key: [item]}, source))
-            except MapError:
-                continue
-            kept[key].append(item)
+    empty = {**doc, "polylines": [], "areas": []}
+
+    def passes(key, item):
+        try:
+            _checked({**empty, key: [item]}, source)
+            return True
+        except MapError:
+            return False
+
+    def without_normals(item):
+        return {k: v for k, v in item.items() if k != "normals"} if isinstance(item, dict) else item
+
+    kept, repaired = {"polylines": [], "areas": []}, 0
+    for item in doc.get("polylines", []):
+        ok = passes("polylines", item)
+        if not ok and isinstance(item, dict) and "normals" in item and passes("polylines", without_normals(item)):
+            item, ok, repaired = without_normals(item), True, repaired + 1
+        if ok:
+            kept["polylines"].append(item)
+    for item in doc.get("areas", []):
+        ok = passes("areas", item)
+        if not ok and isinstance(item, dict) and isinstance(item.get("rings"), list):
+            rings = []
+            for ring in item["rings"]:
+                if isinstance(ring, dict) and "normals" in ring and not passes("areas", {**item, "rings": [ring]}) \
+                        and passes("areas", {**item, "rings": [ring.get("points")]}):
+                    ring, repaired = ring.get("points"), repaired + 1
+                rings.append(ring)
+            item = {**item, "rings": rings}
+            ok = passes("areas", item)
+        if ok:
+            kept["areas"].append(item)
     dropped = len(doc.get("polylines", [])) + len(doc.get("areas", [])) - len(kept["polylines"]) - len(kept["areas"])
-    return {**doc, **kept}, dropped
+    doc = {**doc, **kept}
+    return Loadable(doc, _checked(doc, source), dropped, repaired)
+
+
+def _checked(doc, source):
+    """The document's Map, every line and ring given its normals on the way (MapError where one fails)."""
+    whole = mapfile.from_dict(doc, source)
+    polylines.prepare(whole)
+    polylines.prepare_areas(whole)
+    return whole
 
 
 def load(path=None, icao=None):
@@ -92,12 +139,13 @@ def load(path=None, icao=None):
     if path is None and icao is None:
         return mapfile.load(mapfile.default_map_path())
     if path is None or Path(path).suffix.lower() == ".dat":
-        doc, _ = xplane_doc(path, icao)
-        return mapfile.from_dict(doc, str(path or f"{world.PACKAGE}:{icao}"))
+        doc, _, fresh = _xplane(path, icao, xplane.TOLERANCE)
+        return fresh or mapfile.from_dict(doc, str(path or f"{world.PACKAGE}:{icao}"))
     if icao is not None:
         raise UserError(f"{path}: --airport picks an airport of an apt.dat file or of the world's data, "
                         f"not of this map")
     doc = mapfile.read_json(path)
     if isinstance(doc, dict) and "format" not in doc and osm.recognises(doc):
-        doc, _ = osm_doc(doc, str(path))
+        doc, _ = osm.to_map(doc, str(path))
+        return loadable(doc, str(path)).map
     return mapfile.from_dict(doc, str(path))

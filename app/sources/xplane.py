@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerotrace.method import geometry
-from aerotrace.map import mapfile, polylines
+from aerotrace.map import mapfile
 from aerotrace.sources import markings
 from aerotrace.errors import MapError
 from aerotrace.sources import bezier
@@ -328,7 +328,7 @@ class Report:
     ramps: int = 0
     pavement_segments: int = 0   # interpolated segments of the pavements' rings
     unknown_types: dict = field(default_factory=dict)
-    repaired: int = 0          # lines whose data normals failed the checks (derived instead)
+    repaired: int = 0          # lines and rings whose data normals failed the checks (derived instead; sources.loadable)
     dropped: int = 0           # features the loader would refuse (sources.loadable)
     seconds: float = 0.0
     cached: bool = False       # read from the cache (seconds: those of the import that made it)
@@ -377,7 +377,7 @@ def to_map(airport, tolerance=TOLERANCE, spacing=None):
             style = {"width": 0.15, **style}
             if line_type > 50:
                 style["border"] = BORDER
-            out.append(_checked(_styled(points, normals, offset, chain_closed, style), airport.source, report))
+            out.append(_styled(points, normals, offset, chain_closed, style))
     areas = _pavement_areas(airport, project, tolerance, report) + areas    # runways over taxiways and aprons
     report.seconds = time.perf_counter() - start
     longest = max(runway_ends, key=lambda r: r[0])[1:] if runway_ends else None
@@ -431,19 +431,7 @@ def _pavement_areas(airport, project, tolerance, report):
         entry = _styled(points, normals, 0.0, True, {"width": 0.0})
         ring = {"points": entry["points"], "normals": entry["normals"]}
         areas.setdefault(k, {"rings": [], "surface": kind, "color": colour, "order": 0})["rings"].append(ring)
-    return [_checked_area(a, airport.source, report) for a in areas.values()]
-
-
-def _checked_area(area, source, report):
-    """As _checked, ring by ring: a ring whose bezier normals fail the loader's checks gets derived ones."""
-    for k, ring in enumerate(area["rings"]):
-        try:
-            m = mapfile.from_dict({"format": mapfile.FORMAT, "areas": [{"rings": [ring]}]}, source)
-            polylines.prepare_areas(m)
-        except MapError:
-            area["rings"][k] = ring["points"]
-            report.repaired += 1
-    return area
+    return list(areas.values())
 
 
 def _datum(airport):
@@ -590,18 +578,6 @@ def _merge_close(points, normals):
             keep_p.append(p)
             keep_n.append(n)
     return np.array(keep_p), keep_n
-
-
-def _checked(entry, source, report):
-    """The entry as the loader will see it; where its bezier normals fail the
-    loader's checks (a cusp in the data), the normals are derived instead."""
-    try:
-        pl = mapfile.from_dict({"format": mapfile.FORMAT, "polylines": [entry]}, source).polylines[0]
-        polylines.strand(pl, source, 0)
-    except MapError:
-        entry = {k: v for k, v in entry.items() if k != "normals"}
-        report.repaired += 1
-    return entry
 
 
 def _styled(points, normals, offset, closed, style):
