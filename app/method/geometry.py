@@ -291,9 +291,18 @@ def golden_section(f, lo, hi, steps):
     """Where f, unimodal on each interval [lo, hi] (arrays, elementwise), is
     least: golden-section search, `steps` shrinkings of the bracket."""
     ratio = (np.sqrt(5) - 1) / 2
-    a, b = lo, hi
-    for _ in range(steps):
-        x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
-        left = f(x1) < f(x2)
+    a, b = np.asarray(lo, float), np.asarray(hi, float)
+    if steps < 1:
+        return (a + b) / 2
+    x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(steps - 1):
+        # The inner point kept is the next bracket's other one: one new value a step.
+        left = f1 < f2                      # the least lies in [a, x2]
         a, b = np.where(left, a, x1), np.where(left, x2, b)
+        x1, x2 = np.where(left, b - ratio * (b - a), x2), np.where(left, x1, a + ratio * (b - a))
+        fresh = f(np.where(left, x1, x2))
+        f1, f2 = np.where(left, fresh, f2), np.where(left, f1, fresh)
+    left = f1 < f2
+    a, b = np.where(left, a, x1), np.where(left, x2, b)
     return (a + b) / 2

@@ -64,27 +64,37 @@ def turned(v, angle):
 class _Piece:
     """Pieces [a, b] of curves ctrl: their end points and the curve's own end
     tangents, each evaluated once however many checks use them (start: the
-    (point, tangent) at a, shared by every end a bisection tries)."""
+    (point, tangent) at a, shared by every end a bisection tries; a start
+    tangent of None: no tangents, as chords need none)."""
 
     def __init__(self, ctrl, a, b, start=None):
         self.ctrl, self.a, self.b = ctrl, a, b
         self.p1, self.t1 = start if start is not None else (evaluate(ctrl, a), tangent(ctrl, a))
-        self.p2, self.t2 = evaluate(ctrl, b), tangent(ctrl, b)
+        self.p2, self.t2 = evaluate(ctrl, b), None if self.t1 is None else tangent(ctrl, b)
 
     def take(self, k):
         piece = object.__new__(_Piece)
         for name in ("ctrl", "a", "b", "p1", "t1", "p2", "t2"):
-            setattr(piece, name, getattr(self, name)[k])
+            value = getattr(self, name)
+            setattr(piece, name, None if value is None else value[k])
         return piece
 
     def normals(self, turn):
         """The piece's end normals: the curve's own, the start's turned by `turn`."""
         return turned(geometry.perp(self.t1), turn), geometry.perp(self.t2)
 
-    def samples(self, count):
-        """count interior points of the Bezier on [a, b], evenly in its parameter."""
-        return evaluate(self.ctrl[:, None], self.a[:, None] + (self.b - self.a)[:, None]
-                        * np.linspace(0, 1, count + 2)[None, 1:-1])
+    def samples(self, count, ends=False):
+        """count interior points of the Bezier on [a, b] (with its ends: count
+        + 2 points), evenly in its parameter: the piece as a cubic in u of
+        [0, 1] (its power-basis coefficients), one matrix product."""
+        c = self.ctrl
+        c1, c2, c3 = 3 * (c[:, 1] - c[:, 0]), 3 * (c[:, 2] - 2 * c[:, 1] + c[:, 0]), \
+            c[:, 3] - 3 * c[:, 2] + 3 * c[:, 1] - c[:, 0]
+        a, d = self.a[:, None], (self.b - self.a)[:, None]
+        q = np.stack([self.p1, d * (c1 + a * (2 * c2 + 3 * a * c3)), d * d * (c2 + 3 * a * c3), d ** 3 * c3], axis=1)
+        u = np.linspace(0, 1, count + 2)
+        u = u if ends else u[1:-1]
+        return np.matmul(u[:, None] ** np.arange(4), q)
 
 
 def _slope_bound(c1, c2, h):
@@ -120,7 +130,7 @@ def _within(piece, interpolate, turn, tolerance):
     # Back: points of the interpolating curve against a dense polyline of the Bezier piece.
     curve = geometry.curve_points(p1[k, None], p2[k, None], v1[k, None], v2[k, None],
                                   np.linspace(0, 1, SAMPLES + 2)[None, 1:-1])
-    dense = evaluate(piece.ctrl[k, None], piece.a[k, None] + (piece.b - piece.a)[k, None] * np.linspace(0, 1, 65)[None])
+    dense = piece.take(k).samples(63, ends=True)
     ok[k] = _near_polyline(curve, dense, p1[k], p2[k], tolerance)
     # There: the true distance where the gap does not decide it.
     i, j = np.nonzero((gap > tolerance) & ok[:, None])
@@ -134,15 +144,33 @@ def _near_polyline(points, vertices, p1, p2, tolerance):
     """Whether every point (n, S, 2) lies within tolerance of the polyline
     through vertices (n, V, 2), its row's: first against the few segments
     around the point's chord coordinate (p1-p2 the row's chord), where it
-    usually is decided; the rest against every segment."""
-    x, _, _ = geometry.chord_frame_coords(points, p1[:, None], p2[:, None])
-    along, _, _ = geometry.chord_frame_coords(vertices, p1[:, None], p2[:, None])
-    at = (along[:, None, :] < x[:, :, None]).sum(axis=2)                     # (n, S): vertices before each point
+    usually is decided.  A polyline that is a graph over the chord, of slope
+    at most L, lies at least |gap| / sqrt(1 + L^2) from a point whose gap to
+    it across the chord is |gap|: where that fails, so does the row.  The
+    rest against every segment."""
+    x, y, h = geometry.chord_frame_coords(points, p1[:, None], p2[:, None])
+    along, across, _ = geometry.chord_frame_coords(vertices, p1[:, None], p2[:, None])
+    # (n, S): the vertices before each point, all rows in one search (each row
+    # in a band of its own; a row that is no graph over its chord gets some
+    # index of its own, which only makes the first try weaker).
+    band = 8 * np.arange(len(points))[:, None]
+    key = lambda v: (np.clip(v / h, -3, 3) + band).ravel()
+    at = np.searchsorted(key(along), key(x)).reshape(x.shape) - band // 8 * vertices.shape[1]
     rows = np.arange(len(points))[:, None, None]
     seg = np.clip(at[:, :, None] + np.arange(-2, 1), 0, vertices.shape[1] - 2)    # (n, S, 3)
     near = _to_segments(points[:, :, None], vertices[rows, seg], vertices[rows, seg + 1]).min(axis=2) <= tolerance
     ok = near.all(axis=1)
     rest = np.flatnonzero(~ok)
+    xs, ys, vx, vy = x[rest], y[rest], along[rest], across[rest]
+    dx, dy = np.diff(vx, axis=1), np.diff(vy, axis=1)
+    graph = (dx > 0).all(axis=1)
+    slope = np.abs(dy / np.where(dx > 0, dx, 1.0)).max(axis=1, initial=0.0)
+    r, s = np.arange(len(rest))[:, None], seg[rest, :, 1]            # the segment under each point
+    gap = np.abs(ys - (vy[r, s] + dy[r, s] * (xs - vx[r, s]) / np.where(dx[r, s] > 0, dx[r, s], 1.0)))
+    under = (vx[r, s] <= xs) & (xs <= vx[r, s + 1])
+    fails = graph & np.any(under & (gap > tolerance * (1 + 1e-6) * np.sqrt(1 + slope ** 2)[:, None]), axis=1)
+    rest = rest[~fails]
+    ok[rest] = False
     if len(rest):
         v = vertices[rest, None]
         ok[rest] = (_to_segments(points[rest, :, None], v[:, :, :-1], v[:, :, 1:]).min(axis=2) <= tolerance).all(axis=1)
@@ -221,7 +249,7 @@ def split(ctrl, tolerance, interpolate=True, free=None):
     first = free.copy()                    # the curves still on their first piece, with a free start
     while len(owner):
         c = ctrl[owner]
-        start = (evaluate(c, a), tangent(c, a))
+        start = (evaluate(c, a), tangent(c, a) if interpolate else None)
         whole, turn = _fits(_Piece(c, a, np.ones(len(owner)), start), tolerance, interpolate, first)
         lo = a.copy()                      # lo: the farthest end known to fit (a: none yet)
         hi = np.ones(len(owner))
@@ -231,7 +259,8 @@ def split(ctrl, tolerance, interpolate=True, free=None):
             if not len(k):
                 break
             mid = (lo[k] + hi[k]) / 2
-            fit, mid_turn = _fits(_Piece(c[k], a[k], mid, (start[0][k], start[1][k])), tolerance, interpolate, first[k])
+            begin = (start[0][k], None if start[1] is None else start[1][k])
+            fit, mid_turn = _fits(_Piece(c[k], a[k], mid, begin), tolerance, interpolate, first[k])
             lo[k[fit]], hi[k[~fit]] = mid[fit], mid[~fit]
             turn[k[fit]] = mid_turn[fit]
         # Where no piece fits (a handle on its node turns the tangent at the
