@@ -1,10 +1,14 @@
 """The world sweep (aerotrace bench --world): its sample, its measures and
 its summary; and a small sweep where bluesky-navdata is installed."""
 
+import itertools
+import zipfile
+
 import numpy as np
 import pytest
 from PIL import Image
 
+from aerotrace import cache
 from aerotrace.bench import world
 from aerotrace.sources import world as world_data
 
@@ -54,3 +58,28 @@ def test_a_small_sweep_opens_each_airport_twice(index, monkeypatch):
     assert [r["icao"] for r in rows] == ["EKKA", "EBSW"] and all(r["status"] == 0 for r in rows), rows
     assert all(r["cached_s"] > 0 and 50 < r["first_mb"] < 1000 and 0 < r["painted"] < 1 for r in rows), rows
     assert len(said) == 2 and report["summary"]["opened"] == 2
+
+
+def test_an_airport_is_read_from_the_pieces_the_index_keeps(tmp_path, monkeypatch):
+    """The index keeps the uncompressed file in pieces, each compressed on its
+    own: an airport read from them is the zip's own text, across a piece's
+    end too, and where a piece is missing the zip is read instead."""
+    text = "I\n1000 Version\n\n" + "".join(
+        f"1 10 0 0 X{i:03d} Field {i}\n" + "".join(f"100 30 1 0 0.25 0 2 0 {i}{j} 48.0 11.0 0 0 2 0 0 0 "
+                                                   f"{j} 48.01 11.0 0 0 2 0 0 0\n" for j in range(i % 7)) + "\n"
+        for i in range(60)) + "99\n"
+    archive = tmp_path / "apt.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("apt.dat", text)
+    monkeypatch.setattr(world_data, "_archive", lambda: archive)
+    monkeypatch.setattr(world_data, "CHUNK", 500)
+    index = world_data.airports()
+    assert len(index) == 60
+    with zipfile.ZipFile(archive) as z:
+        pieces = world_data._index(z, "apt.dat")[1]
+    assert len(pieces) > 10 and pieces[-1] == len(text)
+    own = {code: list(itertools.takewhile(lambda line: line != "99", text[start:end].splitlines())) + ["99"]
+           for code, (start, end) in index.items()}
+    assert [world_data.apt_lines(code)[0] for code in index] == list(own.values())
+    (cache.folder() / world_data._piece("apt.dat", pieces[3])).unlink()
+    assert [world_data.apt_lines(code)[0] for code in index] == list(own.values())
