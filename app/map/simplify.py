@@ -193,12 +193,14 @@ def _runs(strands, tolerance):
     return orders, np.array(runs, dtype=np.int64).reshape(-1, 3)
 
 
-def _kept(samples, runs, tolerance):
-    """The first segment of each traced segment, run by run: greedily from the
-    run's start the farthest b with fits(a, b), by doubling then halving; all
-    runs advance together, one call of fits per step."""
-    strand, a, end = runs[:, 0], runs[:, 1].copy(), runs[:, 2]
-    kept_strand, kept = [strand], [a.copy()]
+def _kept(samples, count, tolerance):
+    """The first segment of each traced segment, run by run (count: each
+    run's segments, samples: theirs): greedily from the run's start the
+    farthest b with fits(a, b), by doubling then halving; all runs advance
+    together, one call of fits per step."""
+    run, end = np.arange(len(count)), np.asarray(count)
+    a = np.zeros(len(run), np.int64)
+    kept_run, kept = [run], [a.copy()]
     good, step, bad = a + 1, np.ones(len(a), np.int64), np.zeros(len(a), np.int64)
     halving = np.zeros(len(a), bool)
     live = np.ones(len(a), bool)
@@ -209,7 +211,7 @@ def _kept(samples, runs, tolerance):
             a[found] = good[found]
             live &= ~(found & (a >= end))
             again = found & live
-            kept_strand.append(strand[again])
+            kept_run.append(run[again])
             kept.append(a[again])
             good[again], step[again], halving[again] = a[again] + 1, 1, False
             continue
@@ -217,14 +219,14 @@ def _kept(samples, runs, tolerance):
         if not len(i):
             break
         probe = np.where(halving[i], (good[i] + bad[i]) // 2, np.minimum(a[i] + 2 * step[i], end[i]))
-        fit = fits(samples, strand[i], a[i], probe, tolerance)
+        fit = fits(samples, run[i], a[i], probe, tolerance)
         good[i[fit]] = probe[fit]
         step[i[fit & ~halving[i]]] *= 2
         bad[i[~fit]] = probe[~fit]
         halving[i[~fit]] = True
-    strand, kept = np.concatenate(kept_strand), np.concatenate(kept)
-    order = np.lexsort((kept, strand))
-    return np.split(kept[order], np.cumsum(np.bincount(strand, minlength=len(samples.first)))[:-1])
+    run, kept = np.concatenate(kept_run), np.concatenate(kept)
+    order = np.lexsort((kept, run))
+    return np.split(kept[order], np.cumsum(np.bincount(run, minlength=len(count)))[:-1])
 
 
 def simplify(s, tolerance=DEFAULT_TOLERANCE):
@@ -244,8 +246,21 @@ def simplify_all(strands, tolerance=DEFAULT_TOLERANCE):
     orders, runs = _runs([strands[i] for i in todo], tolerance)
     rings = [Strand(*(getattr(strands[i], f)[o] for f in ("p1", "p2", "v1", "v2")), strands[i].open_ends)
              for i, o in zip(todo, orders)]
-    samples = _Samples(_joined(rings), counts[todo], np.concatenate([np.diff(arcs[i])[o] for i, o in zip(todo, orders)]))
-    for i, ring, order, kept in zip(todo, rings, orders, _kept(samples, runs, tolerance)):
+    joined = _joined(rings)
+    first = np.concatenate([[0], np.cumsum(counts[todo])[:-1]])
+    # Only runs of two segments or more have anything to merge: only they are sampled.
+    size = runs[:, 2] - runs[:, 1]
+    long = np.flatnonzero(size >= 2)
+    seg, _ = _ranges(first[runs[long, 0]] + runs[long, 1], first[runs[long, 0]] + runs[long, 2])
+    walked = np.concatenate([np.diff(arcs[i])[o] for i, o in zip(todo, orders)])
+    samples = _Samples(Strand(joined.p1[seg], joined.p2[seg], joined.v1[seg], joined.v2[seg], False), size[long],
+                       walked[seg])
+    starts = [np.array([a]) for a in runs[:, 1]]
+    for r, kept in zip(long, _kept(samples, size[long], tolerance)):
+        starts[r] = runs[r, 1] + kept
+    per_strand = np.split(np.arange(len(runs)), np.cumsum(np.bincount(runs[:, 0], minlength=len(todo)))[:-1])
+    for i, ring, order, which in zip(todo, rings, orders, per_strand):
+        kept = np.concatenate([starts[r] for r in which])
         s, count = strands[i], len(strands[i].p1)
         if not s.open_ends and len(kept) < 3:
             continue                                 # a ring keeps three vertices at least
