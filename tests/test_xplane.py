@@ -215,7 +215,7 @@ def test_airport_selection_and_faults(tmp_path):
         dispatch.xplane_doc(bare, "XNOL")
     # A runway of transparent surface (15) with no markings: nothing drawn either.
     bare.write_text("1 0 0 0 XNOL No lines\n100 30 15 0 0 0 0 0 09 50 8 0 0 0 0 0 0 27 50 8.01 0 0 0 0 0 0\n99\n")
-    with pytest.raises(MapError, match="has nothing to draw"):
+    with pytest.raises(MapError, match=r"airport XNOL \(No lines\) has nothing to draw: no runways"):
         dispatch.xplane_doc(bare, "XNOL")
 
 

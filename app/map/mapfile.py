@@ -296,6 +296,9 @@ def _points(value, source, what, polyline):
     """A list of [x, y] pairs of finite numbers -> (n, 2) float64."""
     if not isinstance(value, list):
         raise MapError(source, f'"{what}" must be a list of [x, y] pairs', **_where(polyline))
+    fast = _plain_pairs(value)
+    if fast is not None and np.isfinite(fast).all() and (np.abs(fast) <= MAX_COORDINATE).all():
+        return fast.reshape(-1, 2)
     for vertex, pair in enumerate(value):
         if not _is_pair(pair):
             raise MapError(source, f'"{what}" entry must be a pair of numbers [x, y], got {pair!r}',
@@ -314,6 +317,13 @@ def _normals(value, source, polyline):
     the segment arriving and of the segment leaving.  -> (n, 2, 2) (in, out)."""
     if not isinstance(value, list):
         raise MapError(source, '"normals" must be a list with one entry per point', **_where(polyline))
+    if all(type(e) is list and len(e) == 2 for e in value):        # the common case, checked at once
+        corner = [type(e[0]) is list for e in value]
+        arriving = _plain_pairs([e[0] if c else e for e, c in zip(value, corner)])
+        leaving = _plain_pairs([e[1] if c else e for e, c in zip(value, corner)])
+        if arriving is not None and leaving is not None and np.isfinite(arriving).all() \
+                and np.isfinite(leaving).all():
+            return np.stack([arriving.reshape(-1, 2), leaving.reshape(-1, 2)], axis=1)
     out = np.empty((len(value), 2, 2))
     for vertex, entry in enumerate(value):
         corner = isinstance(entry, list) and len(entry) == 2 and all(isinstance(e, list) for e in entry)
@@ -326,6 +336,18 @@ def _normals(value, source, polyline):
                                vertex=vertex, **_where(polyline))
             out[vertex, k] = v
     return out
+
+
+def _plain_pairs(value):
+    """value as an (n, 2) array where it is a list of [number, number] lists
+    and nothing else (the common case, checked at once), else None: the
+    checks then go item by item to say which and what."""
+    try:
+        if all(type(p) is list and len(p) == 2 for p in value) and {type(c) for p in value for c in p} <= {int, float}:
+            return np.array(value, dtype=np.float64)
+    except OverflowError:         # an integer beyond any float
+        pass
+    return None
 
 
 def _is_pair(v):

@@ -73,7 +73,7 @@ def osm_doc(doc, source):
 @dataclasses.dataclass
 class Loadable:
     doc: dict          # the document the loader takes
-    map: mapfile.Map   # and what it makes of it
+    map: mapfile.Map   # and what it makes of it (None where nothing is left to draw)
     dropped: int       # items left out: the loader refuses them
     repaired: int      # items whose own normals failed their checks, derived instead
 
@@ -123,7 +123,7 @@ def loadable(doc, source):
             kept["areas"].append(item)
     dropped = len(doc.get("polylines", [])) + len(doc.get("areas", [])) - len(kept["polylines"]) - len(kept["areas"])
     doc = {**doc, **kept}
-    return Loadable(doc, _checked(doc, source), dropped, repaired)
+    return Loadable(doc, _checked(doc, source) if kept["polylines"] or kept["areas"] else None, dropped, repaired)
 
 
 def _checked(doc, source):
@@ -147,5 +147,8 @@ def load(path=None, icao=None):
     doc = mapfile.read_json(path)
     if isinstance(doc, dict) and "format" not in doc and osm.recognises(doc):
         doc, _ = osm.to_map(doc, str(path))
-        return loadable(doc, str(path)).map
+        checked = loadable(doc, str(path))
+        doc = checked.doc
+        if checked.map is not None:
+            return checked.map
     return mapfile.from_dict(doc, str(path))

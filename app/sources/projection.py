@@ -8,11 +8,11 @@ geodesic distances).
 """
 
 import numpy as np
-from pyproj import Transformer
 
 
 class LocalProjection:
     def __init__(self, lat0, lon0):
+        from pyproj import Transformer      # 0.1 s to import: only an import needs it, not a map from the cache
         self.lat0, self.lon0 = float(lat0), float(lon0)
         self._t = Transformer.from_crs(
             "EPSG:4326", f"+proj=aeqd +lat_0={self.lat0} +lon_0={self.lon0} +ellps=WGS84 +units=m +no_defs",
