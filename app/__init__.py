@@ -1,8 +1,8 @@
 """aerotrace: aerodrome markings rendered as vector textures by reverse tracing.
 
-Data flows one way (docs/architecture.md):
+Data flows one way, and the package is a stack of layers (docs/architecture.md):
 map file -> polylines with normals -> segment table -> domain grid -> GPU textures
--> fragment shader -> image.  ``aerotrace.method.reference`` runs the same steps in numpy.
+-> fragment shader -> image.  ``aerotrace.reference`` runs the same steps in numpy.
 
 The API (``aerotrace.api``)::
 
@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 # The API's names, each imported when first used: the command imports this
 # package before anything else, and must set its signal handlers before
 # numpy and OpenGL load (aerotrace.launch).
-_API = {"Camera": "aerotrace.scene.camera", "Error": "aerotrace.api", "Renderer": "aerotrace.api",
+_API = {"Camera": "aerotrace.camera", "Error": "aerotrace.api", "Renderer": "aerotrace.api",
         "load": "aerotrace.api", "render": "aerotrace.api"}
 __all__ = sorted(_API)
 

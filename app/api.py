@@ -12,8 +12,8 @@ from aerotrace import checks, gpu
 from aerotrace.gpu import context
 from aerotrace.map import simplify
 from aerotrace.scene import build
-from aerotrace.scene.camera import Camera
-from aerotrace.output.color import to_srgb8
+from aerotrace.camera import Camera
+from aerotrace.color import to_srgb8
 from aerotrace.errors import UserError as Error
 from aerotrace.map.polylines import DEFAULT_CORNER_ANGLE, check_corner_angle
 

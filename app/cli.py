@@ -18,17 +18,18 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, features
 
-from aerotrace.scene import camera as camera_mod
-from aerotrace.output.color import to_srgb8
+from aerotrace import camera as camera_mod
+from aerotrace.color import to_srgb8
 from aerotrace import api, cache, checks, gpu, stopping
 from aerotrace.gpu import context
-from aerotrace.output import figures, image, staged, terminal
+from aerotrace.output import image, staged, terminal
+from aerotrace.bench import figures
 from aerotrace.map import mapfile, polylines, simplify
 from aerotrace.scene import build
-from aerotrace.window import flight
+from aerotrace.flight import controls as flight
 from aerotrace.errors import UserError
 from aerotrace.output.video import VideoWriter
-from aerotrace.window.flightpath import FlightPath
+from aerotrace.flight.flightpath import FlightPath
 from aerotrace.sources import aerodrome, dispatch, xplane
 
 def _vector(text):
@@ -441,8 +442,9 @@ def _frames(renderer, path, names, args, encoder):
         for k, name in enumerate(names):
             cam = path.at(k / args.fps).camera()
             pixels = renderer.render(cam, args.size, args.mode, args.samples, far_field=args.far_field).srgb8()
-            image.save_png(name, pixels, replace=args.force)
-            done = k + 1
+            with stopping.held():       # a stop waits for the frame's file and its count, so it says what is kept
+                image.save_png(name, pixels, replace=args.force)
+                done = k + 1
             stopping.check()
             if encoder:
                 encoder.write(pixels)

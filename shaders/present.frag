@@ -14,7 +14,7 @@ uniform float heat_max;      // segments tested shown at the top of the scale
 
 out vec4 colour;
 
-// IEC 61966-2-1, as app/output/color.py linear_to_srgb.
+// IEC 61966-2-1, as app/color.py linear_to_srgb.
 vec3 linear_to_srgb(vec3 c) {
     c = clamp(c, 0.0, 1.0);
     return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));

@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 
 from aerotrace.output import image, staged
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 
 TESTS = Path(__file__).parent
 OUT = TESTS / "out"          # actual and diff images of failed golden comparisons

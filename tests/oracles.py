@@ -4,7 +4,8 @@ edges (no grid), and how near a paper-mode pixel lies to a decision edge
 
 import numpy as np
 
-from aerotrace.method import geometry, reference, winding
+from aerotrace import reference
+from aerotrace.method import geometry, winding
 from aerotrace.scene.segments import LINE
 
 

@@ -76,7 +76,7 @@ def test_standard_views_are_valid(base):
     for cam in views.values():
         cam.validate()
     assert views["taxi"].eye[2] == 3.0
-    from aerotrace.method import reference
+    from aerotrace import reference
     _, _, p0, _, _ = reference.hit_points(views["empty"], 64, 36)      # nothing listed anywhere in view
     ground = np.isfinite(p0).all(axis=-1)
     cells = sc.grid.cell_of(p0[ground])

@@ -57,7 +57,7 @@ def test_camera_options_and_osmesa(tmp_path):
 
 
 def test_camera_file_round_trip(tmp_path):
-    from aerotrace.scene.camera import Camera
+    from aerotrace.camera import Camera
     cam = Camera(eye=(1.5, -2.0, 3.25), look_at=(4.0, 5.0, 0.0), up=(0.0, 0.0, 1.0), fov=37.5)
     path = tmp_path / "cam.json"
     path.write_text(cam.to_json())
@@ -183,7 +183,7 @@ def test_generate_aerodrome(tmp_path):
 def test_render_command_draws_the_reference_picture(tmp_path, mode, far_field):
     """A fresh process renders exactly what the reference does, whatever lazy work
     (the far field's bake) runs before the first frame."""
-    from aerotrace.method import reference
+    from aerotrace import reference
     from aerotrace.scene import build
     path = tmp_path / "mixed.json"
     path.write_text(json.dumps(MIXED))

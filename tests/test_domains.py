@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
+from aerotrace import codes
 from aerotrace.scene import domains, segments
 from aerotrace.method import geometry
 from aerotrace.map import mapfile
-from aerotrace.output.figures import fig1_scene
+from aerotrace.bench.figures import fig1_scene
 
 
 def random_map(rng, n_lines=40, extent=60.0):
@@ -37,7 +38,7 @@ def test_every_band_covering_a_point_is_a_candidate(seed, cell):
     n = len(table)
     p0 = np.repeat(pts, n, axis=0)
     k = np.tile(np.arange(n), len(pts))
-    square = table.cap[table.polyline[k]] == segments.CAPS["square"]
+    square = table.cap[table.polyline[k]] == codes.CAPS["square"]
     limit = (table.w[k] + grid.aa_margin) * np.where(square, np.sqrt(2), 1.0)
     c1, c2, h = geometry.circle_curvatures(table.p1, table.p2, table.v1, table.v2)
     mid = (table.p1 + table.p2) / 2

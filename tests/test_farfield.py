@@ -6,13 +6,13 @@ import pytest
 
 from aerotrace import gpu
 from aerotrace.bench import benchmark
-from aerotrace.output import color
+from aerotrace import color
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace import reference
 from aerotrace.scene import build
 from aerotrace.gpu import visibility
 from aerotrace.gpu import farfield
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 
 # Fine stripes across the view, dashed lines along it and a paved area with a
 # hole: what aliases at grazing angles.

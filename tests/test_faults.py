@@ -22,7 +22,7 @@ import aerotrace
 from aerotrace import gpu
 from aerotrace.output import image, staged
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace import reference
 from aerotrace.scene import build
 from aerotrace.sources import dispatch
 from aerotrace.web import site

@@ -10,8 +10,8 @@ from aerotrace import gpu
 from aerotrace.bench import benchmark, fidelity
 from aerotrace.map import mapfile
 from aerotrace.scene import build
-from aerotrace.scene.camera import Camera
-from aerotrace.output.image import Frame
+from aerotrace.camera import Camera
+from aerotrace.frame import Frame
 
 
 def step_picture(blur=0):

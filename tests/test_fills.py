@@ -5,11 +5,12 @@ edges on cell borders, self-touching rings; shader against reference."""
 import numpy as np
 import pytest
 
-from aerotrace import gpu
-from aerotrace.scene import domains, build, segments
-from aerotrace.method import geometry, reference, winding
+from aerotrace import codes, gpu
+from aerotrace.scene import domains, build
+from aerotrace import reference
+from aerotrace.method import geometry, winding
 from aerotrace.map import mapfile
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 from aerotrace.errors import MapError
 from oracles import paper_edge_margin, winding_number
 
@@ -40,7 +41,7 @@ def expected_colour(table, points):
     """The direct answer: areas in draw order, each painted where its rings'
     winding number passes its fill rule."""
     colour = np.repeat(table.background[None], len(points), axis=0)
-    for area in np.flatnonzero(table.kind != segments.LINE):
+    for area in np.flatnonzero(table.kind != codes.LINE):
         k = np.flatnonzero(table.polyline == area)
         w = winding_number(points, table.p1[k], table.p2[k], table.v1[k], table.v2[k])
         colour[winding.inside(w, table.kind[area])] = table.color[area, :3]
@@ -50,7 +51,7 @@ def expected_colour(table, points):
 def boundary_distance(table, points):
     """Distance from each point to the nearest edge curve of any area."""
     d = np.full(len(points), np.inf)
-    for k in np.flatnonzero(table.kind[table.polyline] != segments.LINE):
+    for k in np.flatnonzero(table.kind[table.polyline] != codes.LINE):
         ends = (np.repeat(getattr(table, f)[k:k + 1], len(points), axis=0) for f in ("p1", "p2", "v1", "v2"))
         dist, _ = geometry.true_distance(points, *ends)
         d = np.minimum(d, dist)

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from aerotrace.window import flight
-from aerotrace.scene.camera import Camera
-from aerotrace.window.flight import Flight, Inputs
+from aerotrace.flight import controls as flight
+from aerotrace.camera import Camera
+from aerotrace.flight.controls import Flight, Inputs
 
 
 def level(height=3.0, heading=0.0):
@@ -68,7 +68,7 @@ def test_camera_round_trip():
 
 
 def test_flight_path_round_trip_and_interpolation(tmp_path):
-    from aerotrace.window.flightpath import FlightPath
+    from aerotrace.flight.flightpath import FlightPath
     p = FlightPath()
     p.record(0.0, Flight(position=(0, 0, 10), heading=350, pitch=0))
     p.record(2.0, Flight(position=(20, 0, 10), heading=10, pitch=-10))
@@ -80,7 +80,7 @@ def test_flight_path_round_trip_and_interpolation(tmp_path):
 
 
 def test_bundled_path_is_the_builders():
-    from aerotrace.window.flightpath import FlightPath, approach_and_taxi
+    from aerotrace.flight.flightpath import FlightPath, approach_and_taxi
     from aerotrace.map.mapfile import bundled
     shipped = FlightPath.load(bundled("approach-taxi.path.json"))
     fresh = approach_and_taxi()
@@ -99,7 +99,7 @@ def test_bundled_path_is_the_builders():
 ])
 def test_bad_paths(tmp_path, text, words):
     from aerotrace.errors import UserError
-    from aerotrace.window.flightpath import FlightPath
+    from aerotrace.flight.flightpath import FlightPath
     path = tmp_path / "bad.json"
     path.write_text(text)
     with pytest.raises(UserError, match=words):
@@ -107,7 +107,7 @@ def test_bad_paths(tmp_path, text, words):
 
 
 def test_dynamic_resolution_holds_the_budget_and_refines_at_rest():
-    from aerotrace.window import resolution
+    from aerotrace.flight import resolution
     r = resolution.Resolution(target_fps=30.0)
     budget = 1000.0 / 30.0
     scale = 1.0
@@ -128,8 +128,8 @@ def test_dynamic_resolution_holds_the_budget_and_refines_at_rest():
 
 
 def test_forward_from_a_viewpoint_moves_on_and_turns():
-    from aerotrace.scene.camera import Camera
-    from aerotrace.window.flightpath import forward_from
+    from aerotrace.camera import Camera
+    from aerotrace.flight.flightpath import forward_from
     path = forward_from(Camera(eye=(0.0, 0.0, 10.0), look_at=(100.0, 0.0, 0.0)), seconds=2.0)
     start, end = path.at(0.0), path.at(2.0)
     assert path.duration == 2.0 and end.position[0] > start.position[0] + 10.0

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from aerotrace import gpu
-from aerotrace.scene import camera, build
-from aerotrace.output import figures, image
-from aerotrace.map import mapfile
-from aerotrace.scene.camera import Camera
+from aerotrace import camera
+from aerotrace.scene import build
+from aerotrace.output import image
+from aerotrace.bench import figures
+from aerotrace.camera import Camera
 from helpers import FIXTURES, check_golden, load_png
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,7 @@ def aerodrome():
 @pytest.mark.parametrize("mode", gpu.MODES)
 @pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
 def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
-    from aerotrace.scene.camera import top_down
+    from aerotrace.camera import top_down
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
@@ -107,7 +108,7 @@ REAL_AIRPORTS = [("xplane", "LFPG.apt.dat"), ("xplane", "EDDM.apt.dat"), ("osm",
 def test_real_airports(ctx, regen_golden, folder, name):
     """Real airports from ../shared/data: top-down on the busiest square
     kilometre and from the approach to the longest runway."""
-    from aerotrace.scene.camera import top_down
+    from aerotrace.camera import top_down
     from helpers import SHARED_DATA
     path = SHARED_DATA / folder / name
     if not path.exists():

@@ -25,8 +25,8 @@ from aerotrace.output import image, staged
 from aerotrace.scene import build
 from aerotrace.sources import xplane
 from aerotrace.web import site
-from aerotrace.window import viewpoints
-from aerotrace.window.flightpath import FlightPath
+from aerotrace.flight import viewpoints
+from aerotrace.flight.flightpath import FlightPath
 from helpers import FIXTURES, MIXED, http_status, leftovers, one_line, run, serving, started
 
 NOBODY = 65534       # the unprivileged user's id
@@ -298,7 +298,7 @@ SAMPLE_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=6
     "heading": SAMPLE_VALUES, "pitch": st.one_of(SAMPLE_VALUES, st.floats(-80, 80))},
     optional={"fov": st.one_of(SAMPLE_VALUES, st.floats(1, 170))}), min_size=1, max_size=4))
 def test_a_path_checked_at_once_is_checked_as_one_sample_at_a_time(samples):
-    from aerotrace.window import flightpath
+    from aerotrace.flight import flightpath
     rows = flightpath._checked_at_once(samples)
     try:
         last, one_by_one = -np.inf, []

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace import reference
 from aerotrace.scene import build
 from aerotrace.sources import markings
 from aerotrace.errors import MapError

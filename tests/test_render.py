@@ -6,9 +6,9 @@ import pytest
 
 from aerotrace import gpu
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace import reference
 from aerotrace.scene import build
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 from helpers import CAMERAS, EDGE, MAPS, MIXED
 from oracles import paper_edge_margin
 

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from aerotrace import gpu
-from aerotrace.method import geometry, reference
+from aerotrace import reference
+from aerotrace.method import geometry
 from aerotrace.map import mapfile
 from aerotrace.scene import build
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 
 
 def make(polylines, **kw):

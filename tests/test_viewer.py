@@ -13,8 +13,8 @@ import pytest
 
 from aerotrace import gpu
 from aerotrace.scene import build
-from aerotrace.window.flight import Flight
-from aerotrace.window.flightpath import FlightPath
+from aerotrace.flight.controls import Flight
+from aerotrace.flight.flightpath import FlightPath
 from helpers import TESTS, difference, load_png
 
 ROOT = TESTS.parent

@@ -12,9 +12,10 @@ from hypothesis import assume, given, settings, strategies as st
 from aerotrace import gpu
 from aerotrace.gpu import footprint, visibility
 from aerotrace.map import mapfile
-from aerotrace.method import reference, surfaces
+from aerotrace import reference
+from aerotrace.method import surfaces
 from aerotrace.scene import build
-from aerotrace.scene.camera import Camera
+from aerotrace.camera import Camera
 from aerotrace.errors import UserError
 
 LO, HI = np.array([0.0, -30.0]), np.array([600.0, 30.0])

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from aerotrace import gpu
-from aerotrace.scene import camera, build
+from aerotrace import camera
+from aerotrace.scene import build
 from aerotrace.output import image
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, programs
@@ -362,7 +363,7 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
 def test_replay_flies_a_path_to_its_end(served, exports, page):
     """?replay= flies a flight path once, as view --replay does; the frames of
     the flight are counted, and its last frame is drawn at rest."""
-    from aerotrace.window.flightpath import FlightPath, forward_from
+    from aerotrace.flight.flightpath import FlightPath, forward_from
     sc, url = served("styled", doc=STYLED)
     _, folder = exports("styled", doc=STYLED)
     (folder / "short.path.json").write_text(forward_from(CAMERAS["oblique"], seconds=1.5).to_json())
@@ -502,7 +503,7 @@ def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
     the same inputs: the flight's step, a path's sampling and its checks,
     the dynamic resolution (with the page's least scale) and the frame
     statistics."""
-    from aerotrace.window import flight as flight_mod, flightpath, resolution, viewer
+    from aerotrace.flight import controls as flight_mod, display, flightpath, resolution
     _, url = served("styled", doc=STYLED)
     assert browser.open_view(page, url + "?osd=0") is None
     js = lambda call, *args: page.evaluate(f"args => window.aerotrace.parity.{call}(...args)", list(args))
@@ -556,6 +557,6 @@ def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
     r = resolution.Resolution()
     assert np.allclose(js("resolution", frames), [r.next(*f) for f in frames], atol=1e-12)
     log = [[float(ms), float(s)] for ms, s in zip(rng.uniform(5, 90, 41), rng.uniform(0.1, 1, 41))]
-    want = viewer.frame_stats(log)
+    want = display.frame_stats(log)
     got = js("frameStats", log)
     assert got.keys() == want.keys() and np.allclose([got[k] for k in want], list(want.values()), rtol=1e-12)

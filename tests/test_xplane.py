@@ -12,7 +12,8 @@ import pytest
 from pyproj import Geod
 
 from aerotrace import gpu
-from aerotrace.method import geometry, reference
+from aerotrace import reference
+from aerotrace.method import geometry
 from aerotrace.map import mapfile
 from aerotrace.scene import build, segments
 from aerotrace.errors import MapError

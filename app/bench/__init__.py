@@ -1,1 +1,2 @@
-"""The benchmark: frame times against baselines, and pictures against a supersampled truth."""
+"""The benchmark: frame times against baselines, pictures against a supersampled truth,
+the world sweep, and the paper's figures."""

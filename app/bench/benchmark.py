@@ -12,11 +12,12 @@ import moderngl
 import numpy as np
 
 from aerotrace import gpu
-from aerotrace.scene import camera, domains, build
+from aerotrace import camera
+from aerotrace.scene import domains, build
 from aerotrace.gpu import context
 from aerotrace.bench import fidelity
 from aerotrace.map import mapfile
-from aerotrace.method import reference
+from aerotrace import reference
 from aerotrace.output import staged
 from aerotrace.errors import UserError
 from aerotrace.sources import aerodrome
@@ -291,8 +292,8 @@ def write_flights(sc, folder, size, seconds):
     (flightpath.forward_from), as NAME.path.json files in folder: name -> path."""
     from pathlib import Path
 
-    from aerotrace.window.flightpath import forward_from
-    from aerotrace.window.viewpoints import viewpoints
+    from aerotrace.flight.flightpath import forward_from
+    from aerotrace.flight.viewpoints import viewpoints
     views = viewpoints(sc, size[0] / size[1])
     paths = {name: Path(folder) / f"{name}.path.json" for name in VIEWER_PATHS}
     for name, key in VIEWER_PATHS.items():

@@ -20,9 +20,9 @@ docs/performance.md states these definitions with the figures.
 
 import numpy as np
 
-from aerotrace.scene import camera
-from aerotrace.method import reference
-from aerotrace.output.color import LUMA
+from aerotrace import camera
+from aerotrace import reference
+from aerotrace.color import LUMA
 
 REFERENCE_SAMPLES = 16
 EDGE_GRADIENT = 20.0                  # levels a pixel

@@ -18,7 +18,7 @@ from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
 from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, trace_depth
 from aerotrace.gpu.programs import (BASE_PASS, COVER_PASS, GROUND_PASS, MODES, TRACE_PASS, Programs, bind,
                                     camera_uniforms, shader_source)
-from aerotrace.output.image import Frame
+from aerotrace.frame import Frame
 
 __all__ = ["MODES", "PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
 

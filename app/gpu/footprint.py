@@ -6,7 +6,7 @@ and along_weight; app/gpu/visibility.py bounds them per square of the image.
 
 import numpy as np
 
-from aerotrace.output.color import LUMA
+from aerotrace.color import LUMA
 
 # The far field's share of a pixel: 0 up to FAR_FROM aa_margin of the footprint's short
 # side, 1 from FAR_ALL (farfield.glsl far_weight); the correction along the long side: 0 up

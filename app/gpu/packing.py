@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotrace import codes
 from aerotrace.scene import domains
 from aerotrace.method import surfaces
 from aerotrace.scene import segments as segment_table
@@ -103,9 +104,9 @@ def styled_cells(table, grid):
     with and without that code (gpu/passes.py)."""
     marker, segment = _entries(grid)
     polyline = table.polyline[segment]
-    line = ~marker & (table.kind[polyline] == segment_table.LINE)
+    line = ~marker & (table.kind[polyline] == codes.LINE)
     return _any_per_cell(grid, line & ((table.dash[polyline, 0] > 0)
-                                       | (table.cap[polyline] != segment_table.CAPS["round"])))
+                                       | (table.cap[polyline] != codes.CAPS["round"])))
 
 
 def curved_cells(table, grid):
@@ -224,9 +225,9 @@ def shader_defines():
         "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
         "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),
         "ANGLE_STEPS": f"{segment_table.ANGLE_STEPS}.0",
-        "START_IS_END": segment_table.START_IS_END, "END_IS_END": segment_table.END_IS_END,
-        **{f"CAP_{name.upper()}": code for name, code in segment_table.CAPS.items()},
-        "LINE": segment_table.LINE, "FILL_EVENODD": segment_table.FILL_EVENODD,
+        "START_IS_END": codes.START_IS_END, "END_IS_END": codes.END_IS_END,
+        **{f"CAP_{name.upper()}": code for name, code in codes.CAPS.items()},
+        "LINE": codes.LINE, "FILL_EVENODD": codes.FILL_EVENODD,
         "SURFACE_PLAIN": surfaces.PLAIN, "SURFACE_ASPHALT": surfaces.ASPHALT,
         "SURFACE_CONCRETE": surfaces.CONCRETE, "SURFACE_GRASS": surfaces.GRASS,
         "ASPHALT_OCTAVES": f"({octaves[surfaces.ASPHALT]})", "CONCRETE_OCTAVES": f"({octaves[surfaces.CONCRETE]})",

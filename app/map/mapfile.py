@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from aerotrace.scene import camera as camera_mod
-from aerotrace.scene.camera import Camera
+from aerotrace import camera as camera_mod
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH, read_only
-from aerotrace.output.color import parse_hex
+from aerotrace.color import parse_hex
 from aerotrace.map import polylines
 from aerotrace.errors import MapError, UserError
 
@@ -30,8 +29,6 @@ DEFAULT_COLOR = "#f2c200"
 DEFAULT_WIDTH = 0.15
 MAP_DEPTH = 5            # JSON nesting a map needs
 _MAP_KEYS = {"format", "name", "background", "ground", "sky", "camera", "polylines", "areas"}
-_CAMERA_KEYS = {"eye", "look_at", "up", "fov"}
-CAMERA_FILE_KEYS = _CAMERA_KEYS | {"format"}
 _POLYLINE_KEYS = {"points", "normals", "closed", "width", "color", "cap", "corner_angle",
                   "dash", "dash_phase", "double", "border", "order"}
 _BORDER_KEYS = {"width", "color"}
@@ -222,38 +219,8 @@ def from_dict(doc, source="<map>"):
         raise MapError(source, 'the map has nothing to draw: give "polylines" or "areas" (non-empty lists)')
     polylines = tuple(_polyline(item, source, i) for i, item in enumerate(items))
     return Map(name=name, background=background, sky=sky, polylines=polylines, source=source,
-               camera=camera_entry(doc.get("camera"), source),
+               camera=camera_mod.entry(doc.get("camera"), source),
                areas=tuple(_area(item, source, i) for i, item in enumerate(areas)), ground=ground)
-
-
-def camera_entry(value, source, allowed=_CAMERA_KEYS):
-    """A view {"eye": [x, y, z], "look_at": [x, y, z], "up": [...], "fov": deg}
-    (a map's default view, or a camera file's) as Camera keywords; None stays None."""
-    if value is None:
-        return None
-    if not isinstance(value, dict):
-        raise MapError(source, '"camera" must be an object with "eye" and "look_at"')
-    _no_unknown_keys(value, allowed, source)
-    out = {}
-    for key in ("eye", "look_at", "up"):
-        if key not in value:
-            if key == "up":
-                continue
-            raise MapError(source, f'"camera" needs "{key}"')
-        v = value[key]
-        if (not isinstance(v, list) or len(v) != 3
-                or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c)
-                       or abs(c) > MAX_COORDINATE for c in v)):
-            raise MapError(source, f'"camera.{key}" must be three finite numbers within {MAX_COORDINATE:g}, '
-                                   f'got {v!r}')
-        out[key] = tuple(float(c) for c in v)
-    if "fov" in value:
-        out["fov"] = _number(value["fov"], source, "camera.fov", None, 180)
-    try:
-        Camera(**out).validate()
-    except UserError as exc:
-        raise MapError(source, f'"camera": {exc}') from None
-    return out
 
 
 def _where(polyline):

@@ -1,2 +1,2 @@
 """The method's equations (2)-(25) in numpy: the curve, its coverage, winding numbers,
-the ground's surfaces, and the whole trace as a float64 reference."""
+the ground's surfaces (the whole trace on them is aerotrace.reference)."""

@@ -3,7 +3,7 @@
 Every function broadcasts over leading axes: points and vectors are arrays of
 shape (..., 2) on the plane z = 0.  Two families live here:
 
-* the literal steps, (2) to (24) one by one, used by ``aerotrace.method.reference`` as the
+* the literal steps, (2) to (24) one by one, used by ``aerotrace.reference`` as the
   oracle;
 * the closed form of the curve offset (method.md, "Closed form"), which the
   shader uses and the tests hold against the literal root choice.

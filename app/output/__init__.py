@@ -1,1 +1,1 @@
-"""What leaves the renderer: colour conversion, PNG files and video, written only when complete."""
+"""What leaves the renderer: PNG files and video, written only when complete."""

@@ -1,25 +1,10 @@
-"""Images: the rendered frame, and PNG output streamed by rows."""
+"""Images: PNG output streamed by rows."""
 
 import struct
 import zlib
-from dataclasses import dataclass
-
 import numpy as np
 
-from aerotrace.output.color import to_srgb8
 from aerotrace.output.staged import StagedFile, writing
-
-
-@dataclass
-class Frame:
-    """A rendered image: linear RGB (h, w, 3) float32, top row first, and the
-    number of segments tested for each pixel (averaged over its samples)."""
-
-    rgb: np.ndarray
-    tested: np.ndarray
-
-    def srgb8(self):
-        return to_srgb8(self.rgb)
 
 
 STRIP_PIXELS = 1 << 20     # pixels deflated at a time by save_png: its memory, whatever the image

@@ -1,1 +1,1 @@
-"""The scene the GPU traces: the segment table, the domain grid, the camera."""
+"""The scene the GPU traces: the segment table and the domain grid."""

@@ -5,7 +5,8 @@ import zipfile
 from dataclasses import dataclass
 
 from aerotrace import cache
-from aerotrace.scene import camera, domains, segments
+from aerotrace import camera
+from aerotrace.scene import domains, segments
 from aerotrace.map import mapfile, polylines, simplify
 from aerotrace.sources import dispatch
 

@@ -207,7 +207,7 @@ def _check_pairs(counts, size):
                         f"(at most {MAX_PAIRS}); choose a larger --cell-size")
 
 
-# A list entry's bits (the module docstring; read back by aerotrace.method.reference and,
+# A list entry's bits (the module docstring; read back by aerotrace.reference and,
 # as #defines, by shaders/layout.glsl).
 MARKER = 1 << 31
 SEGMENT_BITS = 28

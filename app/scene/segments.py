@@ -21,13 +21,9 @@ from aerotrace import checks
 
 from aerotrace.method import geometry
 from aerotrace.map import mapfile, polylines, simplify
-from aerotrace.output.color import srgb_to_linear
+from aerotrace.color import srgb_to_linear
+from aerotrace.codes import CAPS, END_IS_END, KINDS, LINE, START_IS_END
 
-START_IS_END = 1   # flags: p1 is the free end of an open polyline
-END_IS_END = 2     #        p2 is the free end of an open polyline
-CAPS = {"round": 0, "butt": 1, "square": 2}
-LINE, FILL_EVENODD, FILL_NONZERO = 0, 1, 2           # kind of a polyline
-KINDS = {"evenodd": FILL_EVENODD, "nonzero": FILL_NONZERO}
 SURFACES = {name: k for k, name in enumerate(mapfile.SURFACES)}
 ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
 # SegmentTable's arrays by what a row of them is: a segment's (besides

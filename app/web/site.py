@@ -27,13 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from aerotrace.scene import camera as camera_mod
+from aerotrace import camera as camera_mod
 from aerotrace import checks, gpu
 from aerotrace.gpu import footprint
 from aerotrace.output import image, staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, passes, programs
-from aerotrace.window import flight, flightpath, resolution, viewer, viewpoints
+from aerotrace.flight import controls as flight, display, flightpath, resolution, viewpoints
 
 FORMAT = "aerotrace-web/2"
 # The page: index.html and its ES modules (app/web/page), copied to the site's top.
@@ -175,7 +175,7 @@ def manifest(sc, renderer, textures, far):
                    "min_height": flight.MIN_HEIGHT, "max_height": flight.MAX_HEIGHT, "max_pitch": flight.MAX_PITCH},
         "resolution": {"target_fps": resolution.TARGET_FPS, "min_scale": resolution.WEB_MIN_SCALE,
                        "step": resolution.STEP, "headroom": resolution.HEADROOM, "smoothing": resolution.SMOOTHING},
-        "heat_max": viewer.HEAT_MAX,
+        "heat_max": display.HEAT_MAX,
     }
 
 

@@ -2,7 +2,7 @@
 renderer and shaders as ``render``.
 
 The window only gathers input and presents frames: each frame the flight
-(aerotrace.window.flight) is stepped by the measured clock, or read off a replayed path,
+(aerotrace.flight.controls) is stepped by the measured clock, or read off a replayed path,
 traced by aerotrace.gpu.Tracer into a float framebuffer, and presented
 sRGB-encoded (or as a heat map) with the on-screen display over it.
 Screenshots go through the renderer's tiled offscreen path.
@@ -19,16 +19,16 @@ import glfw
 import moderngl
 import numpy as np
 
-from aerotrace.window import flight as flight_mod
+from aerotrace.flight import controls as flight_mod
 from aerotrace import gpu
 from aerotrace.output import image, staged
 from aerotrace.errors import UserError
-from aerotrace.window.flightpath import FlightPath
+from aerotrace.flight.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
-from aerotrace.window.resolution import Resolution, traced_size
-from aerotrace.window.viewpoints import viewpoints
+from aerotrace.flight.resolution import Resolution, traced_size
+from aerotrace.flight.viewpoints import viewpoints
+from aerotrace.flight.display import HEAT_MAX, frame_stats
 
-HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
 STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
 NO_DISPLAY = ("no display to open a window on ({why}); the headless commands work without one: "
               "aerotrace flyover {path} --out frames/ renders the default flight to PNG frames, "
@@ -304,15 +304,6 @@ class Statistics:
             alpha = np.frombuffer(target.fbo.read((0, 0, *traced), components=4, dtype="f4"), np.float32)[3::4]
             self.tested_mean = float(alpha.mean())
         self.start(now)
-
-
-def frame_stats(log):
-    """Statistics of a flight's frames from (ms, scale) per frame shown."""
-    if not log:
-        return {"frames": 0, "fps": 0.0, "ms_p50": 0.0, "ms_p95": 0.0, "scale_mean": 0.0}
-    ms = np.array([m for m, _ in log])
-    return {"frames": len(log), "fps": float(len(log) / (ms.sum() / 1000.0)), "ms_p50": float(np.percentile(ms, 50)),
-            "ms_p95": float(np.percentile(ms, 95)), "scale_mean": float(np.mean([s for _, s in log]))}
 
 
 def _key_name(key):

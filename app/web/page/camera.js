@@ -1,4 +1,4 @@
-// The camera (app/scene/camera.py): checked as the desktop checks it, its
+// The camera (app/camera.py): checked as the desktop checks it, its
 // basis and rays, and the one a URL gives.
 import { cross, dot, isVector, normalise, radians, scale3, sub } from "./maths.js";
 import { PageError, params, state } from "./state.js";

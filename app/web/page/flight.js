@@ -1,5 +1,5 @@
-// The camera in flight (app/window/flight.py) and flight paths
-// (app/window/flightpath.py): the same steps on the same constants, the
+// The camera in flight (app/flight/controls.py) and flight paths
+// (app/flight/flightpath.py): the same steps on the same constants, the
 // manifest's; tests/test_web.py holds them equal to the Python.
 import { add, clamp, degrees, dot, isVector, radians, scale3, sub } from "./maths.js";
 import { fetchOk, siteFile } from "./files.js";

@@ -1,4 +1,4 @@
-// Dynamic resolution (app/window/resolution.py): the traced scale of the
+// Dynamic resolution (app/flight/resolution.py): the traced scale of the
 // next frame from the last frame's time, full resolution at rest.
 import { clamp } from "./maths.js";
 

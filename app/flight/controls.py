@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from aerotrace.scene.camera import DEFAULT_FOV, Camera
+from aerotrace.camera import DEFAULT_FOV, Camera
 
 MIN_HEIGHT = 0.5          # metres: the eye never goes lower (never below the plane)
 MAX_HEIGHT = 20_000.0

@@ -15,8 +15,8 @@ from aerotrace import gpu
 from aerotrace.output import image
 from aerotrace.map import mapfile
 from aerotrace.scene import build
-from aerotrace.output.color import parse_hex
-from aerotrace.scene.camera import top_down
+from aerotrace.color import parse_hex
+from aerotrace.camera import top_down
 
 FIGURES = ("fig1", "fig3", "fig4")
 FIG1_BOUNDS = ((-2.0, -2.0), (10.0, 10.0))

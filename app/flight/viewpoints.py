@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from aerotrace.scene import camera
+from aerotrace import camera
 
 PILOT_EYE = 4.0          # metres: a medium jet's cockpit over the taxiway
 TOWER = 60.0             # metres

@@ -14,8 +14,8 @@ from aerotrace.scene import domains
 from aerotrace.method import geometry, surfaces, winding
 from aerotrace.scene.domains import GRID_COLOR
 from aerotrace.method.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
-from aerotrace.output.image import Frame
-from aerotrace.scene.segments import CAPS, END_IS_END, LINE, START_IS_END
+from aerotrace.frame import Frame
+from aerotrace.codes import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
 

@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aerotrace import checks
-from aerotrace.scene import camera
+from aerotrace import camera
 from aerotrace.map import mapfile
 from aerotrace.errors import UserError
-from aerotrace.window.flight import MAX_PITCH, MOUSE_DEGREES, Flight, Inputs
+from aerotrace.flight.controls import MAX_PITCH, MOUSE_DEGREES, Flight, Inputs
 from aerotrace.sources import aerodrome
 
 FORMAT = "aerotrace-path/1"

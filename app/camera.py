@@ -15,7 +15,7 @@ import numpy as np
 from pyrr import Matrix44, vector
 
 from aerotrace import checks
-from aerotrace.errors import UserError
+from aerotrace.errors import MapError, UserError
 
 FORMAT = "aerotrace-camera/1"
 
@@ -91,10 +91,9 @@ class Camera:
     @classmethod
     def from_dict(cls, doc, source="<camera>"):
         """A camera file's document (format aerotrace-camera/1), checked like a map's view."""
-        from aerotrace.map import mapfile
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
-        return cls(**mapfile.camera_entry(doc, source, mapfile.CAMERA_FILE_KEYS)).validate()
+        return cls(**entry(doc, source, FILE_KEYS)).validate()
 
     @classmethod
     def from_json(cls, text, source="<camera>"):
@@ -167,3 +166,44 @@ def as_map_entry(cam):
     """The map file's "camera" entry for a camera."""
     return {"eye": [round(v, 3) for v in cam.eye], "look_at": [round(v, 3) for v in cam.look_at],
             "up": list(cam.up), "fov": cam.fov}
+
+
+KEYS = {"eye", "look_at", "up", "fov"}       # a view's, in a map file and a camera file
+FILE_KEYS = KEYS | {"format"}
+
+
+def entry(value, source, allowed=KEYS):
+    """A view {"eye": [x, y, z], "look_at": [x, y, z], "up": [...], "fov": deg}
+    (a map's default view, or a camera file's) as Camera keywords; None stays None."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise MapError(source, '"camera" must be an object with "eye" and "look_at"')
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise MapError(source, f"unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})")
+    out = {}
+    for key in ("eye", "look_at", "up"):
+        if key not in value:
+            if key == "up":
+                continue
+            raise MapError(source, f'"camera" needs "{key}"')
+        v = value[key]
+        if (not isinstance(v, list) or len(v) != 3
+                or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c)
+                       or abs(c) > checks.MAX_COORDINATE for c in v)):
+            raise MapError(source, f'"camera.{key}" must be three finite numbers within {checks.MAX_COORDINATE:g}, '
+                                   f'got {v!r}')
+        out[key] = tuple(float(c) for c in v)
+    if "fov" in value:
+        fov = value["fov"]
+        if isinstance(fov, bool) or not isinstance(fov, (int, float)) or not math.isfinite(fov):
+            raise MapError(source, f'"camera.fov" must be a finite number, got {fov!r}')
+        if abs(fov) > 180:
+            raise MapError(source, f'"camera.fov" is {fov:g}, beyond 180 in magnitude')
+        out["fov"] = float(fov)
+    try:
+        Camera(**out).validate()
+    except UserError as exc:
+        raise MapError(source, f'"camera": {exc}') from None
+    return out
