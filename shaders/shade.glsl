@@ -201,11 +201,11 @@ vec3 lay(vec3 colour, Group g, vec4 factors) {
 // rasterizer running them alongside others never enters the loop for them.
 // pos is p0 from the grid's origin (for surface variations, at pos + grid_origin); traced is false
 // where the pixel misses the plane or the far field replaces the trace.
-vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
-                  out int tested) {
+// The entries a pixel's cell lists: how many, and where the first is.
+int list_range(ivec2 cell, bool listed, bool traced, out int first) {
     bool curved;
     uint head = list_head(cell, curved);
-    int first = int(head >> COUNT_BITS);
+    first = int(head >> COUNT_BITS);
     int count = listed ? int(head & COUNT_MASK) : 0;
 #if LONG_LISTS
     // A continued list: its length first, then its entries (packing.list_indices).
@@ -220,6 +220,13 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     first = 0;
     count = traced ? segment_count - line_start : 0;
 #endif
+    return count;
+}
+
+vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
+                  out int tested) {
+    int first;
+    int count = list_range(cell, listed, traced, first);
     // One group (a polyline, or an area from its marker) per outer trip, its
     // entries in the inner loop: a SIMD rasterizer runs every branch of a
     // loop body, so laying a group and loading its style happen once a group,

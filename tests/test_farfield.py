@@ -13,6 +13,20 @@ from aerotrace.scene import build
 from aerotrace.gpu import visibility
 from aerotrace.gpu import farfield
 from aerotrace.camera import Camera
+from aerotrace.gpu import context
+from aerotrace.gpu.passes import Passes
+
+
+def bake(renderer, grid_layout, level=0):
+    """Texels of the pyramid's level `level` baked on their own by the trace
+    over the map, footprint one texel, in floats: an (h, w, 4) array, rows
+    bottom-up, linear RGB premultiplied by coverage and coverage, 1 where the
+    texel's cell lists anything (what baked_levels writes through the sRGB
+    curve, as the reference's shade gives it)."""
+    context.make_current(renderer.ctx)
+    far = renderer._far
+    return far.offscreen.read(Passes(renderer.ctx, single=far._bake_variant(grid_layout, level)),
+                              0, 0, grid_layout.samples[0] >> level, grid_layout.samples[1] >> level)
 
 # Fine stripes across the view, dashed lines along it and a paved area with a
 # hole: what aliases at grazing angles.
@@ -78,7 +92,7 @@ def test_each_level_is_the_average_of_the_one_below(stripes):
     levels = farfield.baked_levels(renderer._far, lay, 0, lay.coarse + 1, rect)
     assert [lv.shape for lv in levels] == [(rect[3] >> k, rect[2] >> k, 4) for k in range(lay.coarse + 1)]
     x0, y0, w, h = rect
-    _assert_averaged(levels, renderer.bake(lay, 0)[y0:y0 + h, x0:x0 + w])
+    _assert_averaged(levels, bake(renderer, lay, 0)[y0:y0 + h, x0:x0 + w])
 
 
 # Two marked squares 400 m apart: the grid between them lists nothing.
@@ -104,7 +118,7 @@ def test_bake_agrees_with_the_reference(ctx, stripes, source, coarse):
     level = lay.coarse if coarse else 0
     assert lay.coarse > 0
     texel = lay.texel * (1 << level)
-    baked = renderer.bake(lay, level)
+    baked = bake(renderer, lay, level)
     rng = np.random.default_rng(4)
     shape = np.asarray(lay.samples) >> level
     idx = np.stack([rng.integers(0, shape[0], 4000), rng.integers(0, shape[1], 4000)], axis=1)
@@ -143,7 +157,7 @@ def test_the_exported_levels_are_the_textures_bytes_and_bake_only_listed_tiles(c
     for k, level in enumerate(coarse):
         assert np.array_equal(level, np.frombuffer(renderer._far._coarse.read(level=k), np.uint8).reshape(level.shape))
     fine = farfield.baked_levels(renderer._far, lay, 0, lay.coarse + 1)
-    base = renderer.bake(lay, 0)
+    base = bake(renderer, lay, 0)
     (h, w), size = base.shape[:2], fine[0].shape
     _assert_averaged(fine, np.pad(base, ((0, size[0] - h), (0, size[1] - w), (0, 0))))
     block = farfield.FINE_BLOCK
@@ -169,12 +183,12 @@ def test_the_coarse_pyramid_is_the_averaged_bake_and_near_the_fine_average(strip
     texture = renderer._far._coarse
     levels = [np.frombuffer(texture.read(level=k), np.uint8).reshape((texture.height >> k, texture.width >> k, 4))
               for k in range(farfield.LEVELS - lay.coarse + 1)]
-    coarse = renderer.bake(lay, lay.coarse)
+    coarse = bake(renderer, lay, lay.coarse)
     h, w = coarse.shape[:2]
     _assert_averaged(levels, np.pad(coarse, ((0, levels[0].shape[0] - h), (0, levels[0].shape[1] - w), (0, 0))))
     # Over the padded level, as the texture holds it (the padding holds nothing in both).
     n, (ph, pw) = 1 << lay.coarse, levels[0].shape[:2]
-    base = renderer.bake(lay)
+    base = bake(renderer, lay)
     fine = np.pad(base, ((0, ph * n - base.shape[0]), (0, pw * n - base.shape[1]), (0, 0)))
     fine = fine.reshape(ph, n, pw, n, 4).mean(axis=(1, 3))
     error = np.abs(np.pad(coarse, ((0, ph - h), (0, pw - w), (0, 0)))[..., :3] - fine[..., :3])

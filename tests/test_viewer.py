@@ -106,11 +106,11 @@ SCRIPT = textwrap.dedent("""
         glfw.poll_events()
         if tuple(v.size()) == (400, 200):
             break
-    v.act("2")                      # the taxi viewpoint
-    v.act("G"); v.act("H"); v.act("P")
+    v.controls.act("2")                      # the taxi viewpoint
+    v.controls.act("G"); v.controls.act("H"); v.controls.act("P")
     v.draw(); glfw.swap_buffers(v.window)
-    v.act("H"); v.act("G"); v.act("P")
-    v.act("F2")
+    v.controls.act("H"); v.controls.act("G"); v.controls.act("P")
+    v.controls.act("F2")
     v.draw()
     shot = v.screenshot()
     print(json.dumps({"size": list(v.size()), "shot": str(shot), "mode": v.display.mode}))

@@ -506,66 +506,85 @@ def draw_mode(renderer, target, cam, size, mode):
         renderer.draw(target, cam, size, mode)
 
 
+def _target(target, value, met):
+    return {"target": target, "value": value, "met": met}
+
+
 def targets(report):
     """The performance targets, each with its figure and whether it is met."""
-    res, size = report["results"], [1280, 720]
-    out = []
+    sc = report["scaling"]
+    worst = max(s["bytes_per_segment"] for s in sc) if sc else None
+    return (_frame_targets(report["results"]) + _scaling_targets(sc) + _quality_targets(report)
+            + [_target(f"window >= {VIEWER_FPS[row['view']]:g} fps, {row['view']}, {row['size'][0]}x{row['size'][1]}",
+                       row["fps"], row["fps"] >= VIEWER_FPS[row["view"]]) for row in report.get("viewer", [])]
+            + ([_target("GPU memory <= 48 bytes per segment, grid included", worst, worst <= 48.0)]
+               if worst is not None else []))
+
+
+def _frame_targets(res):
+    size, out = [1280, 720], []
     for view, limit in DEFAULT_VS_TRILINEAR.items():
         row = next((r for r in res if r["view"] == view and r["size"] == size and r["mode"] == "default"), None)
         if row is not None:
             ratio = row["vs_raster_trilinear"]
-            out.append({"target": f"default <= {limit:g}x raster trilinear, {view}, 1280x720", "value": ratio,
-                        "met": ratio <= limit})
+            out.append(_target(f"default <= {limit:g}x raster trilinear, {view}, 1280x720", ratio, ratio <= limit))
     taxi = next((r for r in res if r["view"] == "taxi" and r["size"] == size and r["mode"] == "default"), None)
     if taxi is not None:
         mean, p99 = TAXI_TESTED
-        out.append({"target": f"taxi: <= {mean:g} segment tested per pixel on average, 1280x720",
-                    "value": taxi["tested_mean"], "met": taxi["tested_mean"] <= mean})
-        out.append({"target": f"taxi: <= {p99:g} segments tested per pixel at the 99th percentile, 1280x720",
-                    "value": taxi["tested_p99"], "met": taxi["tested_p99"] <= p99})
-    sc = report["scaling"]
+        out.append(_target(f"taxi: <= {mean:g} segment tested per pixel on average, 1280x720",
+                           taxi["tested_mean"], taxi["tested_mean"] <= mean))
+        out.append(_target(f"taxi: <= {p99:g} segments tested per pixel at the 99th percentile, 1280x720",
+                           taxi["tested_p99"], taxi["tested_p99"] <= p99))
+    return out
+
+
+def _scaling_targets(sc):
+    out = []
     if len(sc) >= 2:
         ratio = sc[-1]["ms"] / sc[0]["ms"]
-        out.append({"target": f"frame time at {sc[-1]['segments']} segments <= 1.3x that at {sc[0]['segments']} "
-                              "(the same picture)", "value": ratio,
-                    "met": ratio <= 1.3 and all(s.get("same_picture", True) for s in sc)})
+        out.append(_target(f"frame time at {sc[-1]['segments']} segments <= 1.3x that at {sc[0]['segments']} "
+                           "(the same picture)", ratio, ratio <= 1.3 and all(s.get("same_picture", True) for s in sc)))
     million = [s for s in sc if 900_000 <= s["segments"] <= 1_500_000]
     if million:
-        out.append({"target": f"grid build for {million[0]['segments']} segments < 3 s",
-                    "value": million[0]["build_s"], "met": million[0]["build_s"] < 3.0})
+        out.append(_target(f"grid build for {million[0]['segments']} segments < 3 s", million[0]["build_s"],
+                           million[0]["build_s"] < 3.0))
+    return out
+
+
+def _quality_targets(report):
+    """The far field's flicker and error, and each fidelity view's edge error and sharpness."""
+    out = []
     far = {r["variant"]: r for r in report.get("farfield", [])}
     if far:
         default = far["default"]
         ratio = default["flicker"] / default["reference_flicker"]
-        out.append({"target": "default: flicker <= 1.5x the 16x16 reference's", "value": ratio, "met": ratio <= 1.5})
-        out.append({"target": "default: mean error < 2% of full scale", "value": default["mean_error"],
-                    "met": default["mean_error"] < 0.02})
+        out.append(_target("default: flicker <= 1.5x the 16x16 reference's", ratio, ratio <= 1.5))
+        out.append(_target("default: mean error < 2% of full scale", default["mean_error"], default["mean_error"] < 0.02))
     by_view = {}
     for row in report.get("fidelity", []):
         by_view.setdefault(row["view"], {})[row["variant"]] = row
     for view, rows in by_view.items():
         default, plain = rows.get("default"), rows.get("plain")
         if default and plain and default["edge_mean"] is not None:
-            out.append({"target": f"fidelity, {view}: default's edge error <= the plain trace's "
-                                  f"({plain['edge_mean']:.2f} levels)", "value": default["edge_mean"],
-                        "met": default["edge_mean"] <= plain["edge_mean"]})
-            out.append({"target": f"fidelity, {view}: default's sharpness >= 0.95", "value": default["sharpness"],
-                        "met": default["sharpness"] >= 0.95})
-    for row in report.get("viewer", []):
-        limit = VIEWER_FPS[row["view"]]
-        out.append({"target": f"window >= {limit:g} fps, {row['view']}, {row['size'][0]}x{row['size'][1]}",
-                    "value": row["fps"], "met": row["fps"] >= limit})
-    worst = max(s["bytes_per_segment"] for s in sc) if sc else None
-    if worst is not None:
-        out.append({"target": "GPU memory <= 48 bytes per segment, grid included", "value": worst,
-                    "met": worst <= 48.0})
+            out.append(_target(f"fidelity, {view}: default's edge error <= the plain trace's "
+                               f"({plain['edge_mean']:.2f} levels)", default["edge_mean"],
+                               default["edge_mean"] <= plain["edge_mean"]))
+            out.append(_target(f"fidelity, {view}: default's sharpness >= 0.95", default["sharpness"],
+                               default["sharpness"] >= 0.95))
     return out
 
 
 def table_lines(report, brute):
+    """The report as the command prints it, section by section."""
+    return (_frame_lines(report["results"]) + _brute_lines(brute) + _scaling_lines(report["scaling"])
+            + _farfield_lines(report.get("farfield")) + _fidelity_lines(report.get("fidelity"))
+            + _interactive_lines(report.get("viewer"), "window") + _interactive_lines(report.get("web"), "web page")
+            + [f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}" for t in report["targets"]])
+
+
+def _frame_lines(res):
     lines = ["", f"{'view':<10} {'size':>10} {'flat':>8} {'raster':>8} {'trilin':>8} {'smooth':>8} {'paper':>8} "
                  f"{'default':>8} {'def/tril':>8} {'sm/tril':>8} {'tested mean/p99/max':>20}"]
-    res = report["results"]
     for size in sorted({tuple(r["size"]) for r in res}):
         for view in VIEWS:
             rows = {r["mode"]: r for r in res if r["view"] == view and tuple(r["size"]) == size}
@@ -576,50 +595,58 @@ def table_lines(report, brute):
                          f"{rows['raster_trilinear']['ms']:8.1f} {s['ms']:8.1f} {rows['paper']['ms']:8.1f} "
                          f"{d['ms']:8.1f} {d['vs_raster_trilinear']:8.2f} {s['vs_raster_trilinear']:8.2f} "
                          f"{s['tested_mean']:8.2f}/{s['tested_p99']:.0f}/{s['tested_max']:.0f}")
-    lines.append("(milliseconds per frame, median; raster: 16x anisotropic, trilin: trilinear only)")
-    lines.append("")
-    for view, n, grid_ms, brute_ms in brute:
-        lines.append(f"brute force, {view}, {n} segments: {brute_ms:.1f} ms against {grid_ms:.1f} ms with the grid "
-                     f"({brute_ms / grid_ms:.1f}x)")
-    lines.append("")
-    lines.append(f"{'segments':>10} {'close ms':>9} {'approach ms':>12} {'taxi ms':>8} {'build s':>8} {'GPU MB':>8} "
-                 f"{'B/segment':>10}")
-    for s in report["scaling"]:
+    return lines + ["(milliseconds per frame, median; raster: 16x anisotropic, trilin: trilinear only)", ""]
+
+
+def _brute_lines(brute):
+    return [f"brute force, {view}, {n} segments: {brute_ms:.1f} ms against {grid_ms:.1f} ms with the grid "
+            f"({brute_ms / grid_ms:.1f}x)" for view, n, grid_ms, brute_ms in brute] + [""]
+
+
+def _scaling_lines(scaling):
+    lines = [f"{'segments':>10} {'close ms':>9} {'approach ms':>12} {'taxi ms':>8} {'build s':>8} {'GPU MB':>8} "
+             f"{'B/segment':>10}"]
+    for s in scaling:
         lines.append(f"{s['segments']:>10} {s['ms']:9.1f} {s['approach_ms']:12.1f} {s['taxi_ms']:8.1f} "
                      f"{s['build_s']:8.2f} {s['gpu_bytes'] / 2 ** 20:8.1f} {s['bytes_per_segment']:10.1f}")
-    lines.append("")
-    if report.get("farfield"):
-        lines.append(f"{'far field':<18} {'flicker':>8} {'ref':>8} {'ratio':>6} {'error':>7} {'ms':>7}")
-        for r in report["farfield"]:
-            lines.append(f"{r['variant']:<18} {r['flicker']:8.4f} {r['reference_flicker']:8.4f} "
-                         f"{r['flicker'] / r['reference_flicker']:6.2f} {r['mean_error']:7.4f} {r['ms']:7.1f}")
-        lines.append("(flicker: mean |frame - previous| over the far half of the ground, sRGB 0..1; "
-                     "error: mean |frame - 16x16 reference|)")
-        lines.append("")
-    if report.get("fidelity"):
-        size = report["fidelity"][0]["size"]
-        lines.append(f"fidelity at {size[0]}x{size[1]} against a {fidelity.REFERENCE_SAMPLES}x"
-                     f"{fidelity.REFERENCE_SAMPLES} supersampled trace (luma levels):")
-        lines.append(f"{'view':<13} {'variant':<9} {'mean':>6} {'edge':>6} {'p95':>5} {'sharp':>6}")
-        fig = fidelity.figure
-        for r in report["fidelity"]:
-            lines.append(f"{r['view']:<13} {r['variant']:<9} {fig(r['mean'], '6.2f')} {fig(r['edge_mean'], '6.2f')} "
-                         f"{fig(r['edge_p95'], '5.0f')} {fig(r['sharpness'], '6.2f')}")
-        lines.append("")
-    for row in report.get("viewer", []):
-        lines.append(f"window, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
-                     f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}")
-    if report.get("viewer"):
-        lines.append("")
-    for row in report.get("web", []):
-        lines.append(f"web page, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
-                     f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}")
-    if report.get("web"):
-        lines.append(f"(web page: {report['web'][0]['renderer']})")
-        lines.append("")
-    for t in report["targets"]:
-        lines.append(f"{'met ' if t['met'] else 'MISSED'}  {t['target']}: {t['value']:.2f}")
-    return lines
+    return lines + [""]
+
+
+def _farfield_lines(rows):
+    if not rows:
+        return []
+    lines = [f"{'far field':<18} {'flicker':>8} {'ref':>8} {'ratio':>6} {'error':>7} {'ms':>7}"]
+    for r in rows:
+        lines.append(f"{r['variant']:<18} {r['flicker']:8.4f} {r['reference_flicker']:8.4f} "
+                     f"{r['flicker'] / r['reference_flicker']:6.2f} {r['mean_error']:7.4f} {r['ms']:7.1f}")
+    return lines + ["(flicker: mean |frame - previous| over the far half of the ground, sRGB 0..1; "
+                    "error: mean |frame - 16x16 reference|)", ""]
+
+
+def _fidelity_lines(rows):
+    if not rows:
+        return []
+    size = rows[0]["size"]
+    lines = [f"fidelity at {size[0]}x{size[1]} against a {fidelity.REFERENCE_SAMPLES}x"
+             f"{fidelity.REFERENCE_SAMPLES} supersampled trace (luma levels):",
+             f"{'view':<13} {'variant':<9} {'mean':>6} {'edge':>6} {'p95':>5} {'sharp':>6}"]
+    fig = fidelity.figure
+    for r in rows:
+        lines.append(f"{r['view']:<13} {r['variant']:<9} {fig(r['mean'], '6.2f')} {fig(r['edge_mean'], '6.2f')} "
+                     f"{fig(r['edge_p95'], '5.0f')} {fig(r['sharpness'], '6.2f')}")
+    return lines + [""]
+
+
+def _interactive_lines(rows, what):
+    """The window's or the page's frame rates, a line per view."""
+    if not rows:
+        return []
+    lines = [f"{what}, {row['view']:<9} {row['size'][0]}x{row['size'][1]}: {row['fps']:5.1f} fps, "
+             f"p50 {row['ms_p50']:.1f} ms, p95 {row['ms_p95']:.1f} ms, mean resolution x{row['scale_mean']:.2f}"
+             for row in rows]
+    if what == "web page":
+        lines.append(f"(web page: {rows[0]['renderer']})")
+    return lines + [""]
 
 
 def write_json(report, path, replace=False):

@@ -3,7 +3,24 @@ the frames they showed, alike."""
 
 import numpy as np
 
+from aerotrace.flight import controls
+
 HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
+
+
+def osd_lines(flight, display, stats, scale):
+    """The on-screen display's lines: the frame rate and resolution, where
+    the camera is and how it flies, the mode and what is shown; the keys'
+    help where asked."""
+    x, y, z = flight.position
+    lines = [f"{stats.fps:5.1f} fps  {stats.frame_ms:6.1f} ms  resolution x{scale:.2f}",
+             f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
+             f"heading {(90 - flight.heading) % 360:5.1f}  pitch {flight.pitch:5.1f}  speed x{flight.speed:.2f}",
+             f"{display.mode} mode   {stats.tested_mean:.2f} segments tested per pixel"
+             + ("   [far field]" if display.far_field and not display.paper else "")
+             + ("   [grid]" if display.grid else "") + ("   [heat]" if display.heat else ""),
+             "F1 help  F2 hide"]
+    return lines + controls.help_lines() if display.help else lines
 
 
 def frame_stats(log):

@@ -58,6 +58,37 @@ def _planned(ctx, plan, get, layout, sky):
     return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
 
 
+def far_field_levels(tracer, max_size):
+    """(layout, coarse, fine) of a tracer's far-field pyramid for a texture
+    limit of max_size: the coarse pyramid's levels and the fine levels below
+    them over the whole map, as the textures hold them (farfield.baked_levels),
+    for the web export; None where the grid is too large."""
+    context.make_current(tracer.ctx)
+    grid_layout = farfield.layout(tracer.grid, min(max_size, tracer.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+    if grid_layout is None:
+        return None
+    far = tracer._far
+    coarse = farfield.baked_levels(far, grid_layout, grid_layout.coarse, farfield.LEVELS - grid_layout.coarse + 1)
+    fine = farfield.baked_levels(far, grid_layout, 0, grid_layout.coarse + 1) if grid_layout.coarse else []
+    return grid_layout, coarse, fine
+
+
+def _tiers(far, packed, layout, camera, size, samples):
+    """visibility.plan's tiers for a frame with the far field: the filter
+    width below which a pixel reads the fine window, and how the frame's
+    fine blocks are settled (made resident) before its plan is final."""
+    below, reach, least_width = _fine_bounds(layout, samples, packed.aa_margin)
+
+    def settle(lo, hi, region):
+        """The frame's fine blocks (visibility.plan's tiers); region None: no taps."""
+        boxes = [(lo, hi)]
+        if region is not None:
+            boxes.append(visibility.fine_boxes(camera, *size, below, reach, least_width, region))
+        far.need(*(np.concatenate(parts) - packed.origin for parts in zip(*boxes)))
+        return lambda lo, hi: far.resident_any(lo - packed.origin, hi - packed.origin)
+    return below, settle
+
+
 def _fine_bounds(layout, samples, aa_margin):
     """visibility.fine_boxes' bounds for a far-field Layout, `samples` to a
     pixel's side: a tap reads the fine window below a filter width of
@@ -97,27 +128,6 @@ class Tracer:
         first call; None where the grid is too large for one texture."""
         return self._far.get()
 
-    @_current
-    def far_field_levels(self, max_size):
-        """(layout, coarse, fine) of the far-field pyramid for a texture limit
-        of max_size: the coarse pyramid's levels and the fine levels below
-        them over the whole map, as the textures hold them (farfield.baked_levels),
-        for the web export; None where the grid is too large."""
-        grid_layout = farfield.layout(self.grid, min(max_size, self.ctx.info["GL_MAX_TEXTURE_SIZE"]))
-        if grid_layout is None:
-            return None
-        coarse = farfield.baked_levels(self._far, grid_layout, grid_layout.coarse,
-                                       farfield.LEVELS - grid_layout.coarse + 1)
-        fine = farfield.baked_levels(self._far, grid_layout, 0, grid_layout.coarse + 1) if grid_layout.coarse else []
-        return grid_layout, coarse, fine
-
-    @_current
-    def bake(self, layout, level=0):
-        """A level of the far field baked on its own over the map, in floats
-        (farfield.FarField.bake: what baked_levels writes through the sRGB
-        curve, as the reference's shade gives it)."""
-        return self._far.bake(layout, level)
-
     def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
                  samples=1):
         """The passes of a frame with their camera set and textures bound: in
@@ -131,19 +141,7 @@ class Tracer:
         (smooth mode) is resolved first: its bake on first use is a pass of
         its own.  width x height are samples, `samples` to a pixel's side."""
         layout = self._far.get() if far_field and mode == "smooth" else None
-        tiers = None
-        if layout is not None:
-            below, reach, least_width = _fine_bounds(layout, samples, self.packed.aa_margin)
-            origin = self.packed.origin
-
-            def settle(lo, hi, region):
-                """The frame's fine blocks (visibility.plan's tiers); region None: no taps."""
-                boxes = [(lo, hi)]
-                if region is not None:
-                    boxes.append(visibility.fine_boxes(camera, width, height, below, reach, least_width, region))
-                self._far.need(*(np.concatenate(parts) - origin for parts in zip(*boxes)))
-                return lambda lo, hi: self._far.resident_any(lo - origin, hi - origin)
-            tiers = (below, settle)
+        tiers = None if layout is None else _tiers(self._far, self.packed, layout, camera, (width, height), samples)
         get = self.programs.get
         if show_grid or brute_force:
             if tiers is not None:       # one pass: any pixel may read the fine window

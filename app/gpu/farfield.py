@@ -65,7 +65,6 @@ import moderngl
 import numpy as np
 
 from aerotrace.gpu import visibility
-from aerotrace.gpu.passes import Passes
 from aerotrace.gpu.programs import BAKE_PASS, FAR_FIELD_SAMPLERS, FAR_FIELD_UNIT, Variant, bind
 
 TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
@@ -166,6 +165,19 @@ class Window:
             side = FINE_BLOCK >> k
             self.texture.write(level, viewport=(sx * side, sy * side, level.shape[1], level.shape[0]), level=k)
 
+    def mark(self, baked, flags):
+        """Blocks just baked (a mask of the map's blocks, ring included):
+        each takes its slot and evicts the block the slot held, in flags
+        (the blocks that are baked, the same shape)."""
+        cols, rows = self.blocks
+        ys, xs = np.nonzero(baked)
+        slots = ((ys - 1) % rows, (xs - 1) % cols)
+        old = self.held[slots]
+        oy, ox = np.divmod(old[old >= 0], 1 << 20)
+        flags[oy, ox] = False
+        self.held[slots] = ys * (1 << 20) + xs
+        flags[ys, xs] = True
+
     def release(self):
         self.texture.release()
 
@@ -222,15 +234,6 @@ class FarField:
             self._downsample = Variant(self.ctx, "downsample.frag", {}, {"below": DOWNSAMPLE_UNIT})
         return self._downsample
 
-    def bake(self, grid_layout, level=0, rect=None):
-        """Texels of the pyramid's level `level` (at most its shift) baked by
-        the trace, footprint one texel: an (h, w, 4) float32 array, rows
-        bottom-up, linear RGB premultiplied by coverage and coverage, 1 where
-        the texel's cell lists anything; over rect (x0, y0, width, height) of
-        the level's texels, or the grid's."""
-        rect = rect or (0, 0, grid_layout.samples[0] >> level, grid_layout.samples[1] >> level)
-        return self.offscreen.read(Passes(self.ctx, single=self._bake_variant(grid_layout, level)), *rect)
-
     def _bake_variant(self, grid_layout, level):
         """The bake pass (bake.frag) set for a level's texels, the scene's textures bound."""
         variant = self.programs.get("smooth", frame_pass=BAKE_PASS)
@@ -264,19 +267,14 @@ class FarField:
                 self._window.release()
                 self._window = Window(self.ctx, lay, grown)
                 self._baked[:] = False
-            # Beyond the largest window, the blocks from the lowest on (the rest read the coarse pyramid).
-            ys, xs = np.nonzero(want)
-            keep = np.zeros_like(want)
-            (wx, wy), (x0, y0) = grown, (xs.min(), ys.min())
-            keep[y0:y0 + wy, x0:x0 + wx] = True
-            want &= keep
+            want = _clipped(want, grown)
             core &= _eroded(want)
             missing = want & ~self._baked
             for listed in (True, False):
                 for by, runs in _runs(missing & (self._listed == listed), self._window.blocks[0]):
                     for bx, count in runs:
-                        self._bake_blocks(lay, bx, by, count, listed)
-            self._mark(missing)
+                        self._window.write(bx, by, _block_levels(self, lay, bx, by, count, listed))
+            self._window.mark(missing, self._baked)
         resident = core[1:-1, 1:-1]
         if self._shown is None or not np.array_equal(resident, self._shown):
             self._resident.write((resident * 255).astype(np.uint8).tobytes())
@@ -290,34 +288,31 @@ class FarField:
             return np.zeros(np.shape(lo)[:-1], bool)
         return self._shown_boxes.any(lo, hi, union=True)
 
-    def _bake_blocks(self, lay, bx, by, count, listed):
-        """A run of `count` blocks along row by from bx into the window:
-        baked where their cells list something (listed_blocks), else empty
-        without a bake (as the ring beyond the map is), which is what the
-        bake would give: a texel whose cell lists nothing holds nothing."""
-        levels = lay.coarse + 1
-        if listed:
-            got = baked_levels(self, lay, 0, levels, (bx * FINE_BLOCK, by * FINE_BLOCK, count * FINE_BLOCK, FINE_BLOCK))
-        else:
-            got = [np.zeros((FINE_BLOCK >> k, (count * FINE_BLOCK) >> k, 4), np.uint8) for k in range(levels)]
-        self._window.write(bx, by, got)
-
-    def _mark(self, baked):
-        """Blocks just baked: each evicts the block its slot held."""
-        cols, rows = self._window.blocks
-        ys, xs = np.nonzero(baked)
-        slots = ((ys - 1) % rows, (xs - 1) % cols)
-        held = self._window.held
-        old = held[slots]
-        oy, ox = np.divmod(old[old >= 0], 1 << 20)
-        self._baked[oy, ox] = False
-        held[slots] = ys * (1 << 20) + xs
-        self._baked[ys, xs] = True
-
     def release(self):
         for obj in (self._coarse, self._window, self._resident, self._downsample):
             if obj is not None:
                 obj.release()
+
+
+def _clipped(want, grown):
+    """Beyond the largest window, the blocks wanted from the lowest on (the
+    rest read the coarse pyramid)."""
+    ys, xs = np.nonzero(want)
+    keep = np.zeros_like(want)
+    (wx, wy), (x0, y0) = grown, (xs.min(), ys.min())
+    keep[y0:y0 + wy, x0:x0 + wx] = True
+    return want & keep
+
+
+def _block_levels(far, lay, bx, by, count, listed):
+    """The fine levels of a run of `count` blocks along row by from bx:
+    baked where their cells list something (listed_blocks), else empty
+    without a bake (as the ring beyond the map is), which is what the bake
+    would give: a texel whose cell lists nothing holds nothing."""
+    levels = lay.coarse + 1
+    if listed:
+        return baked_levels(far, lay, 0, levels, (bx * FINE_BLOCK, by * FINE_BLOCK, count * FINE_BLOCK, FINE_BLOCK))
+    return [np.zeros((FINE_BLOCK >> k, (count * FINE_BLOCK) >> k, 4), np.uint8) for k in range(levels)]
 
 
 def baked_levels(far, lay, level, levels, rect=None):

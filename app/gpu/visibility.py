@@ -14,6 +14,7 @@ pixels: code is left out only where no pixel can need it, so the picture is
 the same with and without the plan.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -209,6 +210,39 @@ def taps_can_reach(camera, width, height, lo, hi):
     return apart <= seen[1] + rect[1] + TAP_CONE
 
 
+def _squares(rays, eye, least_width, below, xs, ys):
+    """Squares between lattice points (..., rows + 1, columns + 1) of
+    pixel coordinates (rays: the camera's (dir00, ddx, ddy)): the boxes of those below the horizon that may be
+    narrow, the mask of those across it, the points of their corners
+    below it that may be narrow, and which squares have a corner that may
+    be narrow."""
+    # Each coordinate an array of its own, and the rays that meet the plane gathered.
+    dir00, ddx, ddy = rays
+    vx, vy, vz = (dir00[k] + xs * ddx[k] + ys * ddy[k] for k in range(3))
+    down = vz < 0.0
+    x, y, z = vx[down], vy[down], vz[down]
+    t = eye[2] / -z
+    side = lambda d: np.hypot(t * (d[0] - x * (d[2] / z)), t * (d[1] - y * (d[2] / z)))
+    narrow = np.zeros_like(down)
+    narrow[down] = least_width(side(ddx), side(ddy), np.hypot(x, y) * t) * (1.0 - FINE_SAFETY) < below
+    hx, hy = np.zeros_like(vx), np.zeros_like(vy)
+    hx[down], hy[down] = eye[0] + x * t, eye[1] + y * t
+    a, b, c, d = CORNERS
+    all_down = down[a] & down[b] & down[c] & down[d]
+    across = (down[a] | down[b] | down[c] | down[d]) & ~all_down
+    narrow_any = narrow[a] | narrow[b] | narrow[c] | narrow[d]
+    keep = all_down & narrow_any
+    corner_x, corner_y = [hx[e][keep] for e in CORNERS], [hy[e][keep] for e in CORNERS]
+    least = lambda q: np.minimum(np.minimum(q[0], q[1]), np.minimum(q[2], q[3]))
+    most = lambda q: np.maximum(np.maximum(q[0], q[1]), np.maximum(q[2], q[3]))
+    boxes = (np.stack([least(corner_x), least(corner_y)], axis=-1),
+             np.stack([most(corner_x), most(corner_y)], axis=-1))
+    near = [across & narrow[e] for e in CORNERS]
+    near_across = np.stack([np.concatenate([hx[e][m] for e, m in zip(CORNERS, near)]),
+                            np.concatenate([hy[e][m] for e, m in zip(CORNERS, near)])], axis=-1)
+    return boxes, across, near_across, narrow_any
+
+
 def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     """Boxes of the plane, (lo, hi) arrays (K, 2), where some pixel of the
     image (or of its region (x0, y0, x1, y1)) has a far-field filter that may
@@ -222,40 +256,8 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     towards the horizon; a block this misses reads the coarse pyramid
     instead, never nothing)."""
     tile = max(FINE_TILE, -(-max(width, height) // FINE_SQUARES))
-    dir00, ddx, ddy = camera.rays(width, height)
-    eye = np.asarray(camera.eye, float)
-
-    def squares(xs, ys):
-        """Squares between lattice points (..., rows + 1, columns + 1) of
-        pixel coordinates: the boxes of those below the horizon that may be
-        narrow, the mask of those across it, the points of their corners
-        below it that may be narrow, and which squares have a corner that may
-        be narrow."""
-        # Each coordinate an array of its own, and the rays that meet the plane gathered.
-        vx, vy, vz = (dir00[k] + xs * ddx[k] + ys * ddy[k] for k in range(3))
-        down = vz < 0.0
-        x, y, z = vx[down], vy[down], vz[down]
-        t = eye[2] / -z
-        side = lambda d: np.hypot(t * (d[0] - x * (d[2] / z)), t * (d[1] - y * (d[2] / z)))
-        narrow = np.zeros_like(down)
-        narrow[down] = least_width(side(ddx), side(ddy), np.hypot(x, y) * t) * (1.0 - FINE_SAFETY) < below
-        hx, hy = np.zeros_like(vx), np.zeros_like(vy)
-        hx[down], hy[down] = eye[0] + x * t, eye[1] + y * t
-        a, b, c, d = CORNERS
-        all_down = down[a] & down[b] & down[c] & down[d]
-        across = (down[a] | down[b] | down[c] | down[d]) & ~all_down
-        narrow_any = narrow[a] | narrow[b] | narrow[c] | narrow[d]
-        keep = all_down & narrow_any
-        corner_x, corner_y = [hx[e][keep] for e in CORNERS], [hy[e][keep] for e in CORNERS]
-        least = lambda q: np.minimum(np.minimum(q[0], q[1]), np.minimum(q[2], q[3]))
-        most = lambda q: np.maximum(np.maximum(q[0], q[1]), np.maximum(q[2], q[3]))
-        boxes = (np.stack([least(corner_x), least(corner_y)], axis=-1),
-                 np.stack([most(corner_x), most(corner_y)], axis=-1))
-        near = [across & narrow[e] for e in CORNERS]
-        near_across = np.stack([np.concatenate([hx[e][m] for e, m in zip(CORNERS, near)]),
-                                np.concatenate([hy[e][m] for e, m in zip(CORNERS, near)])], axis=-1)
-        return boxes, across, near_across, narrow_any
-
+    squares = functools.partial(_squares, camera.rays(width, height), np.asarray(camera.eye, float), least_width,
+                                below)
     # The squares' corners, shared: pixel edges every `tile` pixels.
     x0, y0, x1, y1 = region or (0, 0, width, height)
     xs = np.minimum(np.arange(x0, x1 + tile, tile), x1).astype(float)
@@ -272,6 +274,17 @@ def fine_boxes(camera, width, height, below, reach, least_width, region=None):
     qy = y0[:, None, None] + (ys[rows + 1] - y0)[:, None, None] * quarters[None, :, None]
     (qlo, qhi), _, points, _ = squares(*np.broadcast_arrays(qx, qy))
     return (np.concatenate([lo, qlo, points]) - reach, np.concatenate([hi, qhi, points]) + reach)
+
+
+def _corner_rays(dir00, ddx, ddy, width, height):
+    """Each coordinate of the rays through the corner pixel centres of every
+    TILE x TILE square, an array (4, ny, nx) of its own: corners (x0, y0),
+    (x1, y0), (x0, y1), (x1, y1) of each square."""
+    first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
+    xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
+    ys = np.stack([first_y + 0.5, np.minimum(first_y + TILE, height) - 0.5])      # (2, ny)
+    gx, gy = xs[None, :, None, :], ys[:, None, :, None]
+    return tuple((dir00[k] + gx * ddx[k] + gy * ddy[k]).reshape(4, len(first_y), len(first_x)) for k in range(3))
 
 
 def tile_bounds(camera, width, height):
@@ -296,13 +309,7 @@ def tile_bounds(camera, width, height):
     least either side and sqrt(area)."""
     dir00, ddx, ddy = camera.rays(width, height)
     eye = np.asarray(camera.eye, float)
-    first_x, first_y = np.arange(0, width, TILE), np.arange(0, height, TILE)
-    xs = np.stack([first_x + 0.5, np.minimum(first_x + TILE, width) - 0.5])       # (2, nx) pixel centres
-    ys = np.stack([first_y + 0.5, np.minimum(first_y + TILE, height) - 0.5])      # (2, ny)
-    # Each coordinate of the corner rays an array (4, ny, nx) of its own: corners
-    # (x0, y0), (x1, y0), (x0, y1), (x1, y1) of each square.
-    gx, gy = xs[None, :, None, :], ys[:, None, :, None]
-    vx, vy, vz = ((dir00[k] + gx * ddx[k] + gy * ddy[k]).reshape(4, len(first_y), len(first_x)) for k in range(3))
+    vx, vy, vz = _corner_rays(dir00, ddx, ddy, width, height)
     lowest, highest = vz.min(axis=0), vz.max(axis=0)
     hits, below = lowest < 0.0, highest < 0.0
     k = abs(float(_dot(_cross(ddx, ddy), dir00)))

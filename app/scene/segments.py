@@ -150,18 +150,11 @@ def _draw_order(items):
     return sorted(range(len(items)), key=lambda i: (items[i].order, i))
 
 
-def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.DEFAULT_TOLERANCE):
-    """Map -> segment table (validating, deriving normals and simplifying within
-    tolerance metres on the way)."""
-    line_strands = polylines.prepare(map_, corner_angle)
-    area_rings = polylines.prepare_areas(map_, corner_angle)
-    areas_order, lines_order = _draw_order(map_.areas), _draw_order(map_.polylines)
-    areas = [map_.areas[i] for i in areas_order]
-    pls = [map_.polylines[i] for i in lines_order]
-    # One strand per area (its rings' edges one after another), then one per line.
-    groups = [area_rings[i] for i in areas_order] + [[line_strands[i]] for i in lines_order]
-    flat = iter(simplify.simplify_all([s for g in groups for s in g], tolerance))
-    traced = [[next(flat) for _ in g] for g in groups]
+def _segments(traced):
+    """The segment rows of the traced strands, a strand per polyline (an
+    area's rings one after another): ends, quantised normals, the arc length
+    along the given curve at each start (simplify.Simplified.s0; an area's
+    rings are not dashed), the polyline's number and the free-end flags."""
     strands = [polylines.Strand(*(np.concatenate([getattr(t.strand, f) for t in ts]) for f in ("p1", "p2", "v1", "v2")),
                                 open_ends=ts[0].strand.open_ends) for ts in traced]
     counts = [len(s.p1) for s in strands]
@@ -176,16 +169,29 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.
     p2 = np.concatenate([s.p2 for s in strands])
     alpha, v1, v2 = quantise_normals(p1, p2, np.concatenate([s.v1 for s in strands]),
                                      np.concatenate([s.v2 for s in strands]))
-    polyline = np.repeat(np.arange(len(strands), dtype=np.int32), counts)
-    # Arc length along the given curve (simplify.Simplified.s0); an area's rings are not dashed.
-    s0 = np.concatenate([t.s0 for ts in traced for t in ts])
-    dash = np.zeros((len(strands), 4))
+    return {"p1": p1, "p2": p2, "v1": v1, "v2": v2, "alpha": alpha,
+            "s0": np.concatenate([t.s0 for ts in traced for t in ts]),
+            "polyline": np.repeat(np.arange(len(strands), dtype=np.int32), counts), "flags": np.concatenate(flags)}
+
+
+def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.DEFAULT_TOLERANCE):
+    """Map -> segment table (validating, deriving normals and simplifying within
+    tolerance metres on the way)."""
+    line_strands = polylines.prepare(map_, corner_angle)
+    area_rings = polylines.prepare_areas(map_, corner_angle)
+    areas_order, lines_order = _draw_order(map_.areas), _draw_order(map_.polylines)
+    areas = [map_.areas[i] for i in areas_order]
+    pls = [map_.polylines[i] for i in lines_order]
+    # One strand per area (its rings' edges one after another), then one per line.
+    groups = [area_rings[i] for i in areas_order] + [[line_strands[i]] for i in lines_order]
+    flat = iter(simplify.simplify_all([s for g in groups for s in g], tolerance))
+    traced = [[next(flat) for _ in g] for g in groups]
+    dash = np.zeros((len(traced), 4))
     for i, pl in enumerate(pls, start=len(areas)):
         dash[i, :len(pl.dash)] = pl.dash
     none = (0.0, 0.0, 0.0, 0.0)
     return SegmentTable(
-        p1=p1, p2=p2, v1=v1, v2=v2, alpha=alpha, s0=s0, polyline=polyline,
-        flags=np.concatenate(flags),
+        **_segments(traced),
         color=linear_rgba([a.color for a in areas] + [pl.color for pl in pls]).reshape(-1, 4),
         border=linear_rgba([none] * len(areas) + [pl.border_color if pl.border_width else none for pl in pls]).reshape(-1, 4),
         rings=np.array([none] * len(areas) + [rings_of(pl) for pl in pls], dtype=np.float64).reshape(-1, 4),

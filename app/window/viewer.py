@@ -27,7 +27,7 @@ from aerotrace.flight.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
 from aerotrace.flight.resolution import Resolution, traced_size
 from aerotrace.flight.viewpoints import viewpoints
-from aerotrace.flight.display import HEAT_MAX, frame_stats
+from aerotrace.flight.display import HEAT_MAX, frame_stats, osd_lines
 
 STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
 NO_DISPLAY = ("no display to open a window on ({why}); the headless commands work without one: "
@@ -65,13 +65,11 @@ class Viewer:
         self.window = _open_window(size, vsync, title)
         self.ctx = moderngl.create_context(require=330)
         self.renderer = gpu.Tracer(self.ctx, sc.table, sc.grid)
-        self.presenter = Presenter(self.ctx)
+        self.presenter = Presenter(self.ctx, self.renderer)
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
-        self.frame = None          # the renderer's gpu.Target, at the window's size
         self.resolution = Resolution() if dynamic else None
         self.scale = 1.0           # linear resolution of the frame being drawn
-        self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
         self.stats_path, self.stats = stats, Statistics()
         self.display = Display(osd=osd, far_field=far_field)
         self.views = viewpoints(sc, size[0] / size[1])
@@ -86,10 +84,6 @@ class Viewer:
             "toggle": self.display.toggle,
             "shot": self.screenshot}, captured=replay is None)
 
-    def act(self, name):
-        """What a key does once per press (Controls.act)."""
-        self.controls.act(name)
-
     def _fly_from(self, camera):
         self.flight = flight_mod.Flight.from_camera(camera, self.flight.speed)
 
@@ -97,46 +91,17 @@ class Viewer:
     def size(self):
         return glfw.get_framebuffer_size(self.window)
 
-    def _frame_target(self, size):
-        if self.frame is None or self.frame.size != tuple(size):
-            if self.frame is not None:
-                self.frame.release()
-            self.frame = self.renderer.target(size)
-            self.frame.picture.filter = (moderngl.LINEAR, moderngl.LINEAR)    # upscaled when traced smaller
-            self._drawn = None
-        return self.frame
-
     def draw(self):
         """Trace the current view (unless the picture already shows it) at the
         current scale and present it."""
         size = self.size()
         if min(size) <= 0:                 # minimised
             return
-        target = self._frame_target(size)
         d = self.display
-        cam = self.flight.camera()
-        traced = traced_size(size, self.scale)
-        shown = (cam, d.mode, d.grid, d.far_field, traced)
-        if shown != self._drawn:
-            self.renderer.draw(target, cam, traced, d.mode, d.grid, far_field=d.far_field)
-            self._drawn = shown
-        self.presenter.show(target, traced, size, d.heat)
+        self.presenter.show(self.flight.camera(), traced_size(size, self.scale), size, d)
         if d.osd:
-            self.osd.set_lines(self.osd_lines())
+            self.osd.set_lines(osd_lines(self.flight, self.display, self.stats, self.scale))
             self.osd.draw(size)
-
-    def osd_lines(self):
-        f, d = self.flight, self.display
-        x, y, z = f.position
-        stats = self.stats
-        lines = [f"{stats.fps:5.1f} fps  {stats.frame_ms:6.1f} ms  resolution x{self.scale:.2f}",
-                 f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
-                 f"heading {(90 - f.heading) % 360:5.1f}  pitch {f.pitch:5.1f}  speed x{f.speed:.2f}",
-                 f"{d.mode} mode   {stats.tested_mean:.2f} segments tested per pixel"
-                 + ("   [far field]" if d.far_field and not d.paper else "")
-                 + ("   [grid]" if d.grid else "") + ("   [heat]" if d.heat else ""),
-                 "F1 help  F2 hide"]
-        return lines + flight_mod.help_lines() if d.help else lines
 
     def screenshot(self):
         """A PNG of the current view at shot_scale x the window size, with its camera beside it."""
@@ -190,7 +155,7 @@ class Viewer:
                 self.save_capture(self.capture)
             glfw.swap_buffers(self.window)
             # (nothing traced while minimised; the last frame traced the part of the target it names)
-            self.stats.shown(now, self.ctx, self.frame, None if self._drawn is None else self._drawn[-1])
+            self.stats.shown(now, self.ctx, self.presenter.frame, self.presenter.traced)
         if self.recorded is not None:
             staged.write_text(self.record_path, self.recorded.to_json() + "\n", self.force)
         if self.stats_path:
@@ -257,24 +222,42 @@ class Controls:
 
 
 class Presenter:
-    """The traced picture on the window: sRGB-encoded, or as a heat map of
-    the segments tested (shaders/present.frag), upscaled from the part of
-    the frame traced."""
+    """The traced picture on the window: traced into a frame of the window's
+    size (again only where the view, the display or the traced size
+    changed), then sRGB-encoded, or as a heat map of the segments tested
+    (shaders/present.frag), upscaled from the part of the frame traced."""
 
-    def __init__(self, ctx):
-        self.ctx = ctx
+    def __init__(self, ctx, renderer):
+        self.ctx, self.renderer = ctx, renderer
         self.program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
                                    fragment_shader=gpu.shader_source("present.frag"))
         self.vao = ctx.vertex_array(self.program, [])
+        self.frame = None          # the renderer's gpu.Target, at the window's size
+        self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)
 
-    def show(self, target, traced, size, heat):
+    @property
+    def traced(self):
+        """The traced size of the picture the frame holds, or None."""
+        return None if self._drawn is None else self._drawn[-1]
+
+    def show(self, cam, traced, size, d):
+        if self.frame is None or self.frame.size != tuple(size):
+            if self.frame is not None:
+                self.frame.release()
+            self.frame = self.renderer.target(size)
+            self.frame.picture.filter = (moderngl.LINEAR, moderngl.LINEAR)    # upscaled when traced smaller
+            self._drawn = None
+        shown = (cam, d.mode, d.grid, d.far_field, traced)
+        if shown != self._drawn:
+            self.renderer.draw(self.frame, cam, traced, d.mode, d.grid, far_field=d.far_field)
+            self._drawn = shown
         self.ctx.screen.use()
         self.ctx.viewport = (0, 0, *size)
-        target.picture.use(0)
+        self.frame.picture.use(0)
         self.program["frame"].value = 0
         self.program["traced"].value = tuple(float(v) for v in traced)
         self.program["screen"].value = tuple(float(v) for v in size)
-        self.program["heat"].value = heat
+        self.program["heat"].value = d.heat
         self.program["heat_max"].value = HEAT_MAX
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
