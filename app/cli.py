@@ -93,18 +93,22 @@ def _option_groups():
     return backend, force, _picture_options
 
 
-def _picture_options(size=(1280, 720)):
+def _picture_options(size=(1280, 720), one_mode=True):
+    """--size and --samples; and, for a command that draws one picture of a
+    view (one_mode), --mode and --no-far-field."""
     picture = argparse.ArgumentParser(add_help=False)
     picture.add_argument("--size", type=_size, default=size, metavar="WxH",
                          help=f"image size in pixels (default {size[0]}x{size[1]})")
-    picture.add_argument("--mode", choices=gpu.MODES, default="smooth",
-                         help="smooth: anti-aliased, round joins, true distance (default); paper: the binary "
-                              "predicates (25)")
+    if one_mode:
+        picture.add_argument("--mode", choices=gpu.MODES, default="smooth",
+                             help="smooth: anti-aliased, round joins, true distance (default); paper: the binary "
+                                  "predicates (25)")
     picture.add_argument("--samples", type=_samples, default=1, metavar="N",
                          help=f"N x N rays per pixel, 1 to {api.MAX_SAMPLES} (default 1)")
-    picture.add_argument("--no-far-field", dest="far_field", action="store_false",
-                         help="smooth mode without the far-field pyramid (it averages pixels that span metres "
-                              "of the plane)")
+    if one_mode:
+        picture.add_argument("--no-far-field", dest="far_field", action="store_false",
+                             help="smooth mode without the far-field pyramid (it averages pixels that span metres "
+                                  "of the plane)")
     return picture
 
 
@@ -229,8 +233,11 @@ def _add_import_xplane(sub, backend, force, picture):
     x = sub.add_parser("import-xplane", help="convert an X-Plane apt.dat airport to a map file", parents=[force],
                        description="Convert an airport of an X-Plane apt.dat file (or, with bluesky-navdata "
                                    "installed, any airport by ICAO code) to a map file.")
-    x.add_argument("apt", nargs="?", help="apt.dat file (latin-1); without it, the world's data by --icao")
-    x.add_argument("--icao", help="the airport's ICAO code (default: the file's first airport)")
+    x.add_argument("apt", nargs="?", help="apt.dat file (UTF-8, else latin-1); without it, the world's data by "
+                                          "--airport")
+    x.add_argument("--airport", "--icao", dest="icao", metavar="ICAO",
+                   help="the airport's ICAO code, as every command takes it (--icao: the same; default: the "
+                        "file's first airport)")
     x.add_argument("--tolerance", type=_tolerance, default=0.01, metavar="M",
                    help=f"largest distance of the rendered curve from the true bezier, metres "
                         f"(default 0.01, at least {xplane.MIN_TOLERANCE:g})")
@@ -279,8 +286,9 @@ def _add_serve(sub, backend, force, picture):
 
 def _add_figures(sub, backend, force, picture):
     f = sub.add_parser("figures", help="reproduce the paper's figures 1, 3 and 4",
-                       parents=[picture((900, 900)), backend, force],
-                       description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes.")
+                       parents=[picture((900, 900), one_mode=False), backend, force],
+                       description="Write the paper's Fig. 1, 3 and 4 as PNG, in both modes (figures of "
+                                   "whole polylines: no far field).")
     f.add_argument("--out", required=True, help="folder to write into (created if missing)")
     f.set_defaults(run=write_figures)
 

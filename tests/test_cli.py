@@ -290,3 +290,25 @@ def test_the_far_field_is_on_unless_a_command_is_told_otherwise():
     p = parser()
     for command in (["render", "--out", "x.png"], ["view"]):
         assert p.parse_args(command).far_field and not p.parse_args(command + ["--no-far-field"]).far_field
+
+
+def test_the_readmes_synopsis_gives_every_command_and_option():
+    """Each command of the parser has its lines in the README's synopsis, and
+    they name each of its options (and the synopsis no command it lacks)."""
+    import argparse
+    import re
+    from pathlib import Path
+    from aerotrace import cli
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = text.split("## The command line", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
+    lines = {}
+    for line in block.splitlines():
+        if line.startswith("aerotrace "):
+            command = line.split()[1]
+        lines[command] = lines.get(command, "") + " " + line
+    sub = next(a for a in cli.parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(lines) == set(sub.choices)
+    for command, p in sub.choices.items():
+        named = {o for a in p._actions if not isinstance(a, argparse._HelpAction) for o in a.option_strings[:1]}
+        missing = [o for o in named if not re.search(re.escape(o) + r"\b", lines[command])]
+        assert not missing, f"{command}: {missing}"

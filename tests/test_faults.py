@@ -505,7 +505,7 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
             {"rings": [[[-5 + 0.01 * k, -5], [5, -5], [5, 5], [-5, 5]]], "color": f"#{k % 256:02x}8040",
              "corner_angle": 0} for k in range(300)]}
     sc = build.from_map(mapfile.from_dict(doc))
-    assert sc.grid.count.max() > gpu.packing.MAX_LIST
+    assert sc.grid.count.max() > gpu.packing.LONG_LIST
     cam = aerotrace.Camera(eye=(0, -3, 4), look_at=(0, 0, 0)).validate()
     r = gpu.Tracer(ctx, sc.table, sc.grid)
     got = r.render(cam, (160, 90)).srgb8()

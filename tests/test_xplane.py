@@ -376,7 +376,9 @@ def test_any_airport_by_icao_code(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
     res = run("render", "--airport", "xtst", "--out", tmp_path / "a.png", "--size", "64x36", env=env)
     assert res.returncode == 0, res.stderr
-    res = run("import-xplane", "--icao", "XTST", "--out", tmp_path / "a.json", env=env)
+    res = run("import-xplane", "--airport", "XTST", "--out", tmp_path / "a.json", env=env)
+    assert res.returncode == 0 and json.loads((tmp_path / "a.json").read_text())["name"].startswith("XTST")
+    res = run("import-xplane", "--icao", "XTST", "--out", tmp_path / "a.json", "--force", env=env)
     assert res.returncode == 0 and json.loads((tmp_path / "a.json").read_text())["name"].startswith("XTST")
     res = run("render", "--airport", "QQQQ", "--out", tmp_path / "b.png", env=env)
     assert res.returncode == 2 and "no airport QQQQ" in res.stderr

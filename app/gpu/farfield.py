@@ -65,7 +65,8 @@ import moderngl
 import numpy as np
 
 from aerotrace.gpu import visibility
-from aerotrace.gpu.programs import BAKE_PASS, FAR_FIELD_SAMPLERS, FAR_FIELD_UNIT, Variant, bind
+from aerotrace.gpu.packing import FREE_UNIT
+from aerotrace.gpu.programs import BAKE_PASS, Variant, bind
 
 TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
 COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
@@ -76,7 +77,7 @@ WINDOW_MAX_BLOCKS = MAX_SIDE // FINE_BLOCK    # blocks per side of the fine wind
 GL_R8 = 0x8229
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
-DOWNSAMPLE_UNIT = FAR_FIELD_UNIT + len(FAR_FIELD_SAMPLERS)   # the level below, on a unit no frame binds
+DOWNSAMPLE_UNIT = FREE_UNIT   # the level below (packing.FREE_UNIT)
 
 
 @dataclass(frozen=True)

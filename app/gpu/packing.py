@@ -24,8 +24,8 @@ COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << ST
                            # | covered << COVERED_SHIFT | count
 STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
 COVERED_SHIFT = 6          # one area covers the cell whole and it lists nothing else (covered_cells)
-MAX_LIST = (1 << COVERED_SHIFT) - 1     # the count field's largest value
-LONG_LIST = MAX_LIST       # count field of a continued list: its length is the first entry, the list follows
+COUNT_MASK = (1 << COVERED_SHIFT) - 1   # the count field's bits
+LONG_LIST = COUNT_MASK     # the count field's largest value: a continued list, its length the first entry, the list following
 MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
 SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
 FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
@@ -34,6 +34,15 @@ ANCHOR_BITS = 16           # attributes .z: anchor cell i | j << ANCHOR_BITS
 STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
 STYLE_TEXELS = 5
 TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
+FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
+# farfield.glsl's samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
+# window, the fine blocks' residency (gpu/farfield.py)
+FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
+FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
+# The first unit neither the scene's textures nor the far field's take: the
+# base pass's ground colour in a frame (passes.UNDER_UNIT), and the level
+# below in the far field's downsample pass, which runs in no frame.
+FREE_UNIT = FAR_FIELD_UNIT + len(FAR_FIELD_SAMPLERS)
 
 
 @dataclass(frozen=True)
@@ -158,7 +167,7 @@ def _pack_cells(grid, offsets, styled, curved, covered):
                        | np.minimum(grid.count, LONG_LIST).astype(np.uint32)).reshape(ny, nx)
     # (block row, block column, row in block, column in block)
     tiles = entry.reshape(nby, BLOCK, nbx, BLOCK).transpose(0, 2, 1, 3).reshape(nby * nbx, BLOCK * BLOCK)
-    listed = (tiles & MAX_LIST) > 0
+    listed = (tiles & COUNT_MASK) > 0
     used = listed.any(axis=1)
     bent = np.zeros((nby * BLOCK, nbx * BLOCK), dtype=bool)
     bent[:ny, :nx] = curved.reshape(ny, nx) > 0
@@ -216,7 +225,7 @@ def shader_defines():
     return {
         "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "CURVED_BLOCK": u(CURVED_BLOCK),
         "COUNT_BITS": COUNT_BITS,
-        "COUNT_MASK": u(MAX_LIST), "LONG_LIST": LONG_LIST, "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
+        "COUNT_MASK": u(COUNT_MASK), "LONG_LIST": LONG_LIST, "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
         "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
         "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
         "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,

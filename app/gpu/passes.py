@@ -24,6 +24,8 @@ one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 
 import moderngl
 
+from aerotrace.gpu.packing import FREE_UNIT
+
 # Window depths the base pass writes, each a trace pass's (fullscreen.vert's
 # pass_depth): TRACE_DEPTH where the cell lists something, one more where it
 # lists a dashed or capped line (packing.STYLED_SHIFT), two more where its
@@ -40,7 +42,7 @@ def trace_depth(styled, curved):
     return TRACE_DEPTH * (1 + int(styled) + 2 * int(curved))
 
 
-UNDER_UNIT = 8             # texture unit of the base pass's ground colour, after the scene's and the far field's
+UNDER_UNIT = FREE_UNIT     # texture unit of the base pass's ground colour (packing.FREE_UNIT)
 
 
 class Target:

@@ -10,23 +10,18 @@ import numpy as np
 from aerotrace import stopping
 from aerotrace.gpu import footprint
 from aerotrace.scene.domains import GRID_COLOR
-from aerotrace.gpu.packing import TEXTURES, shader_defines, shift_of
+from aerotrace.gpu.packing import FAR_FIELD_UNIT, FAR_FIELD_UNITS, TEXTURES, shader_defines, shift_of
 from aerotrace.gpu import passes
-from aerotrace.scene.segments import LINE
+from aerotrace.codes import LINE
 
 MODES = {"smooth": 0, "paper": 1}
 # The passes, each an entry file of shaders/ with its main() over trace.glsl:
 # one pass; the frame's base, trace and cover passes (gpu/passes.py); the
-# ground alone (a frame that traces nothing, gpu/visibility.py); the far
+# ground alone (a frame's rectangles where no pixel can be traced, gpu/visibility.py); the far
 # field's bake (gpu/farfield.py).
 SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS = (
     "single_pass.frag", "base_pass.frag", "trace_pass.frag", "ground_pass.frag", "cover_pass.frag", "bake.frag")
 PASSES = (SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS)
-FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
-# farfield.glsl's samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
-# window, the fine blocks' residency (gpu/farfield.py)
-FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
-FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
 
 
 def shader_source(name, defines=None):
@@ -54,7 +49,7 @@ def camera_uniforms(packed, camera, width, height):
 
 def bind(textures, far_textures=()):
     """The scene's textures on their units, and the far field's after them
-    (FAR_FIELD_SAMPLERS' order)."""
+    (packing.FAR_FIELD_SAMPLERS' order)."""
     for unit, tex in enumerate(textures):
         tex.use(unit)
     for unit, tex in enumerate(far_textures, start=FAR_FIELD_UNIT):

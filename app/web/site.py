@@ -124,7 +124,7 @@ def _write_far_field(renderer, folder):
                 for tier, levels in (("fine", fine), ("coarse", coarse)) for name, rgba in zip(files[tier], levels)]
         for job in done:
             job.result()
-    uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in programs.FAR_FIELD_SAMPLERS}
+    uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in packing.FAR_FIELD_SAMPLERS}
     uniforms["far_window"] = [float(v) * layout.texel for v in layout.size]
     return {**files, "size": list(layout.size), "coarse_level": layout.coarse, "uniforms": uniforms}
 
@@ -146,8 +146,8 @@ def _textures(packed, folder):
 
 def manifest(sc, renderer, textures, far):
     """What the page needs besides the files: the scene's uniforms, the
-    variants, the views, and the viewer's keys and constants (the desktop's
-    tables, so the two viewers cannot drift apart)."""
+    variants, the views, and the viewer's keys and constants: the desktop's
+    own tables and constants, passed rather than copied."""
     packed = renderer.packed
     uniforms = {k: v for k, v in programs.scene_uniforms(packed, sc.table).items()
                 if not k.startswith("shift_") and k not in packing.TEXTURES}
@@ -158,7 +158,7 @@ def manifest(sc, renderer, textures, far):
         "far_field": far, "variants": variants(far is not None),
         "later_passes": [[name, depth] for name, depth, _, _ in later_passes()],
         # Texture units past the scene's (its textures take 0.. in their order) and the widest row.
-        "units": {**programs.FAR_FIELD_UNITS,
+        "units": {**packing.FAR_FIELD_UNITS,
                   "base_under": passes.UNDER_UNIT},
         "wrap_width": 1 << packing.WRAP_SHIFT,
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},

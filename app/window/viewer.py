@@ -79,7 +79,7 @@ class Viewer:
         self.controls = Controls(self.window, {
             "quit": lambda: glfw.set_window_should_close(self.window, True),
             "capture": lambda: self.controls.capture_mouse(not self.controls.captured),
-            "reset": lambda: self._fly_from(self.sc.default_camera()),
+            "reset": lambda: self._fly_from(self.sc.default_camera(_aspect(self.size(), size))),
             "view": lambda k: self._fly_from(self.views[k]),
             "toggle": self.display.toggle,
             "shot": self.screenshot}, captured=replay is None)
@@ -287,6 +287,12 @@ class Statistics:
             alpha = np.frombuffer(target.fbo.read((0, 0, *traced), components=4, dtype="f4"), np.float32)[3::4]
             self.tested_mean = float(alpha.mean())
         self.start(now)
+
+
+def _aspect(size, fallback):
+    """The window's width over height (its size at start where it is minimised)."""
+    w, h = size if min(size) > 0 else fallback
+    return w / h
 
 
 def _key_name(key):

@@ -1,4 +1,4 @@
-// Input: the manifest's key table (flight/controls.py KEYS and ACTIONS), the
+// Input: the manifest's key tables (flight/controls.py MOVE_KEYS and ACTION_KEYS), the
 // inputs of a frame interval, mouse look and the wheel.
 import { checkCamera } from "./camera.js";
 import { clamp } from "./maths.js";
