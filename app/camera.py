@@ -95,10 +95,6 @@ class Camera:
             raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
         return cls(**entry(doc, source, FILE_KEYS)).validate()
 
-    @classmethod
-    def from_json(cls, text, source="<camera>"):
-        return cls.from_dict(json.loads(text), source)
-
 
 @functools.lru_cache(maxsize=16)
 def _rays(eye, look_at, up, fov, width, height):

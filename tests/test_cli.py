@@ -61,7 +61,7 @@ def test_camera_file_round_trip(tmp_path):
     cam = Camera(eye=(1.5, -2.0, 3.25), look_at=(4.0, 5.0, 0.0), up=(0.0, 0.0, 1.0), fov=37.5)
     path = tmp_path / "cam.json"
     path.write_text(cam.to_json())
-    assert Camera.from_json(path.read_text()) == cam
+    assert Camera.from_dict(json.loads(path.read_text())) == cam
     assert run("render", "--camera", path, "--out", tmp_path / "c.png", "--size", "32x18").returncode == 0
 
 

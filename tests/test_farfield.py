@@ -17,6 +17,12 @@ from aerotrace.gpu import context
 from aerotrace.gpu.passes import Passes
 
 
+def sequence_metrics(frames, reference_frames, masks):
+    """The flicker of a sequence and of its reference, and the mean error against it."""
+    return (benchmark.flicker(frames, masks), benchmark.flicker(reference_frames, masks),
+            float(np.mean(benchmark.frame_errors(frames, reference_frames, masks))))
+
+
 def bake(renderer, grid_layout, level=0):
     """Texels of the pyramid's level `level` baked on their own by the trace
     over the map, footprint one texel, in floats: an (h, w, 4) array, rows
@@ -231,8 +237,8 @@ def test_far_field_converges_to_the_footprint_average(stripes):
     ref = [srgb(renderer.render(c, size, samples=12)) for c in LOW]
     plain = [srgb(renderer.render(c, size)) for c in LOW]
     far = [srgb(renderer.render(c, size, far_field=True)) for c in LOW]
-    plain_flicker, ref_flicker, plain_error = benchmark.sequence_metrics(plain, ref, masks)
-    far_flicker, _, far_error = benchmark.sequence_metrics(far, ref, masks)
+    plain_flicker, ref_flicker, plain_error = sequence_metrics(plain, ref, masks)
+    far_flicker, _, far_error = sequence_metrics(far, ref, masks)
     assert far_error < 0.02 and far_error < 0.5 * plain_error
     assert far_flicker <= 1.5 * ref_flicker < plain_flicker
 

@@ -5,6 +5,7 @@ back the segment table and the domain grid."""
 import numpy as np
 import pytest
 
+from aerotrace import codes
 from aerotrace.map import mapfile
 from aerotrace.scene import build
 from aerotrace.gpu import packing
@@ -78,7 +79,7 @@ def test_list_entries_decode_to_segments_and_markers(packed):
     sc, p, d = packed
     entries = sc.grid.index.astype(np.int64)
     marker = (entries & d["MARKER"]) != 0
-    assert marker.any() == (sc.table.area_count > 0)
+    assert marker.any() == (sc.table.kind != codes.LINE).any()
     segment = entries[~marker] & d["SEGMENT_MASK"]
     assert segment.max() < len(sc.table)
     area = (entries[marker] >> d["MARKER_SHIFT"]) & d["MARKER_POLYLINE_MASK"]

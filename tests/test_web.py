@@ -2,6 +2,7 @@
 (Debian's chromium, headless, WebGL2 on SwiftShader, through Playwright)
 against the desktop renderer on EGL, pixel by pixel."""
 
+import base64
 import dataclasses
 import json
 import shutil
@@ -23,6 +24,23 @@ from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
 from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference, load_png
 from oracles import paper_edge_margin
+
+
+def open_view(page, url, timeout_ms=180_000):
+    """Load the page and wait for its picture at rest; the page's error
+    message (or None)."""
+    page.goto(url)
+    page.wait_for_function(browser.READY, timeout=timeout_ms)
+    page.wait_for_function(browser.AT_REST, timeout=timeout_ms)
+    return page.evaluate("window.aerotrace.error")
+
+
+def canvas_pixels(page):
+    """The canvas as presented: (h, w, 3) uint8, top row first."""
+    got = page.evaluate("window.aerotrace.pixels()")
+    rgba = np.frombuffer(base64.b64decode(got["rgba"]), np.uint8).reshape(got["height"], got["width"], 4)
+    return np.ascontiguousarray(rgba[::-1, :, :3])
+
 
 SIZE = (320, 180)
 SMOOTH_LEVELS, SMOOTH_MEAN = 3, 0.3     # smooth mode: every channel within 3 levels, mean under 0.3
@@ -239,9 +257,9 @@ def test_page_draws_what_render_draws(served, desktop, page, name, how, view, mo
     default; paper: all but pixels within EDGE of an edge)."""
     sc, url = served(name, **how)
     cam = _camera(sc, view, url)
-    error = browser.open_view(page, url + browser.query(cam, mode=mode, osd=0))
+    error = open_view(page, url + browser.query(cam, mode=mode, osd=0))
     assert error is None, error
-    got = browser.canvas_pixels(page)
+    got = canvas_pixels(page)
     assert got.shape[:2] == SIZE[::-1] and page.is_hidden("#osd") and page.is_hidden("#tools")
     assert page.get_attribute("#view", "data-full-resolution") is not None     # what a screenshot waits for
     want = desktop(sc).render(cam, SIZE, mode, far_field=True).srgb8()
@@ -254,15 +272,15 @@ def test_classed_passes_draw_the_same(served, desktop, page, view):
     """passes=classed draws the desktop's base and trace passes (float blending): the same picture."""
     sc, url = served("bundled")
     cam = _camera(sc, view, url)
-    assert browser.open_view(page, url + browser.query(cam, passes="classed", osd=0)) is None
+    assert open_view(page, url + browser.query(cam, passes="classed", osd=0)) is None
     want = desktop(sc).render(cam, SIZE, far_field=True).srgb8()
-    _compare(f"classed-{view.replace(' ', '')}", browser.canvas_pixels(page), want, "smooth")
+    _compare(f"classed-{view.replace(' ', '')}", canvas_pixels(page), want, "smooth")
 
 
 @needs_browser
 def test_mouse_looks_the_window_resizes_and_the_address_keeps_the_view(served, page):
     sc, url = served("styled", doc=STYLED)
-    assert browser.open_view(page, url + browser.query(CAMERAS["oblique"])) is None
+    assert open_view(page, url + browser.query(CAMERAS["oblique"])) is None
     heading = lambda c: np.degrees(np.arctan2(c["look_at"][1] - c["eye"][1], c["look_at"][0] - c["eye"][0]))
     before = page.evaluate("window.aerotrace.camera()")
     page.mouse.move(100, 90)
@@ -280,7 +298,7 @@ def test_mouse_looks_the_window_resizes_and_the_address_keeps_the_view(served, p
     link = page.url
     assert "eye=" in link and "look_at=" in link
     page.goto("about:blank")
-    assert browser.open_view(page, link) is None
+    assert open_view(page, link) is None
     assert page.evaluate("window.aerotrace.camera()") == after
 
 
@@ -294,7 +312,7 @@ def after_frames(page):
 @needs_browser
 def test_keys_move_the_camera_and_toggle_the_display(served, page):
     sc, url = served("bundled")
-    assert browser.open_view(page, url) is None
+    assert open_view(page, url) is None
     doc = json.loads(urllib.request.urlopen(url + "manifest.json", timeout=30).read())
     cam = lambda: page.evaluate("window.aerotrace.camera()")
     assert cam() == doc["camera"]
@@ -331,7 +349,7 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
     """The screenshot button's PNG and camera JSON: render --camera draws the same picture."""
     sc, url = served("styled", doc=STYLED)
     cam = CAMERAS["oblique"]
-    assert browser.open_view(page, url + browser.query(cam)) is None
+    assert open_view(page, url + browser.query(cam)) is None
     page.keyboard.down("KeyD")           # fly a little, so the camera is the flight's, not the URL's
     page.wait_for_timeout(300)
     page.keyboard.up("KeyD")
@@ -432,7 +450,7 @@ def test_a_long_up_vector_and_a_short_key_press(served, page):
     pressed for less than a frame still moves the camera."""
     sc, url = served("styled", doc=STYLED)
     cam = CAMERAS["oblique"]
-    assert browser.open_view(page, url + browser.query(cam).replace("up=0.0,0.0,1.0", "up=0,0,1e300")) is None
+    assert open_view(page, url + browser.query(cam).replace("up=0.0,0.0,1.0", "up=0,0,1e300")) is None
     assert page.evaluate("window.aerotrace.camera()")["up"] == [0, 0, 1]
     start = page.evaluate("window.aerotrace.camera()")
     page.keyboard.down("KeyW")
@@ -449,9 +467,9 @@ def test_a_pyramid_too_large_starts_at_a_level_that_fits(served, desktop, page):
     same picture at this distance)."""
     sc, url = served("bundled")
     cam = _camera(sc, "view 4", url)
-    assert browser.open_view(page, url + browser.query(cam, osd=0, max_texture=2048)) is None
+    assert open_view(page, url + browser.query(cam, osd=0, max_texture=2048)) is None
     assert page.evaluate("window.aerotrace.farFirstLevel") == farfield.layout(sc.grid).coarse > 0
-    diff = difference(browser.canvas_pixels(page), desktop(sc).render(cam, SIZE, far_field=True).srgb8())
+    diff = difference(canvas_pixels(page), desktop(sc).render(cam, SIZE, far_field=True).srgb8())
     assert diff.mean() < 1.0 and np.percentile(diff, 99) <= 8, (diff.mean(), np.percentile(diff, 99))
 
 
@@ -486,7 +504,7 @@ def test_page_screenshot_for_the_readme(served, chromium):
     context = chromium.new_context(viewport={"width": 960, "height": 540})
     try:
         pg = context.new_page()
-        assert browser.open_view(pg, url + "?osd=1") is None
+        assert open_view(pg, url + "?osd=1") is None
         pg.keyboard.press("Digit1")
         pg.wait_for_function(browser.AT_REST, timeout=120_000)
         time.sleep(1.2)                  # two readings of the frame rate on the display
@@ -505,7 +523,7 @@ def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
     statistics."""
     from aerotrace.flight import controls as flight_mod, display, flightpath, resolution
     _, url = served("styled", doc=STYLED)
-    assert browser.open_view(page, url + "?osd=0") is None
+    assert open_view(page, url + "?osd=0") is None
     js = lambda call, *args: page.evaluate(f"args => window.aerotrace.parity.{call}(...args)", list(args))
     rng = np.random.default_rng(5)
     for _ in range(20):

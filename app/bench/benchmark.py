@@ -249,12 +249,6 @@ def frame_errors(frames, reference_frames, masks):
     return [float(np.abs(f - r)[m].mean()) for f, r, m in zip(frames, reference_frames, masks)]
 
 
-def sequence_metrics(frames, reference_frames, masks):
-    """The flicker of a sequence and of its reference, and the mean error against it."""
-    return (flicker(frames, masks), flicker(reference_frames, masks),
-            float(np.mean(frame_errors(frames, reference_frames, masks))))
-
-
 def far_field_runs(renderer, timer, quick, out):
     """The far-field figures: each variant's flicker and mean error on a slow
     approach against a 16 x 16 supersampled smooth sequence, and its frame

@@ -23,6 +23,8 @@ from aerotrace.errors import UserError
 from aerotrace.flight.controls import MAX_PITCH, MOUSE_DEGREES, Flight, Inputs
 from aerotrace.sources import aerodrome
 
+BUNDLED = "approach-taxi.path.json"    # the bundled aerodrome's path (approach_and_taxi's), in the package's data
+
 FORMAT = "aerotrace-path/1"
 
 

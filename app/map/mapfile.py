@@ -110,7 +110,8 @@ def document(name, areas, polylines, approach=None):
 
 
 def bundled(name):
-    """Path of a map shipped in the package's data folder."""
+    """Path of a file shipped in the package's data folder: the maps, and
+    the bundled aerodrome's flight path (flightpath.BUNDLED)."""
     return Path(str(resources.files("aerotrace.data").joinpath(name)))
 
 

@@ -72,11 +72,6 @@ class SegmentTable:
             values = {f.name: z[f.name] for f in fields(cls)}
         return cls(**{k: v.item() if k in ("ground", "name", "given") else v for k, v in values.items()})
 
-    @property
-    def area_count(self):
-        """How many polylines are fills (in a table built from a map, the first ones)."""
-        return int(np.count_nonzero(self.kind != LINE))
-
     def __len__(self):
         return len(self.p1)
 

@@ -1,14 +1,11 @@
 """A headless Chromium for the web viewer's tests and benchmark: the
 system's browser (Debian's chromium) driven by Playwright, WebGL2 on
-SwiftShader where there is no GPU, and the page's canvas read back.
+SwiftShader where there is no GPU.
 """
 
-import base64
 import os
 import shutil
 import threading
-
-import numpy as np
 
 from aerotrace.web import site
 
@@ -64,19 +61,3 @@ def query(camera=None, **options):
         parts.append(f"fov={float(camera.fov)!r}")
     parts += [f"{k}={v}" for k, v in options.items()]
     return "?" + "&".join(parts)
-
-
-def open_view(page, url, timeout_ms=180_000):
-    """Load the page and wait for its picture at rest; the page's error
-    message (or None)."""
-    page.goto(url)
-    page.wait_for_function(READY, timeout=timeout_ms)
-    page.wait_for_function(AT_REST, timeout=timeout_ms)
-    return page.evaluate("window.aerotrace.error")
-
-
-def canvas_pixels(page):
-    """The canvas as presented: (h, w, 3) uint8, top row first."""
-    got = page.evaluate("window.aerotrace.pixels()")
-    rgba = np.frombuffer(base64.b64decode(got["rgba"]), np.uint8).reshape(got["height"], got["width"], 4)
-    return np.ascontiguousarray(rgba[::-1, :, :3])

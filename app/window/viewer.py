@@ -331,4 +331,5 @@ def _open_window(size, vsync, title):
 
 def _default_path():
     from aerotrace.map.mapfile import bundled
-    return bundled("approach-taxi.path.json")
+    from aerotrace.flight.flightpath import BUNDLED
+    return bundled(BUNDLED)
