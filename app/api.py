@@ -18,7 +18,7 @@ from aerotrace.errors import UserError as Error
 from aerotrace.map.polylines import DEFAULT_CORNER_ANGLE, check_corner_angle
 
 MAX_SAMPLES = 16
-MAX_SIDE = 65536           # pixels a side of an image
+MAX_SIDE_PIXELS = 65536           # pixels a side of an image
 MIN_CELL_SIZE, MAX_CELL_SIZE = 0.01, 1000.0    # metres: beyond, float32 offsets in a cell lose the lines
 
 
@@ -47,10 +47,10 @@ def load(source=None, *, airport=None, corner_angle=DEFAULT_CORNER_ANGLE, cell_s
 
 
 def check_size(size):
-    """(width, height) of an image: whole numbers from 1 to MAX_SIDE."""
+    """(width, height) of an image: whole numbers from 1 to MAX_SIDE_PIXELS."""
     if isinstance(size, (str, bytes)) or not hasattr(size, "__len__") or len(size) != 2:
         raise Error(f"size must be (width, height), got {size!r}")
-    return tuple(checks.whole(v, f"the image {side}", 1, MAX_SIDE) for side, v in zip(("width", "height"), size))
+    return tuple(checks.whole(v, f"the image {side}", 1, MAX_SIDE_PIXELS) for side, v in zip(("width", "height"), size))
 
 
 def check_samples(samples):

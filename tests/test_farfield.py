@@ -337,7 +337,7 @@ def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):
 
 def test_a_grid_too_large_renders_without_the_far_field(ctx, stripes, monkeypatch):
     sc, _ = stripes
-    monkeypatch.setattr(farfield, "MAX_SIDE", 64)
+    monkeypatch.setattr(farfield, "MAX_SIDE_TEXELS", 64)
     renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     assert renderer.far_field() is None
     cam = LOW[0]

@@ -71,9 +71,9 @@ from aerotrace.gpu.programs import BAKE_PASS, Variant, bind
 TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
 COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
 LEVELS = 8               # pyramid levels above the base (texels up to 256 base texels)
-MAX_SIDE = 8192          # texels per side of the base, at most
+MAX_SIDE_TEXELS = 8192          # texels per side of the base, at most
 FINE_BLOCK = 64          # base texels per side of a block of the fine window
-WINDOW_MAX_BLOCKS = MAX_SIDE // FINE_BLOCK    # blocks per side of the fine window, at most
+WINDOW_MAX_BLOCKS = MAX_SIDE_TEXELS // FINE_BLOCK    # blocks per side of the fine window, at most
 GL_R8 = 0x8229
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -102,10 +102,10 @@ class Layout:
         return tuple(v // FINE_BLOCK for v in self.size)
 
 
-def layout(grid, max_size=MAX_SIDE):
+def layout(grid, max_size=MAX_SIDE_TEXELS):
     """Texel sizes for a grid, or None when even one texel per cell does not
     fit a texture."""
-    side = min(MAX_SIDE, int(max_size))
+    side = min(MAX_SIDE_TEXELS, int(max_size))
     # The power of two of texels per cell nearest TEXEL_TARGET (within a factor
     # sqrt 2): a fine level's texels cost a frame's bake by their count.
     shift = max(0, round(math.log2(grid.cell_size / TEXEL_TARGET)))

@@ -29,7 +29,7 @@ LONG_LIST = COUNT_MASK     # the count field's largest value: a continued list, 
 MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
 SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
 FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
-ANCHOR_BITS = 16           # attributes .z: anchor cell i | j << ANCHOR_BITS
+ANCHOR_BITS = domains.MAX_SIDE_CELLS.bit_length() - 1   # attributes .z: anchor cell i | j << ANCHOR_BITS
 # Texels per polyline style, in order.
 STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
 STYLE_TEXELS = 5
@@ -193,7 +193,7 @@ def pack_scene(table, grid, max_size=16384):
     alpha = table.alpha.astype(np.int32) & 0xFFFF
     attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
     attrs[:, 1] = (table.polyline.astype(np.uint32) << FLAG_BITS) | table.flags
-    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << ANCHOR_BITS)).astype(np.uint32)   # domains.MAX_SIDE
+    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << ANCHOR_BITS)).astype(np.uint32)   # domains.MAX_SIDE_CELLS
     attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
     segments = np.empty((2 * len(table), 4), dtype=np.uint32)
     segments[0::2] = geometry.view(np.uint32)

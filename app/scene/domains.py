@@ -121,9 +121,9 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
         lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
     origin = lo
     nx, ny = (int(v) for v in np.maximum(np.ceil((hi - origin) / size - 1e-9), 1))
-    if max(nx, ny) > MAX_SIDE or nx * ny > MAX_CELLS:
+    if max(nx, ny) > MAX_SIDE_CELLS or nx * ny > MAX_CELLS:
         raise UserError(f"a grid of {nx} x {ny} = {nx * ny} domains of {size:g} m (at most {MAX_CELLS} domains, "
-                        f"{MAX_SIDE} a side); choose a larger --cell-size")
+                        f"{MAX_SIDE_CELLS} a side); choose a larger --cell-size")
 
     p1, p2, rr, seg = _pieces(table, r, size)
     p1, p2, rr = (p1 - origin) / size, (p2 - origin) / size, rr / size     # in cell units
@@ -220,7 +220,7 @@ WINDING_MASK = 0xFF                      # a marker's winding number at r, int8
 CHUNK = 1 << 18          # candidate pairs tested at a time
 PIECE_BULGE = 0.25       # cells a curve may bulge off the chord the sweep widens
 MAX_PIECES = 256         # chords per segment in the sweep
-MAX_SIDE = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
+MAX_SIDE_CELLS = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
 MAX_CELLS = 1 << 25      # domains in all: each costs a few words in the build and the cell table
 MAX_PAIRS = 1 << 27      # (segment, domain) candidates of the sweep: each costs tens of bytes
 # Reference points tried in turn (cell units): the centre, then irrational

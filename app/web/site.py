@@ -51,7 +51,7 @@ ES_PREAMBLE = "\n".join([
 # The browser's texture limit is only known in the page; the far field is
 # exported for textures up to this side (WebGL2 guarantees 2048, common
 # hardware and SwiftShader give 8192 or more).
-FAR_FIELD_SIDE = farfield.MAX_SIDE
+FAR_FIELD_SIDE = farfield.MAX_SIDE_TEXELS
 MAX_TEXTURE = 1 << 16    # the largest texture side a URL may ask the page to keep to (max_texture=)
 PNG_EFFORT = 1           # zlib's, for the pyramid's PNG files (mostly nothing: more effort saves little)
 
