@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from aerotrace import camera as camera_mod
+from aerotrace import codes
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH, read_only
 from aerotrace.color import parse_hex
 from aerotrace.map import polylines
 from aerotrace.errors import MapError, UserError
 
 FORMAT = "aerotrace-map/1"
-CAPS = ("round", "butt", "square")
+CAP_NAMES = tuple(codes.CAPS)
 DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
@@ -35,7 +36,7 @@ _BORDER_KEYS = {"width", "color"}
 _AREA_KEYS = {"rings", "color", "surface", "fill_rule", "corner_angle", "order"}
 _RING_KEYS = {"points", "normals"}
 # Procedural variations of a fill (shaders/fill.glsl), and the colour each gets when the map gives none.
-SURFACES = {"plain": "#808080", "asphalt": "#4b4d4f", "concrete": "#a3a29b", "grass": "#5d7a3c"}
+SURFACE_COLOURS = dict(zip(codes.SURFACE_CODES, ("#808080", "#4b4d4f", "#a3a29b", "#5d7a3c")))   # each surface's default colour
 FILL_RULES = ("evenodd", "nonzero")
 
 
@@ -48,7 +49,7 @@ class Polyline:
     closed: bool
     width: float                # full painted width, metres (the paper's w is half)
     color: tuple                # sRGB (r, g, b, a) in [0, 1]
-    cap: str                    # one of CAPS, for the ends of open polylines
+    cap: str                    # one of CAP_NAMES, for the ends of open polylines
     corner_angle: float | None  # degrees; None: the loader's option
     dash: tuple = ()            # on, off[, on, off] lengths in metres along the curve; () solid
     dash_phase: float = 0.0     # metres of the pattern already used at the first vertex
@@ -79,7 +80,7 @@ class Area:
 
     rings: tuple                # of Ring; holes are rings too (even-odd), or wound the other way (nonzero)
     color: tuple                # sRGB (r, g, b, a)
-    surface: str                # one of SURFACES: the fill's procedural variation
+    surface: str                # a name of codes.SURFACE_CODES: the fill's procedural variation
     fill_rule: str              # one of FILL_RULES
     corner_angle: float | None  # as Polyline.corner_angle: 0 keeps every edge straight
     order: int = 0
@@ -94,7 +95,7 @@ class Map:
     source: str
     camera: dict | None = None  # the map's own default view: eye, look_at, up, fov
     areas: tuple = ()
-    ground: str = "plain"       # the background's surface variation (SURFACES)
+    ground: str = "plain"       # the background's surface variation (codes.SURFACE_CODES)
 
 
 def document(name, areas, polylines, approach=None):
@@ -102,7 +103,7 @@ def document(name, areas, polylines, approach=None):
     around the pavements under the default sky, and the camera on the
     final approach from end a to end b of a runway, approach = (a, b),
     where one is given."""
-    doc = {"format": FORMAT, "name": name, "background": SURFACES["grass"], "ground": "grass", "sky": DEFAULT_SKY}
+    doc = {"format": FORMAT, "name": name, "background": SURFACE_COLOURS["grass"], "ground": "grass", "sky": DEFAULT_SKY}
     if approach is not None:
         doc["camera"] = camera_mod.as_map_entry(camera_mod.approach(*approach))
     doc.update(areas=areas, polylines=polylines)
@@ -209,7 +210,7 @@ def from_dict(doc, source="<map>"):
     if not isinstance(name, str):
         raise MapError(source, '"name" must be a string')
     background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
-    ground = _choice(doc.get("ground", "plain"), SURFACES, source, "ground", None)
+    ground = _choice(doc.get("ground", "plain"), SURFACE_COLOURS, source, "ground", None)
     sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
     items, areas = doc.get("polylines", []), doc.get("areas", [])
     if not isinstance(items, list):
@@ -344,7 +345,7 @@ def _polyline(item, source, index):
     width = _number(item.get("width", DEFAULT_WIDTH), source, "width", index)
     if width <= 0:
         raise MapError(source, f'"width" must be positive, got {width}', index)
-    cap = _choice(item.get("cap", "round"), CAPS, source, "cap", index)
+    cap = _choice(item.get("cap", "round"), CAP_NAMES, source, "cap", index)
     corner = _corner_angle(item, source, index)
     color = _color(item.get("color", DEFAULT_COLOR), source, "color", index)
     dash = item.get("dash", [])
@@ -400,10 +401,10 @@ def _area(item, source, index):
     rings = item.get("rings")
     if not isinstance(rings, list) or not rings:
         raise MapError(source, '"rings" must be a non-empty list of rings (the outer boundary, then any holes)', **where)
-    surface = _choice(item.get("surface", "plain"), SURFACES, source, "surface", where)
+    surface = _choice(item.get("surface", "plain"), SURFACE_COLOURS, source, "surface", where)
     rule = _choice(item.get("fill_rule", "evenodd"), FILL_RULES, source, "fill_rule", where)
     return Area(rings=tuple(_ring(r, source, index, k) for k, r in enumerate(rings)),
-                color=_color(item.get("color", SURFACES[surface]), source, "color", where),
+                color=_color(item.get("color", SURFACE_COLOURS[surface]), source, "color", where),
                 surface=surface, fill_rule=rule, corner_angle=_corner_angle(item, source, where),
                 order=_order(item, source, where))
 

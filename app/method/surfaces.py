@@ -7,9 +7,10 @@ wavelength, so a far pixel gets the average instead of an alias.
 
 import numpy as np
 
+from aerotrace.codes import SURFACE_CODES
 from aerotrace.method.coverage import band_coverage
 
-PLAIN, ASPHALT, CONCRETE, GRASS = range(4)   # aerotrace.map.mapfile.SURFACES, in order
+PLAIN, ASPHALT, CONCRETE, GRASS = (SURFACE_CODES[n] for n in ("plain", "asphalt", "concrete", "grass"))
 # (wavelength m, amplitude, seed) per octave.
 OCTAVES = {
     ASPHALT: ((0.35, 0.05, 1), (1.7, 0.035, 2), (9.0, 0.05, 3)),

@@ -30,7 +30,7 @@ from aerotrace import checks
 
 from aerotrace.method import geometry, winding
 from aerotrace.errors import UserError
-from aerotrace.scene.segments import CAPS, LINE
+from aerotrace.codes import CAPS, LINE
 
 CAP_SQUARE = CAPS["square"]
 

@@ -20,11 +20,10 @@ import numpy as np
 from aerotrace import checks
 
 from aerotrace.method import geometry
-from aerotrace.map import mapfile, polylines, simplify
+from aerotrace.map import polylines, simplify
 from aerotrace.color import srgb_to_linear
-from aerotrace.codes import CAPS, END_IS_END, KINDS, LINE, START_IS_END
+from aerotrace.codes import CAPS, END_IS_END, KINDS, LINE, START_IS_END, SURFACE_CODES
 
-SURFACES = {name: k for k, name in enumerate(mapfile.SURFACES)}
 ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
 # SegmentTable's arrays by what a row of them is: a segment's (besides
 # `polyline`, which numbers them) or a polyline's.
@@ -52,8 +51,8 @@ class SegmentTable:
     sky: np.ndarray         # (3,) linear RGB above the horizon
     source_index: np.ndarray  # (P,) the polyline's index in the map file (in its areas, for a fill)
     kind: np.ndarray        # (P,) int8: LINE, or the fill rule of an area
-    surface: np.ndarray     # (P,) int8: SURFACES value of an area (0 for lines)
-    ground: int = 0         # SURFACES value of the background
+    surface: np.ndarray     # (P,) int8: SURFACE_CODES value of an area (0 for lines)
+    ground: int = 0         # SURFACE_CODES value of the background
     name: str = ""
     given: int = 0          # segments the map gave, before simplification
 
@@ -200,8 +199,8 @@ def build(map_, corner_angle=polylines.DEFAULT_CORNER_ANGLE, tolerance=simplify.
         sky=linear_rgba(map_.sky)[:3],
         source_index=np.array(areas_order + lines_order, dtype=np.int64),
         kind=np.array([KINDS[a.fill_rule] for a in areas] + [LINE] * len(pls), dtype=np.int8),
-        surface=np.array([SURFACES[a.surface] for a in areas] + [0] * len(pls), dtype=np.int8),
-        ground=SURFACES[map_.ground],
+        surface=np.array([SURFACE_CODES[a.surface] for a in areas] + [0] * len(pls), dtype=np.int8),
+        ground=SURFACE_CODES[map_.ground],
         name=map_.name,
         given=sum(t.given for ts in traced for t in ts),
     )

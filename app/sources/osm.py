@@ -35,8 +35,8 @@ DEFAULT_TAXIWAY_WIDTH = 23.0     # when a taxiway has no width tag (code E, Anne
 NEAR_TAXIWAY = 2.0               # metres: a holding position this close to a taxiway lies on it
 ILS_RAIL, ILS_GAP = 0.3, 1.2     # pattern B (Annex 14 Figure 5-6): two 0.3 m lines 1.2 m apart
 AREA_TYPES = ("runway", "taxiway", "taxilane", "apron", "stopway", "helipad")
-SURFACES = {"asphalt": "asphalt", "paved": "asphalt", "concrete": "concrete", "concrete:plates": "concrete",
-            "grass": "grass", "paving_stones": "concrete"}
+SURFACE_TAGS = {"asphalt": "asphalt", "paved": "asphalt", "concrete": "concrete", "concrete:plates": "concrete",
+                "grass": "grass", "paving_stones": "concrete"}   # OSM surface tags: our surface names
 BAND_ORDER = -100                 # taxiway bands: under every marking
 
 
@@ -157,9 +157,9 @@ def _rings(ways):
 
 
 def _surface(tags, aeroway):
-    kind = SURFACES.get(str(tags.get("surface", "")).lower())
+    kind = SURFACE_TAGS.get(str(tags.get("surface", "")).lower())
     kind = kind or ("concrete" if aeroway == "apron" else "asphalt")
-    return kind, mapfile.SURFACES[kind]
+    return kind, mapfile.SURFACE_COLOURS[kind]
 
 
 def _area(rings_xy, tags, aeroway, order):
@@ -236,7 +236,7 @@ def _ways(lines, project, report):
         if aeroway in ("taxiway", "taxilane"):
             width = _width(tags, DEFAULT_TAXIWAY_WIDTH)
             out.append(polyline(xy, width=markings.TAXI_CENTRE, color=markings.YELLOW))
-            out.append(polyline(xy, width=width, color=mapfile.SURFACES["asphalt"], order=BAND_ORDER))
+            out.append(polyline(xy, width=width, color=mapfile.SURFACE_COLOURS["asphalt"], order=BAND_ORDER))
             taxi_lines.append((xy, width))
             report.taxiways += 1
             report.bands += 1

@@ -60,8 +60,8 @@ BORDER = {"width": 0.1, "color": K}
 WATER = 13                 # the surface type of water (a water runway's, row 101)
 BUOY, BUOY_SPACING, BUOY_COLOUR = 1.5, 100.0, "#f0b020"     # a float's diameter and spacing (m), its colour     # types 51-59: 1-9 with a black border
 # Surface type (rows 100 and 110) -> (surface, colour); 15 (transparent) draws nothing.
-SURFACE_TYPES = {1: ("asphalt", mapfile.SURFACES["asphalt"]), 2: ("concrete", mapfile.SURFACES["concrete"]),
-                 3: ("grass", mapfile.SURFACES["grass"]),
+SURFACE_TYPES = {1: ("asphalt", mapfile.SURFACE_COLOURS["asphalt"]), 2: ("concrete", mapfile.SURFACE_COLOURS["concrete"]),
+                 3: ("grass", mapfile.SURFACE_COLOURS["grass"]),
                  4: ("plain", "#7a6248"), 5: ("plain", "#8c8780"), 12: ("plain", "#c9b99a"),
                  13: ("plain", "#2f4f6f"), 14: ("plain", "#e8eef0")}
 
