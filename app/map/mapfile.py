@@ -210,7 +210,7 @@ def from_dict(doc, source="<map>"):
     if not isinstance(name, str):
         raise MapError(source, '"name" must be a string')
     background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
-    ground = _choice(doc.get("ground", "plain"), SURFACE_COLOURS, source, "ground", None)
+    ground = _choice(doc.get("ground", "plain"), tuple(codes.SURFACE_CODES), source, "ground", None)
     sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
     items, areas = doc.get("polylines", []), doc.get("areas", [])
     if not isinstance(items, list):
@@ -401,7 +401,7 @@ def _area(item, source, index):
     rings = item.get("rings")
     if not isinstance(rings, list) or not rings:
         raise MapError(source, '"rings" must be a non-empty list of rings (the outer boundary, then any holes)', **where)
-    surface = _choice(item.get("surface", "plain"), SURFACE_COLOURS, source, "surface", where)
+    surface = _choice(item.get("surface", "plain"), tuple(codes.SURFACE_CODES), source, "surface", where)
     rule = _choice(item.get("fill_rule", "evenodd"), FILL_RULES, source, "fill_rule", where)
     return Area(rings=tuple(_ring(r, source, index, k) for k, r in enumerate(rings)),
                 color=_color(item.get("color", SURFACE_COLOURS[surface]), source, "color", where),

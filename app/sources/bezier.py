@@ -100,9 +100,9 @@ class _Piece:
 def _slope_bound(c1, c2, h):
     """An upper bound of the interpolating curve's |Y'| over its chord: each
     arc's slope is largest at the chord's ends, and the blend adds
-    (y2 - y1) / 2h, at most the two sagittas over the chord."""
+    (y2 - y1) / 2h, at most the two sagittas (each at most bulge) over 2h."""
     q = [np.sqrt(np.maximum(1 - (c * h) ** 2, 1e-12)) for c in (c1, c2)]
-    return np.maximum(np.abs(c1 * h) / q[0], np.abs(c2 * h) / q[1]) + 2 * geometry.bulge(c1, c2, h) / (2 * h)
+    return np.maximum(np.abs(c1 * h) / q[0], np.abs(c2 * h) / q[1]) + geometry.bulge(c1, c2, h) / h
 
 
 def _within(piece, interpolate, turn, tolerance):

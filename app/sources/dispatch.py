@@ -64,10 +64,15 @@ def _import_xplane(path, icao, tolerance):
 
 def osm_doc(doc, source):
     """(map document, report) of OpenStreetMap data."""
+    return _osm(doc, source)[:2]
+
+
+def _osm(doc, source):
+    """osm_doc, and the document's Map (checked on the way), or None where nothing is left to draw."""
     doc, report = osm.to_map(doc, source)
     checked = loadable(doc, source)
     report.dropped = checked.dropped
-    return checked.doc, report
+    return checked.doc, report, checked.map
 
 
 @dataclasses.dataclass
@@ -146,9 +151,7 @@ def load(path=None, icao=None):
                         f"not of this map")
     doc = mapfile.read_json(path)
     if isinstance(doc, dict) and "format" not in doc and osm.recognises(doc):
-        doc, _ = osm.to_map(doc, str(path))
-        checked = loadable(doc, str(path))
-        doc = checked.doc
-        if checked.map is not None:
-            return checked.map
+        doc, _, checked = _osm(doc, str(path))
+        if checked is not None:
+            return checked
     return mapfile.from_dict(doc, str(path))
