@@ -8,6 +8,8 @@ import threading
 
 import numpy as np
 
+from aerotrace import contract
+from aerotrace.contract import SMOOTH
 from aerotrace import checks, gpu
 from aerotrace.gpu import context
 from aerotrace.map import simplify
@@ -58,8 +60,8 @@ def check_samples(samples):
 
 
 def check_mode(mode):
-    if not isinstance(mode, str) or mode not in gpu.MODES:
-        raise Error(f"mode must be one of {', '.join(gpu.MODES)}, got {mode!r}")
+    if not isinstance(mode, str) or mode not in contract.MODES:
+        raise Error(f"mode must be one of {', '.join(contract.MODES)}, got {mode!r}")
     return mode
 
 
@@ -87,7 +89,7 @@ class Renderer:
         finally:
             context.release_current(self.ctx)
 
-    def render(self, camera=None, *, size=(1280, 720), mode="smooth", samples=1, far_field=True):
+    def render(self, camera=None, *, size=(1280, 720), mode=SMOOTH, samples=1, far_field=True):
         """The image as a (height, width, 3) uint8 array, sRGB, top row first;
         the map's default view when camera is None.  samples N traces N x N
         rays per pixel; far_field (smooth mode) blends in the far-field
@@ -131,7 +133,7 @@ class Renderer:
         self.close()
 
 
-def render(scene_or_source=None, camera=None, *, size=(1280, 720), mode="smooth", samples=1, far_field=True,
+def render(scene_or_source=None, camera=None, *, size=(1280, 720), mode=SMOOTH, samples=1, far_field=True,
            backend="egl"):
     """One image of a scene (or of any source ``load`` takes; None: the
     bundled aerodrome), as ``Renderer.render`` gives it."""

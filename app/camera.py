@@ -14,10 +14,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from pyrr import Matrix44, vector
 
-from aerotrace import checks
+from aerotrace import checks, contract
 from aerotrace.errors import MapError, UserError
 
-FORMAT = "aerotrace-camera/1"
 
 
 MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
@@ -85,14 +84,14 @@ class Camera:
         return np.stack([(ndc[:, 0] + 1) * width / 2, (1 - ndc[:, 1]) * height / 2], axis=-1)
 
     def to_json(self):
-        return json.dumps({"format": FORMAT, **{k: list(v) if isinstance(v, tuple) else v
+        return json.dumps({"format": contract.CAMERA_FORMAT, **{k: list(v) if isinstance(v, tuple) else v
                                                              for k, v in asdict(self).items()}}, indent=2)
 
     @classmethod
     def from_dict(cls, doc, source="<camera>"):
         """A camera file's document (format aerotrace-camera/1), checked like a map's view."""
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise UserError(f'{source}: not a camera file ("format" must be "{FORMAT}")')
+        if not isinstance(doc, dict) or doc.get("format") != contract.CAMERA_FORMAT:
+            raise UserError(f'{source}: not a camera file ("format" must be "{contract.CAMERA_FORMAT}")')
         return cls(**entry(doc, source, FILE_KEYS)).validate()
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, features
 
+from aerotrace import contract
 from aerotrace import camera as camera_mod
 from aerotrace.color import to_srgb8
 from aerotrace import api, cache, checks, gpu, stopping
@@ -100,7 +101,7 @@ def _picture_options(size=(1280, 720), one_mode=True):
     picture.add_argument("--size", type=_size, default=size, metavar="WxH",
                          help=f"image size in pixels (default {size[0]}x{size[1]})")
     if one_mode:
-        picture.add_argument("--mode", choices=gpu.MODES, default="smooth",
+        picture.add_argument("--mode", choices=contract.MODES, default=contract.SMOOTH,
                              help="smooth: anti-aliased, round joins, true distance (default); paper: the binary "
                                   "predicates (25)")
     picture.add_argument("--samples", type=_samples, default=1, metavar="N",
@@ -115,7 +116,7 @@ def _picture_options(size=(1280, 720), one_mode=True):
 def _add_source(p):
     """The map a command reads.  Positional, so added after a command's own
     positionals (a parent's arguments would come first)."""
-    p.add_argument("map", nargs="?", help="map file (aerotrace-map/1 JSON), X-Plane apt.dat, or OpenStreetMap "
+    p.add_argument("map", nargs="?", help=f"map file ({contract.MAP_FORMAT} JSON), X-Plane apt.dat, or OpenStreetMap "
                                           "Overpass JSON / GeoJSON; default: the bundled aerodrome")
     p.add_argument("--airport", metavar="ICAO", help="any airport by ICAO code (needs bluesky-navdata); "
                                                     "with an apt.dat MAP, the airport in that file")
@@ -150,7 +151,7 @@ def _add_render(sub, backend, force, picture):
                        description="Render a map (default: the bundled aerodrome) to a PNG file.")
     _add_source(r)
     r.add_argument("--out", required=True, help="PNG file to write")
-    r.add_argument("--camera", help="camera JSON file (aerotrace-camera/1); --eye etc. override it")
+    r.add_argument("--camera", help=f"camera JSON file ({contract.CAMERA_FORMAT}); --eye etc. override it")
     r.add_argument("--eye", type=_vector, metavar="X,Y,Z", help="eye position, metres (z > 0)")
     r.add_argument("--look-at", type=_vector, metavar="X,Y,Z", help="point looked at")
     r.add_argument("--up", type=_vector, metavar="X,Y,Z", help="up direction (default 0,0,1)")
@@ -197,7 +198,7 @@ def _add_flyover(sub, backend, force, picture):
                         parents=[picture((640, 360)), backend, force],
                         description="Render a flight path headless to numbered PNG frames, an animated image "
                                     "and, with --video, an H.264 MP4.")
-    fo.add_argument("path", help="flight path (aerotrace-path/1 JSON), e.g. the bundled approach-taxi.path.json")
+    fo.add_argument("path", help=f"flight path ({contract.PATH_FORMAT} JSON), e.g. the bundled approach-taxi.path.json")
     _add_source(fo)
     fo.add_argument("--out", required=True, help="folder for the frames (created if missing)")
     fo.add_argument("--fps", type=_fps, default=10.0,
@@ -388,7 +389,7 @@ def render(args):
     say(f"{out}: {w}x{h} {args.mode}, {args.samples}x{args.samples} samples, {_segments(sc.table)}, "
         f"{sc.grid.shape[0]}x{sc.grid.shape[1]} domains, {tested / (w * h):.2f} tested per pixel, "
         f"{seconds:.2f} s on {context.renderer_name(ctx)}")
-    if args.far_field and args.mode == "smooth" and renderer.far_field() is None:
+    if args.far_field and args.mode == contract.SMOOTH and renderer.far_field() is None:
         say("far field: off, the grid is too large for one texture (choose a larger --cell-size)")
     return 0
 
@@ -575,7 +576,7 @@ def write_figures(args):
     folder = Path(args.out)
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder} exists and is not a folder")
-    names = [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in gpu.MODES]
+    names = [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in contract.MODES]
     taken = [n for n in names if os.path.lexists(folder / n)]
     if taken and not args.force:
         raise UserError(f"{folder / taken[0]} exists; pass --force to overwrite")

@@ -15,7 +15,8 @@ from aerotrace.method import geometry, surfaces, winding
 from aerotrace.scene.domains import GRID_COLOR
 from aerotrace.method.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
 from aerotrace.frame import Frame
-from aerotrace.codes import CAPS, END_IS_END, LINE, START_IS_END
+from aerotrace import contract
+from aerotrace.contract import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
 
@@ -129,12 +130,12 @@ def decode(table, entry):
     """List entries (aerotrace.scene.domains) -> (is_marker, segment, polyline, winding at r
     for markers, r left of the chord and lens(r) for area edges)."""
     entry = entry.astype(np.int64)
-    marker = entry >= domains.MARKER
-    seg = np.where(marker, 0, entry & domains.SEGMENT_MASK)
-    polyline = np.where(marker, (entry >> domains.MARKER_SHIFT) & domains.MARKER_POLYLINE_MASK, table.polyline[seg])
-    w = np.where(marker, ((entry & domains.WINDING_MASK) ^ 0x80) - 0x80, 0)        # sign-extended int8
-    return (marker, seg, polyline, w, (entry & domains.LEFT_BIT) != 0,
-            ((entry >> domains.LENS_SHIFT) & 3) - 1)
+    marker = entry >= contract.MARKER
+    seg = np.where(marker, 0, entry & contract.SEGMENT_MASK)
+    polyline = np.where(marker, (entry >> contract.MARKER_SHIFT) & contract.MARKER_POLYLINE_MASK, table.polyline[seg])
+    w = np.where(marker, ((entry & contract.WINDING_MASK) ^ 0x80) - 0x80, 0)        # sign-extended int8
+    return (marker, seg, polyline, w, (entry & contract.LEFT_BIT) != 0,
+            ((entry >> contract.LENS_SHIFT) & 3) - 1)
 
 
 def _flat_hits(camera, width, height):
@@ -181,7 +182,7 @@ def fill_edge(table, fringe, seg, r, r_left, r_lens, p0, jx, jy, mode):
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
     hits = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
-    if mode == "smooth":
+    if mode == contract.SMOOTH:
         dist, across = edge_distance(p0, p1, p2, v1, v2)
         hits[:, 0] = dist
         hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * fringe)
@@ -212,7 +213,7 @@ def edge_distance(p0, p1, p2, v1, v2):
     return dist, u * across_chord[:, :1] + n * across_chord[:, 1:]
 
 
-def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False):
+def render(table, grid, camera, size, mode=contract.SMOOTH, samples=1, show_grid=False):
     """Reference image for the same arguments as the GPU renderer."""
     width, height = size
     n = int(samples)
@@ -225,7 +226,7 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
     _, ddx, ddy = camera.rays(fw_, fh_)
     spread = max(abs(ddx[2]) + abs(ddy[2]), 1e-12)
     vz = v[:, 2]
-    ground = (vz < 0).astype(np.float64) if mode == "paper" else np.clip(0.5 - vz / spread, 0.0, 1.0)
+    ground = (vz < 0).astype(np.float64) if mode == contract.PAPER else np.clip(0.5 - vz / spread, 0.0, 1.0)
     rgb = table.sky + (colour - table.sky) * ground[:, None]
 
     rgb = rgb.reshape(fh_, fw_, 3)[::-1].reshape(height, n, width, n, 3).mean(axis=(1, 3))
@@ -236,7 +237,7 @@ def render(table, grid, camera, size, mode="smooth", samples=1, show_grid=False)
 def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
     """(dist, fw, factor) of each (pixel, segment) pair; dist inf where the
     segment cannot colour the pixel."""
-    if mode == "paper":
+    if mode == contract.PAPER:
         return paper_hit(table, seg, p0)
     # The shader's cheap rejection, conservative: beyond its reach from the
     # chord (aerotrace.scene.domains.reach, the grid's own bound) a segment covers nothing.
@@ -269,7 +270,7 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
     dist, fw, factor = hits[first].T
     finite = np.where(np.isfinite(dist), dist, 1e30)
     rings = table.rings[g_pl]
-    if mode == "paper":
+    if mode == contract.PAPER:
         cover = [((dist >= rings[:, a]) & (dist < rings[:, b])).astype(np.float64) for a, b in ((2, 3), (0, 1))]
     else:
         cover = [ring_coverage(finite, rings[:, a], rings[:, b], fw) for a, b in ((2, 3), (0, 1))]
@@ -279,7 +280,7 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
     if len(fill):
         inside = winding.inside(np.add.reduceat(wind, starts)[fill], table.kind[g_pl[fill]])
         cover[fill, 0] = 0.0
-        cover[fill, 1] = (inside.astype(np.float64) if mode == "paper"
+        cover[fill, 1] = (inside.astype(np.float64) if mode == contract.PAPER
                           else np.clip(0.5 + np.where(inside, finite[fill], -finite[fill]) / fw[fill], 0.0, 1.0))
         at = g_pix[fill]
         paint[fill, :3] *= surfaces.variation(table.surface[g_pl[fill]], pos[at], jx[at], jy[at])[:, None]

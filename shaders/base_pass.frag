@@ -3,10 +3,10 @@
 
 // The base pass: the picture without lines (sky, ground, the far field), the
 // ground colour and its weight in the picture for the trace passes, and the
-// depth that routes the pixel to them: TRACE_DEPTH where its list holds
-// anything, one more where it lists a dashed or capped line and two more
-// where its block lists a curved segment (the trace variants with that
-// code), 1 where the base pass is all.
+// depth that routes the pixel to them: its trace class's (TRACE_DEPTHS, by
+// the class's bits: STYLED_CLASS where it lists a dashed or capped line,
+// CURVED_CLASS where its block lists a curved segment: the trace variants
+// with that code) where its list holds anything, 1 where the base pass is all.
 layout(location = 1) out vec4 under;
 
 void main() {
@@ -18,10 +18,9 @@ void main() {
     bool curved;
     uint head = list_head(px.cell, curved);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;
-    // Cells with dashes or caps, and cells of blocks with curved segments, go
-    // to the trace variants that have their code (passes.trace_depth); cells
-    // one area covers whole to the cover pass.
+    // Cells one area covers whole go to the cover pass (contract.trace_depth).
+    uint trace_class = ((head >> STYLED_SHIFT) & 1u) * STYLED_CLASS + uint(curved) * CURVED_CLASS;
     gl_FragDepth = !listed ? 1.0
                  : ((head >> COVERED_SHIFT) & 1u) != 0u ? COVER_DEPTH
-                 : TRACE_DEPTH * float(1u + ((head >> STYLED_SHIFT) & 1u) + 2u * uint(curved));
+                 : TRACE_DEPTHS[trace_class];
 }

@@ -84,11 +84,11 @@ void add_tap(inout Taps t, vec4 tap, int k, int taps, vec3 ground) {
 // neighbours, and a pixel's taps lie within one block of its hit point).
 float far_lod(vec2 pos, float width, out bool fine) {
     float lod = log2(width / far_texel) + FAR_LOD_BIAS;
-#if FAR_TIER == 0
+#if FAR_TIER == BOTH_TIERS
     ivec2 block = clamp(ivec2(pos / far_block), ivec2(0), textureSize(far_resident, 0) - 1);
     fine = lod < far_fine && texelFetch(far_resident, block, 0).r > 0.5;
 #else
-    fine = FAR_TIER == 1;
+    fine = FAR_TIER == FINE_TIER;
 #endif
     return lod;
 }
@@ -121,9 +121,9 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     float lod = far_lod(pos, width, fine);
     vec2 first = pos - a.major * (0.5 - 0.5 / float(taps)), step = a.major / float(taps);
     int k = 0;
-#if FAR_TIER == 1
+#if FAR_TIER == FINE_TIER
     do add_tap(t, fine_tap(first + float(k) * step, lod), k, taps, ground); while (++k < taps);
-#elif FAR_TIER == 2
+#elif FAR_TIER == COARSE_TIER
     do add_tap(t, coarse_tap(first + float(k) * step, lod), k, taps, ground); while (++k < taps);
 #else
     // Either tier, by the pixel: each tier's taps in a loop of their own, so a

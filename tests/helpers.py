@@ -15,6 +15,7 @@ import pytest
 
 from PIL import Image
 
+from aerotrace import contract
 from aerotrace.output import image, staged
 from aerotrace.camera import Camera
 
@@ -25,7 +26,7 @@ FIXTURES = TESTS / "fixtures"   # small files of each input format, and the gold
 SHARED_DATA = TESTS.parent.parent / "shared" / "data"
 EDGE = 1e-4          # metres: paper-mode pixels this close to an edge may go either way
 
-MIXED = {"format": "aerotrace-map/1", "background": "#303030", "sky": "#9cc3e6", "polylines": [
+MIXED = {"format": contract.MAP_FORMAT, "background": "#303030", "sky": "#9cc3e6", "polylines": [
     {"points": [[0, 0], [10, 2], [20, 0], [30, 5]], "width": 0.5, "color": "#f2c200", "cap": "square"},
     {"points": [[-2, -2], [10, -2], [10, 10], [-2, 10]], "closed": True, "width": 0.3, "color": "#ffffff",
      "corner_angle": 0},
@@ -36,7 +37,7 @@ MIXED = {"format": "aerotrace-map/1", "background": "#303030", "sky": "#9cc3e6",
      "width": 0.1, "color": "#ff00ff"},
 ]}
 
-STYLED = {"format": "aerotrace-map/1", "background": "#2a2a2a", "polylines": [
+STYLED = {"format": contract.MAP_FORMAT, "background": "#2a2a2a", "polylines": [
     {"points": [[0, 0], [6, 1], [11, 4], [14, 9], [15, 15]], "width": 0.4, "dash": [1.5, 1.0], "dash_phase": 0.4,
      "cap": "butt", "color": "#ffffff"},
     {"points": [[-4, 2], [-2, 8], [3, 12], [9, 13]], "width": 0.25, "double": 0.3, "color": "#f2c200"},
@@ -49,7 +50,7 @@ STYLED = {"format": "aerotrace-map/1", "background": "#2a2a2a", "polylines": [
 
 # Pavements under lines: a smoothed apron with a hole, a straight runway
 # (nonzero), grass ground with its variation.
-FILLED = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass", "areas": [
+FILLED = {"format": contract.MAP_FORMAT, "background": "#5d7a3c", "ground": "grass", "areas": [
     {"rings": [[[-4, -4], [8, -5], [16, -2], [18, 8], [10, 14], [-2, 12]], [[2, 2], [6, 2], [6, 6], [2, 6]]],
      "surface": "concrete", "corner_angle": 70},
     {"rings": [[[-6, 3], [24, 3], [24, 7], [-6, 7]]], "surface": "asphalt", "fill_rule": "nonzero",

@@ -4,6 +4,7 @@ timings themselves come from `aerotrace bench`, not from tests)."""
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.bench import benchmark
 from aerotrace.scene import domains, build
@@ -27,7 +28,7 @@ def test_crop_keeps_local_density(base):
     assert np.array_equal(np.unique(small.polyline), np.arange(len(small.color)))
     assert np.all(np.diff(small.polyline) >= 0)
     g = domains.build(small)
-    assert g.count.max() <= gpu.packing.LONG_LIST
+    assert g.count.max() <= contract.LONG_LIST
 
 
 def test_every_array_of_the_segment_table_is_a_segment_s_or_a_polyline_s(base):

@@ -11,6 +11,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from helpers import CAMERAS, EDGE, MIXED, TESTS, difference, load_png
 from oracles import paper_edge_margin
 
@@ -23,7 +24,7 @@ def run(*args, cwd=None):
 
 
 def write_map(path, polylines, **top):
-    path.write_text(json.dumps({"format": "aerotrace-map/1", **top, "polylines": polylines}))
+    path.write_text(json.dumps({"format": contract.MAP_FORMAT, **top, "polylines": polylines}))
     return path
 
 
@@ -161,7 +162,9 @@ def test_wheel_installs_the_package_aerotrace_with_shaders_and_maps(tmp_path):
     res = subprocess.run([sys.executable, "-m", "aerotrace", "export-web", site / "aerotrace" / "data" / "fig1.json",
                           "--out", web], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert (web / "viewer.js").is_file() and (web / "shaders" / "single_pass.frag").is_file()
+    variants = json.loads((web / "manifest.json").read_text())["variants"]
+    assert (web / "viewer.js").is_file() and (web / "contract.js").is_file()
+    assert variants and all((web / "shaders" / name).is_file() for name in variants)
     where = subprocess.run([sys.executable, "-c", "import aerotrace; print(aerotrace.__file__)"], capture_output=True,
                            text=True, cwd=tmp_path, env=env).stdout
     assert where.startswith(str(site))
@@ -172,7 +175,7 @@ def test_generate_aerodrome(tmp_path):
     res = run("generate-aerodrome", "--seed", 3, "--spacing", 2, "--out", out)
     assert res.returncode == 0, res.stderr
     doc = json.loads(out.read_text())
-    assert doc["format"] == "aerotrace-map/1" and "seed 3" in doc["name"]
+    assert doc["format"] == contract.MAP_FORMAT and "seed 3" in doc["name"]
     assert run("generate-aerodrome", "--out", out).returncode == 2          # exists
     assert run("generate-aerodrome", "--out", tmp_path / "a.png").returncode == 2
     assert run("render", out, "--out", tmp_path / "a.png", "--size", "64x36").returncode == 0
@@ -229,11 +232,11 @@ def test_coordinates_take_negative_numbers_without_equals(tmp_path):
 
 @pytest.mark.parametrize("text, words", [
     ("[" * 5000 + "]" * 5000, "JSON nested 5000 levels deep"),
-    (json.dumps({"format": "aerotrace-map/1", "polylines": [{"points": [[0, 0], [1e300, 0]]}]}),
+    (json.dumps({"format": contract.MAP_FORMAT, "polylines": [{"points": [[0, 0], [1e300, 0]]}]}),
      "beyond 2e+07 m of the origin"),
-    (json.dumps({"format": "aerotrace-map/1", "polylines": [{"points": [[0, 0], [1, 0]], "width": 1e300}]}),
+    (json.dumps({"format": contract.MAP_FORMAT, "polylines": [{"points": [[0, 0], [1, 0]], "width": 1e300}]}),
      '"width" is 1e+300, beyond 10000'),
-    (json.dumps({"format": "aerotrace-map/1", "ground": ["grass"], "polylines": [{"points": [[0, 0], [1, 0]]}]}),
+    (json.dumps({"format": contract.MAP_FORMAT, "ground": ["grass"], "polylines": [{"points": [[0, 0], [1, 0]]}]}),
      '"ground" must be one of'),
 ])
 def test_map_faults_of_magnitude_and_shape(tmp_path, text, words):

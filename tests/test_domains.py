@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from aerotrace import codes
+from aerotrace import contract
 from aerotrace.scene import domains, segments
 from aerotrace.method import geometry
 from aerotrace.map import mapfile
@@ -22,7 +22,7 @@ def random_map(rng, n_lines=40, extent=60.0):
         lines.append({"points": pts[keep].tolist(), "width": float(rng.uniform(0.1, 2.0)),
                       "cap": str(rng.choice(["round", "butt", "square"])),
                       "corner_angle": float(rng.uniform(0, 180))})
-    return mapfile.from_dict({"format": "aerotrace-map/1", "polylines": lines}, "random")
+    return mapfile.from_dict({"format": contract.MAP_FORMAT, "polylines": lines}, "random")
 
 
 @pytest.mark.parametrize("seed, cell", [(1, None), (2, 1.5), (3, 7.0), (4, 0.6)])
@@ -38,7 +38,7 @@ def test_every_band_covering_a_point_is_a_candidate(seed, cell):
     n = len(table)
     p0 = np.repeat(pts, n, axis=0)
     k = np.tile(np.arange(n), len(pts))
-    square = table.cap[table.polyline[k]] == codes.CAPS["square"]
+    square = table.cap[table.polyline[k]] == contract.CAPS["square"]
     limit = (table.w[k] + grid.aa_margin) * np.where(square, np.sqrt(2), 1.0)
     c1, c2, h = geometry.circle_curvatures(table.p1, table.p2, table.v1, table.v2)
     mid = (table.p1 + table.p2) / 2

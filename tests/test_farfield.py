@@ -4,6 +4,7 @@ against the reference, and convergence to the footprint's average far away."""
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.bench import benchmark
 from aerotrace import color
@@ -36,7 +37,7 @@ def bake(renderer, grid_layout, level=0):
 
 # Fine stripes across the view, dashed lines along it and a paved area with a
 # hole: what aliases at grazing angles.
-STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+STRIPES = {"format": contract.MAP_FORMAT, "background": "#5d7a3c", "ground": "grass",
            "areas": [{"rings": [[[0, -30], [600, -30], [600, 30], [0, 30]], [[200, -10], [260, -10], [260, 10],
                                                                             [200, 10]]],
                       "surface": "asphalt", "corner_angle": 0}],
@@ -102,7 +103,7 @@ def test_each_level_is_the_average_of_the_one_below(stripes):
 
 
 # Two marked squares 400 m apart: the grid between them lists nothing.
-GAP = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+GAP = {"format": contract.MAP_FORMAT, "background": "#5d7a3c", "ground": "grass",
        "areas": [{"rings": [[[x, 0], [x + 20, 0], [x + 20, 20], [x, 20]]], "surface": "asphalt"} for x in (0, 400)],
        "polylines": [{"points": [[x + 2, 10], [x + 18, 10]], "width": 0.5, "color": "#ffffff"} for x in (0, 400)]}
 

@@ -19,6 +19,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import aerotrace
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.output import image, staged
 from aerotrace.map import mapfile
@@ -28,7 +29,7 @@ from aerotrace.sources import dispatch
 from aerotrace.web import site
 from helpers import CAMERAS, MIXED, STYLED, difference, leftovers, http_status, load_png, one_line, run, serving, started
 
-SMALL_PATH = {"format": "aerotrace-path/1", "samples": [
+SMALL_PATH = {"format": contract.PATH_FORMAT, "samples": [
     {"t": 0, "eye": [12, -15, 20], "heading": 90, "pitch": -40, "fov": 45},
     {"t": 1, "eye": [12, -12, 18], "heading": 90, "pitch": -40, "fov": 45}]}
 
@@ -476,7 +477,7 @@ def test_an_imported_item_whose_own_normals_fail_gets_derived_ones():
     taken whole, as it is."""
     square = [[0, 0], [10, 0], [10, 10], [0, 10]]
     bad_ring = {"points": square, "normals": [[0, 1], [1, 0], [0, 1], [0, 1]]}     # a cusp at vertex 1
-    doc = {"format": mapfile.FORMAT, "areas": [{"rings": [bad_ring], "color": "#404040"}],
+    doc = {"format": contract.MAP_FORMAT, "areas": [{"rings": [bad_ring], "color": "#404040"}],
            "polylines": [{"points": [[0, 0], [5, 0], [10, 0]], "normals": [[0, 1], [1, 0], [0, 1]], "width": 0.2},
                          {"points": [[0, 1], [0, 1], [3, 1]], "width": 0.2},
                          {"points": [[0, 2], [4, 2]], "normals": [[0, 1], [0, 1]], "width": 0.2}]}
@@ -497,15 +498,15 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
     """A star of 200 lines through one point, 300 overlapping areas: continued
     lists, traced as the numpy reference traces them."""
     if what == "star":
-        doc = {"format": "aerotrace-map/1", "polylines": [
+        doc = {"format": contract.MAP_FORMAT, "polylines": [
             {"points": [[-20 * math.cos(a), -20 * math.sin(a)], [20 * math.cos(a), 20 * math.sin(a)]],
              "width": 0.05, "color": "#ffffff"} for a in np.linspace(0, math.pi, 200, endpoint=False)]}
     else:
-        doc = {"format": "aerotrace-map/1", "areas": [
+        doc = {"format": contract.MAP_FORMAT, "areas": [
             {"rings": [[[-5 + 0.01 * k, -5], [5, -5], [5, 5], [-5, 5]]], "color": f"#{k % 256:02x}8040",
              "corner_angle": 0} for k in range(300)]}
     sc = build.from_map(mapfile.from_dict(doc))
-    assert sc.grid.count.max() > gpu.packing.LONG_LIST
+    assert sc.grid.count.max() > contract.LONG_LIST
     cam = aerotrace.Camera(eye=(0, -3, 4), look_at=(0, 0, 0)).validate()
     r = gpu.Tracer(ctx, sc.table, sc.grid)
     got = r.render(cam, (160, 90)).srgb8()

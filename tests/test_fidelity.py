@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.bench import benchmark, fidelity
 from aerotrace.map import mapfile
@@ -62,7 +63,7 @@ def test_the_extra_views_are_valid_and_their_regions_hold_pixels():
         assert fidelity.region_mask((320, 180), region).sum() > 1000
 
 
-LINES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+LINES = {"format": contract.MAP_FORMAT, "background": "#5d7a3c", "ground": "grass",
          "polylines": [{"points": [[x, -20], [x + 15, 20]], "width": 0.5, "color": "#ffffff"} for x in range(-30, 30, 6)]}
 
 

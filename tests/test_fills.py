@@ -5,8 +5,8 @@ edges on cell borders, self-touching rings; shader against reference."""
 import numpy as np
 import pytest
 
-from aerotrace import codes, gpu
-from aerotrace.scene import domains, build
+from aerotrace import contract, gpu
+from aerotrace.scene import build
 from aerotrace import reference
 from aerotrace.method import geometry, winding
 from aerotrace.map import mapfile
@@ -33,7 +33,7 @@ CASES = {
 
 
 def fill_map(areas, polylines=()):
-    return mapfile.from_dict({"format": "aerotrace-map/1", "background": BACK,
+    return mapfile.from_dict({"format": contract.MAP_FORMAT, "background": BACK,
                               "areas": [{"color": RED, **a} for a in areas], "polylines": list(polylines)}, "fills")
 
 
@@ -41,7 +41,7 @@ def expected_colour(table, points):
     """The direct answer: areas in draw order, each painted where its rings'
     winding number passes its fill rule."""
     colour = np.repeat(table.background[None], len(points), axis=0)
-    for area in np.flatnonzero(table.kind != codes.LINE):
+    for area in np.flatnonzero(table.kind != contract.LINE):
         k = np.flatnonzero(table.polyline == area)
         w = winding_number(points, table.p1[k], table.p2[k], table.v1[k], table.v2[k])
         colour[winding.inside(w, table.kind[area])] = table.color[area, :3]
@@ -51,7 +51,7 @@ def expected_colour(table, points):
 def boundary_distance(table, points):
     """Distance from each point to the nearest edge curve of any area."""
     d = np.full(len(points), np.inf)
-    for k in np.flatnonzero(table.kind[table.polyline] != codes.LINE):
+    for k in np.flatnonzero(table.kind[table.polyline] != contract.LINE):
         ends = (np.repeat(getattr(table, f)[k:k + 1], len(points), axis=0) for f in ("p1", "p2", "v1", "v2"))
         dist, _ = geometry.true_distance(points, *ends)
         d = np.minimum(d, dist)
@@ -102,7 +102,7 @@ def test_cells_fully_inside_list_just_the_marker():
     sc = build.from_map(fill_map([{"rings": [[[0, 0], [100, 0], [100, 80], [0, 80]]], "corner_angle": 0}]),
                         cell_size=2.0)
     g = sc.grid
-    only_marker = (g.count == 1) & (g.index[np.minimum(g.offset, len(g.index) - 1)] >= domains.MARKER)
+    only_marker = (g.count == 1) & (g.index[np.minimum(g.offset, len(g.index) - 1)] >= contract.MARKER)
     assert only_marker.sum() > 1500        # the interior, without a single edge
     inner = g.cell_of(np.array([[50.0, 40.0]]))[0]
     entries = g.candidates(*inner)
@@ -181,7 +181,7 @@ def test_surface_variation_is_subtle_and_averages_out(ctx, surface):
 ])
 def test_bad_areas_are_named(doc, words, where):
     with pytest.raises(MapError) as err:
-        build.from_map(mapfile.from_dict({"format": "aerotrace-map/1", **doc}, "bad.json"))
+        build.from_map(mapfile.from_dict({"format": contract.MAP_FORMAT, **doc}, "bad.json"))
     assert words in str(err.value)
     for key, value in where.items():
         assert getattr(err.value, key) == value

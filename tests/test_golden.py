@@ -7,6 +7,7 @@ a diff picture (differences in red, amplified) to tests/out/.
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace import camera
 from aerotrace.scene import build
@@ -25,7 +26,7 @@ def aerodrome():
     return build.load()
 
 
-@pytest.mark.parametrize("mode", gpu.MODES)
+@pytest.mark.parametrize("mode", contract.MODES)
 @pytest.mark.parametrize("view", ["approach", "threshold", "apron"])
 def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
     from aerotrace.camera import top_down
@@ -52,7 +53,7 @@ def demo_views(sc, size):
     }
 
 
-@pytest.mark.parametrize("mode", gpu.MODES)
+@pytest.mark.parametrize("mode", contract.MODES)
 @pytest.mark.parametrize("view", ["default", "apron", "taxi"])
 def test_demo_map(ctx, demo, regen_golden, view, mode):
     size = (480, 270)
@@ -72,7 +73,7 @@ def test_osmesa_matches_the_egl_golden(osmesa_ctx, demo, regen_golden):
 
 def test_figures(ctx, tmp_path, regen_golden):
     written = list(figures.write_all(ctx, tmp_path, (300, 300)))
-    assert sorted(p.name for p in written) == sorted(f"{f}_{m}.png" for f in figures.FIGURES for m in gpu.MODES)
+    assert sorted(p.name for p in written) == sorted(f"{f}_{m}.png" for f in figures.FIGURES for m in contract.MODES)
     for path in written:
         check_golden(path.stem, load_png(path), regen_golden)
 

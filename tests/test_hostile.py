@@ -19,6 +19,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import aerotrace
+from aerotrace import contract
 from aerotrace import checks, stopping
 from aerotrace.errors import UserError
 from aerotrace.output import image, staged
@@ -34,7 +35,7 @@ NOBODY = 65534       # the unprivileged user's id
 
 def _path(tmp_path, times, name="p.path.json"):
     path = tmp_path / name
-    path.write_text(json.dumps({"format": "aerotrace-path/1", "samples": [
+    path.write_text(json.dumps({"format": contract.PATH_FORMAT, "samples": [
         {"t": t, "eye": [12, -15 + k, 20], "heading": 90, "pitch": -40, "fov": 45} for k, t in enumerate(times)]}))
     return path
 
@@ -491,7 +492,7 @@ def test_json_takes_no_nan(tmp_path):
                                      ((-2e7, 2e7 - 30), (-2e7 + 60, 2e7))])
 def test_a_map_at_the_coordinate_limit_has_valid_views(tmp_path, corners):
     (x0, y0), (x1, y1) = corners
-    doc = {"format": "aerotrace-map/1", "polylines": [
+    doc = {"format": contract.MAP_FORMAT, "polylines": [
         {"points": [[x0, y0], [x1, y1]], "width": 1.0, "color": "#ffffff"}]}
     path = tmp_path / "edge.json"
     path.write_text(json.dumps(doc))

@@ -5,7 +5,7 @@ back the segment table and the domain grid."""
 import numpy as np
 import pytest
 
-from aerotrace import codes
+from aerotrace import contract
 from aerotrace.map import mapfile
 from aerotrace.scene import build
 from aerotrace.gpu import packing
@@ -79,7 +79,7 @@ def test_list_entries_decode_to_segments_and_markers(packed):
     sc, p, d = packed
     entries = sc.grid.index.astype(np.int64)
     marker = (entries & d["MARKER"]) != 0
-    assert marker.any() == (sc.table.kind != codes.LINE).any()
+    assert marker.any() == (sc.table.kind != contract.LINE).any()
     segment = entries[~marker] & d["SEGMENT_MASK"]
     assert segment.max() < len(sc.table)
     area = (entries[marker] >> d["MARKER_SHIFT"]) & d["MARKER_POLYLINE_MASK"]
@@ -152,13 +152,13 @@ def test_every_generated_define_is_used_by_a_shader():
 
 
 def test_every_pass_is_an_entry_file_over_the_trace_library():
-    """programs.PASSES names exactly the shaders that include trace.glsl, each
+    """contract.PASSES names exactly the shaders that include trace.glsl, each
     with one main() of its own, and the library has none."""
     from importlib import resources
     from aerotrace.gpu import programs
     folder = resources.files("aerotrace.shaders")
     over_trace = {f.name for f in folder.iterdir() if f.name.endswith(".frag")
                   and '#include "trace.glsl"' in f.read_text(encoding="utf-8")}
-    assert over_trace == set(programs.PASSES)
-    for name in programs.PASSES:
+    assert over_trace == set(contract.PASSES)
+    for name in contract.PASSES:
         assert programs.shader_source(name).count("void main()") == 1

@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace.map import mapfile, polylines
 from aerotrace.errors import MapError
 
 
 def line(points, **kw):
-    return mapfile.from_dict({"format": "aerotrace-map/1", "polylines": [{"points": points, **kw}]}, "m.json")
+    return mapfile.from_dict({"format": contract.MAP_FORMAT, "polylines": [{"points": points, **kw}]}, "m.json")
 
 
 def test_open_polyline_bisector_and_straight_ends():

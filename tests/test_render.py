@@ -4,6 +4,7 @@ renderer's own invariants (tiles, supersampling, backends)."""
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.map import mapfile
 from aerotrace import reference
@@ -103,7 +104,7 @@ def test_supersampled_reference_agrees(renderer, mixed):
 def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, name):
     sc = build.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
     cam = CAMERAS["oblique"]
-    for mode in gpu.MODES:
+    for mode in contract.MODES:
         a = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
         b = gpu.Tracer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
         assert np.abs(a.srgb8().astype(int) - b.srgb8().astype(int)).max() <= 1

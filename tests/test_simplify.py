@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace.scene import domains, segments
 from aerotrace.method import geometry
 from aerotrace.map import mapfile, polylines, simplify
@@ -143,7 +144,7 @@ def test_a_wrong_tolerance_is_refused(bad):
 
 
 def _map(polylines_):
-    return mapfile.from_dict({"format": mapfile.FORMAT, "polylines": polylines_}, "m.json")
+    return mapfile.from_dict({"format": contract.MAP_FORMAT, "polylines": polylines_}, "m.json")
 
 
 def test_the_table_counts_given_and_traced_segments():

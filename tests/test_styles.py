@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace import reference
 from aerotrace.method import geometry
@@ -12,7 +13,7 @@ from aerotrace.camera import Camera
 
 
 def make(polylines, **kw):
-    return build.from_map(mapfile.from_dict({"format": "aerotrace-map/1", "background": "#000000",
+    return build.from_map(mapfile.from_dict({"format": contract.MAP_FORMAT, "background": "#000000",
                                              "polylines": polylines}, "styles"), **kw)
 
 
@@ -74,7 +75,7 @@ def test_dashes_run_through_vertices_with_their_lengths():
 
 def test_double_line_has_its_gap(ctx):
     sc = make([{"points": [[-20, 0], [20, 0]], "width": 0.2, "double": 0.3, "color": "#ffffff"}])
-    for mode in gpu.MODES:
+    for mode in contract.MODES:
         assert centre_pixel(ctx, sc, 0, 0, mode, half=0.2).max() < 0.01            # the gap
         assert centre_pixel(ctx, sc, 0, 0.25, mode, half=0.2).min() > 0.99         # a line: 0.15 .. 0.35
         assert centre_pixel(ctx, sc, 0, 0.45, mode, half=0.2).max() < 0.01         # outside
@@ -83,7 +84,7 @@ def test_double_line_has_its_gap(ctx):
 def test_bordered_line_shows_its_border(ctx):
     sc = make([{"points": [[-20, 0], [20, 0]], "width": 0.4, "border": {"width": 0.1, "color": "#ff0000"},
                 "color": "#00ff00"}])
-    for mode in gpu.MODES:
+    for mode in contract.MODES:
         core = centre_pixel(ctx, sc, 0, 0.1, mode, half=0.1)
         border = centre_pixel(ctx, sc, 0, 0.25, mode, half=0.1)
         assert core[1] > 0.99 and core[0] < 0.01
@@ -117,5 +118,5 @@ def test_draw_order_before_file_order(ctx):
 ])
 def test_style_faults(bad, words):
     with pytest.raises(mapfile.MapError) as err:
-        mapfile.from_dict({"format": "aerotrace-map/1", "polylines": [{"points": [[0, 0], [1, 0]], **bad}]}, "m")
+        mapfile.from_dict({"format": contract.MAP_FORMAT, "polylines": [{"points": [[0, 0], [1, 0]], **bad}]}, "m")
     assert words in str(err.value) and err.value.polyline == 0

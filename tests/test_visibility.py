@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.gpu import footprint, visibility
 from aerotrace.map import mapfile
@@ -122,7 +123,7 @@ def test_taps_reach_the_map_ahead_and_not_the_one_behind():
     assert visibility.taps_can_reach(above, 96, 54, LO, HI)
 
 
-STRIPES = {"format": "aerotrace-map/1", "background": "#5d7a3c", "ground": "grass",
+STRIPES = {"format": contract.MAP_FORMAT, "background": "#5d7a3c", "ground": "grass",
            "areas": [{"rings": [[[0, -30], [600, -30], [600, 30], [0, 30]]], "surface": "asphalt"}],
            "polylines": [{"points": [[x, -25], [x, 25]], "width": 0.6, "color": "#ffffff", "cap": "butt"}
                          for x in range(10, 600, 7)]
@@ -232,8 +233,8 @@ def test_a_frame_is_the_same_without_what_it_does_not_need(stripes, monkeypatch,
 
 TIER_FRAMES = {   # camera, and the far field's tier its squares with taps read alone
     "above, metres a pixel": (Camera(eye=(300, 0, 300), look_at=(300, 0, 0), up=(0, 1, 0), fov=40),
-                              visibility.FINE_TIER),
-    "high above": (FRAMES["high above"][0], visibility.COARSE_TIER),
+                              contract.FINE_TIER),
+    "high above": (FRAMES["high above"][0], contract.COARSE_TIER),
 }
 
 
@@ -249,7 +250,7 @@ def test_squares_that_read_one_tier_of_the_far_field_draw_what_either_would(stri
     def either(*args, **kwargs):
         p = plan(*args, **kwargs)
         assert any(r.far and r.tier == tier for r in p.rects)
-        return visibility.Plan(rects=tuple(dataclasses.replace(r, tier=visibility.BOTH_TIERS) for r in p.rects),
+        return visibility.Plan(rects=tuple(dataclasses.replace(r, tier=contract.BOTH_TIERS) for r in p.rects),
                                layers=p.layers)
     monkeypatch.setattr(visibility, "plan", either)
     assert np.array_equal(stripes.render(camera, size, far_field=True).rgb, planned)

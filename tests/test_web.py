@@ -15,6 +15,7 @@ import urllib.request
 import numpy as np
 import pytest
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace import camera
 from aerotrace.scene import build
@@ -22,6 +23,7 @@ from aerotrace.output import image
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, packing, programs
 from aerotrace.web import browser, site
+from aerotrace.flight import controls as flight, display
 from helpers import CAMERAS, EDGE, FILLED, OUT, SHARED_DATA, STYLED, diff_picture, difference, load_png
 from oracles import paper_edge_margin
 
@@ -35,9 +37,34 @@ def open_view(page, url, timeout_ms=180_000):
     return page.evaluate("window.aerotrace.error")
 
 
+# A function of the page's modules called in the page (the module instances it
+# runs): its value, or the message of what it threw.
+CALL = """async ([module, name, args]) => {
+  const m = await import(`./${module}`);
+  try { return await m[name](...args); } catch (e) { return e.message; }
+}"""
+# The canvas as presented, read back: RGBA rows bottom-up, base64.
+PIXELS = """async () => {
+  const { elements, state } = await import("./state.js");
+  const gl = state.gl, canvas = elements.canvas;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  const data = new Uint8Array(canvas.width * canvas.height * 4);
+  gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, data);
+  let text = "";
+  for (let i = 0; i < data.length; i += 0x8000) text += String.fromCharCode.apply(null, data.subarray(i, i + 0x8000));
+  return { width: canvas.width, height: canvas.height, rgba: btoa(text) };
+}"""
+# The page's dynamic resolution over a list of frames, from the manifest's constants.
+RESOLUTION = """async (frames) => {
+  const { Resolution } = await import("./resolution.js"), { state } = await import("./state.js");
+  const r = new Resolution(state.manifest.resolution);
+  return frames.map((f) => r.next(...f));
+}"""
+
+
 def canvas_pixels(page):
     """The canvas as presented: (h, w, 3) uint8, top row first."""
-    got = page.evaluate("window.aerotrace.pixels()")
+    got = page.evaluate(PIXELS)
     rgba = np.frombuffer(base64.b64decode(got["rgba"]), np.uint8).reshape(got["height"], got["width"], 4)
     return np.ascontiguousarray(rgba[::-1, :, :3])
 
@@ -73,13 +100,15 @@ def exports(tmp_path_factory, ctx):
 
 def test_the_page_is_small_modules_each_reached_from_its_entry():
     """The page's modules (app/web/page) each under 300 lines, every one
-    reached by the imports from viewer.js, and every name imported exported
-    by its module: a page that cannot load is caught before a browser runs."""
+    reached by the imports from viewer.js (contract.js, written at export,
+    among them), and every name imported exported by its module: a page that
+    cannot load is caught before a browser runs."""
     import re
     page = site.PAGE
     modules = {f.name: f.read_text(encoding="utf-8") for f in page.iterdir() if f.name.endswith(".js")}
     assert set(site.PAGE_FILES) == {"index.html", *modules}
     assert all(text.count("\n") <= 300 for text in modules.values())
+    modules[site.CONTRACT_JS] = contract.page_module()
     reached, todo = set(), ["viewer.js"]
     while todo:
         name = todo.pop()
@@ -92,25 +121,47 @@ def test_the_page_is_small_modules_each_reached_from_its_entry():
     assert reached == set(modules)
 
 
+def test_the_page_writes_none_of_the_contracts_facts():
+    """The formats, shader names, modes, units and keys the page shares with
+    the desktop come from contract.js and the manifest: none is written in
+    the page's own modules."""
+    import re
+    facts = [contract.WEB_FORMAT, contract.PATH_FORMAT, contract.CAMERA_FORMAT, contract.SMOOTH, contract.PAPER,
+             *contract.PASSES, contract.FULLSCREEN_VERT, contract.PRESENT_FRAG,
+             *display.OSD["lines"], *display.OSD["far"].values()]
+    for f in site.PAGE.iterdir():
+        text = f.read_text(encoding="utf-8")
+        strings = re.findall(r'"([^"\\\n]*)"|`([^`\n]*)`', text)
+        said = {a or b for a, b in strings}
+        assert not [fact for fact in facts if any(fact in s for s in said)], f.name
+        assert not re.search(r"TEXTURE0 \+ \d|\bunit(s)?\.\w+", text), f.name
+
+
 def test_export_writes_the_packed_scene_and_es_shaders(exports):
     sc, folder = exports("styled", doc=STYLED)
     doc = json.loads((folder / "manifest.json").read_text())
-    assert doc["format"] == site.FORMAT and doc["segments"] == len(sc.table)
+    assert doc["format"] == contract.WEB_FORMAT and doc["segments"] == len(sc.table)
     packed = packing.pack_scene(sc.table, sc.grid)
-    for name in packing.TEXTURES:
+    for name in contract.TEXTURES:
         info, array = doc["textures"][name], getattr(packed, name)
         data = np.fromfile(folder / info["file"], dtype="<u4" if info["type"] == "u32" else "<f4")
         assert info["items"] * info["components"] == data.size == array.size
         assert np.array_equal(data.view(array.dtype).reshape(array.shape), array)
     want = programs.scene_uniforms(packed, sc.table)
     assert all(list(np.atleast_1d(v)) == list(np.atleast_1d(want[k])) for k, v in doc["uniforms"].items())
+    assert sorted(p.name for p in (folder / "shaders").iterdir()) == sorted(site.SHADERS)
     for name in site.SHADERS:
         text = (folder / "shaders" / name).read_text()
         assert text.startswith("#version 300 es\n") and "#version 330" not in text and "#include" not in text
-    for name in site.PAGE_PASSES:
-        assert all(f"#define {k} " in (folder / "shaders" / name).read_text() for k in packing.shader_defines())
-    assert doc["variants"]["smooth-base-far"] == {"shader": programs.BASE_PASS,
-                                                  "defines": programs.variant_defines("smooth", far_field=True)}
+    assert set(doc["variants"]) == set(site.SHADERS) - {contract.FULLSCREEN_VERT, contract.PRESENT_FRAG}
+    for name, (frame_pass, selection, far) in site.variants(True).items():
+        text = (folder / "shaders" / name).read_text()
+        assert all(f"#define {k} {v}\n" in text for k, v in {**packing.shader_defines(), **selection}.items())
+        assert doc["variants"][name] == {"pass": frame_pass, "far": far}
+    base = doc["frames"][contract.SMOOTH]["far"]["base"]
+    assert doc["variants"][base] == {"pass": contract.BASE_PASS, "far": True}
+    assert "#define FAR_FIELD 1\n" in (folder / "shaders" / base).read_text()
+    assert (folder / site.CONTRACT_JS).read_text() == contract.page_module()
     far = doc["far_field"]
     coarse, fine = ([load_png(folder / f) for f in far[tier]] for tier in ("coarse", "fine"))
     assert len(fine) == far["coarse_level"] + 1 and len(coarse) + far["coarse_level"] == farfield.LEVELS + 1
@@ -122,19 +173,12 @@ def test_export_writes_the_packed_scene_and_es_shaders(exports):
 
 @pytest.mark.skipif(shutil.which("glslangValidator") is None, reason="glslangValidator (glslang-tools) is absent")
 def test_every_variant_compiles_as_glsl_es(exports, tmp_path):
-    """Each variant the page may draw with, as the page assembles it, is
-    valid GLSL ES 3.00 (the browser tests compile only those they use)."""
+    """Each shader the page may compile, as the export wrote it, is valid
+    GLSL ES 3.00 (the browser tests compile only those they use)."""
     _, folder = exports("styled", doc=STYLED)
-    doc = json.loads((folder / "manifest.json").read_text())
-    for name, variant in doc["variants"].items():
-        head, rest = (folder / "shaders" / variant["shader"]).read_text().split("\n", 1)
-        path = tmp_path / f"{name}.frag"
-        path.write_text("\n".join([head, *(f"#define {k} {v}" for k, v in variant["defines"].items()), rest]))
-        res = subprocess.run(["glslangValidator", str(path)], capture_output=True, text=True)
-        assert res.returncode == 0, f"{name}: {res.stdout}"
-    for name in ("fullscreen.vert", "present.frag"):
+    for name in site.SHADERS:
         res = subprocess.run(["glslangValidator", str(folder / "shaders" / name)], capture_output=True, text=True)
-        assert res.returncode == 0, res.stdout
+        assert res.returncode == 0, f"{name}: {res.stdout}"
 
 
 def test_export_and_serve_commands(tmp_path):
@@ -152,7 +196,7 @@ def test_export_and_serve_commands(tmp_path):
         url = line.split(" at ")[1].split()[0]
         assert url.startswith("http://127.0.0.1:")
         with urllib.request.urlopen(url + "manifest.json", timeout=30) as reply:
-            assert json.load(reply)["format"] == site.FORMAT
+            assert json.load(reply)["format"] == contract.WEB_FORMAT
         with urllib.request.urlopen(url + "viewer.js", timeout=30) as reply:
             assert reply.headers["Content-Type"].startswith("text/javascript")
     finally:
@@ -368,7 +412,7 @@ def test_screenshot_camera_reproduces_with_render(served, page, tmp_path):
         download.save_as(path)
     assert sorted(files) == ["json", "png"]
     shot = json.loads(files["json"].read_text())
-    assert shot["format"] == camera.FORMAT and shot["eye"] != list(cam.eye)
+    assert shot["format"] == contract.CAMERA_FORMAT and shot["eye"] != list(cam.eye)
     source = tmp_path / "styled.json"
     source.write_text(json.dumps(STYLED))
     out = tmp_path / "again.png"
@@ -413,7 +457,7 @@ def test_replay_takes_only_checked_paths_of_its_own_site(served, exports, page):
     for name, samples in (("strings", [{**sample, "eye": ["12", "-15", "20"]}]),
                           ("below", [{**sample, "eye": [12, -15, -1]}]),
                           ("backwards", [{**sample, "t": 1}, sample])):
-        (folder / f"{name}.path.json").write_text(json.dumps({"format": "aerotrace-path/1", "samples": samples}))
+        (folder / f"{name}.path.json").write_text(json.dumps({"format": contract.PATH_FORMAT, "samples": samples}))
     for replay, words in (("data:application/json,{}", "a file of this site"),
                           ("http://127.0.0.2:9/x.path.json", "a file of this site"),
                           ("//127.0.0.2/x.path.json", "a file of this site"),
@@ -519,18 +563,20 @@ def test_page_screenshot_for_the_readme(served, chromium):
 def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
     """Parity: the page's ports of Python rules give what Python gives on
     the same inputs: the flight's step, a path's sampling and its checks,
-    the dynamic resolution (with the page's least scale) and the frame
-    statistics."""
-    from aerotrace.flight import controls as flight_mod, display, flightpath, resolution
+    the dynamic resolution (with the page's least scale), the frame
+    statistics and the on-screen display's templates."""
+    from aerotrace.flight import flightpath, resolution
     _, url = served("styled", doc=STYLED)
     assert open_view(page, url + "?osd=0") is None
-    js = lambda call, *args: page.evaluate(f"args => window.aerotrace.parity.{call}(...args)", list(args))
+    modules = {"flightStep": "flight.js", "pathAt": "flight.js", "checkSamples": "flight.js",
+               "frameStats": "resolution.js", "fill": "display.js"}
+    js = lambda call, *args: page.evaluate(CALL, [modules[call], call, list(args)])
     rng = np.random.default_rng(5)
     for _ in range(20):
-        f = flight_mod.Flight(position=tuple(rng.uniform([-500, -500, 0.5], [500, 500, 800])),
+        f = flight.Flight(position=tuple(rng.uniform([-500, -500, 0.5], [500, 500, 800])),
                               heading=float(rng.uniform(0, 360)), pitch=float(rng.uniform(-80, 80)),
                               speed=float(rng.uniform(0.2, 4)), fov=float(rng.uniform(20, 90)))
-        inp = flight_mod.Inputs(forward=float(rng.choice([-1, 0, 1])), right=float(rng.choice([-1, 0, 1])),
+        inp = flight.Inputs(forward=float(rng.choice([-1, 0, 1])), right=float(rng.choice([-1, 0, 1])),
                                 up=float(rng.choice([-1, 0, 1])), look_dx=float(rng.normal(0, 40)),
                                 look_dy=float(rng.normal(0, 40)), scroll=float(rng.integers(-2, 3)),
                                 fast=bool(rng.integers(2)))
@@ -546,17 +592,18 @@ def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
                {"t": 2.0, "eye": [110, 20, 30], "heading": 20, "pitch": -10},
                {"t": 5.5, "eye": [300, -40, 5], "heading": -170, "pitch": 0, "fov": 30}]
     good = tmp_path / "good.path.json"
-    good.write_text(json.dumps({"format": flightpath.FORMAT, "samples": samples}))
+    good.write_text(json.dumps({"format": contract.PATH_FORMAT, "samples": samples}))
     path = flightpath.FlightPath.load(good)
-    checked = js("checkSamples", samples)
+    checked = js("checkSamples", samples, "path")
     for t in (-1.0, 0.0, 0.7, 2.0, 3.3, 5.5, 9.0):
         want, got = path.at(t), js("pathAt", checked, t)
         assert np.allclose(got["position"], want.position, atol=1e-9)
         assert np.allclose([got["heading"], got["pitch"], got["fov"]], [want.heading, want.pitch, want.fov],
                            atol=1e-9)
     shifted = tmp_path / "shifted.path.json"          # a path's clock starts at its first sample, whatever its time
-    shifted.write_text(json.dumps({"format": flightpath.FORMAT, "samples": [{**s, "t": s["t"] - 10} for s in samples]}))
-    path, checked = flightpath.FlightPath.load(shifted), js("checkSamples", [{**s, "t": s["t"] - 10} for s in samples])
+    shifted.write_text(json.dumps({"format": contract.PATH_FORMAT, "samples": [{**s, "t": s["t"] - 10} for s in samples]}))
+    path, checked = flightpath.FlightPath.load(shifted), js("checkSamples", [{**s, "t": s["t"] - 10} for s in samples],
+                                                             "path")
     for t in (-1.0, 0.7, 3.3, 9.0):
         assert np.allclose(js("pathAt", checked, t)["position"], path.at(t).position, atol=1e-9)
     bad = [dict(samples[1], t=1.0), dict(samples[1], eye=[0, 0, -1]), dict(samples[1], eye=[0, 0, 0]),
@@ -564,17 +611,22 @@ def test_the_pages_rules_are_the_desktops(served, page, tmp_path, monkeypatch):
     why = ["must not decrease", "above the plane", "above the plane", None, None, "needs t, eye"]
     for k, (sample, reason) in enumerate(zip(bad, why)):
         rejected = tmp_path / f"bad{k}.path.json"
-        rejected.write_text(json.dumps({"format": flightpath.FORMAT, "samples": samples[:2] + [sample]}))
+        rejected.write_text(json.dumps({"format": contract.PATH_FORMAT, "samples": samples[:2] + [sample]}))
         with pytest.raises(UserError, match=reason):
             flightpath.FlightPath.load(rejected)
-        said = js("checkSamples", samples[:2] + [sample])
+        said = js("checkSamples", samples[:2] + [sample], "path")
         assert isinstance(said, str) and (reason or "") in said, (sample, said)
     monkeypatch.setattr(resolution, "MIN_SCALE", resolution.WEB_MIN_SCALE)
     frames = [[float(ms), float(drawn), True] for ms, drawn in zip(rng.uniform(5, 200, 30), rng.uniform(0.1, 1, 30))]
     frames += [[40.0, 0.5, False], [300.0, 0.5, True], [0.0, 0.5, True]]
     r = resolution.Resolution()
-    assert np.allclose(js("resolution", frames), [r.next(*f) for f in frames], atol=1e-12)
+    assert np.allclose(page.evaluate(RESOLUTION, frames), [r.next(*f) for f in frames], atol=1e-12)
     log = [[float(ms), float(s)] for ms, s in zip(rng.uniform(5, 90, 41), rng.uniform(0.1, 1, 41))]
     want = display.frame_stats(log)
     got = js("frameStats", log)
     assert got.keys() == want.keys() and np.allclose([got[k] for k in want], list(want.values()), rtol=1e-12)
+    values = {"name": "LFPG", "mode": contract.PAPER, "far_field": "   [far field]", "grid": "", "heat": "   [heat]",
+              **{key: float(v) for key, v in zip(("fps", "frame_ms", "scale", "x", "y", "z", "heading", "pitch", "speed",
+                                                  "tested"), rng.uniform(-5000, 5000, 10))}}
+    for template in display.OSD["lines"]:
+        assert js("fill", template, values) == template.format(**values)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pyproj import Geod
 
-from aerotrace import codes, gpu
+from aerotrace import contract, gpu
 from aerotrace import reference
 from aerotrace.method import geometry
 from aerotrace.map import mapfile
@@ -423,4 +423,4 @@ def test_real_airports_import_whole(icao):
     sc = build.from_map(mapfile.from_dict(doc, icao))      # no validation fault anywhere
     least, most = TRACED[icao]
     assert least < len(sc.table) <= most
-    assert len(doc["areas"]) >= 50 and int((sc.table.kind != codes.LINE).sum()) == len(doc["areas"])
+    assert len(doc["areas"]) >= 50 and int((sc.table.kind != contract.LINE).sum()) == len(doc["areas"])

@@ -11,7 +11,7 @@ import time
 import moderngl
 import numpy as np
 
-from aerotrace import gpu
+from aerotrace import contract, gpu
 from aerotrace import camera
 from aerotrace.scene import domains, build
 from aerotrace.gpu import context
@@ -82,13 +82,13 @@ class Timer:
 
 
 def _fullscreen(ctx, fragment):
-    program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"), fragment_shader=fragment)
+    program = ctx.program(vertex_shader=gpu.shader_source(contract.FULLSCREEN_VERT), fragment_shader=fragment)
     return program, ctx.vertex_array(program, [])
 
 
 class FlatFill:
     def __init__(self, ctx, background):
-        self.program, self.vao = _fullscreen(ctx, gpu.shader_source("flat.frag"))
+        self.program, self.vao = _fullscreen(ctx, gpu.shader_source(contract.FLAT_FRAG))
         self.program["background"].value = tuple(background)
 
     def draw(self, fbo, size):
@@ -110,7 +110,7 @@ class RasterPlane:
         fbo = ctx.framebuffer(color_attachments=[self.texture])
         square = camera.top_down(lo, lo + self.size_m, margin=1.0)
         start = time.perf_counter()
-        renderer.draw(fbo, square, (texels, texels), "smooth")
+        renderer.draw(fbo, square, (texels, texels), contract.SMOOTH)
         ctx.finish()
         self.bake_s = time.perf_counter() - start
         fbo.release()
@@ -118,7 +118,7 @@ class RasterPlane:
         self.texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         self.texture.anisotropy = 16.0
         self.texture.repeat_x = self.texture.repeat_y = False
-        self.program, self.vao = _fullscreen(ctx, gpu.shader_source("raster.frag"))
+        self.program, self.vao = _fullscreen(ctx, gpu.shader_source(contract.RASTER_FRAG))
         self.program["plane"].value = 0
         self.program["plane_size"].value = self.size_m
         self.program["background"].value = tuple(sc.table.background)
@@ -219,7 +219,7 @@ def scaling_view():
 
 # ------------------------------------------------------------------ far field
 
-FAR_VARIANTS = (("paper", "paper", False), ("smooth", "smooth", False), ("default", "smooth", True))
+FAR_VARIANTS = (("paper", contract.PAPER, False), ("smooth", contract.SMOOTH, False), ("default", contract.SMOOTH, True))
 FAR_STEP = 2.0            # metres the camera moves per frame: 60 m/s at 30 frames a second
 FAR_REFERENCE = 16        # the reference's supersampling per pixel side
 
@@ -447,8 +447,8 @@ def brute_runs(ctx, sc, timer, views, results, out):
     brute = []
     for view in ("approach", "taxi"):
         cam = views[view]
-        grid_ms = timer.ms(lambda: small_r.draw(target, cam, size, "smooth"))
-        brute_ms = timer.ms(lambda: small_r.draw(target, cam, size, "smooth", brute_force=True), frames=2)
+        grid_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH))
+        brute_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH, brute_force=True), frames=2)
         results.append({"view": view, "size": list(size), "mode": "brute", "ms": brute_ms,
                         "segments": len(small), "grid_ms": grid_ms})
         brute.append((view, len(small), grid_ms, brute_ms))
@@ -477,9 +477,9 @@ def scaling_runs(ctx, timer, views, quick, out):
     scale_views = {"close": scaling_view(), "approach": views["approach"], "taxi": views["taxi"]}
     pictures = []
     for r in renderers:
-        r.draw(target, scale_views["close"], size, "smooth")
+        r.draw(target, scale_views["close"], size, contract.SMOOTH)
         pictures.append(target.fbo.read(components=4, dtype="f4"))
-    times = timer.rounds({(k, view): (lambda r=r, cam=cam: r.draw(target, cam, size, "smooth"))
+    times = timer.rounds({(k, view): (lambda r=r, cam=cam: r.draw(target, cam, size, contract.SMOOTH))
                           for k, r in enumerate(renderers) for view, cam in scale_views.items()}, 2 if quick else 3)
     for k, (row, r) in enumerate(zip(scaling, renderers)):
         row["ms"], row["approach_ms"], row["taxi_ms"] = times[k, "close"], times[k, "approach"], times[k, "taxi"]
@@ -495,7 +495,7 @@ def scaling_runs(ctx, timer, views, quick, out):
 def draw_mode(renderer, target, cam, size, mode):
     """A frame of a bench mode: smooth or paper alone, or default (smooth with the far field, as render draws)."""
     if mode == "default":
-        renderer.draw(target, cam, size, "smooth", far_field=True)
+        renderer.draw(target, cam, size, contract.SMOOTH, far_field=True)
     else:
         renderer.draw(target, cam, size, mode)
 

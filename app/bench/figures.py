@@ -11,6 +11,7 @@ Fig. 4: the interpolating curve through the nine points of Fig. 1.
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.output import image
 from aerotrace.map import mapfile
@@ -102,7 +103,7 @@ def write_all(ctx, folder, size, samples=1, replace=False):
         sc = build()
         cam = top_down(lo, hi)
         renderer = gpu.Tracer(ctx, sc.table, sc.grid)
-        for mode in gpu.MODES:
+        for mode in contract.MODES:
             pixels = renderer.render(cam, size, mode=mode, samples=samples, show_grid=show_grid).srgb8()
             if name == "fig1":
                 pixels = _annotate_fig1(pixels, sc, cam)

@@ -31,9 +31,10 @@ MOVE_KEYS = (
 )
 # Keys that act once per press: (key name, (action, *arguments), what it
 # does); the window dispatches each action through its own table.  Shift is
-# held (Inputs.fast) and listed for the help alone.
+# held (Inputs.fast: either of FAST_KEYS) and listed for the help alone.
+FAST_KEYS = ("LEFT_SHIFT", "RIGHT_SHIFT")
 ACTION_KEYS = (
-    ("LEFT_SHIFT", None, f"hold: {FAST:g} times faster"),
+    (FAST_KEYS[0], None, f"hold: {FAST:g} times faster"),
     ("C", ("capture",), "release / capture the mouse"),
     ("R", ("reset",), "back to the map's default view"),
     ("1", ("view", 1), "approach: on the glide path before a runway threshold"),

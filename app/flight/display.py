@@ -6,20 +6,33 @@ import numpy as np
 from aerotrace.flight import controls
 
 HEAT_MAX = 16.0          # segments tested at the top of the heat map's scale
+# The on-screen display's lines as str.format templates ({name} and
+# {name:W.Pf} alone): the window fills them here, the page (display.js) the
+# manifest's copy.  Each switch that is on adds its text to the fourth line;
+# "far" says how the far field is drawn where it is not whole.
+OSD = {
+    "lines": ("{fps:5.1f} fps  {frame_ms:6.1f} ms  resolution x{scale:.2f}",
+              "x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
+              "heading {heading:5.1f}  pitch {pitch:5.1f}  speed x{speed:.2f}",
+              "{mode} mode   {tested:.2f} segments tested per pixel{far_field}{grid}{heat}",
+              "{name}   F1 help  F2 hide"),
+    "far_field": "   [far field{far}]", "grid": "   [grid]", "heat": "   [heat]",
+    "far": {"level": " from level {level}", "too_large": ": too large for this browser's textures",
+            "none": ": none, the grid is too large"},
+}
 
 
-def osd_lines(flight, display, stats, scale):
+def osd_lines(flight, display, stats, scale, name, far=""):
     """The on-screen display's lines: the frame rate and resolution, where
-    the camera is and how it flies, the mode and what is shown; the keys'
-    help where asked."""
+    the camera is and how it flies, the mode and what is shown, the map;
+    the keys' help where asked.  far: OSD["far"]'s text, filled, or ""."""
     x, y, z = flight.position
-    lines = [f"{stats.fps:5.1f} fps  {stats.frame_ms:6.1f} ms  resolution x{scale:.2f}",
-             f"x {x:9.1f}  y {y:9.1f}  height {z:7.1f} m",
-             f"heading {(90 - flight.heading) % 360:5.1f}  pitch {flight.pitch:5.1f}  speed x{flight.speed:.2f}",
-             f"{display.mode} mode   {stats.tested_mean:.2f} segments tested per pixel"
-             + ("   [far field]" if display.far_field and not display.paper else "")
-             + ("   [grid]" if display.grid else "") + ("   [heat]" if display.heat else ""),
-             "F1 help  F2 hide"]
+    shown = {key: OSD[key].format(far=far) if getattr(display, key) and not (key == "far_field" and display.paper)
+             else "" for key in ("far_field", "grid", "heat")}
+    values = {"fps": stats.fps, "frame_ms": stats.frame_ms, "scale": scale, "x": x, "y": y, "z": z,
+              "heading": (90 - flight.heading) % 360, "pitch": flight.pitch, "speed": flight.speed,
+              "mode": display.mode, "tested": stats.tested_mean, "name": name, **shown}
+    lines = [line.format(**values) for line in OSD["lines"]]
     return lines + controls.help_lines() if display.help else lines
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerotrace import checks
+from aerotrace import checks, contract
 from aerotrace import camera
 from aerotrace.map import mapfile
 from aerotrace.errors import UserError
@@ -25,7 +25,6 @@ from aerotrace.sources import aerodrome
 
 BUNDLED = "approach-taxi.path.json"    # the bundled aerodrome's path (approach_and_taxi's), in the package's data
 
-FORMAT = "aerotrace-path/1"
 
 
 @dataclass
@@ -62,15 +61,15 @@ class FlightPath:
                       fov=a[4] + (b[4] - a[4]) * f)
 
     def to_json(self):
-        return json.dumps({"format": FORMAT, "samples": [
+        return json.dumps({"format": contract.PATH_FORMAT, "samples": [
             {"t": round(t, 4), "eye": [round(v, 4) for v in eye], "heading": round(h, 4), "pitch": round(p, 4),
              "fov": round(fov, 4)} for t, eye, h, p, fov in self.samples]}, indent=None)
 
     @classmethod
     def load(cls, path):
         doc = mapfile.read_json(path)
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise UserError(f'{path}: not a flight path ("format" must be "{FORMAT}")')
+        if not isinstance(doc, dict) or doc.get("format") != contract.PATH_FORMAT:
+            raise UserError(f'{path}: not a flight path ("format" must be "{contract.PATH_FORMAT}")')
         out = cls()
         last = -math.inf
         samples = doc.get("samples", [])

@@ -15,12 +15,13 @@ from aerotrace.gpu.farfield import FarField
 from aerotrace.method import surfaces
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import COVER_DEPTH, TRACE_CLASSES, Passes, Target, trace_depth
-from aerotrace.gpu.programs import (BASE_PASS, COVER_PASS, GROUND_PASS, MODES, TRACE_PASS, Programs, bind,
-                                    camera_uniforms, shader_source)
+from aerotrace.gpu.passes import Passes, Target
+from aerotrace.gpu.programs import Programs, bind, camera_uniforms, shader_source
+from aerotrace.contract import (BASE_PASS, COVER_DEPTH, COVER_PASS, GROUND_PASS, PAPER, SMOOTH, TRACE_CLASSES,
+                                TRACE_PASS, TEXTURES, trace_depth)
 from aerotrace.frame import Frame
 
-__all__ = ["MODES", "PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
+__all__ = ["PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
 
 
 def _current(method):
@@ -35,6 +36,7 @@ def _current(method):
 
 
 def _texture(ctx, data, components, dtype):
+    """A row-wrapped array of the packed scene as its texture (contract.TEXTURES' format)."""
     rows, width = data.shape[:2]
     tex = ctx.texture((width, rows), components, np.ascontiguousarray(data).tobytes(), dtype=dtype)
     tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -112,10 +114,8 @@ class Tracer:
         self.grid = grid
         self.packed = pack_scene(table, grid, ctx.info["GL_MAX_TEXTURE_SIZE"])
         p = self.packed
-        self.textures = [   # in texture-unit order, packing.TEXTURES
-            _texture(ctx, p.cells[..., None], 1, "u4"), _texture(ctx, p.indices[..., None], 1, "u4"),
-            _texture(ctx, p.segments, 4, "u4"), _texture(ctx, p.styles, 4, "f4"),
-            _texture(ctx, p.blocks[..., None], 1, "u4")]
+        self.textures = [_texture(ctx, getattr(p, name), components, dtype)   # in texture-unit order
+                         for name, (_, components, dtype) in TEXTURES.items()]
         self.programs = Programs(ctx, p, table)
         self.offscreen = Offscreen(ctx, tile)
         self._far = FarField(ctx, grid, self.programs, self.offscreen, self.textures)
@@ -140,7 +140,7 @@ class Tracer:
         brute force and plain framebuffers that need a trace.  The far field
         (smooth mode) is resolved first: its bake on first use is a pass of
         its own.  width x height are samples, `samples` to a pixel's side."""
-        layout = self._far.get() if far_field and mode == "smooth" else None
+        layout = self._far.get() if far_field and mode == SMOOTH else None
         tiers = None if layout is None else _tiers(self._far, self.packed, layout, camera, (width, height), samples)
         get = self.programs.get
         if show_grid or brute_force:
@@ -163,7 +163,7 @@ class Tracer:
         bind(self.textures, far_textures)
         return passes
 
-    def plan(self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None):
+    def plan(self, camera, width, height, mode=SMOOTH, layout=None, samples=1, tiers=None):
         """visibility.plan of a camera's image of this scene's grid in a
         mode, with the far field of a farfield.Layout, `samples` to a
         pixel's side, and its tiers' bounds (visibility.plan)."""
@@ -171,7 +171,7 @@ class Tracer:
         grid_box = (p.origin, p.origin + np.asarray(p.grid_shape) * p.cell_size)
         far_box = None if layout is None else (p.origin, p.origin + np.asarray(layout.size, float) * layout.texel)
         return visibility.plan(camera, width, height, grid_box, p.aa_margin, far_box, self._occupancy,
-                               paper=mode == "paper", far_texel=0.0 if layout is None else layout.texel,
+                               paper=mode == PAPER, far_texel=0.0 if layout is None else layout.texel,
                                far_scale=samples, tiers=tiers, waves=self._ground_waves)
 
     @_current
@@ -180,7 +180,7 @@ class Tracer:
         return Target(self.ctx, size)
 
     @_current
-    def draw(self, target, camera, size, mode="smooth", show_grid=False, brute_force=False, far_field=False):
+    def draw(self, target, camera, size, mode=SMOOTH, show_grid=False, brute_force=False, far_field=False):
         """Trace a whole (width, height) image into a Target (or, in one pass,
         a plain framebuffer) of that size: linear RGB, and the segments tested
         in alpha."""
@@ -189,7 +189,7 @@ class Tracer:
         passes.draw(target, 0, 0, *size)
 
     @_current
-    def render(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
+    def render(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, far_field=False):
         """Render a (width, height) image; samples N traces N x N rays per pixel
         and averages them in linear light; far_field (smooth mode) blends in
         the pyramid where a pixel's footprint outgrows the trace."""
@@ -198,7 +198,7 @@ class Tracer:
                      tested=np.concatenate([tested for _, tested in strips]))
 
     @_current
-    def strips(self, camera, size, mode="smooth", samples=1, show_grid=False, far_field=False):
+    def strips(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, far_field=False):
         """``render``'s image in horizontal strips, top first: (rgb, tested)
         each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
         width, height = size

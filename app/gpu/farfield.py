@@ -65,8 +65,8 @@ import moderngl
 import numpy as np
 
 from aerotrace.gpu import visibility
-from aerotrace.gpu.packing import FREE_UNIT
-from aerotrace.gpu.programs import BAKE_PASS, Variant, bind
+from aerotrace.contract import BAKE_PASS, DOWNSAMPLE_FRAG, DOWNSAMPLE_UNIT, SMOOTH
+from aerotrace.gpu.programs import Variant, bind
 
 TEXEL_TARGET = 1.1       # metres: base texels about this big where the grid allows
 COARSE_TEXEL = 3.0       # metres: the coarse pyramid's first level has texels at least this big
@@ -77,7 +77,6 @@ WINDOW_MAX_BLOCKS = MAX_SIDE_TEXELS // FINE_BLOCK    # blocks per side of the fi
 GL_R8 = 0x8229
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
-DOWNSAMPLE_UNIT = FREE_UNIT   # the level below (packing.FREE_UNIT)
 
 
 @dataclass(frozen=True)
@@ -232,12 +231,12 @@ class FarField:
     def downsample(self):
         """The pass that averages a level from the one below (downsample.frag)."""
         if self._downsample is None:
-            self._downsample = Variant(self.ctx, "downsample.frag", {}, {"below": DOWNSAMPLE_UNIT})
+            self._downsample = Variant(self.ctx, DOWNSAMPLE_FRAG, {}, {"below": DOWNSAMPLE_UNIT})
         return self._downsample
 
     def _bake_variant(self, grid_layout, level):
         """The bake pass (bake.frag) set for a level's texels, the scene's textures bound."""
-        variant = self.programs.get("smooth", frame_pass=BAKE_PASS)
+        variant = self.programs.get(SMOOTH, frame_pass=BAKE_PASS)
         variant.set_all(bake_uniforms(grid_layout, level))
         bind(self.textures)
         return variant

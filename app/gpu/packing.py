@@ -1,48 +1,18 @@
-"""The scene packed into texture contents: pure numpy, the one place that
-knows the texture layouts.  They are documented again, with the same names,
-in shaders/layout.glsl, which reads every constant below (and the
-list-entry bits of aerotrace.scene.domains, the codes of aerotrace.scene.segments and
-aerotrace.method.surfaces) through ``shader_defines``: each is written once.
+"""The scene packed into texture contents: pure numpy.  The layouts' bits
+and limits are the contract's (aerotrace.contract), which shaders/layout.glsl
+documents with the same names and reads as #defines (``shader_defines``).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from aerotrace import codes
-from aerotrace.scene import domains
+from aerotrace.contract import (ANCHOR_BITS, BLOCK, COUNT_BITS, COUNT_MASK, COVERED_SHIFT, CURVED_BLOCK, EMPTY_BLOCK,
+                                FLAG_BITS, LONG_LIST, MARKER, MAX_ENTRIES, SEGMENT_MASK, STYLE_BORDER, STYLE_DASH,
+                                STYLE_LINE, STYLE_REST, STYLE_RINGS, STYLE_TEXELS, STYLED_SHIFT, TEXTURES, WRAP_SHIFT)
+from aerotrace import contract
 from aerotrace.method import surfaces
-from aerotrace.scene import segments as segment_table
 from aerotrace.errors import UserError
-
-WRAP_SHIFT = 12            # row-wrapped arrays are at most 1 << 12 = 4096 texels wide
-BLOCK_SHIFT = 2
-BLOCK = 1 << BLOCK_SHIFT   # cells per block side in the two-level cell table
-EMPTY_BLOCK = 0xFFFFFFFF   # a block with nothing listed
-CURVED_BLOCK = 1 << 31     # a block texel's bit: its cells list a curved segment (curved_cells)
-COUNT_BITS = 8             # a cell's texel: offset << COUNT_BITS | styled << STYLED_SHIFT
-                           # | covered << COVERED_SHIFT | count
-STYLED_SHIFT = 7           # the cell lists a line with dashes or caps (styled_cells)
-COVERED_SHIFT = 6          # one area covers the cell whole and it lists nothing else (covered_cells)
-COUNT_MASK = (1 << COVERED_SHIFT) - 1   # the count field's bits
-LONG_LIST = COUNT_MASK     # the count field's largest value: a continued list, its length the first entry, the list following
-MAX_ENTRIES = 1 << (32 - COUNT_BITS)    # list entries in all (the offset's bits)
-SEGMENT_TEXELS = 2         # per segment: geometry, then attributes
-FLAG_BITS = 2              # attributes .y: polyline << FLAG_BITS | free-end flags
-ANCHOR_BITS = domains.MAX_SIDE_CELLS.bit_length() - 1   # attributes .z: anchor cell i | j << ANCHOR_BITS
-# Texels per polyline style, in order.
-STYLE_LINE, STYLE_BORDER, STYLE_RINGS, STYLE_DASH, STYLE_REST = range(5)
-STYLE_TEXELS = 5
-TEXTURES = ("cells", "indices", "segments", "styles", "blocks")   # in texture-unit order
-FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first texture unit, after the scene's
-# farfield.glsl's samplers from FAR_FIELD_UNIT on: the coarse pyramid, the fine
-# window, the fine blocks' residency (gpu/farfield.py)
-FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
-FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
-# The first unit neither the scene's textures nor the far field's take: the
-# base pass's ground colour in a frame (passes.UNDER_UNIT), and the level
-# below in the far field's downsample pass, which runs in no frame.
-FREE_UNIT = FAR_FIELD_UNIT + len(FAR_FIELD_SAMPLERS)
 
 
 @dataclass(frozen=True)
@@ -63,7 +33,7 @@ class PackedScene:
     reference: tuple        # the cells' reference point, cell units
     long_lists: bool        # some cell's list is continued (LONG_LIST): shade.glsl's LONG_LISTS code
     block_classes: np.ndarray   # (nby, nbx, 5) bool: the trace classes a block's cells hold (not a texture:
-                                # passes.TRACE_CLASSES order, styled + 2 curved, then covered), for
+                                # contract.TRACE_CLASSES order, styled + 2 curved, then covered), for
                                 # visibility.Occupancy
 
     @property
@@ -96,8 +66,8 @@ def shift_of(array):
 def _entries(grid):
     """The list entries' fill-marker flags and the segments they name (0 for a marker)."""
     entries = grid.index.astype(np.int64)
-    marker = entries >= domains.MARKER
-    return marker, np.where(marker, 0, entries & domains.SEGMENT_MASK)
+    marker = entries >= MARKER
+    return marker, np.where(marker, 0, entries & SEGMENT_MASK)
 
 
 def _any_per_cell(grid, per_entry):
@@ -113,9 +83,9 @@ def styled_cells(table, grid):
     with and without that code (gpu/passes.py)."""
     marker, segment = _entries(grid)
     polyline = table.polyline[segment]
-    line = ~marker & (table.kind[polyline] == codes.LINE)
+    line = ~marker & (table.kind[polyline] == contract.LINE)
     return _any_per_cell(grid, line & ((table.dash[polyline, 0] > 0)
-                                       | (table.cap[polyline] != codes.CAPS["round"])))
+                                       | (table.cap[polyline] != contract.CAPS["round"])))
 
 
 def curved_cells(table, grid):
@@ -193,7 +163,7 @@ def pack_scene(table, grid, max_size=16384):
     alpha = table.alpha.astype(np.int32) & 0xFFFF
     attrs[:, 0] = (alpha[:, 0] | (alpha[:, 1] << 16)).astype(np.uint32)
     attrs[:, 1] = (table.polyline.astype(np.uint32) << FLAG_BITS) | table.flags
-    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << ANCHOR_BITS)).astype(np.uint32)   # domains.MAX_SIDE_CELLS
+    attrs[:, 2] = (anchor[:, 0] | (anchor[:, 1] << ANCHOR_BITS)).astype(np.uint32)
     attrs[:, 3] = table.s0.astype(np.float32).view(np.uint32)
     segments = np.empty((2 * len(table), 4), dtype=np.uint32)
     segments[0::2] = geometry.view(np.uint32)
@@ -218,28 +188,12 @@ def pack_scene(table, grid, max_size=16384):
 
 
 def shader_defines():
-    """The CPU-GPU contract as GLSL #defines: layouts, list-entry bits, codes."""
-    u = lambda v: f"{int(v):#x}u"
+    """The contract's #defines and the surfaces' octaves (method/surfaces.py)."""
     octaves = {code: " + ".join(f"octave(pos, {wave!r}, {amp!r}, fp, {seed})" for wave, amp, seed in table)
                for code, table in surfaces.OCTAVES.items()}
     return {
-        "BLOCK_SHIFT": BLOCK_SHIFT, "EMPTY_BLOCK": u(EMPTY_BLOCK), "CURVED_BLOCK": u(CURVED_BLOCK),
-        "COUNT_BITS": COUNT_BITS,
-        "COUNT_MASK": u(COUNT_MASK), "LONG_LIST": LONG_LIST, "SEGMENT_TEXELS": SEGMENT_TEXELS, "FLAG_BITS": FLAG_BITS,
-        "FLAG_MASK": u((1 << FLAG_BITS) - 1), "ANCHOR_BITS": ANCHOR_BITS, "ANCHOR_MASK": u((1 << ANCHOR_BITS) - 1),
-        "STYLE_TEXELS": STYLE_TEXELS, "STYLE_LINE": STYLE_LINE, "STYLE_BORDER": STYLE_BORDER,
-        "STYLE_RINGS": STYLE_RINGS, "STYLE_DASH": STYLE_DASH, "STYLE_REST": STYLE_REST,
-        "STYLED_SHIFT": STYLED_SHIFT, "COVERED_SHIFT": COVERED_SHIFT,
-        "MARKER": u(domains.MARKER), "SEGMENT_MASK": u(domains.SEGMENT_MASK), "LEFT_BIT": u(domains.LEFT_BIT),
-        "LENS_SHIFT": domains.LENS_SHIFT, "MARKER_SHIFT": domains.MARKER_SHIFT,
-        "MARKER_POLYLINE_MASK": u(domains.MARKER_POLYLINE_MASK), "WINDING_MASK": u(domains.WINDING_MASK),
-        "ANGLE_STEPS": f"{segment_table.ANGLE_STEPS}.0",
-        "START_IS_END": codes.START_IS_END, "END_IS_END": codes.END_IS_END,
-        **{f"CAP_{name.upper()}": code for name, code in codes.CAPS.items()},
-        "LINE": codes.LINE, "FILL_EVENODD": codes.FILL_EVENODD,
-        "SURFACE_PLAIN": surfaces.PLAIN, "SURFACE_ASPHALT": surfaces.ASPHALT,
-        "SURFACE_CONCRETE": surfaces.CONCRETE, "SURFACE_GRASS": surfaces.GRASS,
-        "ASPHALT_OCTAVES": f"({octaves[surfaces.ASPHALT]})", "CONCRETE_OCTAVES": f"({octaves[surfaces.CONCRETE]})",
-        "GRASS_OCTAVES": f"({octaves[surfaces.GRASS]})",
+        **contract.glsl_defines(),
+        **{f"{name.upper()}_OCTAVES": f"({octaves[code]})" for name, code in contract.SURFACE_CODES.items()
+           if code in octaves},
         "SLAB": repr(surfaces.SLAB), "JOINT": repr(surfaces.JOINT), "JOINT_DARKEN": repr(surfaces.JOINT_DARKEN),
     }

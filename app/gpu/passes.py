@@ -8,7 +8,7 @@ scissor, skips the shader.  So a frame is drawn in rectangles
 sky's colour; where no pixel can be traced, the *ground pass* (sky, ground
 and its surface, the far field: GROUND_PASS); elsewhere a *base pass* that draws
 the same and writes a depth that says which trace a pixel needs: the one
-with or without the code of dashes and caps (trace_depth), or none (BASE_PASS);
+with or without the code of dashes and caps (contract.trace_depth), or none (BASE_PASS);
 each with or without the far field's taps; or, where one area covers the
 pixel's cell whole and nothing else is listed there, the cover pass's
 (COVER_PASS), which lays that fill without walking a list.  Each of these
@@ -24,25 +24,7 @@ one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 
 import moderngl
 
-from aerotrace.gpu.packing import FREE_UNIT
-
-# Window depths the base pass writes, each a trace pass's (fullscreen.vert's
-# pass_depth): TRACE_DEPTH where the cell lists something, one more where it
-# lists a dashed or capped line (packing.STYLED_SHIFT), two more where its
-# block lists a curved segment (packing.CURVED_BLOCK); exact in float and
-# alike in both paths.
-TRACE_DEPTH = 1 / 16
-TRACE_CLASSES = [(styled, curved) for curved in (False, True) for styled in (False, True)]
-# The cover pass's depth, after the trace classes': cells that one area covers whole and
-# that list nothing else (packing.COVERED_SHIFT) take its fill alone, with no list walked.
-COVER_DEPTH = TRACE_DEPTH * (1 + len(TRACE_CLASSES))
-
-
-def trace_depth(styled, curved):
-    return TRACE_DEPTH * (1 + int(styled) + 2 * int(curved))
-
-
-UNDER_UNIT = FREE_UNIT     # texture unit of the base pass's ground colour (packing.FREE_UNIT)
+from aerotrace.contract import UNDER_UNIT
 
 
 class Target:

@@ -10,29 +10,25 @@ import numpy as np
 from aerotrace import stopping
 from aerotrace.gpu import footprint
 from aerotrace.scene.domains import GRID_COLOR
-from aerotrace.gpu.packing import FAR_FIELD_UNIT, FAR_FIELD_UNITS, TEXTURES, shader_defines, shift_of
-from aerotrace.gpu import passes
-from aerotrace.codes import LINE
+from aerotrace.gpu.packing import shader_defines, shift_of
+from aerotrace.contract import (FAR_FIELD_UNIT, FAR_FIELD_UNITS, FULLSCREEN_VERT, GLSL_VERSION, LINE, MODES,
+                                SINGLE_PASS, SMOOTH, TEXTURES)
 
-MODES = {"smooth": 0, "paper": 1}
-# The passes, each an entry file of shaders/ with its main() over trace.glsl:
-# one pass; the frame's base, trace and cover passes (gpu/passes.py); the
-# ground alone (a frame's rectangles where no pixel can be traced, gpu/visibility.py); the far
-# field's bake (gpu/farfield.py).
-SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS = (
-    "single_pass.frag", "base_pass.frag", "trace_pass.frag", "ground_pass.frag", "cover_pass.frag", "bake.frag")
-PASSES = (SINGLE_PASS, BASE_PASS, TRACE_PASS, GROUND_PASS, COVER_PASS, BAKE_PASS)
+
+def _included(name):
+    """A file of shaders/ with its ``#include "file"`` lines resolved."""
+    text = resources.files("aerotrace.shaders").joinpath(name).read_text(encoding="utf-8")
+    return re.sub(r'^#include "([^"]+)"\s*$', lambda m: _included(m.group(1)), text, flags=re.M)
 
 
 def shader_source(name, defines=None):
-    """A shader from the installed package, with ``#include "file"`` lines
-    resolved and ``#define NAME value`` lines added after its #version."""
-    text = resources.files("aerotrace.shaders").joinpath(name).read_text(encoding="utf-8")
-    text = re.sub(r'^#include "([^"]+)"\s*$', lambda m: shader_source(m.group(1)), text, flags=re.M)
-    if defines:
-        head, rest = text.split("\n", 1)
-        text = "\n".join([head] + [f"#define {k} {v}" for k, v in defines.items()] + [rest])
-    return text
+    """A shader from the installed package, its includes resolved and
+    ``#define NAME value`` lines added after its first line, the contract's
+    GLSL_VERSION (the web export puts GLSL ES's preamble in its place)."""
+    head, rest = _included(name).split("\n", 1)
+    if head.strip() != GLSL_VERSION:
+        raise ValueError(f"{name}: expected {GLSL_VERSION!r} as its first line, got {head!r}")
+    return "\n".join([head] + [f"#define {k} {v}" for k, v in (defines or {}).items()] + [rest])
 
 
 def camera_uniforms(packed, camera, width, height):
@@ -49,7 +45,7 @@ def camera_uniforms(packed, camera, width, height):
 
 def bind(textures, far_textures=()):
     """The scene's textures on their units, and the far field's after them
-    (packing.FAR_FIELD_SAMPLERS' order)."""
+    (contract.FAR_FIELD_SAMPLERS' order)."""
     for unit, tex in enumerate(textures):
         tex.use(unit)
     for unit, tex in enumerate(far_textures, start=FAR_FIELD_UNIT):
@@ -62,7 +58,7 @@ class Variant:
     def __init__(self, ctx, entry, defines, uniforms):
         self.ctx = ctx
         with stopping.held():          # a signal in the middle crashes the compiler
-            self.program = ctx.program(vertex_shader=shader_source("fullscreen.vert"),
+            self.program = ctx.program(vertex_shader=shader_source(FULLSCREEN_VERT),
                                        fragment_shader=shader_source(entry, defines))
         self.vao = ctx.vertex_array(self.program, [])
         # The uniforms the compiler kept, looked up once: `name in program`
@@ -119,23 +115,22 @@ def scene_uniforms(packed, table):
 def scene_defines(table, packed):
     """The #defines of one scene: its ground's surface and the surfaces its
     areas use, a bit per code (the trace compiles only those surfaces'
-    code), and whether a cell's list is continued (packing.LONG_LIST)."""
+    code), and whether a cell's list is continued (contract.LONG_LIST)."""
     used = np.unique(table.surface[table.kind != LINE]).astype(int)
     return {"GROUND_SURFACE": int(table.ground), "AREA_SURFACES": int(np.bitwise_or.reduce(1 << used, initial=0)),
             "LONG_LISTS": int(packed.long_lists)}
 
 
-def variant_defines(mode="smooth", show_grid=False, brute_force=False, far_field=False, styled=True, taps=True,
+def variant_defines(mode=SMOOTH, show_grid=False, brute_force=False, far_field=False, styled=True, taps=True,
                     curved=True, tier=0, floor=0.0):
     """The #defines that select one variant of a pass (beside the scene's
     shader_defines); taps=False: the far field without its taps, for a
     frame whose taps cannot reach the map; curved=False: a trace for blocks
     whose segments are all straight; tier, the far field's tiers its taps
-    read (visibility.BOTH_TIERS, FINE_TIER, COARSE_TIER); floor, metres that
+    read (contract.BOTH_TIERS, FINE_TIER, COARSE_TIER); floor, metres that
     every footprint of its pixels is at least as long as (visibility.Rect)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
-            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "TRACE_DEPTH": repr(passes.TRACE_DEPTH),
-            "COVER_DEPTH": repr(passes.COVER_DEPTH), "TRACE_STYLED": int(bool(styled)),
+            "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "TRACE_STYLED": int(bool(styled)),
             "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier), "FOOTPRINT_FLOOR": repr(float(floor))}
 
 
@@ -160,7 +155,7 @@ class Programs:
         self._uniforms = scene_uniforms(packed, table)
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
-    def get(self, mode="smooth", show_grid=False, brute_force=False, far_field=None, frame_pass=SINGLE_PASS,
+    def get(self, mode=SMOOTH, show_grid=False, brute_force=False, far_field=None, frame_pass=SINGLE_PASS,
             styled=True, taps=True, curved=True, tier=0, floor=0.0):
         """The variant of a pass (PASSES) for a mode and grid view:
         brute_force tests every line segment at every pixel (a baseline),

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotrace.gpu import footprint
+from aerotrace.contract import BOTH_TIERS, COARSE_TIER, FINE_TIER
 
 SAFETY = 1e-3          # relative, for float32 on the GPU against float64 here
 FINE_SAFETY = 0.25     # relative: a footprint's filter width across a square, below its corners' (fine_boxes)
@@ -35,9 +36,6 @@ FINE_SQUARES = 80
 CORNERS = [(..., slice(0, -1), slice(0, -1)), (..., slice(1, None), slice(0, -1)),
            (..., slice(0, -1), slice(1, None)), (..., slice(1, None), slice(1, None))]
 SKY, GROUND, BASE = "sky", "ground", "base"    # what draws a rectangle of the image
-# Which tiers of the far field a rectangle's taps read (gpu/farfield.py): either, by each
-# pixel's level and block (farfield.glsl far_lod); the fine window alone; the coarse pyramid alone.
-BOTH_TIERS, FINE_TIER, COARSE_TIER = 0, 1, 2
 
 
 @dataclass(frozen=True)

@@ -16,14 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from aerotrace import camera as camera_mod
-from aerotrace import codes
+from aerotrace import contract
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH, read_only
 from aerotrace.color import parse_hex
 from aerotrace.map import polylines
 from aerotrace.errors import MapError, UserError
 
-FORMAT = "aerotrace-map/1"
-CAP_NAMES = tuple(codes.CAPS)
+CAP_NAMES = tuple(contract.CAPS)
 DEFAULT_BACKGROUND = "#303030"
 DEFAULT_SKY = "#9cc3e6"
 DEFAULT_COLOR = "#f2c200"
@@ -36,8 +35,8 @@ _BORDER_KEYS = {"width", "color"}
 _AREA_KEYS = {"rings", "color", "surface", "fill_rule", "corner_angle", "order"}
 _RING_KEYS = {"points", "normals"}
 # Procedural variations of a fill (shaders/fill.glsl), and the colour each gets when the map gives none.
-SURFACE_COLOURS = dict(zip(codes.SURFACE_CODES, ("#808080", "#4b4d4f", "#a3a29b", "#5d7a3c")))   # each surface's default colour
-FILL_RULES = ("evenodd", "nonzero")
+SURFACE_COLOURS = dict(zip(contract.SURFACE_CODES, ("#808080", "#4b4d4f", "#a3a29b", "#5d7a3c")))   # each surface's default colour
+FILL_RULES = tuple(contract.KINDS)
 
 
 @dataclass(frozen=True)
@@ -80,7 +79,7 @@ class Area:
 
     rings: tuple                # of Ring; holes are rings too (even-odd), or wound the other way (nonzero)
     color: tuple                # sRGB (r, g, b, a)
-    surface: str                # a name of codes.SURFACE_CODES: the fill's procedural variation
+    surface: str                # a name of contract.SURFACE_CODES: the fill's procedural variation
     fill_rule: str              # one of FILL_RULES
     corner_angle: float | None  # as Polyline.corner_angle: 0 keeps every edge straight
     order: int = 0
@@ -95,7 +94,7 @@ class Map:
     source: str
     camera: dict | None = None  # the map's own default view: eye, look_at, up, fov
     areas: tuple = ()
-    ground: str = "plain"       # the background's surface variation (codes.SURFACE_CODES)
+    ground: str = "plain"       # the background's surface variation (contract.SURFACE_CODES)
 
 
 def document(name, areas, polylines, approach=None):
@@ -103,7 +102,7 @@ def document(name, areas, polylines, approach=None):
     around the pavements under the default sky, and the camera on the
     final approach from end a to end b of a runway, approach = (a, b),
     where one is given."""
-    doc = {"format": FORMAT, "name": name, "background": SURFACE_COLOURS["grass"], "ground": "grass", "sky": DEFAULT_SKY}
+    doc = {"format": contract.MAP_FORMAT, "name": name, "background": SURFACE_COLOURS["grass"], "ground": "grass", "sky": DEFAULT_SKY}
     if approach is not None:
         doc["camera"] = camera_mod.as_map_entry(camera_mod.approach(*approach))
     doc.update(areas=areas, polylines=polylines)
@@ -203,14 +202,14 @@ def from_dict(doc, source="<map>"):
     """Validate a decoded map document and build a ``Map``."""
     if not isinstance(doc, dict):
         raise MapError(source, "the top level must be a JSON object")
-    if doc.get("format") != FORMAT:
-        raise MapError(source, f'"format" must be "{FORMAT}", got {doc.get("format")!r}')
+    if doc.get("format") != contract.MAP_FORMAT:
+        raise MapError(source, f'"format" must be "{contract.MAP_FORMAT}", got {doc.get("format")!r}')
     _no_unknown_keys(doc, _MAP_KEYS, source)
     name = doc.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise MapError(source, '"name" must be a string')
     background = _color(doc.get("background", DEFAULT_BACKGROUND), source, "background")
-    ground = _choice(doc.get("ground", "plain"), tuple(codes.SURFACE_CODES), source, "ground", None)
+    ground = _choice(doc.get("ground", "plain"), tuple(contract.SURFACE_CODES), source, "ground", None)
     sky = _color(doc.get("sky", DEFAULT_SKY), source, "sky")
     items, areas = doc.get("polylines", []), doc.get("areas", [])
     if not isinstance(items, list):
@@ -401,7 +400,7 @@ def _area(item, source, index):
     rings = item.get("rings")
     if not isinstance(rings, list) or not rings:
         raise MapError(source, '"rings" must be a non-empty list of rings (the outer boundary, then any holes)', **where)
-    surface = _choice(item.get("surface", "plain"), tuple(codes.SURFACE_CODES), source, "surface", where)
+    surface = _choice(item.get("surface", "plain"), tuple(contract.SURFACE_CODES), source, "surface", where)
     rule = _choice(item.get("fill_rule", "evenodd"), FILL_RULES, source, "fill_rule", where)
     return Area(rings=tuple(_ring(r, source, index, k) for k, r in enumerate(rings)),
                 color=_color(item.get("color", SURFACE_COLOURS[surface]), source, "color", where),

@@ -7,7 +7,7 @@ wavelength, so a far pixel gets the average instead of an alias.
 
 import numpy as np
 
-from aerotrace.codes import SURFACE_CODES
+from aerotrace.contract import SURFACE_CODES
 from aerotrace.method.coverage import band_coverage
 
 PLAIN, ASPHALT, CONCRETE, GRASS = (SURFACE_CODES[n] for n in ("plain", "asphalt", "concrete", "grass"))

@@ -24,7 +24,7 @@ of it.  Points exactly on an edge are boundary: either answer is right there.
 import numpy as np
 
 from aerotrace.method import geometry
-from aerotrace.codes import FILL_EVENODD
+from aerotrace.contract import FILL_EVENODD
 
 
 def left_of_chord(p, p1, p2):

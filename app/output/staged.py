@@ -207,6 +207,9 @@ class StagedFolder:
             self.abandon()
             if issubclass(kind, OSError):
                 raise output_error(self.path, value) from None
+            if type(value) is UserError and str(self.part) in str(value):
+                # a writer's message about a file in the part: named where it was to be
+                raise UserError(str(value).replace(str(self.part), str(self.path))) from None
         return False
 
 

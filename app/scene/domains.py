@@ -4,7 +4,8 @@ The plane is covered by square cells of side ``cell_size`` from ``origin``;
 ``list1`` is the cell's integer coordinates (its lower-left corner is
 origin + (i, j) * cell_size), ``list2`` what is listed for it: the
 ``count[c]`` entries of ``index`` from ``offset[c]``, in draw order, for cell
-c = j * nx + i.  An entry (uint32) is one of
+c = j * nx + i.  An entry (uint32) is one of (the bits are the contract's,
+aerotrace.contract)
 
 * a segment: its number in bits 0-27; for an edge of an area, bit 30 says
   whether the cell's reference point r lies left of the edge's chord and
@@ -30,7 +31,8 @@ from aerotrace import checks
 
 from aerotrace.method import geometry, winding
 from aerotrace.errors import UserError
-from aerotrace.codes import CAPS, LINE
+from aerotrace.contract import (CAPS, LEFT_BIT, LENS_SHIFT, LINE, MARKER, MARKER_SHIFT, MAX_SIDE_CELLS, SEGMENT_BITS,
+                                WINDING_MASK)
 
 CAP_SQUARE = CAPS["square"]
 
@@ -207,20 +209,9 @@ def _check_pairs(counts, size):
                         f"(at most {MAX_PAIRS}); choose a larger --cell-size")
 
 
-# A list entry's bits (the module docstring; read back by aerotrace.reference and,
-# as #defines, by shaders/layout.glsl).
-MARKER = 1 << 31
-SEGMENT_BITS = 28
-SEGMENT_MASK = (1 << SEGMENT_BITS) - 1
-LENS_SHIFT = SEGMENT_BITS                # bits 28-29: lens(r) + 1 of an area's edge
-LEFT_BIT = 1 << 30                       # r lies left of the edge's chord
-MARKER_SHIFT = 8                         # a marker's polyline, bits 8-30
-MARKER_POLYLINE_MASK = (1 << 23) - 1
-WINDING_MASK = 0xFF                      # a marker's winding number at r, int8
 CHUNK = 1 << 18          # candidate pairs tested at a time
 PIECE_BULGE = 0.25       # cells a curve may bulge off the chord the sweep widens
 MAX_PIECES = 256         # chords per segment in the sweep
-MAX_SIDE_CELLS = 1 << 16       # domains a side: the GPU tables pack a cell as i | j << 16
 MAX_CELLS = 1 << 25      # domains in all: each costs a few words in the build and the cell table
 MAX_PAIRS = 1 << 27      # (segment, domain) candidates of the sweep: each costs tens of bytes
 # Reference points tried in turn (cell units): the centre, then irrational

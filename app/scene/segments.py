@@ -22,9 +22,8 @@ from aerotrace import checks
 from aerotrace.method import geometry
 from aerotrace.map import polylines, simplify
 from aerotrace.color import srgb_to_linear
-from aerotrace.codes import CAPS, END_IS_END, KINDS, LINE, START_IS_END, SURFACE_CODES
+from aerotrace.contract import ANGLE_STEPS, CAPS, END_IS_END, KINDS, LINE, START_IS_END, SURFACE_CODES
 
-ANGLE_STEPS = 32767          # quantisation of alpha: steps per 90 degrees
 # SegmentTable's arrays by what a row of them is: a segment's (besides
 # `polyline`, which numbers them) or a polyline's.
 PER_SEGMENT = ("p1", "p2", "v1", "v2", "alpha", "s0", "flags")

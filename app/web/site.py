@@ -2,12 +2,13 @@
 (WebGL2), from the same shaders and packed textures as the desktop.
 
 ``export_site`` writes the page (index.html and its modules, app/web/page), the
-passes' shaders assembled from shaders/ (an entry file and its includes) with a GLSL ES
-3.00 preamble in place of ``#version 330 core`` (the scene's #defines and
-the method are those of the desktop; the page adds only each variant's
-selection #defines, listed in the manifest), the packed textures as
-little-endian binary files, the far-field pyramid as one lossless PNG per
-level, and manifest.json that says how they fit together (docs/web.md).
+trace variants' shaders assembled from shaders/ (an entry file, its includes,
+the scene's and the variant's #defines: the desktop's, compiled as they are)
+with a GLSL ES 3.00 preamble in place of the first line, the page's
+contract.js (the facts it shares with the desktop, from aerotrace.contract),
+the packed textures as little-endian binary files, the far-field pyramid as
+one lossless PNG per level, and manifest.json that says how they fit
+together (docs/web.md).
 ``serve`` serves such a folder on 127.0.0.1: a browser does not let a
 ``file://`` page fetch its data.
 """
@@ -28,16 +29,18 @@ from pathlib import Path
 import numpy as np
 
 from aerotrace import camera as camera_mod
-from aerotrace import checks, gpu
+from aerotrace import checks, contract, gpu
 from aerotrace.gpu import footprint
 from aerotrace.output import image, staged, terminal
 from aerotrace.errors import UserError
-from aerotrace.gpu import farfield, packing, passes, programs
+from aerotrace.gpu import farfield, packing, programs
+from aerotrace.contract import BASE_PASS, COVER_PASS, FAR_FIELD_SAMPLERS, SINGLE_PASS, TEXTURES, TRACE_PASS
 from aerotrace.flight import controls as flight, display, flightpath, resolution, viewpoints
 
-FORMAT = "aerotrace-web/2"
-# The page: index.html and its ES modules (app/web/page), copied to the site's top.
+# The page: index.html and its ES modules (app/web/page), copied to the site's
+# top beside the one written at export (contract.js).
 PAGE = resources.files("aerotrace.web").joinpath("page")
+CONTRACT_JS = "contract.js"
 PAGE_FILES = tuple(sorted(f.name for f in PAGE.iterdir() if f.name.endswith((".html", ".js"))))
 # The preamble of every exported shader: GLSL ES 3.00 has no default
 # precision for float in fragment shaders, nor for integer samplers.
@@ -58,47 +61,61 @@ PNG_EFFORT = 1           # zlib's, for the pyramid's PNG files (mostly nothing: 
 
 def es_source(name, defines=None):
     """A shader as the desktop assembles it, for GLSL ES 3.00."""
-    text = gpu.shader_source(name, defines)
-    head, rest = text.split("\n", 1)
-    if head.strip() != "#version 330 core":
-        raise ValueError(f"{name}: expected '#version 330 core' as its first line, got {head!r}")
-    return ES_PREAMBLE + "\n" + rest
+    return ES_PREAMBLE + "\n" + gpu.shader_source(name, defines).split("\n", 1)[1]
 
 
-def variants(far_field):
-    """The trace variants the page draws with, by name: their pass (the
-    entry file) and selection #defines (programs.variant_defines), chosen as
-    Tracer._prepare does."""
-    def variant(frame_pass, mode, **selection):
-        return {"shader": frame_pass, "defines": programs.variant_defines(mode, **selection)}
+# What a frame's one pass can show (the default, the grid view) and the base pass.
+FIRST_PASSES = {"single": (SINGLE_PASS, {}), "grid": (SINGLE_PASS, {"show_grid": True}), "base": (BASE_PASS, {})}
 
-    out = {}
-    for mode in gpu.MODES:
-        fars = (False, True) if far_field and mode == "smooth" else (False,)
-        for far in fars:
-            suffix = "-far" if far else ""
-            out[f"{mode}-base{suffix}"] = variant(programs.BASE_PASS, mode, far_field=far)
-            out[f"{mode}-grid{suffix}"] = variant(programs.SINGLE_PASS, mode, show_grid=True, far_field=far)
-            out[f"{mode}-single{suffix}"] = variant(programs.SINGLE_PASS, mode, far_field=far)   # the default
-        for name, depth, frame_pass, selection in later_passes():
-            out[f"{mode}-{name}"] = variant(frame_pass, mode, **selection)
-    return out
+
+def variant_file(mode, role, far=False):
+    """The site's shader of one trace variant: the pass of a role in a mode."""
+    return f"{mode}-{role}{'-far' if far else ''}.frag"
 
 
 def later_passes():
     """The passes after the base pass as the page draws them, every one (the
-    renderer draws those a frame's blocks hold): (name, depth, the pass, the
+    renderer draws those a frame's blocks hold): (role, depth, the pass, the
     variant_defines that select it)."""
-    out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", passes.trace_depth(styled, curved),
-            programs.TRACE_PASS, {"styled": styled, "curved": curved})
-           for styled, curved in passes.TRACE_CLASSES]
-    return out + [("cover", passes.COVER_DEPTH, programs.COVER_PASS, {})]
+    out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", contract.trace_depth(styled, curved),
+            TRACE_PASS, {"styled": styled, "curved": curved}) for styled, curved in contract.TRACE_CLASSES]
+    return out + [("cover", contract.COVER_DEPTH, COVER_PASS, {})]
 
 
-# The passes the page draws, as its variants name them (not the bake: the page
-# reads the pyramid the export baked), and its other shaders.
-PAGE_PASSES = tuple(sorted({v["shader"] for v in variants(far_field=True).values()}))
-SHADERS = (*PAGE_PASSES, "fullscreen.vert", "present.frag")
+def _fars(far_field, mode):
+    """With and without the far field (smooth mode, where there is one), or without."""
+    return (False, True) if far_field and mode == contract.SMOOTH else (False,)
+
+
+def frames(far_field):
+    """Which variant the page draws for what, chosen as Tracer.render does:
+    per mode, the first passes (FIRST_PASSES) without the far field ("plain")
+    and with it ("far"); the later passes and their depths ("later")."""
+    out = {}
+    for mode in contract.MODES:
+        out[mode] = {("far" if far else "plain"): {role: variant_file(mode, role, far) for role in FIRST_PASSES}
+                     for far in _fars(far_field, mode)}
+        out[mode]["later"] = [[variant_file(mode, role), depth] for role, depth, _, _ in later_passes()]
+    return out
+
+
+def variants(far_field):
+    """Every variant of frames(far_field) by its file: (the pass, its
+    selection #defines (programs.variant_defines), whether it reads the far field)."""
+    out = {}
+    for mode in contract.MODES:
+        for far in _fars(far_field, mode):
+            for role, (frame_pass, selection) in FIRST_PASSES.items():
+                out[variant_file(mode, role, far)] = (frame_pass, programs.variant_defines(
+                    mode, far_field=far, **selection), far)
+        for role, _, frame_pass, selection in later_passes():
+            out[variant_file(mode, role)] = (frame_pass, programs.variant_defines(mode, **selection), False)
+    return out
+
+
+# Every shader a site may hold: the variants (not the bake: the page reads the
+# pyramid the export baked), and the page's vertex and present shaders.
+SHADERS = (*variants(far_field=True), contract.FULLSCREEN_VERT, contract.PRESENT_FRAG)
 
 
 def _camera_entry(cam):
@@ -124,7 +141,7 @@ def _write_far_field(renderer, folder):
                 for tier, levels in (("fine", fine), ("coarse", coarse)) for name, rgba in zip(files[tier], levels)]
         for job in done:
             job.result()
-    uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in packing.FAR_FIELD_SAMPLERS}
+    uniforms = {k: v for k, v in programs.far_field_uniforms(layout).items() if k not in FAR_FIELD_SAMPLERS}
     uniforms["far_window"] = [float(v) * layout.texel for v in layout.size]
     return {**files, "size": list(layout.size), "coarse_level": layout.coarse, "uniforms": uniforms}
 
@@ -133,7 +150,7 @@ def _textures(packed, folder):
     """The packed arrays as little-endian binary files, flat in item order:
     the page wraps their rows to its own texture limit (packing.wrap_rows)."""
     out = {}
-    for name in packing.TEXTURES:
+    for name in TEXTURES:
         array = getattr(packed, name)
         components = 1 if array.ndim == 2 else array.shape[2]
         dtype = {np.dtype(np.uint32): "u32", np.dtype(np.float32): "f32"}[array.dtype]
@@ -147,22 +164,19 @@ def _textures(packed, folder):
 def manifest(sc, renderer, textures, far):
     """What the page needs besides the files: the scene's uniforms, the
     variants, the views, and the viewer's keys and constants: the desktop's
-    own tables and constants, passed rather than copied."""
+    own tables and constants, passed rather than copied (what the page needs
+    before it reads the manifest is in its contract.js)."""
     packed = renderer.packed
     uniforms = {k: v for k, v in programs.scene_uniforms(packed, sc.table).items()
-                if not k.startswith("shift_") and k not in packing.TEXTURES}
+                if not k.startswith("shift_") and k not in TEXTURES}
     views = viewpoints.viewpoints(sc)
     return {
-        "format": FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
+        "format": contract.WEB_FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
         "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
-        "far_field": far, "variants": variants(far is not None),
-        "later_passes": [[name, depth] for name, depth, _, _ in later_passes()],
-        # Texture units past the scene's (its textures take 0.. in their order) and the widest row.
-        "units": {**packing.FAR_FIELD_UNITS,
-                  "base_under": passes.UNDER_UNIT},
-        "wrap_width": 1 << packing.WRAP_SHIFT,
+        "far_field": far, "frames": frames(far is not None),
+        "variants": {name: {"pass": frame_pass, "far": far} for name, (frame_pass, _, far)
+                     in variants(far is not None).items()},
         "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
-        "camera_format": camera_mod.FORMAT,
         "patterns": {"decimal": checks.DECIMAL, "whole": checks.WHOLE},
         "limits": {"coordinate": checks.MAX_COORDINATE, "fov": [camera_mod.MIN_FOV, camera_mod.MAX_FOV], "default_fov": camera_mod.DEFAULT_FOV,
                    "min_distance": camera_mod.MIN_DISTANCE,
@@ -170,12 +184,12 @@ def manifest(sc, renderer, textures, far):
                    "max_texture": [1, MAX_TEXTURE]},
         "keys": {"move": [list(row[:3]) for row in flight.MOVE_KEYS],
                  "actions": [[key, list(action)] for key, action, _ in flight.ACTION_KEYS if action],
-                 "help": flight.help_lines()},
+                 "fast": list(flight.FAST_KEYS), "help": flight.help_lines()},
         "flight": {"mouse_degrees": flight.MOUSE_DEGREES, "fast": flight.FAST, "scroll_step": flight.SCROLL_STEP,
                    "min_height": flight.MIN_HEIGHT, "max_height": flight.MAX_HEIGHT, "max_pitch": flight.MAX_PITCH},
         "resolution": {"target_fps": resolution.TARGET_FPS, "min_scale": resolution.WEB_MIN_SCALE,
                        "step": resolution.STEP, "headroom": resolution.HEADROOM, "smoothing": resolution.SMOOTHING},
-        "heat_max": display.HEAT_MAX,
+        "heat_max": display.HEAT_MAX, "osd": display.OSD,
     }
 
 
@@ -188,11 +202,11 @@ def _earlier_export(folder):
         doc = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+    if not isinstance(doc, dict) or doc.get("format") != contract.WEB_FORMAT:
         return False
     textures = doc.get("textures") if isinstance(doc.get("textures"), dict) else {}
     far = doc.get("far_field") if isinstance(doc.get("far_field"), dict) else {}
-    names = {"manifest.json", *PAGE_FILES, *(t.get("file") for t in textures.values() if isinstance(t, dict)),
+    names = {"manifest.json", CONTRACT_JS, *PAGE_FILES, *(t.get("file") for t in textures.values() if isinstance(t, dict)),
              *(name for files in far.values() if isinstance(files, list) for name in files if isinstance(name, str))}
     shaders = folder / "shaders"
     if not shaders.is_dir() or shaders.is_symlink():
@@ -243,12 +257,15 @@ def _write_site(sc, renderer, folder):
     (folder / "shaders").mkdir()
     for name in PAGE_FILES:
         shutil.copyfile(PAGE.joinpath(name), folder / name)
+    (folder / CONTRACT_JS).write_text(contract.page_module(), encoding="utf-8")
+    far = _write_far_field(renderer, folder)
     scene_defines = {**packing.shader_defines(), **footprint.shader_defines(),
                      **programs.scene_defines(sc.table, renderer.packed)}
-    for name in SHADERS:
-        defines = scene_defines if name in PAGE_PASSES else None
-        (folder / "shaders" / name).write_text(es_source(name, defines), encoding="utf-8")
-    doc = manifest(sc, renderer, _textures(renderer.packed, folder), _write_far_field(renderer, folder))
+    for name, (frame_pass, selection, _) in variants(far is not None).items():
+        (folder / "shaders" / name).write_text(es_source(frame_pass, {**scene_defines, **selection}), encoding="utf-8")
+    for name in (contract.FULLSCREEN_VERT, contract.PRESENT_FRAG):
+        (folder / "shaders" / name).write_text(es_source(name), encoding="utf-8")
+    doc = manifest(sc, renderer, _textures(renderer.packed, folder), far)
     (folder / "manifest.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
     return doc
 

@@ -6,6 +6,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from aerotrace.gpu import shader_source
+from aerotrace.contract import OVERLAY_FRAG, OVERLAY_VERT
 
 PADDING = 6
 
@@ -14,8 +15,8 @@ class TextOverlay:
     def __init__(self, ctx, scale=1.0):
         self.ctx = ctx
         self.font = ImageFont.load_default(size=max(10, round(14 * scale)))
-        self.program = ctx.program(vertex_shader=shader_source("overlay.vert"),
-                                   fragment_shader=shader_source("overlay.frag"))
+        self.program = ctx.program(vertex_shader=shader_source(OVERLAY_VERT),
+                                   fragment_shader=shader_source(OVERLAY_FRAG))
         self.vao = ctx.vertex_array(self.program, [])
         self.texture = None
         self.lines = None

@@ -20,14 +20,15 @@ import moderngl
 import numpy as np
 
 from aerotrace.flight import controls as flight_mod
-from aerotrace import gpu
+from aerotrace import contract, gpu
+from aerotrace.gpu import farfield
 from aerotrace.output import image, staged
 from aerotrace.errors import UserError
 from aerotrace.flight.flightpath import FlightPath
 from aerotrace.window.osd import TextOverlay
 from aerotrace.flight.resolution import Resolution, traced_size
 from aerotrace.flight.viewpoints import viewpoints
-from aerotrace.flight.display import HEAT_MAX, frame_stats, osd_lines
+from aerotrace.flight.display import HEAT_MAX, OSD, frame_stats, osd_lines
 
 STATS_EVERY = 0.5        # seconds between readbacks of the segments-tested figure
 NO_DISPLAY = ("no display to open a window on ({why}); the headless commands work without one: "
@@ -49,7 +50,7 @@ class Display:
 
     @property
     def mode(self):
-        return "paper" if self.paper else "smooth"
+        return contract.PAPER if self.paper else contract.SMOOTH
 
     def toggle(self, name):
         setattr(self, name, not getattr(self, name))
@@ -66,6 +67,8 @@ class Viewer:
         self.ctx = moderngl.create_context(require=330)
         self.renderer = gpu.Tracer(self.ctx, sc.table, sc.grid)
         self.presenter = Presenter(self.ctx, self.renderer)
+        no_far = farfield.layout(sc.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"]) is None
+        self.far_text = OSD["far"]["none"] if no_far else ""     # how the far field is drawn, where not whole
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
         self.resolution = Resolution() if dynamic else None
@@ -100,7 +103,8 @@ class Viewer:
         d = self.display
         self.presenter.show(self.flight.camera(), traced_size(size, self.scale), size, d)
         if d.osd:
-            self.osd.set_lines(osd_lines(self.flight, self.display, self.stats, self.scale))
+            self.osd.set_lines(osd_lines(self.flight, self.display, self.stats, self.scale, self.sc.map.name,
+                                         self.far_text))
             self.osd.draw(size)
 
     def screenshot(self):
@@ -217,7 +221,7 @@ class Controls:
                 dx, dy = pos[0] - self.mouse[0], pos[1] - self.mouse[1]
             self.mouse = pos
         scroll, self.scroll = self.scroll, 0.0
-        return flight_mod.Inputs(fast="LEFT_SHIFT" in self.held or "RIGHT_SHIFT" in self.held,
+        return flight_mod.Inputs(fast=any(key in self.held for key in flight_mod.FAST_KEYS),
                                  look_dx=dx, look_dy=dy, scroll=scroll, **axes)
 
 
@@ -229,8 +233,8 @@ class Presenter:
 
     def __init__(self, ctx, renderer):
         self.ctx, self.renderer = ctx, renderer
-        self.program = ctx.program(vertex_shader=gpu.shader_source("fullscreen.vert"),
-                                   fragment_shader=gpu.shader_source("present.frag"))
+        self.program = ctx.program(vertex_shader=gpu.shader_source(contract.FULLSCREEN_VERT),
+                                   fragment_shader=gpu.shader_source(contract.PRESENT_FRAG))
         self.vao = ctx.vertex_array(self.program, [])
         self.frame = None          # the renderer's gpu.Target, at the window's size
         self._drawn = None         # what the picture in self.frame shows: (camera, display, traced size)

@@ -1,6 +1,7 @@
 // What the page shows: the view drawn (traced unless the picture already
 // shows it), the on-screen display, the view kept in the address bar, the
 // segments tested per pixel, and screenshots.
+import { CAMERA_FORMAT, PAPER, SMOOTH } from "./contract.js";
 import { flightCamera, flightFrom } from "./flight.js";
 import { presentFrame, Target, trace } from "./frame.js";
 import { api, elements, params, state } from "./state.js";
@@ -18,23 +19,27 @@ function resize() {
   }
 }
 
-// The display's lines (the desktop's, window/viewer.py), with the help and the page's own keys under F1.
+// A template of the desktop's display (flight/display.py OSD) filled as
+// Python's str.format fills it: {name}, and {name:W.Pf} right-aligned.
+export const fill = (template, values) => template.replace(/\{(\w+)(?::(\d*)\.(\d+)f)?\}/g,
+  (_, key, width, digits) => (digits === undefined ? String(values[key])
+                              : values[key].toFixed(Number(digits)).padStart(Number(width || 0))));
+
+// The display's lines (the desktop's), with the help and the page's own keys under F1.
 function osdLines(cam) {
-  const d = state.display, manifest = state.manifest;
+  const d = state.display, manifest = state.manifest, osd = manifest.osd;
   const f = state.fixed ? flightFrom(state.fixed, state.flight.speed) : state.flight;
   const [x, y, z] = cam.eye;
-  const n = (v, w, p = 1) => v.toFixed(p).padStart(w);
-  const far = !d.far_field || d.paper ? ""
-    : state.farTextures ? `   [far field${api.farFirstLevel ? ` from level ${api.farFirstLevel}` : ""}]`
-    : manifest.far_field ? "   [far field: too large for this browser's textures]"
-    : "   [far field: none, the grid is too large]";
-  const lines = [
-    `${n(state.fps, 5)} fps  ${n(state.frameMs, 6)} ms  resolution x${state.resolution.scale.toFixed(2)}`,
-    `x ${n(x, 9)}  y ${n(y, 9)}  height ${n(z, 7)} m`,
-    `heading ${n(((90 - f.heading) % 360 + 360) % 360, 5)}  pitch ${n(f.pitch, 5)}  speed x${f.speed.toFixed(2)}`,
-    `${d.paper ? "paper" : "smooth"} mode   ${state.testedMean.toFixed(2)} segments tested per pixel` + far +
-      (d.grid ? "   [grid]" : "") + (d.heat ? "   [heat]" : ""),
-    `${manifest.name}   F1 help  F2 hide`];
+  const far = state.farTextures ? (api.farFirstLevel ? fill(osd.far.level, { level: api.farFirstLevel }) : "")
+    : manifest.far_field ? osd.far.too_large : osd.far.none;
+  const values = {
+    fps: state.fps, frame_ms: state.frameMs, scale: state.resolution.scale, x, y, z,
+    heading: ((90 - f.heading) % 360 + 360) % 360, pitch: f.pitch, speed: f.speed,
+    mode: d.paper ? PAPER : SMOOTH, tested: state.testedMean, name: manifest.name,
+    far_field: d.far_field && !d.paper ? fill(osd.far_field, { far }) : "",
+    grid: d.grid ? osd.grid : "", heat: d.heat ? osd.heat : "",
+  };
+  const lines = osd.lines.map((line) => fill(line, values));
   const page = ["In this page: F12 or the Screenshot button downloads the PNG and its camera JSON;",
                 "Esc or C releases the mouse; a click captures it; the address holds the view."];
   return d.help ? lines.concat([`WebGL2 on ${api.renderer}`], manifest.keys.help, page) : lines;
@@ -67,7 +72,7 @@ function keepAddress(cam) {
   const view = new URLSearchParams(params);
   for (const key of ["eye", "look_at", "up"]) view.set(key, cam[key].join(","));
   view.set("fov", String(cam.fov));
-  view.set("mode", state.display.paper ? "paper" : "smooth");
+  view.set("mode", state.display.paper ? PAPER : SMOOTH);
   const text = `?${view.toString().replace(/%2C/g, ",")}`;
   if (text !== state.address) {
     state.address = text;
@@ -102,21 +107,10 @@ export function screenshot() {
   const cam = currentCamera();
   const stamp = new Date().toISOString().replace(/[-:]/g, "").replace("T", "-").replace(/\..*/, "");
   const name = `aerotrace-${stamp}`;
-  const text = JSON.stringify({ format: state.manifest.camera_format, eye: cam.eye, look_at: cam.look_at, up: cam.up,
+  const text = JSON.stringify({ format: CAMERA_FORMAT, eye: cam.eye, look_at: cam.look_at, up: cam.up,
                                 fov: cam.fov }, null, 2);
   elements.canvas.toBlob((png) => {
     download(png, `${name}.png`);
     download(new Blob([text + "\n"], { type: "application/json" }), `${name}.json`);
   }, "image/png");
-}
-
-// The canvas as presented: RGBA rows bottom-up, base64 (api.pixels, for the tests).
-export function pixels() {
-  const gl = state.gl, canvas = elements.canvas;
-  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  const data = new Uint8Array(canvas.width * canvas.height * 4);
-  gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, data);
-  let text = "";
-  for (let i = 0; i < data.length; i += 0x8000) text += String.fromCharCode.apply(null, data.subarray(i, i + 0x8000));
-  return { width: canvas.width, height: canvas.height, rgba: btoa(text) };
 }

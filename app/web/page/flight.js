@@ -1,6 +1,7 @@
 // The camera in flight (app/flight/controls.py) and flight paths
 // (app/flight/flightpath.py): the same steps on the same constants, the
 // manifest's; tests/test_web.py holds them equal to the Python.
+import { PATH_FORMAT } from "./contract.js";
 import { add, clamp, degrees, dot, isVector, radians, scale3, sub } from "./maths.js";
 import { fetchOk, siteFile } from "./files.js";
 import { PageError, state } from "./state.js";
@@ -76,14 +77,14 @@ export function checkSamples(samples, name) {
   return samples.map((s, i) => { const out = checkSample(s, `${name}: sample ${i}`, last); last = out.t; return out; });
 }
 
-// A flight path of this site (replay=FILE, aerotrace-path/1), checked.
+// A flight path of this site (replay=FILE, PATH_FORMAT), checked.
 export async function loadPath(name) {
   const text = await (await fetchOk(siteFile(name))).text();
   let doc;
   try { doc = JSON.parse(text); } catch (e) { throw new PageError(`${name}: not valid JSON (${e.message})`); }
   const samples = doc && doc.samples;
-  if (!doc || doc.format !== "aerotrace-path/1" || !Array.isArray(samples) || !samples.length) {
-    throw new PageError(`${name}: not a flight path (format aerotrace-path/1 with samples of t, eye, heading, pitch)`);
+  if (!doc || doc.format !== PATH_FORMAT || !Array.isArray(samples) || !samples.length) {
+    throw new PageError(`${name}: not a flight path (format ${PATH_FORMAT} with samples of t, eye, heading, pitch)`);
   }
   return checkSamples(samples, name);
 }

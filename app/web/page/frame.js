@@ -4,17 +4,17 @@
 // RGBA32F: EXT_float_blend), or one pass (the default, see start); then the
 // present pass (sRGB) into the canvas.
 import { cameraUniforms } from "./camera.js";
+import { FAR_FIELD_UNITS, PAPER, SCENE_TEXTURES, SMOOTH, UNDER_UNIT } from "./contract.js";
 import { Program } from "./program.js";
 import { sampling } from "./textures.js";
 import { elements, PageError, state } from "./state.js";
 
-// The variant of the manifest by name, compiled on first use with its uniforms.
+// A variant of the manifest (its shader file), compiled on first use with its uniforms.
 function variant(name) {
   if (!state.programs[name]) {
-    const { shader, defines } = state.manifest.variants[name];
-    const p = new Program(shader, defines, `${shader} (${name})`);
+    const p = new Program(name);
     p.setAll(state.sceneUniforms);
-    if (name.endsWith("-far")) p.setAll(state.farUniforms);
+    if (state.manifest.variants[name].far) p.setAll(state.farUniforms);
     state.programs[name] = p;
   }
   return state.programs[name];
@@ -62,50 +62,50 @@ export class Target {
 
 function bindTextures(far) {
   const gl = state.gl;
-  Object.keys(state.manifest.textures).forEach((name, unit) => {
+  SCENE_TEXTURES.forEach((name, unit) => {
     gl.activeTexture(gl.TEXTURE0 + unit);
     gl.bindTexture(gl.TEXTURE_2D, state.textures[name].tex);
   });
   if (far) {
-    state.farTextures.forEach((tex, k) => {
-      gl.activeTexture(gl.TEXTURE0 + state.manifest.units.farfield + k);
-      gl.bindTexture(gl.TEXTURE_2D, tex);
-    });
+    for (const [name, unit] of Object.entries(FAR_FIELD_UNITS)) {
+      gl.activeTexture(gl.TEXTURE0 + unit);
+      gl.bindTexture(gl.TEXTURE_2D, state.farTextures[name]);
+    }
   }
 }
 
 // One frame of camera cam into the lower-left width x height pixels of the target.
 export function trace(cam, width, height, d) {
-  const gl = state.gl, units = state.manifest.units, target = state.target;
-  const mode = d.paper ? "paper" : "smooth";
+  const gl = state.gl, target = state.target;
+  const frames = state.manifest.frames[d.paper ? PAPER : SMOOTH];     // site.frames
   const far = d.far_field && !d.paper && state.farTextures !== null;
-  const suffix = far ? "-far" : "";
+  const first = frames[far ? "far" : "plain"];
   const uniforms = { ...cameraUniforms(cam, width, height), tile_origin: [0, 0] };
   bindTextures(far);
   if (d.grid || !state.classed) {             // one pass (the grid view, and by default)
-    const p = variant(`${mode}-${d.grid ? "grid" : "single"}${suffix}`);
+    const p = variant(first[d.grid ? "grid" : "single"]);
     p.setAll(uniforms);
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
     p.draw(width, height);
     return;
   }
-  const base = variant(`${mode}-base${suffix}`);
+  const base = variant(first.base);
   base.setAll(uniforms);
   gl.bindFramebuffer(gl.FRAMEBUFFER, target.base);
   gl.enable(gl.DEPTH_TEST);
   gl.depthFunc(gl.ALWAYS);
   gl.depthMask(true);
   base.draw(width, height);
-  gl.activeTexture(gl.TEXTURE0 + units.base_under);
+  gl.activeTexture(gl.TEXTURE0 + UNDER_UNIT);
   gl.bindTexture(gl.TEXTURE_2D, target.under);
   gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
   gl.depthFunc(gl.EQUAL);
   gl.depthMask(false);
   gl.enable(gl.BLEND);
   gl.blendFunc(gl.ONE, gl.ONE);
-  for (const [name, depth] of state.manifest.later_passes) {   // site.later_passes
-    const p = variant(`${mode}-${name}`);
-    p.setAll({ ...uniforms, base_under: units.base_under, pass_depth: depth });
+  for (const [name, depth] of frames.later) {
+    const p = variant(name);
+    p.setAll({ ...uniforms, base_under: UNDER_UNIT, pass_depth: depth });
     p.draw(width, height);
   }
   gl.disable(gl.BLEND);

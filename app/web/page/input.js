@@ -37,7 +37,7 @@ export function inputs(last, now) {
   }
   state.heldBefore.clear();
   for (const axis in axes) axes[axis] = clamp(axes[axis], -1, 1);
-  const inp = { ...axes, fast: held.has("LEFT_SHIFT") || held.has("RIGHT_SHIFT"),
+  const inp = { ...axes, fast: state.manifest.keys.fast.some((key) => held.has(key)),
                 look_dx: state.look[0], look_dy: state.look[1], scroll: state.scroll };
   state.look = [0, 0];
   state.scroll = 0;

@@ -1,5 +1,6 @@
-// A compiled pass: a fragment shader of the site (its selection #defines
-// added) over the full-screen triangle, and its uniforms by name.
+// A compiled pass: a fragment shader of the site, as the export wrote it,
+// over the full-screen triangle, and its uniforms by name.
+import { FULLSCREEN_VERT } from "./contract.js";
 import { PageError, state } from "./state.js";
 
 function compile(type, source, name) {
@@ -10,22 +11,15 @@ function compile(type, source, name) {
   return shader;
 }
 
-// A shader's text with #defines after its #version line (programs.shader_source does the same).
-const withDefines = (text, defines) => {
-  const cut = text.indexOf("\n");
-  const lines = Object.entries(defines).map(([k, v]) => `#define ${k} ${v}\n`).join("");
-  return text.slice(0, cut + 1) + lines + text.slice(cut + 1);
-};
-
 export class Program {
-  constructor(fragment, defines, name) {
+  constructor(fragment) {
     const gl = state.gl;
     this.program = gl.createProgram();
-    gl.attachShader(this.program, compile(gl.VERTEX_SHADER, state.shaders["fullscreen.vert"], "fullscreen.vert"));
-    gl.attachShader(this.program, compile(gl.FRAGMENT_SHADER, withDefines(state.shaders[fragment], defines), name));
+    gl.attachShader(this.program, compile(gl.VERTEX_SHADER, state.shaders[FULLSCREEN_VERT], FULLSCREEN_VERT));
+    gl.attachShader(this.program, compile(gl.FRAGMENT_SHADER, state.shaders[fragment], fragment));
     gl.linkProgram(this.program);
     if (!gl.getProgramParameter(this.program, gl.LINK_STATUS)) {
-      throw new PageError(`${name}: ${gl.getProgramInfoLog(this.program)}`);
+      throw new PageError(`${fragment}: ${gl.getProgramInfoLog(this.program)}`);
     }
     this.uniforms = {};
     for (let i = 0; i < gl.getProgramParameter(this.program, gl.ACTIVE_UNIFORMS); ++i) {

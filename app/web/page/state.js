@@ -2,6 +2,8 @@
 // keeps its own): the GL context and what start() loaded, the camera and the
 // display, the input gathered between frames, and the frame statistics.
 
+import { PAPER } from "./contract.js";
+
 export class PageError extends Error {}
 
 export const params = new URLSearchParams(location.search);
@@ -21,7 +23,7 @@ export const state = {
   // what is shown: a camera shown exactly (the URL's, a viewpoint's) until the
   // user moves, else the flight's; the display's switches
   fixed: null, flight: null,
-  display: { paper: params.get("mode") === "paper", far_field: params.get("far_field") !== "0",
+  display: { paper: params.get("mode") === PAPER, far_field: params.get("far_field") !== "0",
              grid: false, heat: false, osd: params.get("osd") !== "0", help: false },
   drawn: null, previous: null, address: null, tracedSize: [1, 1], replayStart: null,
   // input: keys held, each with the time it went down; the time a key was held

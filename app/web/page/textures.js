@@ -1,4 +1,5 @@
 // The scene's textures and the far-field pyramid, uploaded from the site's files.
+import { FAR_FIELD_UNITS, WRAP_WIDTH } from "./contract.js";
 import { fetchOk } from "./files.js";
 import { api, PageError, state } from "./state.js";
 
@@ -17,7 +18,7 @@ function wrapTexture(name, info, buffer) {
   const gl = state.gl, maxTexture = state.maxTexture;
   const Array_ = info.type === "u32" ? Uint32Array : Float32Array;
   const data = new Array_(buffer);
-  const limit = Math.min(maxTexture, state.manifest.wrap_width);
+  const limit = Math.min(maxTexture, WRAP_WIDTH);
   let width = info.width;
   while (width > limit) width >>= 1;
   while (Math.ceil(info.items / width) > maxTexture && width * 2 <= limit) width <<= 1;
@@ -41,7 +42,7 @@ function wrapTexture(name, info, buffer) {
   return { tex, shift: Math.log2(width) };
 }
 
-// The scene's textures by name (manifest.textures, in texture-unit order).
+// The scene's textures by name (manifest.textures).
 export async function sceneTextures() {
   const out = {};
   for (const [name, t] of Object.entries(state.manifest.textures)) {
@@ -92,12 +93,13 @@ export async function farFieldTextures(far) {
   const [w, h] = coarseSize.map((v) => v >> first);
   if (Math.max(w, h) > maxTexture) return null;
   const fine = far.fine.length > 0 && Math.max(...far.size) <= maxTexture;
-  const { farfield, farfine, far_resident } = state.manifest.units;
   state.farUniforms = { ...far.uniforms, far_coarse: far.uniforms.far_coarse + first,
-                        far_fine: fine ? far.uniforms.far_fine : 0, farfield, farfine, far_resident };
+                        far_fine: fine ? far.uniforms.far_fine : 0, ...FAR_FIELD_UNITS };
   api.farFirstLevel = fine ? 0 : far.coarse_level + first;
-  return [await levelsTexture(far.coarse, first, w, h),
-          fine ? await levelsTexture(far.fine, 0, ...far.size)
-               : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
-          texelTexture(gl.R8, gl.UNSIGNED_BYTE, new Uint8Array([fine ? 255 : 0]))];
+  return {   // by sampler (contract.FAR_FIELD_SAMPLERS)
+    farfield: await levelsTexture(far.coarse, first, w, h),
+    farfine: fine ? await levelsTexture(far.fine, 0, ...far.size)
+                  : texelTexture(gl.RGBA8, gl.UNSIGNED_BYTE, new Uint8Array(4)),
+    far_resident: texelTexture(gl.R8, gl.UNSIGNED_BYTE, new Uint8Array([fine ? 255 : 0])),
+  };
 }

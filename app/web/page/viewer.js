@@ -1,9 +1,10 @@
 // aerotrace in a browser: the desktop viewer's fly-over on WebGL2.
 //
 // Everything the method needs comes from the exported site (aerotrace
-// export-web): shaders/*_pass.frag are the desktop's passes with a GLSL
-// ES 3.00 preamble and the scene's #defines; manifest.json lists the
-// variants' passes and selection #defines, the scene's uniforms, the packed
+// export-web): shaders/ holds each trace variant the page draws, the
+// desktop's pass with its #defines and a GLSL ES 3.00 preamble; contract.js
+// the formats, names and units the page shares with the desktop;
+// manifest.json which variant draws what, the scene's uniforms, the packed
 // textures and the viewer's keys and constants.  The page only loads them,
 // keeps the camera and draws frames (frame.js), one module a concern, its
 // state in one object (state.js).
@@ -16,9 +17,10 @@
 // (aerotrace-path/1, as view --replay) from the site's folder, once;
 // dynamic=0 keeps full resolution in motion.
 import { cameraFromUrl, checkCamera, sameCamera } from "./camera.js";
-import { currentCamera, draw, pixels, readTested } from "./display.js";
+import { FULLSCREEN_VERT, PRESENT_FRAG, SCENE_TEXTURES, WEB_FORMAT } from "./contract.js";
+import { currentCamera, draw, readTested } from "./display.js";
 import { fetchOk } from "./files.js";
-import { checkSamples, flightFrom, flightStep, loadPath, pathAt } from "./flight.js";
+import { flightFrom, flightStep, loadPath, pathAt } from "./flight.js";
 import { inputs, listen } from "./input.js";
 import { Program } from "./program.js";
 import { frameStats, Resolution } from "./resolution.js";
@@ -101,21 +103,20 @@ function openGl() {
 // The site: its manifest, shaders, textures and pyramid.
 async function loadSite() {
   const manifest = state.manifest = await (await fetchOk("manifest.json")).json();
-  if (manifest.format !== "aerotrace-web/2") {
+  if (manifest.format !== WEB_FORMAT) {
     throw new PageError(`manifest.json: not an aerotrace site (format ${manifest.format})`);
   }
-  const names = new Set([...Object.values(manifest.variants).map((v) => v.shader), "fullscreen.vert", "present.frag"]);
-  for (const name of names) state.shaders[name] = await (await fetchOk(`shaders/${name}`)).text();
+  for (const name of [...Object.keys(manifest.variants), FULLSCREEN_VERT, PRESENT_FRAG]) state.shaders[name] = await (await fetchOk(`shaders/${name}`)).text();
   const lim = manifest.limits.max_texture;
   state.maxTexture = api.maxTexture = Math.min(state.maxTexture, urlWhole("max_texture", lim[0], lim[1], lim[1]));
   state.textures = await sceneTextures();
   state.sceneUniforms = { ...manifest.uniforms };
-  Object.keys(manifest.textures).forEach((name, unit) => {
+  SCENE_TEXTURES.forEach((name, unit) => {
     state.sceneUniforms[name] = unit;
     state.sceneUniforms[`shift_${name}`] = state.textures[name].shift;
   });
   if (manifest.far_field) state.farTextures = await farFieldTextures(manifest.far_field);
-  state.present = new Program("present.frag", {}, "present.frag");
+  state.present = new Program(PRESENT_FRAG);
   state.resolution = new Resolution(manifest.resolution);
 }
 
@@ -129,16 +130,9 @@ async function start() {
   elements.message.hidden = true;
   draw(1);
   api.ready = true;
-  // The page's ports of the desktop's rules, on plain data, for the parity tests (tests/test_web.py).
-  api.parity = {
-    flightStep, pathAt, frameStats,
-    checkSamples: (samples) => { try { return checkSamples(samples, "path"); } catch (e) { return e.message; } },
-    resolution: (frames) => { const r = new Resolution(state.manifest.resolution); return frames.map((f) => r.next(...f)); },
-  };
   api.camera = () => currentCamera();
   api.stats = () => frameStats(state.frameLog);
   api.display = state.display;
-  api.pixels = pixels;
   loop(replay);
 }
 
