@@ -1,7 +1,7 @@
 // Filled areas: winding numbers in a cell (app/method/winding.py, the same
 // conventions), and the procedural variation of a surface (app/method/surfaces.py).
-// The codes, octaves and slab sizes are #defines from app/gpu/packing.py,
-// shader_defines: written once, in Python.
+// The codes are #defines from app/contract.py, the octaves and slab sizes
+// from app/gpu/packing.py's shader_defines: written once, in Python.
 
 // ---------------------------------------------------------------- winding
 // In an edge's chord frame q = (x, y): left of (or on) the chord is y >= 0.

@@ -2,8 +2,9 @@
 // uniforms, a segment and a style as structures, a cell's list (list1, list2).
 //
 // Texture layouts (written by app/gpu/packing.py, pack_scene; every constant
-// named in capitals below is a #define from its shader_defines, so the
-// layouts, list-entry bits and codes are written once, in Python).  Every array is
+// named in capitals below is a #define from app/contract.py, glsl_defines,
+// so the layouts, list-entry bits and codes are written once, in Python;
+// docs/architecture.md's table is contract.layout_table).  Every array is
 // row-wrapped at a power-of-two width, 1 << shift texels (a uniform per
 // texture), so item k sits at texel (k & mask, k >> shift): shifts, not
 // integer division, which a SIMD software rasterizer pays for lane by lane.

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from aerotrace import data
 from aerotrace.method import geometry, winding
 from aerotrace.map import mapfile
 from aerotrace.scene import build
@@ -20,7 +21,7 @@ def doc():
 
 
 def test_bundled_map_is_the_generators_output(doc):
-    bundled = json.loads(mapfile.bundled("aerodrome.json").read_text())
+    bundled = json.loads(data.path("aerodrome.json").read_text())
     assert bundled == json.loads(json.dumps(doc, separators=(",", ":")))
 
 

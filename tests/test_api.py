@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import aerotrace
-from aerotrace.map import mapfile
+from aerotrace import data
 from helpers import CAMERAS, MIXED, TESTS
 
 README = TESTS.parent / "README.md"
@@ -31,7 +31,7 @@ def test_api_images_are_the_renderers(tmp_path):
     cam = CAMERAS["oblique"]
     from aerotrace import gpu
     from aerotrace.gpu import context
-    want = gpu.Tracer(context.create("egl"), scene.table, scene.grid).render(cam, (96, 64), mode="paper").srgb8()
+    want = gpu.Tracer(context.create("egl"), scene.table, scene.grid).render(cam, (96, 64), mode="paper", far_field=False).srgb8()
     got = aerotrace.render(scene, cam, size=(96, 64), mode="paper")
     assert got.dtype == np.uint8 and got.shape == (64, 96, 3) and np.array_equal(got, want)
     other = aerotrace.render(scene, cam, size=(96, 64), mode="paper", backend="osmesa")
@@ -39,7 +39,7 @@ def test_api_images_are_the_renderers(tmp_path):
 
 
 def test_the_default_camera_is_the_maps_view():
-    scene = aerotrace.load(mapfile.bundled("fig1.json"))
+    scene = aerotrace.load(data.path("fig1.json"))
     with aerotrace.Renderer(scene) as r:
         a = r.render(size=(64, 48))
         b = r.render(scene.default_camera(64 / 48), size=(64, 48))

@@ -64,7 +64,7 @@ def test_scaling_maps_hold_the_same_map_in_view(ctx, survey, base):
     assert abs(len(big) - 100_000) < 0.1 * 100_000 and len(big) % len(small) == 0
     assert np.array_equal(big.p1[:len(small)], small.p1)
     cell = survey.grid.cell_size
-    pictures = [gpu.Tracer(ctx, t, domains.build(t, cell_size=cell)).render(benchmark.scaling_view(), (160, 90))
+    pictures = [gpu.Tracer(ctx, t, domains.build(t, cell_size=cell)).render(benchmark.scaling_view(), (160, 90), far_field=False)
                 for t in (small, big)]
     assert pictures[0].tested.max() > 0
     assert np.array_equal(pictures[0].rgb, pictures[1].rgb)

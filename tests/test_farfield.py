@@ -214,7 +214,7 @@ def test_over_bare_ground_the_far_field_is_the_ground_and_leaving_its_taps_out_c
     plan = renderer.plan(cam, *size, "smooth", renderer.far_field())
     assert any(r.far for r in plan.rects) and not all(r.far for r in plan.rects if r.kind != visibility.SKY)
     planned = renderer.render(cam, size, far_field=True).rgb
-    plain = renderer.render(cam, size).rgb
+    plain = renderer.render(cam, size, far_field=False).rgb
     assert np.abs(planned - plain).max() < 1e-6
     monkeypatch.setattr(gpu.Tracer, "plan",
                         lambda self, camera, width, height, mode="smooth", layout=None, samples=1, tiers=None:
@@ -235,8 +235,8 @@ def test_far_field_converges_to_the_footprint_average(stripes):
     size = (160, 90)
     srgb = lambda f: f.srgb8().astype(np.float64) / 255
     masks = [benchmark.far_half(c, size) for c in LOW]
-    ref = [srgb(renderer.render(c, size, samples=12)) for c in LOW]
-    plain = [srgb(renderer.render(c, size)) for c in LOW]
+    ref = [srgb(renderer.render(c, size, samples=12, far_field=False)) for c in LOW]
+    plain = [srgb(renderer.render(c, size, far_field=False)) for c in LOW]
     far = [srgb(renderer.render(c, size, far_field=True)) for c in LOW]
     plain_flicker, ref_flicker, plain_error = sequence_metrics(plain, ref, masks)
     far_flicker, _, far_error = sequence_metrics(far, ref, masks)
@@ -330,10 +330,10 @@ def test_a_picture_does_not_depend_on_what_was_drawn_before(ctx, stripes, monkey
 def test_far_field_leaves_near_pixels_and_paper_mode_alone(stripes):
     _, renderer = stripes
     near = Camera(eye=(100, 0, 20), look_at=(100, 0, 0), up=(0, 1, 0), fov=40)
-    assert np.array_equal(renderer.render(near, (96, 64), far_field=True).rgb, renderer.render(near, (96, 64)).rgb)
+    assert np.array_equal(renderer.render(near, (96, 64), far_field=True).rgb, renderer.render(near, (96, 64), far_field=False).rgb)
     cam = LOW[0]
     assert np.array_equal(renderer.render(cam, (96, 64), mode="paper", far_field=True).rgb,
-                          renderer.render(cam, (96, 64), mode="paper").rgb)
+                          renderer.render(cam, (96, 64), mode="paper", far_field=False).rgb)
 
 
 def test_a_grid_too_large_renders_without_the_far_field(ctx, stripes, monkeypatch):
@@ -342,4 +342,4 @@ def test_a_grid_too_large_renders_without_the_far_field(ctx, stripes, monkeypatc
     renderer = gpu.Tracer(ctx, sc.table, sc.grid)
     assert renderer.far_field() is None
     cam = LOW[0]
-    assert np.array_equal(renderer.render(cam, (64, 36), far_field=True).rgb, renderer.render(cam, (64, 36)).rgb)
+    assert np.array_equal(renderer.render(cam, (64, 36), far_field=True).rgb, renderer.render(cam, (64, 36), far_field=False).rgb)

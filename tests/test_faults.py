@@ -432,7 +432,7 @@ def test_a_far_dash_phase_draws_as_its_place_in_the_pattern(ctx):
         doc = {**STYLED, "polylines": [{**base, "dash_phase": phase}]}
         sc = build.from_map(mapfile.from_dict(doc))
         r = gpu.Tracer(ctx, sc.table, sc.grid)
-        pics.append(r.render(CAMERAS["overhead"].validate(), (160, 160)).srgb8())
+        pics.append(r.render(CAMERAS["overhead"].validate(), (160, 160), far_field=False).srgb8())
         r.release()
     assert difference(*pics).max() <= 1
 
@@ -509,7 +509,7 @@ def test_a_cell_listing_hundreds_of_entries_renders_as_the_reference(ctx, what):
     assert sc.grid.count.max() > contract.LONG_LIST
     cam = aerotrace.Camera(eye=(0, -3, 4), look_at=(0, 0, 0)).validate()
     r = gpu.Tracer(ctx, sc.table, sc.grid)
-    got = r.render(cam, (160, 90)).srgb8()
+    got = r.render(cam, (160, 90), far_field=False).srgb8()
     r.release()
     want = reference.render(sc.table, sc.grid, cam, (160, 90)).srgb8()
     diff = difference(got, want)

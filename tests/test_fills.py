@@ -136,12 +136,12 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
     sc = build.from_map(fill_map(CASES[case]), cell_size=1.5)
     r = gpu.Tracer(ctx, sc.table, sc.grid)
     size = (120, 90)
-    got = r.render(cam, size, mode="paper")
+    got = r.render(cam, size, mode="paper", far_field=False)
     want = reference.render(sc.table, sc.grid, cam, size, mode="paper")
     margin = paper_edge_margin(sc.table, sc.grid, cam, size)
     differs = np.abs(got.rgb - want.rgb).max(axis=-1) > 1e-5
     assert not (differs & (margin >= 1e-4)).any()
-    smooth, smooth_ref = r.render(cam, size), reference.render(sc.table, sc.grid, cam, size)
+    smooth, smooth_ref = r.render(cam, size, far_field=False), reference.render(sc.table, sc.grid, cam, size)
     assert np.abs(smooth.rgb - smooth_ref.rgb).max() < 1e-2
     assert np.abs(smooth.rgb - smooth_ref.rgb).mean() < 1e-5
 
@@ -149,7 +149,7 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
 def test_smooth_fill_edges_are_antialiased(ctx):
     sc = build.from_map(fill_map(CASES["evenodd hole"]), cell_size=1.5)
     r = gpu.Tracer(ctx, sc.table, sc.grid)
-    paper, smooth = r.render(TOP, (120, 90), mode="paper").rgb, r.render(TOP, (120, 90)).rgb
+    paper, smooth = r.render(TOP, (120, 90), mode="paper", far_field=False).rgb, r.render(TOP, (120, 90), far_field=False).rgb
     assert len(np.unique(paper[..., 0])) == 2
     partial = (smooth[..., 0] > 0.02) & (smooth[..., 0] < 0.98)
     assert partial.sum() > 100 and abs(smooth[..., 0].mean() - paper[..., 0].mean()) < 0.01
@@ -161,7 +161,7 @@ def test_surface_variation_is_subtle_and_averages_out(ctx, surface):
     sc = build.from_map(fill_map([{"rings": [big], "surface": surface, "color": "#808080", "corner_angle": 0}]),
                         cell_size=4.0)
     cam = Camera(eye=(30, 30, 12), look_at=(30, 30, 0), up=(0, 1, 0), fov=60)
-    got = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, (96, 96)).rgb[..., 1]
+    got = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, (96, 96), far_field=False).rgb[..., 1]
     grey = sc.table.color[0, 1]
     assert got.std() > 0.005 * grey                  # visible texture
     assert np.abs(got / grey - 1).max() < 0.4        # but subtle

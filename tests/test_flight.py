@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from aerotrace import data
 from aerotrace.flight import controls as flight
 from aerotrace.camera import Camera
 from aerotrace.flight.controls import Flight, Inputs
@@ -81,8 +82,7 @@ def test_flight_path_round_trip_and_interpolation(tmp_path):
 
 def test_bundled_path_is_the_builders():
     from aerotrace.flight.flightpath import FlightPath, approach_and_taxi
-    from aerotrace.map.mapfile import bundled
-    shipped = FlightPath.load(bundled("approach-taxi.path.json"))
+    shipped = FlightPath.load(data.path("approach-taxi.path.json"))
     fresh = approach_and_taxi()
     assert len(shipped.samples) == len(fresh.samples)
     assert np.allclose([s[1] for s in shipped.samples], [s[1] for s in fresh.samples], atol=1e-3)

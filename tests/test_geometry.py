@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from aerotrace import data
 from aerotrace.method import geometry as g
 from aerotrace.map import mapfile, polylines
 
@@ -90,7 +91,7 @@ def ellipse_distance(points, a, b):
 
 def test_fig3_ellipse_from_six_points():
     """The paper's Fig. 3: six points of the ellipse a = 4, b = 2 with its normals."""
-    m = mapfile.load(mapfile.bundled("fig3.json"))
+    m = mapfile.load(data.path("fig3.json"))
     s = polylines.strand(m.polylines[0], m.source, 0)
     t = np.linspace(0, 1, 201)
     curve = g.curve_points(s.p1[:, None], s.p2[:, None], s.v1[:, None], s.v2[:, None], t).reshape(-1, 2)
@@ -103,7 +104,7 @@ def test_fig3_ellipse_from_six_points():
 
 def test_g1_at_shared_vertices():
     """Consecutive segments of a smoothed polyline meet with one tangent (C0 and C1)."""
-    m = mapfile.load(mapfile.bundled("fig1.json"))
+    m = mapfile.load(data.path("fig1.json"))
     s = polylines.strand(m.polylines[0], m.source, 0, corner_angle=180.0)
     eps = 1e-6
     end = g.curve_points(s.p1, s.p2, s.v1, s.v2, np.full(len(s.p1), 1.0))

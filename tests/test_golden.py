@@ -33,7 +33,7 @@ def test_bundled_aerodrome(ctx, aerodrome, regen_golden, view, mode):
     cams = {"approach": Camera(**aerodrome.map.camera),
             "threshold": top_down((-1805, 1470), (-1705, 1530)),
             "apron": Camera(eye=(-300, 200, 45), look_at=(-200, 330, 0))}
-    frame = gpu.Tracer(ctx, aerodrome.table, aerodrome.grid).render(cams[view], (480, 270), mode=mode)
+    frame = gpu.Tracer(ctx, aerodrome.table, aerodrome.grid).render(cams[view], (480, 270), mode=mode, far_field=False)
     check_golden(f"aerodrome_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
@@ -58,7 +58,7 @@ def demo_views(sc, size):
 def test_demo_map(ctx, demo, regen_golden, view, mode):
     size = (480, 270)
     cam = demo_views(demo, size)[view]
-    frame = gpu.Tracer(ctx, demo.table, demo.grid).render(cam, size, mode=mode)
+    frame = gpu.Tracer(ctx, demo.table, demo.grid).render(cam, size, mode=mode, far_field=False)
     check_golden(f"demo_{view}_{mode}", frame.srgb8(), regen_golden)
 
 
@@ -67,7 +67,7 @@ def test_osmesa_matches_the_egl_golden(osmesa_ctx, demo, regen_golden):
         pytest.skip("the EGL test writes this golden image")
     size = (480, 270)
     cam = demo_views(demo, size)["apron"]
-    frame = gpu.Tracer(osmesa_ctx, demo.table, demo.grid).render(cam, size, mode="smooth")
+    frame = gpu.Tracer(osmesa_ctx, demo.table, demo.grid).render(cam, size, mode="smooth", far_field=False)
     check_golden("demo_apron_smooth", frame.srgb8(), False)
 
 

@@ -38,7 +38,7 @@ def both(request, ctx):
 def shader_and_reference(both, view, mode):
     sc, renderer = both
     cam = CAMERAS[view]
-    return sc, renderer.render(cam, SIZE, mode=mode), reference.render(sc.table, sc.grid, cam, SIZE, mode=mode)
+    return sc, renderer.render(cam, SIZE, mode=mode, far_field=False), reference.render(sc.table, sc.grid, cam, SIZE, mode=mode)
 
 
 @pytest.mark.parametrize("view", CAMERAS)
@@ -63,8 +63,8 @@ def test_smooth_mode_agrees_within_tolerance(both, view):
 
 def test_smooth_mode_is_antialiased_and_paper_mode_is_binary(renderer, mixed):
     cam = CAMERAS["oblique"]
-    paper = renderer.render(cam, SIZE, mode="paper").rgb
-    smooth = renderer.render(cam, SIZE, mode="smooth").rgb
+    paper = renderer.render(cam, SIZE, mode="paper", far_field=False).rgb
+    smooth = renderer.render(cam, SIZE, mode="smooth", far_field=False).rgb
     palette = {tuple(np.round(c, 4)) for c in paper.reshape(-1, 3)}
     assert len(palette) <= 8                # background, sky and the line colours (and blends of the alpha line)
     assert len({tuple(np.round(c, 4)) for c in smooth.reshape(-1, 3)}) > 100
@@ -76,8 +76,8 @@ def test_smooth_mode_has_no_notch_at_a_bend(renderer, mixed):
     # The pixel at the outer diagonal, 0.1 m from the corner (inside the 0.15 m half-width).
     size = (101, 101)
     px = cam.project(np.array([[10.07, -2.07]]), *size)[0].astype(int)
-    smooth = renderer.render(cam, size, mode="smooth").rgb[px[1], px[0]]
-    paper = renderer.render(cam, size, mode="paper").rgb[px[1], px[0]]
+    smooth = renderer.render(cam, size, mode="smooth", far_field=False).rgb[px[1], px[0]]
+    paper = renderer.render(cam, size, mode="paper", far_field=False).rgb[px[1], px[0]]
     white = mixed.table.color[1, :3]
     assert np.allclose(smooth, white, atol=0.02)
     assert np.allclose(paper, mixed.table.background, atol=1e-6)
@@ -85,17 +85,17 @@ def test_smooth_mode_has_no_notch_at_a_bend(renderer, mixed):
 
 def test_tiles_and_supersampling_equal_the_whole_image(ctx, mixed, renderer):
     cam = CAMERAS["oblique"]
-    whole = renderer.render(cam, SIZE, samples=2)
-    tiled = gpu.Tracer(ctx, mixed.table, mixed.grid, tile=50).render(cam, SIZE, samples=2)
+    whole = renderer.render(cam, SIZE, samples=2, far_field=False)
+    tiled = gpu.Tracer(ctx, mixed.table, mixed.grid, tile=50).render(cam, SIZE, samples=2, far_field=False)
     assert np.abs(whole.rgb - tiled.rgb).max() < 1e-6
-    big = renderer.render(cam, (SIZE[0] * 2, SIZE[1] * 2))
+    big = renderer.render(cam, (SIZE[0] * 2, SIZE[1] * 2), far_field=False)
     down = big.rgb.reshape(SIZE[1], 2, SIZE[0], 2, 3).mean(axis=(1, 3))
     assert np.abs(whole.rgb - down).max() < 1e-6
 
 
 def test_supersampled_reference_agrees(renderer, mixed):
     cam = CAMERAS["low"]
-    got = renderer.render(cam, (64, 40), samples=3)
+    got = renderer.render(cam, (64, 40), samples=3, far_field=False)
     want = reference.render(mixed.table, mixed.grid, cam, (64, 40), samples=3)
     assert np.abs(got.rgb - want.rgb).max() <= SMOOTH_MAX
 
@@ -105,8 +105,8 @@ def test_egl_and_osmesa_give_the_same_image(ctx, osmesa_ctx, name):
     sc = build.from_map(mapfile.from_dict(MAPS[name], name), cell_size=3.0)
     cam = CAMERAS["oblique"]
     for mode in contract.MODES:
-        a = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
-        b = gpu.Tracer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode)
+        a = gpu.Tracer(ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode, far_field=False)
+        b = gpu.Tracer(osmesa_ctx, sc.table, sc.grid).render(cam, SIZE, mode=mode, far_field=False)
         assert np.abs(a.srgb8().astype(int) - b.srgb8().astype(int)).max() <= 1
 
 
@@ -119,14 +119,14 @@ def test_far_from_the_origin_stays_exact(ctx):
                      look_at=tuple(np.r_[np.array(cam.look_at[:2]) + shift, 0.0]), fov=cam.fov)
     near = build.from_map(mapfile.from_dict(MIXED, "near"), cell_size=3.0)
     far = build.from_map(mapfile.from_dict(moved, "far"), cell_size=3.0)
-    a = gpu.Tracer(ctx, near.table, near.grid).render(cam, SIZE).rgb
-    b = gpu.Tracer(ctx, far.table, far.grid).render(far_cam, SIZE).rgb
+    a = gpu.Tracer(ctx, near.table, near.grid).render(cam, SIZE, far_field=False).rgb
+    b = gpu.Tracer(ctx, far.table, far.grid).render(far_cam, SIZE, far_field=False).rgb
     assert np.abs(a - b).max() < 0.02
 
 
 def test_sky_above_the_horizon_and_background_off_the_grid(renderer, mixed):
     cam = Camera(eye=(-500, -500, 10), look_at=(-1000, -1000, 10))   # looking away, level
-    frame = renderer.render(cam, (40, 30), mode="paper")
+    frame = renderer.render(cam, (40, 30), mode="paper", far_field=False)
     assert np.allclose(frame.rgb[:10], mixed.table.sky, atol=1e-6)
     assert np.allclose(frame.rgb[-10:], mixed.table.background, atol=1e-6)
     assert frame.tested.max() == 0

@@ -23,7 +23,7 @@ def top(x, y, half=4.0):
 
 
 def centre_pixel(ctx, sc, x, y, mode="smooth", half=4.0, size=81):
-    frame = gpu.Tracer(ctx, sc.table, sc.grid).render(top(x, y, half), (size, size), mode=mode)
+    frame = gpu.Tracer(ctx, sc.table, sc.grid).render(top(x, y, half), (size, size), mode=mode, far_field=False)
     return frame.rgb[size // 2, size // 2]
 
 

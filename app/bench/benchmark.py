@@ -110,7 +110,7 @@ class RasterPlane:
         fbo = ctx.framebuffer(color_attachments=[self.texture])
         square = camera.top_down(lo, lo + self.size_m, margin=1.0)
         start = time.perf_counter()
-        renderer.draw(fbo, square, (texels, texels), contract.SMOOTH)
+        renderer.draw(fbo, square, (texels, texels), contract.SMOOTH, far_field=False)
         ctx.finish()
         self.bake_s = time.perf_counter() - start
         fbo.release()
@@ -258,7 +258,7 @@ def far_field_runs(renderer, timer, quick, out):
     masks = [far_half(c, size) for c in cams]
     srgb = lambda frame: frame.srgb8().astype(np.float64) / 255.0
     start = time.perf_counter()
-    reference_frames = [srgb(renderer.render(c, size, samples=FAR_REFERENCE)) for c in cams]
+    reference_frames = [srgb(renderer.render(c, size, samples=FAR_REFERENCE, far_field=False)) for c in cams]
     out(f"  far field: {len(cams)} frames {size[0]}x{size[1]}, {FAR_REFERENCE}x{FAR_REFERENCE} reference in "
         f"{time.perf_counter() - start:.1f} s")
     target = timer.target(SIZES[0])
@@ -447,8 +447,8 @@ def brute_runs(ctx, sc, timer, views, results, out):
     brute = []
     for view in ("approach", "taxi"):
         cam = views[view]
-        grid_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH))
-        brute_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH, brute_force=True), frames=2)
+        grid_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH, far_field=False))
+        brute_ms = timer.ms(lambda: small_r.draw(target, cam, size, contract.SMOOTH, brute_force=True, far_field=False), frames=2)
         results.append({"view": view, "size": list(size), "mode": "brute", "ms": brute_ms,
                         "segments": len(small), "grid_ms": grid_ms})
         brute.append((view, len(small), grid_ms, brute_ms))
@@ -477,9 +477,9 @@ def scaling_runs(ctx, timer, views, quick, out):
     scale_views = {"close": scaling_view(), "approach": views["approach"], "taxi": views["taxi"]}
     pictures = []
     for r in renderers:
-        r.draw(target, scale_views["close"], size, contract.SMOOTH)
+        r.draw(target, scale_views["close"], size, contract.SMOOTH, far_field=False)
         pictures.append(target.fbo.read(components=4, dtype="f4"))
-    times = timer.rounds({(k, view): (lambda r=r, cam=cam: r.draw(target, cam, size, contract.SMOOTH))
+    times = timer.rounds({(k, view): (lambda r=r, cam=cam: r.draw(target, cam, size, contract.SMOOTH, far_field=False))
                           for k, r in enumerate(renderers) for view, cam in scale_views.items()}, 2 if quick else 3)
     for k, (row, r) in enumerate(zip(scaling, renderers)):
         row["ms"], row["approach_ms"], row["taxi_ms"] = times[k, "close"], times[k, "approach"], times[k, "taxi"]
@@ -497,7 +497,7 @@ def draw_mode(renderer, target, cam, size, mode):
     if mode == "default":
         renderer.draw(target, cam, size, contract.SMOOTH, far_field=True)
     else:
-        renderer.draw(target, cam, size, mode)
+        renderer.draw(target, cam, size, mode, far_field=False)
 
 
 def _target(target, value, met):

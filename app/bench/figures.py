@@ -11,6 +11,7 @@ Fig. 4: the interpolating curve through the nine points of Fig. 1.
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from aerotrace import data
 from aerotrace import contract
 from aerotrace import gpu
 from aerotrace.output import image
@@ -47,12 +48,12 @@ AS_GIVEN = 0.0
 
 
 def fig1_scene():
-    return build.from_map(mapfile.load(mapfile.bundled("fig1.json")), corner_angle=0.0,
+    return build.from_map(mapfile.load(data.path("fig1.json")), corner_angle=0.0,
                           cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
 
 
 def fig3_scene():
-    m = mapfile.load(mapfile.bundled("fig3.json"))
+    m = mapfile.load(data.path("fig3.json"))
     a, b = ELLIPSE
     th = np.linspace(0, 2 * np.pi, 720, endpoint=False)
     true = np.stack([a * np.cos(th), b * np.sin(th)], axis=1)
@@ -65,7 +66,7 @@ def fig3_scene():
 
 
 def fig4_scene():
-    m = mapfile.load(mapfile.bundled("fig1.json"))
+    m = mapfile.load(data.path("fig1.json"))
     straight = _line(m.polylines[0].points, 0.03, CHORD_COLOR, corner_angle=0.0)
     return build.from_map(_with_polylines(m, under=[straight]), corner_angle=180.0,
                           cell_size=FIG1_CELL, bounds=FIG1_BOUNDS, tolerance=AS_GIVEN)
@@ -104,7 +105,7 @@ def write_all(ctx, folder, size, samples=1, replace=False):
         cam = top_down(lo, hi)
         renderer = gpu.Tracer(ctx, sc.table, sc.grid)
         for mode in contract.MODES:
-            pixels = renderer.render(cam, size, mode=mode, samples=samples, show_grid=show_grid).srgb8()
+            pixels = renderer.render(cam, size, mode=mode, samples=samples, show_grid=show_grid, far_field=False).srgb8()
             if name == "fig1":
                 pixels = _annotate_fig1(pixels, sc, cam)
             path = folder / f"{name}_{mode}.png"

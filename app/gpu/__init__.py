@@ -180,25 +180,27 @@ class Tracer:
         return Target(self.ctx, size)
 
     @_current
-    def draw(self, target, camera, size, mode=SMOOTH, show_grid=False, brute_force=False, far_field=False):
+    def draw(self, target, camera, size, mode=SMOOTH, show_grid=False, brute_force=False, *, far_field):
         """Trace a whole (width, height) image into a Target (or, in one pass,
         a plain framebuffer) of that size: linear RGB, and the segments tested
-        in alpha."""
+        in alpha; far_field as ``render``'s."""
         passes = self._prepare(camera, *size, mode, show_grid, brute_force, far_field,
                                single=not isinstance(target, Target))
         passes.draw(target, 0, 0, *size)
 
     @_current
-    def render(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, far_field=False):
+    def render(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, *, far_field):
         """Render a (width, height) image; samples N traces N x N rays per pixel
         and averages them in linear light; far_field (smooth mode) blends in
-        the pyramid where a pixel's footprint outgrows the trace."""
-        strips = list(self.strips(camera, size, mode, samples, show_grid, far_field))
+        the pyramid where a pixel's footprint outgrows the trace: every caller
+        says which it draws (aerotrace.render's default is True, the plain
+        trace's False is what the reference and the figures compare)."""
+        strips = list(self.strips(camera, size, mode, samples, show_grid, far_field=far_field))
         return Frame(rgb=np.concatenate([rgb for rgb, _ in strips]),
                      tested=np.concatenate([tested for _, tested in strips]))
 
     @_current
-    def strips(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, far_field=False):
+    def strips(self, camera, size, mode=SMOOTH, samples=1, show_grid=False, *, far_field):
         """``render``'s image in horizontal strips, top first: (rgb, tested)
         each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
         width, height = size

@@ -10,11 +10,11 @@ import math
 import os
 import re
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from aerotrace import data
 from aerotrace import camera as camera_mod
 from aerotrace import contract
 from aerotrace.checks import MAX_COORDINATE, MAX_LENGTH, read_only
@@ -109,14 +109,8 @@ def document(name, areas, polylines, approach=None):
     return doc
 
 
-def bundled(name):
-    """Path of a file shipped in the package's data folder: the maps, and
-    the bundled aerodrome's flight path (flightpath.BUNDLED)."""
-    return Path(str(resources.files("aerotrace.data").joinpath(name)))
-
-
 def default_map_path():
-    return bundled("aerodrome.json")
+    return data.path("aerodrome.json")
 
 
 def load(path):

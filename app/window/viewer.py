@@ -19,6 +19,7 @@ import glfw
 import moderngl
 import numpy as np
 
+from aerotrace import data
 from aerotrace.flight import controls as flight_mod
 from aerotrace import contract, gpu
 from aerotrace.gpu import farfield
@@ -334,6 +335,5 @@ def _open_window(size, vsync, title):
 
 
 def _default_path():
-    from aerotrace.map.mapfile import bundled
     from aerotrace.flight.flightpath import BUNDLED
-    return bundled(BUNDLED)
+    return data.path(BUNDLED)
