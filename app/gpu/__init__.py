@@ -15,10 +15,9 @@ from aerotrace.gpu.farfield import FarField
 from aerotrace.method import surfaces
 from aerotrace.gpu.offscreen import DEFAULT_TILE, Offscreen
 from aerotrace.gpu.packing import BLOCK, PackedScene, pack_scene, wrap_rows
-from aerotrace.gpu.passes import Passes, Target
+from aerotrace.gpu.passes import Passes, Target, planned
 from aerotrace.gpu.programs import Programs, bind, camera_uniforms, shader_source
-from aerotrace.contract import (BASE_PASS, COVER_DEPTH, COVER_PASS, GROUND_PASS, PAPER, SMOOTH, TRACE_CLASSES,
-                                TRACE_PASS, TEXTURES, trace_depth)
+from aerotrace.contract import PAPER, SMOOTH, TEXTURES
 from aerotrace.frame import Frame
 
 __all__ = ["PackedScene", "Target", "Tracer", "pack_scene", "shader_source", "wrap_rows"]
@@ -41,23 +40,6 @@ def _texture(ctx, data, components, dtype):
     tex = ctx.texture((width, rows), components, np.ascontiguousarray(data).tobytes(), dtype=dtype)
     tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     return tex
-
-
-def _planned(ctx, plan, get, layout, sky):
-    """A frame's Passes from its visibility.Plan, the variants from get(**selection)
-    (Tracer._prepare): its rectangles of sky, ground and base pass, then each
-    later pass over the box of the base squares that meet its class (no
-    occupancy: the trace box)."""
-    passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
-    rects = [(None if r.kind == visibility.SKY
-              else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier, floor=r.floor),
-              r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
-    boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
-    later = [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
-             for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
-    later.append((get(frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
-    later = [(variant, depth, box) for variant, depth, box in later if box is not None and plan.trace_box is not None]
-    return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
 
 
 def far_field_levels(tracer, max_size):
@@ -128,9 +110,10 @@ class Tracer:
         first call; None where the grid is too large for one texture."""
         return self._far.get()
 
-    def _prepare(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
-                 samples=1):
-        """The passes of a frame with their camera set and textures bound: in
+    def frame(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
+              samples=1):
+        """A frame planned in one call, to be drawn by the next (Passes.draw,
+        offscreen.strips): its passes with their camera set and textures bound: in
         rectangles (``plan``), the sky alone where no pixel sees the ground,
         the ground alone where none can be traced, elsewhere a base pass and
         the trace passes of the classes there (cells without and with dashes
@@ -152,7 +135,7 @@ class Tracer:
             if single and plan.trace_box is not None:
                 passes = Passes(self.ctx, single=get(mode, far_field=layout, taps=any(r.far for r in plan.rects)))
             else:
-                passes = _planned(self.ctx, plan, lambda **selection: get(mode, **selection), layout,
+                passes = planned(self.ctx, plan, lambda **selection: get(mode, **selection), layout,
                                   tuple(self.table.sky))
         uniforms = camera_uniforms(self.packed, camera.validate(), width, height)
         far_textures = ()
@@ -184,7 +167,7 @@ class Tracer:
         """Trace a whole (width, height) image into a Target (or, in one pass,
         a plain framebuffer) of that size: linear RGB, and the segments tested
         in alpha; far_field as ``render``'s."""
-        passes = self._prepare(camera, *size, mode, show_grid, brute_force, far_field,
+        passes = self.frame(camera, *size, mode, show_grid, brute_force, far_field,
                                single=not isinstance(target, Target))
         passes.draw(target, 0, 0, *size)
 
@@ -205,7 +188,7 @@ class Tracer:
         each, top row first, in bounded memory (offscreen.STRIP_PIXELS)."""
         width, height = size
         n = int(samples)
-        passes = self._prepare(camera, width * n, height * n, mode, show_grid, far_field=far_field, samples=n)
+        passes = self.frame(camera, width * n, height * n, mode, show_grid, far_field=far_field, samples=n)
         for _, rgb, tested in self.offscreen.strips(passes, width, height, n):
             yield rgb, tested
 

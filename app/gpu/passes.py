@@ -24,7 +24,9 @@ one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 
 import moderngl
 
-from aerotrace.contract import UNDER_UNIT
+from aerotrace.gpu import visibility
+from aerotrace.contract import (BASE_PASS, COVER_DEPTH, COVER_PASS, GROUND_PASS, TRACE_CLASSES, TRACE_PASS, UNDER_UNIT,
+                                trace_depth)
 
 
 class Target:
@@ -127,6 +129,23 @@ class Passes:
                 _scissored(variant, target.fbo, rect, x0, y0, width, height)
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         target.fbo.depth_mask = True
+
+
+def planned(ctx, plan, get, layout, sky):
+    """A frame's Passes from its visibility.Plan, the variants from get(**selection)
+    (Tracer.frame): its rectangles of sky, ground and base pass, then each
+    later pass over the box of the base squares that meet its class (no
+    occupancy: the trace box)."""
+    passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
+    rects = [(None if r.kind == visibility.SKY
+              else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier, floor=r.floor),
+              r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
+    boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
+    later = [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
+             for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
+    later.append((get(frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
+    later = [(variant, depth, box) for variant, depth, box in later if box is not None and plan.trace_box is not None]
+    return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
 
 
 def _within(rect, width, height):
