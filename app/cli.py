@@ -226,7 +226,13 @@ def _add_bench(sub, backend, force, picture):
                                             "a whole number"), metavar="N",
                    help="instead: open N airports of the world drawn with --seed and the 30 largest, each as "
                         "render --airport does, first and cached (needs bluesky-navdata)")
-    b.add_argument("--seed", type=_seed, default=1, help="the world sample's seed (default 1)")
+    b.add_argument("--cameras", type=_checked(checks.integer, lambda v: checks.whole(v, "the cameras", 1, 100_000),
+                                              "a whole number"), metavar="N",
+                   help="instead: N cameras drawn with --seed over each map, the default picture and the plain "
+                        "trace against a 16x16 supersampled truth (edge error, sharpness, wrong colours)")
+    b.add_argument("--maps", nargs="+", default=[], metavar="MAP",
+                   help="with --cameras: maps besides the bundled aerodrome (any map render reads)")
+    b.add_argument("--seed", type=_seed, default=1, help="the world sample's or the cameras' seed (default 1)")
     b.set_defaults(run=run_bench)
 
 
@@ -511,13 +517,20 @@ def serve(args):
 
 
 def run_bench(args):
-    from aerotrace.bench import benchmark, world
+    from aerotrace.bench import benchmark, cameras, world
     if args.json:
         _check_output(args.json, args.force, ".json")
     if args.world:
         report = world.run(args.world, args.seed, out=say)
         for line in world.lines(report):
             say(line)
+    elif args.cameras:
+        ctx = context.create(args.backend)
+        scenes = {"bundled": build.load(None), **{Path(m).name.split(".")[0]: build.load(m) for m in args.maps}}
+        rows = cameras.run(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), args.cameras, args.seed, out=say)
+        for line in cameras.lines(rows):
+            say(line)
+        report = {"device": context.renderer_name(ctx), "seed": args.seed, "size": list(cameras.SIZE), "cameras": rows}
     else:
         report = benchmark.run(quick=args.quick, backend=args.backend, out=say, viewer=args.viewer, web=args.web)
     if args.json:

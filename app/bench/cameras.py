@@ -1,0 +1,136 @@
+"""``aerotrace bench --cameras N``: fidelity over the space of cameras.
+
+The fixed views say little about cameras a user places, so N cameras are
+drawn with a seed over each map: the eye anywhere over the map's bounds at
+a height log-uniform from MIN_HEIGHT to MAX_HEIGHT, any heading, looking
+down by a pitch uniform from MIN_PITCH to straight down, a vertical field
+of view uniform in FOV.  Each camera's default picture (the far field on)
+and plain trace are held against the 16 x 16 supersampled truth
+(bench/fidelity.py): edge-pixel mean and 95th percentile error, sharpness,
+and the wrong colours: pixels darker than the darkest or brighter than the
+brightest luminance of the truth within WRONG_RADIUS pixels around them, by
+more than WRONG_LEVELS (a filter with a negative lobe, or an overshoot,
+draws them; a blur never does).  A camera meets the targets where its
+default's edge error is at most EDGE_RATIO times the plain trace's (or at
+most EDGE_FLOOR levels), its sharpness at least min(SHARP_FLOOR, the plain
+trace's - SHARP_SLACK), and no pixel is a wrong colour.
+"""
+
+import json
+import math
+
+import numpy as np
+
+from aerotrace import camera
+from aerotrace.bench import fidelity
+
+MIN_HEIGHT, MAX_HEIGHT = 1.5, 2000.0     # metres
+MIN_PITCH = 0.5                          # degrees below the horizon, up to 90 (straight down)
+FOV = (30.0, 70.0)                       # degrees, vertical
+SIZE = (240, 135)
+WRONG_RADIUS = 2                         # pixels
+WRONG_LEVELS = 20.0                      # luma levels
+EDGE_RATIO, EDGE_FLOOR = 1.05, 1.0
+SHARP_FLOOR, SHARP_SLACK = 0.95, 0.02
+WORST = 10
+
+
+def draw(bounds, n, seed):
+    """n cameras over a map's bounds ((x0, y0), (x1, y1)), seeded."""
+    rng = np.random.default_rng(seed)
+    (x0, y0), (x1, y1) = bounds
+    out = []
+    for _ in range(n):
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        z = math.exp(rng.uniform(math.log(MIN_HEIGHT), math.log(MAX_HEIGHT)))
+        heading, pitch = math.radians(rng.uniform(0.0, 360.0)), math.radians(rng.uniform(MIN_PITCH, 90.0))
+        forward = np.array([math.cos(heading) * math.cos(pitch), math.sin(heading) * math.cos(pitch), -math.sin(pitch)])
+        up = np.array([math.cos(heading) * math.sin(pitch), math.sin(heading) * math.sin(pitch), math.cos(pitch)])
+        eye = np.array([x, y, z])
+        out.append(camera.Camera(eye=tuple(map(float, eye)), look_at=tuple(map(float, eye + 100.0 * forward)),
+                                 up=tuple(map(float, up)), fov=float(rng.uniform(*FOV))))
+    return out
+
+
+def _window(lum, reduce):
+    """Per pixel, reduce (np.min or np.max) over the square WRONG_RADIUS around it."""
+    r = WRONG_RADIUS
+    padded = np.pad(lum, r, mode="edge")
+    return reduce(np.lib.stride_tricks.sliding_window_view(padded, (2 * r + 1, 2 * r + 1)), axis=(-2, -1))
+
+
+def wrong_colours(lum, truth):
+    """How many pixels of a luminance picture lie outside the truth's range
+    around them by more than WRONG_LEVELS."""
+    return int(((lum < _window(truth, np.min) - WRONG_LEVELS) | (lum > _window(truth, np.max) + WRONG_LEVELS)).sum())
+
+
+def camera_rows(renderer, cam, size):
+    """The default's and the plain trace's figures for one camera."""
+    truth = fidelity.luminance(renderer.render(cam, size, samples=fidelity.REFERENCE_SAMPLES, far_field=False))
+    mask = np.ones(truth.shape, bool)
+    rows = {}
+    for variant, far in (("default", True), ("plain", False)):
+        lum = fidelity.luminance(renderer.render(cam, size, far_field=far))
+        rows[variant] = {**fidelity.compare(lum, truth, mask), "wrong": wrong_colours(lum, truth)}
+    return rows
+
+
+def meets(rows):
+    """Whether a camera's default meets the targets against its plain trace (None: no edges to judge)."""
+    d, p = rows["default"], rows["plain"]
+    if d["edge_mean"] is None:
+        return d["wrong"] == 0
+    edge = d["edge_mean"] <= max(EDGE_RATIO * p["edge_mean"], EDGE_FLOOR)
+    sharp = d["sharpness"] >= min(SHARP_FLOOR, p["sharpness"] - SHARP_SLACK)
+    return edge and sharp and d["wrong"] == 0
+
+
+def run(scenes, renderer_of, n, seed=1, size=SIZE, out=print):
+    """Every camera's rows over each scene (name -> Scene); renderer_of(scene) a Tracer."""
+    report = []
+    for name, sc in scenes.items():
+        renderer = renderer_of(sc)
+        try:
+            for k, cam in enumerate(draw(sc.table.bounds(), n, seed)):
+                rows = camera_rows(renderer, cam, size)
+                report.append({"map": name, "camera": k, "camera_file": json.loads(cam.to_json()), **rows, "meets": meets(rows)})
+                if not report[-1]["meets"]:
+                    out(f"  {name} camera {k} (height {cam.eye[2]:.1f} m): default "
+                        f"{fidelity.line(rows['default'])}, {rows['default']['wrong']} wrong; plain "
+                        f"{fidelity.line(rows['plain'])}, {rows['plain']['wrong']} wrong")
+        finally:
+            renderer.release()
+    return report
+
+
+def lines(report):
+    """A summary per map and variant, and the worst cameras."""
+    out = [f"{'map':<10} {'variant':<8} {'cameras':>7} {'edge p50':>8} {'edge max':>8} {'p95 max':>7} "
+           f"{'sharp min':>9} {'wrong':>7} {'with wrong':>10} {'meet':>5}"]
+    for name in dict.fromkeys(r["map"] for r in report):
+        rows = [r for r in report if r["map"] == name]
+        for variant in ("default", "plain"):
+            v = [r[variant] for r in rows]
+            edge = [x["edge_mean"] for x in v if x["edge_mean"] is not None]
+            p95 = [x["edge_p95"] for x in v if x["edge_p95"] is not None]
+            sharp = [x["sharpness"] for x in v if x["sharpness"] is not None]
+            met = sum(r["meets"] for r in rows) if variant == "default" else ""
+            out.append(f"{name:<10} {variant:<8} {len(v):>7} {np.median(edge) if edge else 0:8.2f} "
+                       f"{max(edge, default=0):8.2f} {max(p95, default=0):7.0f} {min(sharp, default=1):9.2f} "
+                       f"{sum(x['wrong'] for x in v):>7} {sum(x['wrong'] > 0 for x in v):>10} {met!s:>5}")
+    out.append(f"worst {WORST} cameras (default's edge error over the plain trace's, then wrong colours):")
+    for r in worst(report):
+        d, p = r["default"], r["plain"]
+        out.append(f"  {r['map']} #{r['camera']} eye {tuple(round(c, 1) for c in r['camera_file']['eye'])}: default "
+                   f"{fidelity.line(d)}, {d['wrong']} wrong; plain {fidelity.line(p)}, {p['wrong']} wrong")
+    return out
+
+
+def worst(report):
+    """The WORST cameras by how much the default's edge error exceeds the plain trace's, wrong colours first."""
+    def badness(r):
+        d, p = r["default"], r["plain"]
+        excess = (d["edge_mean"] or 0.0) - (p["edge_mean"] or 0.0)
+        return (d["wrong"] > 0, excess, d["wrong"])
+    return sorted(report, key=badness, reverse=True)[:WORST]

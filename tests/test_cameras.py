@@ -1,0 +1,81 @@
+"""The camera-space fidelity (bench/cameras.py): its cameras follow the
+stated distributions, its wrong-colour count finds what leaves the truth's
+local range and nothing that a blur or the truth itself shows, and a run
+gives a row per camera and variant."""
+
+import json
+import math
+
+import numpy as np
+
+from aerotrace.bench import cameras, fidelity
+from aerotrace.map import mapfile
+from aerotrace.scene import build
+from aerotrace import gpu
+from helpers import FILLED
+
+BOUNDS = ((-300.0, -200.0), (500.0, 100.0))
+
+
+def test_the_cameras_cover_the_stated_space():
+    cams = cameras.draw(BOUNDS, 400, seed=3)
+    assert [c.eye for c in cameras.draw(BOUNDS, 400, seed=3)] == [c.eye for c in cams]
+    eye = np.array([c.eye for c in cams])
+    assert (eye[:, 0] >= -300).all() and (eye[:, 0] <= 500).all() and (eye[:, 1] >= -200).all() and (eye[:, 1] <= 100).all()
+    z = eye[:, 2]
+    assert z.min() >= cameras.MIN_HEIGHT and z.max() <= cameras.MAX_HEIGHT
+    # log-uniform: about half the eyes below the geometric mean of the range
+    assert 0.4 < np.mean(z < math.sqrt(cameras.MIN_HEIGHT * cameras.MAX_HEIGHT)) < 0.6
+    for c in cams:
+        d = np.subtract(c.look_at, c.eye)
+        d /= np.linalg.norm(d)
+        pitch = math.degrees(math.asin(-d[2]))
+        assert cameras.MIN_PITCH - 1e-9 <= pitch <= 90.0 + 1e-9
+        assert abs(float(np.dot(d, c.up))) < 1e-9 and abs(np.linalg.norm(c.up) - 1) < 1e-9
+        assert cameras.FOV[0] <= c.fov <= cameras.FOV[1]
+        c.validate()
+
+
+def test_wrong_colours_are_what_leaves_the_truths_range_around():
+    rng = np.random.default_rng(1)
+    truth = np.where(np.arange(40)[None, :] < 20, 60.0, 140.0) + np.zeros((30, 1))      # a step
+    assert cameras.wrong_colours(truth, truth) == 0
+    blurred = truth.copy()
+    blurred[:, 18:22] = np.linspace(60, 140, 4)                                           # a blur across it
+    assert cameras.wrong_colours(blurred, truth) == 0
+    assert cameras.wrong_colours(truth + rng.uniform(-19.9, 19.9, truth.shape), truth) == 0
+    dark = truth.copy()
+    dark[5, 30] = 140.0 - cameras.WRONG_LEVELS - 1                                        # darker than all around
+    dark[10, 2] = 60.0 + cameras.WRONG_LEVELS + 1                                         # brighter than all around
+    assert cameras.wrong_colours(dark, truth) == 2
+    near = truth.copy()
+    near[5, 21] = 40.0      # beside the step: the asphalt's 60 is within the radius, 40 still 20 levels below it
+    assert cameras.wrong_colours(near, truth) == 0
+    near[5, 21] = 39.0
+    assert cameras.wrong_colours(near, truth) == 1
+
+
+def test_a_camera_meets_the_targets_by_the_stated_rules():
+    row = lambda edge, sharp, wrong=0: {"edge_mean": edge, "sharpness": sharp, "wrong": wrong}
+    assert cameras.meets({"default": row(0.9, 0.97), "plain": row(0.5, 0.99)})            # within a level
+    assert not cameras.meets({"default": row(1.1, 0.97), "plain": row(0.5, 0.99)})
+    assert not cameras.meets({"default": row(11.0, 0.97), "plain": row(10.0, 0.99)})     # 1.1 x
+    assert cameras.meets({"default": row(10.4, 0.97), "plain": row(10.0, 0.99)})
+    assert not cameras.meets({"default": row(1.0, 0.92), "plain": row(1.0, 0.97)})       # blurred
+    assert cameras.meets({"default": row(1.0, 0.89), "plain": row(1.0, 0.91)})           # the plain trace's softness
+    assert not cameras.meets({"default": row(1.0, 0.99, wrong=1), "plain": row(1.0, 0.99)})
+
+
+def test_a_run_gives_each_cameras_rows(ctx, tmp_path):
+    path = tmp_path / "filled.json"
+    path.write_text(json.dumps(FILLED))
+    sc = build.from_map(mapfile.load(path))
+    report = cameras.run({"filled": sc}, lambda s: gpu.Tracer(ctx, s.table, s.grid), 3, seed=2, size=(48, 27),
+                         out=lambda line: None)
+    assert [r["camera"] for r in report] == [0, 1, 2]
+    for r in report:
+        assert set(r) == {"map", "camera", "camera_file", "default", "plain", "meets"}
+        assert r["plain"]["pixels"] == 48 * 27 and r["plain"]["wrong"] >= 0
+    lines = cameras.lines(report)
+    assert lines[1].startswith("filled") and len(lines) == 3 + 1 + len(cameras.worst(report))
+    assert fidelity.REFERENCE_SAMPLES == 16
