@@ -138,6 +138,12 @@ def leftovers(folder):
     return [p.name for p in folder.iterdir() if p.name.startswith(staged.PREFIX)]
 
 
+def staging(folder, suffix=".png"):
+    """The staged parts of files with a suffix being written in a folder
+    (not the output check's probe, which comes and goes before the work)."""
+    return [name for name in leftovers(folder) if name.endswith(".part" + suffix)]
+
+
 def started(*args):
     return subprocess.Popen([sys.executable, "-m", "aerotrace", *map(str, args)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)

@@ -27,7 +27,7 @@ from aerotrace import reference
 from aerotrace.scene import build
 from aerotrace.sources import dispatch
 from aerotrace.web import site
-from helpers import CAMERAS, MIXED, STYLED, difference, leftovers, http_status, load_png, one_line, run, serving, started
+from helpers import CAMERAS, MIXED, STYLED, difference, leftovers, http_status, load_png, one_line, run, serving, staging, started
 
 SMALL_PATH = {"format": contract.PATH_FORMAT, "samples": [
     {"t": 0, "eye": [12, -15, 20], "heading": 90, "pitch": -40, "fov": 45},
@@ -153,7 +153,7 @@ def test_a_signal_stops_render_with_nothing_half_written(tmp_path, mixed, signum
     out = tmp_path / "big.png"
     proc = started("render", mixed, "--out", out, "--size", "4000x4000", "--samples", "4")
     deadline = time.monotonic() + 120
-    while not leftovers(tmp_path) and time.monotonic() < deadline:    # the PNG is staged: rendering
+    while not staging(tmp_path) and time.monotonic() < deadline:    # the PNG is staged: rendering
         time.sleep(0.05)
     time.sleep(0.5)
     proc.send_signal(signum)

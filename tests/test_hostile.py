@@ -28,7 +28,7 @@ from aerotrace.sources import xplane
 from aerotrace.web import site
 from aerotrace.flight import viewpoints
 from aerotrace.flight.flightpath import FlightPath
-from helpers import FIXTURES, MIXED, http_status, leftovers, one_line, run, serving, started
+from helpers import FIXTURES, MIXED, http_status, leftovers, one_line, run, serving, staging, started
 
 NOBODY = 65534       # the unprivileged user's id
 
@@ -95,11 +95,11 @@ def test_a_render_keeps_a_file_written_at_its_out_while_it_ran(tmp_path, mixed):
     out = tmp_path / "late.png"
     proc = started("render", mixed, "--out", out, "--size", "2000x2000", "--samples", "2")
     deadline = time.monotonic() + 120
-    while not leftovers(tmp_path) and time.monotonic() < deadline:
+    while not staging(tmp_path) and time.monotonic() < deadline:
         time.sleep(0.01)
     proc.send_signal(signal.SIGSTOP)             # held while the file appears: no race with its last step
     try:
-        assert leftovers(tmp_path), "the render was not staged"
+        assert staging(tmp_path), "the render was not staged"
         out.write_bytes(b"the user's")
     finally:
         proc.send_signal(signal.SIGCONT)
