@@ -119,7 +119,7 @@ def lines(report):
             out.append(f"{name:<10} {variant:<8} {len(v):>7} {np.median(edge) if edge else 0:8.2f} "
                        f"{max(edge, default=0):8.2f} {max(p95, default=0):7.0f} {min(sharp, default=1):9.2f} "
                        f"{sum(x['wrong'] for x in v):>7} {sum(x['wrong'] > 0 for x in v):>10} {met!s:>5}")
-    out.append(f"worst {WORST} cameras (default's edge error over the plain trace's, then wrong colours):")
+    out.append(f"worst {WORST} cameras (missing the targets, by wrong colours, then edge error over the plain trace's):")
     for r in worst(report):
         d, p = r["default"], r["plain"]
         out.append(f"  {r['map']} #{r['camera']} eye {tuple(round(c, 1) for c in r['camera_file']['eye'])}: default "
@@ -128,9 +128,9 @@ def lines(report):
 
 
 def worst(report):
-    """The WORST cameras by how much the default's edge error exceeds the plain trace's, wrong colours first."""
+    """The WORST cameras: those that miss the targets first, then by the
+    default's wrong colours, then by how much its edge error exceeds the plain trace's."""
     def badness(r):
         d, p = r["default"], r["plain"]
-        excess = (d["edge_mean"] or 0.0) - (p["edge_mean"] or 0.0)
-        return (d["wrong"] > 0, excess, d["wrong"])
+        return (not r["meets"], d["wrong"], (d["edge_mean"] or 0.0) - (p["edge_mean"] or 0.0))
     return sorted(report, key=badness, reverse=True)[:WORST]
