@@ -17,8 +17,6 @@ from pyrr import Matrix44, vector
 from aerotrace import checks, contract
 from aerotrace.errors import MapError, UserError
 
-
-
 MIN_FOV, MAX_FOV = 0.1, 179.0      # degrees, vertical
 DEFAULT_FOV = 45.0                 # degrees, vertical: a camera's, a flight's and a path sample's
 MIN_DISTANCE = 1e-6                # metres from the eye to the look-at point: closer gives no direction
@@ -83,9 +81,13 @@ class Camera:
         ndc = clip[:, :2] / clip[:, 3:]
         return np.stack([(ndc[:, 0] + 1) * width / 2, (1 - ndc[:, 1]) * height / 2], axis=-1)
 
+    def as_dict(self):
+        """The camera as plain data: eye, look_at and up as lists, fov, all floats."""
+        return {k: [float(c) for c in v] if isinstance(v, tuple) else float(v) for k, v in asdict(self).items()}
+
     def to_json(self):
-        return json.dumps({"format": contract.CAMERA_FORMAT, **{k: list(v) if isinstance(v, tuple) else v
-                                                             for k, v in asdict(self).items()}}, indent=2)
+        """A camera file (CAMERA_FORMAT): what render --camera reads."""
+        return json.dumps({"format": contract.CAMERA_FORMAT, **self.as_dict()}, indent=2)
 
     @classmethod
     def from_dict(cls, doc, source="<camera>"):

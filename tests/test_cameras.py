@@ -74,7 +74,7 @@ def test_a_run_gives_each_cameras_rows(ctx, tmp_path):
                          out=lambda line: None)
     assert [r["camera"] for r in report] == [0, 1, 2]
     for r in report:
-        assert set(r) == {"map", "camera", "camera_file", "default", "plain", "meets"}
+        assert set(r) == {"map", "camera", "view", "default", "plain", "meets"}
         assert r["plain"]["pixels"] == 48 * 27 and r["plain"]["wrong"] >= 0
     lines = cameras.lines(report)
     assert lines[1].startswith("filled") and len(lines) == 3 + 1 + len(cameras.worst(report))

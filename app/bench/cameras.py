@@ -16,7 +16,6 @@ most EDGE_FLOOR levels), its sharpness at least min(SHARP_FLOOR, the plain
 trace's - SHARP_SLACK), and no pixel is a wrong colour.
 """
 
-import json
 import math
 
 import numpy as np
@@ -94,7 +93,7 @@ def run(scenes, renderer_of, n, seed=1, size=SIZE, out=print):
         try:
             for k, cam in enumerate(draw(sc.table.bounds(), n, seed)):
                 rows = camera_rows(renderer, cam, size)
-                report.append({"map": name, "camera": k, "camera_file": json.loads(cam.to_json()), **rows, "meets": meets(rows)})
+                report.append({"map": name, "camera": k, "view": cam.as_dict(), **rows, "meets": meets(rows)})
                 if not report[-1]["meets"]:
                     out(f"  {name} camera {k} (height {cam.eye[2]:.1f} m): default "
                         f"{fidelity.line(rows['default'])}, {rows['default']['wrong']} wrong; plain "
@@ -122,7 +121,7 @@ def lines(report):
     out.append(f"worst {WORST} cameras (missing the targets, by wrong colours, then edge error over the plain trace's):")
     for r in worst(report):
         d, p = r["default"], r["plain"]
-        out.append(f"  {r['map']} #{r['camera']} eye {tuple(round(c, 1) for c in r['camera_file']['eye'])}: default "
+        out.append(f"  {r['map']} #{r['camera']} eye {tuple(round(c, 1) for c in r['view']['eye'])}: default "
                    f"{fidelity.line(d)}, {d['wrong']} wrong; plain {fidelity.line(p)}, {p['wrong']} wrong")
     return out
 

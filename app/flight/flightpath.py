@@ -26,7 +26,6 @@ from aerotrace.sources import aerodrome
 BUNDLED = "approach-taxi.path.json"    # the bundled aerodrome's path (approach_and_taxi's), in the package's data
 
 
-
 @dataclass
 class FlightPath:
     samples: list = field(default_factory=list)   # (t, (x, y, z), heading, pitch, fov)
