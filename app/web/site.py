@@ -82,45 +82,41 @@ def later_passes():
     return out + [("cover", contract.COVER_DEPTH, COVER_PASS, {})]
 
 
-def _fars(far_field, mode):
-    """With and without the far field (smooth mode, where there is one), or without."""
-    return (False, True) if far_field and mode == contract.SMOOTH else (False,)
+def _roles(far_field):
+    """Every variant the page may draw, chosen as Tracer.render does:
+    (mode, far, role, the pass, its selection #defines, its depth or None):
+    per mode, the first passes (FIRST_PASSES) without the far field and, in
+    smooth mode where there is one, with it; then the later passes."""
+    for mode in contract.MODES:
+        for far in (False, True) if far_field and mode == contract.SMOOTH else (False,):
+            for role, (frame_pass, selection) in FIRST_PASSES.items():
+                yield mode, far, role, frame_pass, programs.variant_defines(mode, far_field=far, **selection), None
+        for role, depth, frame_pass, selection in later_passes():
+            yield mode, False, role, frame_pass, programs.variant_defines(mode, **selection), depth
 
 
 def frames(far_field):
-    """Which variant the page draws for what, chosen as Tracer.render does:
-    per mode, the first passes (FIRST_PASSES) without the far field ("plain")
-    and with it ("far"); the later passes and their depths ("later")."""
-    out = {}
-    for mode in contract.MODES:
-        out[mode] = {("far" if far else "plain"): {role: variant_file(mode, role, far) for role in FIRST_PASSES}
-                     for far in _fars(far_field, mode)}
-        out[mode]["later"] = [[variant_file(mode, role), depth] for role, depth, _, _ in later_passes()]
+    """Which variant (its file) the page draws for what: per mode, the first
+    passes without the far field ("plain") and with it ("far"); the later
+    passes and their depths ("later")."""
+    out = {mode: {"later": []} for mode in contract.MODES}
+    for mode, far, role, _, _, depth in _roles(far_field):
+        if depth is None:
+            out[mode].setdefault("far" if far else "plain", {})[role] = variant_file(mode, role, far)
+        else:
+            out[mode]["later"].append([variant_file(mode, role), depth])
     return out
 
 
 def variants(far_field):
-    """Every variant of frames(far_field) by its file: (the pass, its
-    selection #defines (programs.variant_defines), whether it reads the far field)."""
-    out = {}
-    for mode in contract.MODES:
-        for far in _fars(far_field, mode):
-            for role, (frame_pass, selection) in FIRST_PASSES.items():
-                out[variant_file(mode, role, far)] = (frame_pass, programs.variant_defines(
-                    mode, far_field=far, **selection), far)
-        for role, _, frame_pass, selection in later_passes():
-            out[variant_file(mode, role)] = (frame_pass, programs.variant_defines(mode, **selection), False)
-    return out
+    """Every variant by its file: (the pass, its #defines, whether it reads the far field)."""
+    return {variant_file(mode, role, far): (frame_pass, defines, far)
+            for mode, far, role, frame_pass, defines, _ in _roles(far_field)}
 
 
 # Every shader a site may hold: the variants (not the bake: the page reads the
 # pyramid the export baked), and the page's vertex and present shaders.
 SHADERS = (*variants(far_field=True), contract.FULLSCREEN_VERT, contract.PRESENT_FRAG)
-
-
-def _camera_entry(cam):
-    return {"eye": list(map(float, cam.eye)), "look_at": list(map(float, cam.look_at)),
-            "up": list(map(float, cam.up)), "fov": float(cam.fov)}
 
 
 def _write_far_field(renderer, folder):
@@ -161,11 +157,12 @@ def _textures(packed, folder):
     return out
 
 
-def manifest(sc, renderer, textures, far):
+def manifest(sc, renderer, textures, far, made):
     """What the page needs besides the files: the scene's uniforms, the
     variants, the views, and the viewer's keys and constants: the desktop's
     own tables and constants, passed rather than copied (what the page needs
-    before it reads the manifest is in its contract.js)."""
+    before it reads the manifest is in its contract.js).  made: the
+    variants the export wrote (``variants``)."""
     packed = renderer.packed
     uniforms = {k: v for k, v in programs.scene_uniforms(packed, sc.table).items()
                 if not k.startswith("shift_") and k not in TEXTURES}
@@ -174,9 +171,8 @@ def manifest(sc, renderer, textures, far):
         "format": contract.WEB_FORMAT, "name": sc.map.name, "segments": len(sc.table), "grid": list(sc.grid.shape),
         "origin": [float(v) for v in packed.origin], "textures": textures, "uniforms": uniforms,
         "far_field": far, "frames": frames(far is not None),
-        "variants": {name: {"pass": frame_pass, "far": far} for name, (frame_pass, _, far)
-                     in variants(far is not None).items()},
-        "camera": _camera_entry(sc.default_camera()), "views": {str(k): _camera_entry(v) for k, v in views.items()},
+        "variants": {name: {"pass": frame_pass, "far": reads} for name, (frame_pass, _, reads) in made.items()},
+        "camera": sc.default_camera().as_dict(), "views": {str(k): v.as_dict() for k, v in views.items()},
         "patterns": {"decimal": checks.DECIMAL, "whole": checks.WHOLE},
         "limits": {"coordinate": checks.MAX_COORDINATE, "fov": [camera_mod.MIN_FOV, camera_mod.MAX_FOV], "default_fov": camera_mod.DEFAULT_FOV,
                    "min_distance": camera_mod.MIN_DISTANCE,
@@ -261,11 +257,12 @@ def _write_site(sc, renderer, folder):
     far = _write_far_field(renderer, folder)
     scene_defines = {**packing.shader_defines(), **footprint.shader_defines(),
                      **programs.scene_defines(sc.table, renderer.packed)}
-    for name, (frame_pass, selection, _) in variants(far is not None).items():
+    made = variants(far is not None)
+    for name, (frame_pass, selection, _) in made.items():
         (folder / "shaders" / name).write_text(es_source(frame_pass, {**scene_defines, **selection}), encoding="utf-8")
     for name in (contract.FULLSCREEN_VERT, contract.PRESENT_FRAG):
         (folder / "shaders" / name).write_text(es_source(name), encoding="utf-8")
-    doc = manifest(sc, renderer, _textures(renderer.packed, folder), far)
+    doc = manifest(sc, renderer, _textures(renderer.packed, folder), far, made)
     (folder / "manifest.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
     return doc
 
