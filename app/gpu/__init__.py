@@ -110,6 +110,11 @@ class Tracer:
         first call; None where the grid is too large for one texture."""
         return self._far.get()
 
+    def far_field_layout(self):
+        """The far field's farfield.Layout, without its bake; None where the
+        grid is too large for one texture."""
+        return self._far.layout()
+
     def frame(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
               samples=1):
         """A frame planned in one call, to be drawn by the next (Passes.draw,

@@ -22,7 +22,6 @@ import numpy as np
 from aerotrace import data
 from aerotrace.flight import controls as flight_mod
 from aerotrace import contract, gpu
-from aerotrace.gpu import farfield
 from aerotrace.output import image, staged
 from aerotrace.errors import UserError
 from aerotrace.flight.flightpath import FlightPath
@@ -68,7 +67,7 @@ class Viewer:
         self.ctx = moderngl.create_context(require=330)
         self.renderer = gpu.Tracer(self.ctx, sc.table, sc.grid)
         self.presenter = Presenter(self.ctx, self.renderer)
-        no_far = farfield.layout(sc.grid, self.ctx.info["GL_MAX_TEXTURE_SIZE"]) is None
+        no_far = self.renderer.far_field_layout() is None
         self.far_text = OSD["far"]["none"] if no_far else ""     # how the far field is drawn, where not whole
         scale = glfw.get_window_content_scale(self.window)[0] or 1.0
         self.osd = TextOverlay(self.ctx, scale)
