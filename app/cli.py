@@ -526,7 +526,10 @@ def run_bench(args):
             say(line)
     elif args.cameras:
         ctx = context.create(args.backend)
-        scenes = {"bundled": build.load(None), **{Path(m).name.split(".")[0]: build.load(m) for m in args.maps}}
+        scenes = {"bundled": build.load(None)}
+        for m in args.maps:        # by the file's name, or its path where two maps share a name
+            name = Path(m).name.split(".")[0]
+            scenes[m if name in scenes else name] = build.load(m)
         rows = cameras.run(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), args.cameras, args.seed, out=say)
         for line in cameras.lines(rows):
             say(line)
