@@ -232,6 +232,9 @@ def _add_bench(sub, backend, force, picture):
                         "trace against a 16x16 supersampled truth (edge error, sharpness, wrong colours)")
     b.add_argument("--maps", nargs="+", default=[], metavar="MAP",
                    help="with --cameras: maps besides the bundled aerodrome (any map render reads)")
+    b.add_argument("--pictures", metavar="DIR",
+                   help="with --cameras: write the worst cameras' pictures (truth, default, plain trace, the "
+                        "default's wrong colours) into this folder (created if missing)")
     b.add_argument("--seed", type=_seed, default=1, help="the world sample's or the cameras' seed (default 1)")
     b.set_defaults(run=run_bench)
 
@@ -520,6 +523,9 @@ def run_bench(args):
     from aerotrace.bench import benchmark, cameras, world
     if args.json:
         _check_output(args.json, args.force, ".json")
+    if args.pictures and not args.cameras:
+        raise UserError("--pictures goes with --cameras")
+    pictures = _picture_folder(args.pictures, args.force) if args.pictures else None
     if args.world:
         report = world.run(args.world, args.seed, out=say)
         for line in world.lines(report):
@@ -533,6 +539,10 @@ def run_bench(args):
         rows = cameras.run(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), args.cameras, args.seed, out=say)
         for line in cameras.lines(rows):
             say(line)
+        if pictures is not None:
+            for path in cameras.pictures(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), rows, pictures,
+                                         replace=args.force):
+                say(path)
         report = {"device": context.renderer_name(ctx), "seed": args.seed, "size": list(cameras.SIZE), "cameras": rows}
     else:
         report = benchmark.run(quick=args.quick, backend=args.backend, out=say, viewer=args.viewer, web=args.web)
@@ -588,16 +598,25 @@ def generate_aerodrome(args):
     return 0
 
 
-def write_figures(args):
-    folder = Path(args.out)
+def _picture_folder(path, force, names=None):
+    """A folder for pictures, created if missing, checked before any work:
+    without force, none of the names it will hold may exist (names None: none
+    of the PNG files in it, as the names come from the run)."""
+    folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder} exists and is not a folder")
-    names = [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in contract.MODES]
-    taken = [n for n in names if os.path.lexists(folder / n)]
-    if taken and not args.force:
-        raise UserError(f"{folder / taken[0]} exists; pass --force to overwrite")
+    taken = ([folder / n for n in names if os.path.lexists(folder / n)] if names is not None
+             else sorted(folder.glob("*.png")) if folder.is_dir() else [])
+    if taken and not force:
+        raise UserError(f"{taken[0]} exists; pass --force to overwrite")
     with staged.writing(folder):
         folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def write_figures(args):
+    folder = _picture_folder(args.out, args.force,
+                             [f"{fig}_{mode}.png" for fig in figures.FIGURES for mode in contract.MODES])
     ctx = context.create(args.backend)
     for path in figures.write_all(ctx, folder, args.size, args.samples, replace=args.force):
         say(path)

@@ -7,6 +7,7 @@ import json
 import math
 
 import numpy as np
+from PIL import Image
 
 from aerotrace.bench import cameras, fidelity
 from aerotrace.map import mapfile
@@ -74,8 +75,50 @@ def test_a_run_gives_each_cameras_rows(ctx, tmp_path):
                          out=lambda line: None)
     assert [r["camera"] for r in report] == [0, 1, 2]
     for r in report:
-        assert set(r) == {"map", "camera", "view", "default", "plain", "meets"}
+        assert set(r) == {"map", "camera", "view", "default", "plain", "misses", "meets"}
         assert r["plain"]["pixels"] == 48 * 27 and r["plain"]["wrong"] >= 0
+        assert r["meets"] == (r["misses"] == [])
     lines = cameras.lines(report)
-    assert lines[1].startswith("filled") and len(lines) == 3 + 1 + len(cameras.worst(report))
+    assert lines[1].startswith("filled") and lines[3].startswith("filled     misses by target: wrong ")
+    assert len(lines) == 3 + 1 + 1 + len(cameras.worst(report))
+    paths = cameras.pictures({"filled": sc}, lambda s: gpu.Tracer(ctx, s.table, s.grid), report, tmp_path,
+                             size=(48, 27))
+    assert [p.name for p in paths] == [f"worst-{k}-filled-{r['camera']}.png"
+                                       for k, r in enumerate(cameras.worst(report), 1)]
+    with Image.open(paths[0]) as im:
+        assert im.size == (4 * 48 * cameras.PICTURE_SCALE, 27 * cameras.PICTURE_SCALE)
+
+
+def test_a_picture_shows_truth_default_plain_and_the_wrong_colours(ctx, tmp_path, monkeypatch):
+    """The panels are the frames themselves, scaled, and the fourth marks
+    exactly the pixels wrong_mask finds, over the default dimmed."""
+    path = tmp_path / "filled.json"
+    path.write_text(json.dumps(FILLED))
+    sc = build.from_map(mapfile.load(path))
+    r = gpu.Tracer(ctx, sc.table, sc.grid)
+    try:
+        cam = cameras.draw(sc.table.bounds(), 1, seed=5)[0]
+        size = (40, 24)
+        pixels = cameras.picture(r, cam, size)
+        monkeypatch.setattr(cameras, "WRONG_LEVELS", -300.0)      # every pixel then counts as wrong
+        all_wrong = cameras.picture(r, cam, size)
+        monkeypatch.undo()
+        truth = r.render(cam, size, samples=fidelity.REFERENCE_SAMPLES, far_field=False)
+        default = r.render(cam, size, far_field=True)
+    finally:
+        r.release()
+    s = cameras.PICTURE_SCALE
+    panels = [pixels[::s, k * size[0] * s:(k + 1) * size[0] * s:s] for k in range(4)]
+    assert (panels[0] == truth.srgb8()[..., :3]).all() and (panels[1] == default.srgb8()[..., :3]).all()
+    wrong = cameras.wrong_mask(fidelity.luminance(default), fidelity.luminance(truth))
+    marked = (panels[3] == cameras.WRONG_MARK).all(axis=-1)
+    assert (marked[wrong]).all() and (panels[3][~wrong] == default.srgb8()[..., :3][~wrong] // 3).all()
+    assert (all_wrong[:, 3 * size[0] * s:] == cameras.WRONG_MARK).all()
+
+
+def test_misses_name_each_target_missed():
+    row = lambda edge, sharp, wrong=0: {"edge_mean": edge, "sharpness": sharp, "wrong": wrong}
+    assert cameras.misses({"default": row(0.9, 0.97), "plain": row(0.5, 0.99)}) == []
+    assert cameras.misses({"default": row(11.0, 0.90, 3), "plain": row(10.0, 0.99)}) == ["wrong", "edge", "sharpness"]
+    assert cameras.misses({"default": row(None, None, 2), "plain": row(None, None)}) == ["wrong"]
     assert fidelity.REFERENCE_SAMPLES == 16

@@ -315,3 +315,19 @@ def test_the_readmes_synopsis_gives_every_command_and_option():
         named = {o for a in p._actions if not isinstance(a, argparse._HelpAction) for o in a.option_strings[:1]}
         missing = [o for o in named if not re.search(re.escape(o) + r"\b", lines[command])]
         assert not missing, f"{command}: {missing}"
+
+
+def test_bench_cameras_writes_the_worst_cameras_pictures(tmp_path):
+    """bench --cameras N --pictures DIR: the worst cameras' pictures, named
+    by rank, map and camera; the folder's PNG files are kept without --force."""
+    res = run("bench", "--cameras", "1", "--pictures", tmp_path / "worst")
+    assert res.returncode == 0, res.stderr
+    assert [p.name for p in (tmp_path / "worst").iterdir()] == ["worst-1-bundled-0.png"]
+    assert "misses by target" in res.stdout
+    before = (tmp_path / "worst" / "worst-1-bundled-0.png").read_bytes()
+    again = run("bench", "--cameras", "1", "--pictures", tmp_path / "worst")
+    assert again.returncode == 2 and "--force" in again.stderr
+    assert (tmp_path / "worst" / "worst-1-bundled-0.png").read_bytes() == before
+    alone = run("bench", "--pictures", tmp_path / "other")
+    assert alone.returncode == 2 and "--pictures goes with --cameras" in alone.stderr
+    assert not (tmp_path / "other").exists()

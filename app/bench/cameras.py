@@ -13,7 +13,9 @@ more than WRONG_LEVELS (a filter with a negative lobe, or an overshoot,
 draws them; a blur never does).  A camera meets the targets where its
 default's edge error is at most EDGE_RATIO times the plain trace's (or at
 most EDGE_FLOOR levels), its sharpness at least min(SHARP_FLOOR, the plain
-trace's - SHARP_SLACK), and no pixel is a wrong colour.
+trace's - SHARP_SLACK), and no pixel is a wrong colour.  The worst cameras'
+pictures (``pictures``) show truth, default, plain trace and the default's
+wrong colours side by side.
 """
 
 import math
@@ -22,6 +24,7 @@ import numpy as np
 
 from aerotrace import camera
 from aerotrace.bench import fidelity
+from aerotrace.output import image
 
 MIN_HEIGHT, MAX_HEIGHT = 1.5, 2000.0     # metres
 MIN_PITCH = 0.5                          # degrees below the horizon, up to 90 (straight down)
@@ -32,6 +35,8 @@ WRONG_LEVELS = 20.0                      # luma levels
 EDGE_RATIO, EDGE_FLOOR = 1.05, 1.0
 SHARP_FLOOR, SHARP_SLACK = 0.95, 0.02
 WORST = 10
+PICTURE_SCALE = 2                        # pixels of a picture per pixel of the camera's image
+WRONG_MARK = (255, 0, 40)                # the wrong-colour panel: wrong pixels, over the default dimmed
 
 
 def draw(bounds, n, seed):
@@ -58,31 +63,78 @@ def _window(lum, reduce):
     return reduce(np.lib.stride_tricks.sliding_window_view(padded, (2 * r + 1, 2 * r + 1)), axis=(-2, -1))
 
 
+def wrong_mask(lum, truth):
+    """The pixels wrong_colours counts."""
+    return (lum < _window(truth, np.min) - WRONG_LEVELS) | (lum > _window(truth, np.max) + WRONG_LEVELS)
+
+
 def wrong_colours(lum, truth):
     """How many pixels of a luminance picture lie outside the truth's range
     around them by more than WRONG_LEVELS."""
-    return int(((lum < _window(truth, np.min) - WRONG_LEVELS) | (lum > _window(truth, np.max) + WRONG_LEVELS)).sum())
+    return int(wrong_mask(lum, truth).sum())
+
+
+def _frames(renderer, cam, size):
+    """The truth's, the default's and the plain trace's frames of a camera."""
+    return {"truth": renderer.render(cam, size, samples=fidelity.REFERENCE_SAMPLES, far_field=False),
+            "default": renderer.render(cam, size, far_field=True), "plain": renderer.render(cam, size, far_field=False)}
 
 
 def camera_rows(renderer, cam, size):
     """The default's and the plain trace's figures for one camera."""
-    truth = fidelity.luminance(renderer.render(cam, size, samples=fidelity.REFERENCE_SAMPLES, far_field=False))
+    frames = _frames(renderer, cam, size)
+    truth = fidelity.luminance(frames["truth"])
     mask = np.ones(truth.shape, bool)
     rows = {}
-    for variant, far in (("default", True), ("plain", False)):
-        lum = fidelity.luminance(renderer.render(cam, size, far_field=far))
+    for variant in ("default", "plain"):
+        lum = fidelity.luminance(frames[variant])
         rows[variant] = {**fidelity.compare(lum, truth, mask), "wrong": wrong_colours(lum, truth)}
     return rows
 
 
-def meets(rows):
-    """Whether a camera's default meets the targets against its plain trace (None: no edges to judge)."""
+def picture(renderer, cam, size):
+    """Truth, default, plain trace and the default's wrong colours side by
+    side, PICTURE_SCALE times the camera's image (uint8 RGB, top row first)."""
+    frames = _frames(renderer, cam, size)
+    rgb = {k: f.srgb8()[..., :3] for k, f in frames.items()}
+    wrong = wrong_mask(fidelity.luminance(frames["default"]), fidelity.luminance(frames["truth"]))
+    marked = np.where(wrong[..., None], np.asarray(WRONG_MARK, np.uint8), rgb["default"] // 3)
+    strip = np.concatenate([rgb["truth"], rgb["default"], rgb["plain"], marked], axis=1)
+    return strip.repeat(PICTURE_SCALE, axis=0).repeat(PICTURE_SCALE, axis=1)
+
+
+def pictures(scenes, renderer_of, report, folder, size=SIZE, replace=False):
+    """The worst cameras' pictures as PNG files in folder, one a camera
+    (worst-K-MAP-CAMERA.png, K from 1, the worst first); their paths."""
+    paths = []
+    for k, row in enumerate(worst(report), 1):
+        renderer = renderer_of(scenes[row["map"]])
+        try:
+            view = camera.Camera(**{k: tuple(v) if isinstance(v, list) else v for k, v in row["view"].items()})
+            pixels = picture(renderer, view, size)
+        finally:
+            renderer.release()
+        paths.append(folder / f"worst-{k}-{row['map']}-{row['camera']}.png")
+        image.save_png(paths[-1], pixels, replace=replace)
+    return paths
+
+
+def misses(rows):
+    """The targets a camera's default misses against its plain trace, of
+    "wrong", "edge" and "sharpness" (edge and sharpness only where it has edges)."""
     d, p = rows["default"], rows["plain"]
-    if d["edge_mean"] is None:
-        return d["wrong"] == 0
-    edge = d["edge_mean"] <= max(EDGE_RATIO * p["edge_mean"], EDGE_FLOOR)
-    sharp = d["sharpness"] >= min(SHARP_FLOOR, p["sharpness"] - SHARP_SLACK)
-    return edge and sharp and d["wrong"] == 0
+    out = ["wrong"] if d["wrong"] else []
+    if d["edge_mean"] is not None:
+        if d["edge_mean"] > max(EDGE_RATIO * p["edge_mean"], EDGE_FLOOR):
+            out.append("edge")
+        if d["sharpness"] < min(SHARP_FLOOR, p["sharpness"] - SHARP_SLACK):
+            out.append("sharpness")
+    return out
+
+
+def meets(rows):
+    """Whether a camera's default meets the targets against its plain trace."""
+    return not misses(rows)
 
 
 def run(scenes, renderer_of, n, seed=1, size=SIZE, out=print):
@@ -93,7 +145,8 @@ def run(scenes, renderer_of, n, seed=1, size=SIZE, out=print):
         try:
             for k, cam in enumerate(draw(sc.table.bounds(), n, seed)):
                 rows = camera_rows(renderer, cam, size)
-                report.append({"map": name, "camera": k, "view": cam.as_dict(), **rows, "meets": meets(rows)})
+                report.append({"map": name, "camera": k, "view": cam.as_dict(), **rows, "misses": misses(rows),
+                               "meets": meets(rows)})
                 if not report[-1]["meets"]:
                     out(f"  {name} camera {k} (height {cam.eye[2]:.1f} m): default "
                         f"{fidelity.line(rows['default'])}, {rows['default']['wrong']} wrong; plain "
@@ -118,11 +171,14 @@ def lines(report):
             out.append(f"{name:<10} {variant:<8} {len(v):>7} {np.median(edge) if edge else 0:8.2f} "
                        f"{max(edge, default=0):8.2f} {max(p95, default=0):7.0f} {min(sharp, default=1):9.2f} "
                        f"{sum(x['wrong'] for x in v):>7} {sum(x['wrong'] > 0 for x in v):>10} {met!s:>5}")
+        out.append(f"{name:<10} misses by target: " + ", ".join(
+            f"{target} {sum(target in r['misses'] for r in rows)}" for target in ("wrong", "edge", "sharpness")))
     out.append(f"worst {WORST} cameras (missing the targets, by wrong colours, then edge error over the plain trace's):")
     for r in worst(report):
         d, p = r["default"], r["plain"]
         out.append(f"  {r['map']} #{r['camera']} eye {tuple(round(c, 1) for c in r['view']['eye'])}: default "
-                   f"{fidelity.line(d)}, {d['wrong']} wrong; plain {fidelity.line(p)}, {p['wrong']} wrong")
+                   f"{fidelity.line(d)}, {d['wrong']} wrong; plain {fidelity.line(p)}, {p['wrong']} wrong"
+                   + (f" (misses: {', '.join(r['misses'])})" if r["misses"] else ""))
     return out
 
 
