@@ -525,7 +525,7 @@ def run_bench(args):
         _check_output(args.json, args.force, ".json")
     if args.pictures and not args.cameras:
         raise UserError("--pictures goes with --cameras")
-    pictures = _picture_folder(args.pictures, args.force) if args.pictures else None
+    pictures = _picture_folder(args.pictures, args.force, [cameras.PICTURES]) if args.pictures else None
     if args.world:
         report = world.run(args.world, args.seed, out=say)
         for line in world.lines(report):
@@ -598,15 +598,14 @@ def generate_aerodrome(args):
     return 0
 
 
-def _picture_folder(path, force, names=None):
+def _picture_folder(path, force, names):
     """A folder for pictures, created if missing, checked before any work:
-    without force, none of the names it will hold may exist (names None: none
-    of the PNG files in it, as the names come from the run)."""
+    without force, nothing the names (file names or patterns, where a run
+    decides them) match may exist in it."""
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise UserError(f"{folder} exists and is not a folder")
-    taken = ([folder / n for n in names if os.path.lexists(folder / n)] if names is not None
-             else sorted(folder.glob("*.png")) if folder.is_dir() else [])
+    taken = [p for n in names for p in sorted(folder.glob(n))] if folder.is_dir() else []
     if taken and not force:
         raise UserError(f"{taken[0]} exists; pass --force to overwrite")
     with staged.writing(folder):

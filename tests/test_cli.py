@@ -319,7 +319,8 @@ def test_the_readmes_synopsis_gives_every_command_and_option():
 
 def test_bench_cameras_writes_the_worst_cameras_pictures(tmp_path):
     """bench --cameras N --pictures DIR: the worst cameras' pictures, named
-    by rank, map and camera; the folder's PNG files are kept without --force."""
+    by rank, map and camera; without --force, a folder that holds such
+    pictures is refused and left as it was; other files in it stay."""
     res = run("bench", "--cameras", "1", "--pictures", tmp_path / "worst")
     assert res.returncode == 0, res.stderr
     assert [p.name for p in (tmp_path / "worst").iterdir()] == ["worst-1-bundled-0.png"]
@@ -328,6 +329,11 @@ def test_bench_cameras_writes_the_worst_cameras_pictures(tmp_path):
     again = run("bench", "--cameras", "1", "--pictures", tmp_path / "worst")
     assert again.returncode == 2 and "--force" in again.stderr
     assert (tmp_path / "worst" / "worst-1-bundled-0.png").read_bytes() == before
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "photo.png").write_bytes(b"mine")      # not a name the run writes
+    kept = run("bench", "--cameras", "1", "--pictures", tmp_path / "mine")
+    assert kept.returncode == 0, kept.stderr
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["photo.png", "worst-1-bundled-0.png"]
     alone = run("bench", "--pictures", tmp_path / "other")
     assert alone.returncode == 2 and "--pictures goes with --cameras" in alone.stderr
     assert not (tmp_path / "other").exists()

@@ -37,6 +37,7 @@ SHARP_FLOOR, SHARP_SLACK = 0.95, 0.02
 WORST = 10
 PICTURE_SCALE = 2                        # pixels of a picture per pixel of the camera's image
 WRONG_MARK = (255, 0, 40)                # the wrong-colour panel: wrong pixels, over the default dimmed
+PICTURES = "worst-*.png"                 # the pictures' file names
 
 
 def draw(bounds, n, seed):
@@ -110,11 +111,11 @@ def pictures(scenes, renderer_of, report, folder, size=SIZE, replace=False):
     for k, row in enumerate(worst(report), 1):
         renderer = renderer_of(scenes[row["map"]])
         try:
-            view = camera.Camera(**{k: tuple(v) if isinstance(v, list) else v for k, v in row["view"].items()})
+            view = camera.Camera(**{key: tuple(v) if isinstance(v, list) else v for key, v in row["view"].items()})
             pixels = picture(renderer, view, size)
         finally:
             renderer.release()
-        paths.append(folder / f"worst-{k}-{row['map']}-{row['camera']}.png")
+        paths.append(folder / PICTURES.replace("*", f"{k}-{row['map']}-{row['camera']}"))
         image.save_png(paths[-1], pixels, replace=replace)
     return paths
 
