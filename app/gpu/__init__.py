@@ -42,21 +42,6 @@ def _texture(ctx, data, components, dtype):
     return tex
 
 
-def far_field_levels(tracer, max_size):
-    """(layout, coarse, fine) of a tracer's far-field pyramid for a texture
-    limit of max_size: the coarse pyramid's levels and the fine levels below
-    them over the whole map, as the textures hold them (farfield.baked_levels),
-    for the web export; None where the grid is too large."""
-    context.make_current(tracer.ctx)
-    grid_layout = farfield.layout(tracer.grid, min(max_size, tracer.ctx.info["GL_MAX_TEXTURE_SIZE"]))
-    if grid_layout is None:
-        return None
-    far = tracer._far
-    coarse = farfield.baked_levels(far, grid_layout, grid_layout.coarse, farfield.LEVELS - grid_layout.coarse + 1)
-    fine = farfield.baked_levels(far, grid_layout, 0, grid_layout.coarse + 1) if grid_layout.coarse else []
-    return grid_layout, coarse, fine
-
-
 def _tiers(far, packed, layout, camera, size, samples):
     """visibility.plan's tiers for a frame with the far field: the filter
     width below which a pixel reads the fine window, and how the frame's
@@ -110,6 +95,11 @@ class Tracer:
         first call; None where the grid is too large for one texture."""
         return self._far.get()
 
+    @_current
+    def far_field_levels(self, max_size):
+        """The far field's whole pyramid for the web export (farfield.whole_levels)."""
+        return farfield.whole_levels(self._far, max_size)
+
     def far_field_layout(self):
         """The far field's farfield.Layout, without its bake; None where the
         grid is too large for one texture."""
@@ -118,16 +108,12 @@ class Tracer:
     def frame(self, camera, width, height, mode, show_grid, brute_force=False, far_field=False, single=False,
               samples=1):
         """A frame planned in one call, to be drawn by the next (Passes.draw,
-        offscreen.strips): its passes with their camera set and textures bound: in
-        rectangles (``plan``), the sky alone where no pixel sees the ground,
-        the ground alone where none can be traced, elsewhere a base pass and
-        the trace passes of the classes there (cells without and with dashes
-        or caps, blocks without and with curved segments) and the cover pass
-        (cells one area covers whole), the far field's taps only where it may
-        take part; or one pass for the grid view,
-        brute force and plain framebuffers that need a trace.  The far field
-        (smooth mode) is resolved first: its bake on first use is a pass of
-        its own.  width x height are samples, `samples` to a pixel's side."""
+        offscreen.strips): its passes, camera set and textures bound: in the
+        rectangles of its ``plan`` (passes.planned: sky, ground, base pass, the
+        trace and cover passes of the classes there), or one pass for the grid
+        view, brute force and plain framebuffers that need a trace.  The far
+        field (smooth mode) is resolved first: its bake on first use is a pass
+        of its own.  width x height are samples, `samples` to a pixel's side."""
         layout = self._far.get() if far_field and mode == SMOOTH else None
         tiers = None if layout is None else _tiers(self._far, self.packed, layout, camera, (width, height), samples)
         get = self.programs.get

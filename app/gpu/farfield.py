@@ -315,6 +315,19 @@ def _block_levels(far, lay, bx, by, count, listed):
     return [np.zeros((FINE_BLOCK >> k, (count * FINE_BLOCK) >> k, 4), np.uint8) for k in range(levels)]
 
 
+def whole_levels(far, max_size):
+    """(layout, coarse, fine) of a FarField's pyramid for a texture limit of
+    max_size: the coarse pyramid's levels and the fine levels below them over
+    the whole map, as the textures hold them (baked_levels); None where the
+    grid is too large."""
+    lay = layout(far.grid, min(max_size, far.ctx.info["GL_MAX_TEXTURE_SIZE"]))
+    if lay is None:
+        return None
+    coarse = baked_levels(far, lay, lay.coarse, LEVELS - lay.coarse + 1)
+    fine = baked_levels(far, lay, 0, lay.coarse + 1) if lay.coarse else []
+    return lay, coarse, fine
+
+
 def baked_levels(far, lay, level, levels, rect=None):
     """Levels level .. level + levels - 1 of the pyramid as the textures
     hold them, (h, w, 4) uint8 arrays, rows bottom-up: colour premultiplied

@@ -125,7 +125,7 @@ def _write_far_field(renderer, folder):
     GL texture's): the coarse pyramid's, and the fine levels below it over
     the whole map (the page's fine window spans the map); or None where the
     grid is too large for the pyramid."""
-    got = gpu.far_field_levels(renderer, FAR_FIELD_SIDE)
+    got = renderer.far_field_levels(FAR_FIELD_SIDE)
     if got is None:
         return None
     layout, coarse, fine = got
