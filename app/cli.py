@@ -536,12 +536,12 @@ def run_bench(args):
         for m in args.maps:        # by the file's name, or its path where two maps share a name
             name = Path(m).name.split(".")[0]
             scenes[m if name in scenes else name] = build.load(m)
-        rows = cameras.run(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), args.cameras, args.seed, out=say)
+        tracer_of = lambda sc: gpu.Tracer(ctx, sc.table, sc.grid)
+        rows = cameras.run(scenes, tracer_of, args.cameras, args.seed, out=say)
         for line in cameras.lines(rows):
             say(line)
         if pictures is not None:
-            for path in cameras.pictures(scenes, lambda sc: gpu.Tracer(ctx, sc.table, sc.grid), rows, pictures,
-                                         replace=args.force):
+            for path in cameras.pictures(scenes, tracer_of, rows, pictures, replace=args.force):
                 say(path)
         report = {"device": context.renderer_name(ctx), "seed": args.seed, "size": list(cameras.SIZE), "cameras": rows}
     else:

@@ -106,18 +106,21 @@ def picture(renderer, cam, size):
 
 def pictures(scenes, renderer_of, report, folder, size=SIZE, replace=False):
     """The worst cameras' pictures as PNG files in folder, one a camera
-    (worst-K-MAP-CAMERA.png, K from 1, the worst first); their paths."""
-    paths = []
-    for k, row in enumerate(worst(report), 1):
-        renderer = renderer_of(scenes[row["map"]])
+    (worst-K-MAP-CAMERA.png, K from 1, the worst first), a renderer a map; their paths."""
+    ranked = list(enumerate(worst(report), 1))
+    paths = {}
+    for name in dict.fromkeys(row["map"] for _, row in ranked):
+        renderer = renderer_of(scenes[name])
         try:
-            view = camera.Camera(**{key: tuple(v) if isinstance(v, list) else v for key, v in row["view"].items()})
-            pixels = picture(renderer, view, size)
+            for k, row in ranked:
+                if row["map"] == name:
+                    view = camera.Camera(**{key: tuple(v) if isinstance(v, list) else v
+                                            for key, v in row["view"].items()})
+                    paths[k] = folder / PICTURES.replace("*", f"{k}-{name}-{row['camera']}")
+                    image.save_png(paths[k], picture(renderer, view, size), replace=replace)
         finally:
             renderer.release()
-        paths.append(folder / PICTURES.replace("*", f"{k}-{row['map']}-{row['camera']}"))
-        image.save_png(paths[-1], pixels, replace=replace)
-    return paths
+    return [paths[k] for k, _ in ranked]
 
 
 def misses(rows):
