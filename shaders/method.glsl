@@ -90,10 +90,15 @@ float bulge(vec2 c, float h) {
 // offset of a curve of curvature k from its tangent is k d^2 / 2), the foot
 // point is already the answer to that accuracy and no step is taken: the
 // step count is data-dependent, so a block of straight segments on a SIMD
-// rasterizer runs one masked step instead of NEWTON_STEPS.  Returns
-// (x, Y(x), Y'(x)) in the chord frame.
+// rasterizer runs one masked step instead of NEWTON_STEPS.  On the curve's
+// concave side the second derivative falls towards 0 (and below it beyond
+// the centre of curvature): the step's divisor is floored at NEWTON_FLOOR of
+// the first term, so a step stays a descent and bounded there, while a point
+// a metre inside a tight bend still converges in NEWTON_STEPS (a floor of the
+// whole first term took dozens).  Returns (x, Y(x), Y'(x)) in the chord frame.
 const int NEWTON_STEPS = 3;
 const float NEWTON_DONE = 1e-5;    // metres
+const float NEWTON_FLOOR = 0.05;
 
 vec3 closest_on_curve(vec2 c, float h, vec2 q, float reach) {
     float x = clamp(q.x, -h, h);
@@ -103,7 +108,7 @@ vec3 closest_on_curve(vec2 c, float h, vec2 q, float reach) {
     for (int i = 0; i < steps; ++i) {
         float g = (x - q.x) + (y.x - q.y) * y.y;
         float gp = 1.0 + y.y * y.y + (y.x - q.y) * y.z;
-        x = clamp(x - g / max(gp, 1.0 + y.y * y.y), -h, h);
+        x = clamp(x - g / max(gp, NEWTON_FLOOR * (1.0 + y.y * y.y)), -h, h);
         y = curve_offset(c, h, x);
     }
     return vec3(x, y.xy);
@@ -134,7 +139,12 @@ float dash_coverage(float s, vec4 dash, float fw) {
     return (dash_on_measure(s + 0.5 * fw, dash) - dash_on_measure(s - 0.5 * fw, dash)) / fw;
 }
 
-// Width of the pixel's footprint (steps jx, jy) measured along direction g.
+// Width of the box filter for the pixel's footprint (steps jx, jy) across
+// direction g.  The pixel's square seen along g is the sum of two boxes,
+// |jx.g| and |jy.g| wide (a trapezoid); the box of the same variance is the
+// root of their squares wide.  Their sum, the trapezoid's whole support,
+// would blur a line at 45 degrees to the pixel grid by up to sqrt(2) more
+// than the pixel's own box does.
 float footprint(vec2 jx, vec2 jy, vec2 g) {
-    return abs(dot(jx, g)) + abs(dot(jy, g));
+    return length(vec2(dot(jx, g), dot(jy, g)));
 }

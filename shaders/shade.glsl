@@ -94,7 +94,11 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = circles(s, f);
     float w = max(st.rings.y, st.rings.w);                   // outer radius
-    float reach = bulge_of(c, f.h) + (w + fringe) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
+    // As domains.reach, with the fringe this pixel's filter reaches (half its
+    // widest footprint, at most the lists' fringe): near the eye a wider list
+    // costs a block no more than its loads.
+    float reach_fringe = min(fringe, 0.5 * sqrt(dot(jx, jx) + dot(jy, jy)));
+    float reach = bulge_of(c, f.h) + (w + reach_fringe) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 

@@ -79,4 +79,22 @@ def paper_edge_margin(table, grid, camera, size, curve_error=0.0):
         edges.append(dash_edge)
     slack = FLOAT_SLACK * length + curve_error * geometry.bulge(*geometry.circle_curvatures(p1, p2, v1, v2))
     np.minimum.at(margin, pix, np.min(edges, axis=0) - slack)
+    _nearest_switch(margin, pix, pl, np.where(inside, np.minimum(np.minimum(d1, d2), w_guide), np.inf), slack)
     return margin.reshape(height, width)[::-1]
+
+
+def _nearest_switch(margin, pix, polyline, dist, slack):
+    """The edge where a polyline's nearest segment at a pixel changes (its
+    dash state and caps come from that segment): the gap between the two
+    nearest of its candidates, where both are finite.  At a vertex both are
+    the distance to it, and which one a float32 shader finds nearer may go
+    either way."""
+    if len(pix) < 2:
+        return
+    key = pix * (int(polyline.max(initial=0)) + 1) + polyline
+    order = np.lexsort((dist, key))
+    k, d = key[order], dist[order]
+    second = np.flatnonzero(np.r_[False, k[1:] == k[:-1]] & np.r_[False, True, k[1:-1] != k[:-2]])
+    gap = d[second] - d[second - 1] - slack[order][second] - slack[order][second - 1]
+    finite = np.isfinite(d[second])
+    np.minimum.at(margin, pix[order][second[finite]], gap[finite])

@@ -174,8 +174,9 @@ def test_a_long_arc_is_listed_along_its_band_not_over_its_lens():
     listed = grid.count[j.ravel() * nx + i.ravel()] > 0
     half_diagonal = grid.cell_size / math.sqrt(2)
     assert listed[d <= reach].all()                                   # every cell the band reaches
-    # Beyond the band, a cell's centre by half its diagonal, its pieces' sub-chords by their bulge bound.
-    assert not listed[d > reach + half_diagonal + domains.PIECE_BULGE * grid.cell_size].any()
+    # Beyond the band, a cell's centre by half its diagonal, and its pieces' sub-chords by their bulge
+    # bound twice: the sweep widens a sub-chord by it, and the sub-chord itself lies that far off the arc.
+    assert not listed[d > reach + half_diagonal + 2 * domains.PIECE_BULGE * grid.cell_size].any()
 
 
 @pytest.fixture(scope="module")

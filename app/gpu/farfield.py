@@ -9,7 +9,8 @@ differently (shaders/farfield.glsl: far_mean and the weights; pixel.glsl: finish
 aerotrace.gpu.footprint):
 
 - across, its short side: the trace resolves it exactly up to FAR_FROM
-  aa_margin, sharper than any pyramid of metre texels could; from there to
+  aa_margin (where its filter is clamped), sharper than any pyramid of
+  metre texels could; from there to
   FAR_ALL aa_margin the pixel blends over to the pyramid's anisotropic
   average of the footprint, which takes it whole beyond;
 - along, its long side: the lists reach 2 aa_margin beyond a cell, so a

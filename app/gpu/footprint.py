@@ -10,10 +10,12 @@ from aerotrace.color import LUMA
 
 # The far field's share of a pixel: 0 up to FAR_FROM aa_margin of the footprint's short
 # side, 1 from FAR_ALL (farfield.glsl far_weight); the correction along the long side: 0 up
-# to ALONG_FROM aa_margin of the long side, 1 from ALONG_ALL (along_weight).  Chosen by
-# the fidelity benchmark (aerotrace.bench.fidelity, docs/performance.md).
-FAR_FROM, FAR_ALL = 4.0, 8.0
-ALONG_FROM, ALONG_ALL = 4.0, 8.0
+# to ALONG_FROM aa_margin of the long side, 1 from ALONG_ALL (along_weight).  Both start
+# where the trace's filter is clamped (2 aa_margin, 2 m): below it the trace filters the
+# whole footprint.  Chosen by the fidelity benchmark (aerotrace.bench.fidelity,
+# docs/performance.md).
+FAR_FROM, FAR_ALL = 2.0, 4.0
+ALONG_FROM, ALONG_ALL = 2.0, 4.0
 # Taps along the long side, at most (odd: the middle one lies at the hit point): for a
 # pixel the far field takes part of, and for one that takes the correction alone.
 FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5

@@ -16,8 +16,11 @@ def band_coverage(dist, w, fw):
 
 
 def footprint(jx, jy, g):
-    """Width of a pixel's footprint (steps jx, jy on the plane) along the unit direction g."""
-    return np.abs(geometry.dot(jx, g)) + np.abs(geometry.dot(jy, g))
+    """Width of the box filter for a pixel's footprint (steps jx, jy on the
+    plane) across the unit direction g: the box with the variance of the
+    footprint's profile along g, the sum of boxes |jx.g| and |jy.g| wide
+    (shaders/method.glsl says why not their sum)."""
+    return np.hypot(geometry.dot(jx, g), geometry.dot(jy, g))
 
 
 def ring_coverage(dist, r0, r1, fw):

@@ -38,9 +38,17 @@ CAP_SQUARE = CAPS["square"]
 
 # Metres beyond the band that the smooth mode's anti-aliasing may reach: the
 # shader clamps a pixel's footprint to twice this, so no fringe crosses into a
-# cell that does not list its segment.
-DEFAULT_AA_MARGIN = 0.5
+# cell that does not list its segment.  The far field takes over from a
+# footprint of 2 m (aerotrace.gpu.footprint), so up to there the trace filters
+# the whole footprint: a narrower clamp drew lines thinner than a pixel brighter
+# than their share of it (docs/performance.md, "Where the wrong colours come from").
+DEFAULT_AA_MARGIN = 1.0
 CELL_REACHES = 8.0       # the automatic cell's side, in median reaches
+# The fringe of the reaches the automatic cell is sized by: a pixel near the eye,
+# which dominates a frame's cost, filters a few centimetres and tests a segment
+# only within its own fringe (shade.glsl, smooth_hit); the wider margin serves
+# the far pixels, and sizing cells by it would lengthen every list.
+CELL_FRINGE = 0.5
 CELL_BUDGET = 1 << 20    # cells the automatic size may reach for any map (8 bytes each on the GPU)
 # Colour and opacity of the domain borders when they are drawn (Fig. 1, grid view).
 GRID_COLOR = (1.0, 1.0, 1.0, 0.6)
@@ -115,7 +123,7 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
     bounds=(lo, hi) fixes the grid's extent (the paper's Fig. 1 grid);
     by default it covers every band."""
     r = reach(table, aa_margin)
-    size = float(cell_size) if cell_size else auto_cell_size(table, r)
+    size = float(cell_size) if cell_size else auto_cell_size(table, reach(table, min(aa_margin, CELL_FRINGE)))
     if bounds is None:
         lo, hi = table.bounds()
         lo, hi = lo - r.max(), hi + r.max()
