@@ -90,7 +90,8 @@ class DomainGrid:
 
 
 def reach(table, aa_margin=DEFAULT_AA_MARGIN):
-    """Distance from each chord within which its band (and its fringe) lies."""
+    """Distance from each chord within which its band (and its fringe) lies;
+    for margins (k, 1), a row of them for each margin."""
     c1, c2, h = geometry.circle_curvatures(table.p1, table.p2, table.v1, table.v2)
     # A square cap's corner lies sqrt(2) (w + margin) from the end point.
     cap_factor = np.where(table.cap[table.polyline] == CAP_SQUARE, np.sqrt(2.0), 1.0)
@@ -122,8 +123,8 @@ def build(table, cell_size=None, aa_margin=DEFAULT_AA_MARGIN, bounds=None):
 
     bounds=(lo, hi) fixes the grid's extent (the paper's Fig. 1 grid);
     by default it covers every band."""
-    r = reach(table, aa_margin)
-    size = float(cell_size) if cell_size else auto_cell_size(table, reach(table, min(aa_margin, CELL_FRINGE)))
+    r, sizing = reach(table, np.array([[aa_margin], [min(aa_margin, CELL_FRINGE)]]))
+    size = float(cell_size) if cell_size else auto_cell_size(table, sizing)
     if bounds is None:
         lo, hi = table.bounds()
         lo, hi = lo - r.max(), hi + r.max()
