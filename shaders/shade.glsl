@@ -87,18 +87,15 @@ float to_piece(vec2 q, vec2 a, vec2 b) {
 // Smooth mode: the true distance to the curve piece (its ends round, so joins
 // have no notch) and the footprint across it; butt and square caps cut free
 // ends at the end point or the outer radius beyond it, and dashes are box
-// filtered along the curve, both into the factor.
-Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
+// filtered along the curve, both into the factor.  reach_fringe: how far
+// beyond a band the pixel's filter reaches (pixel_fringe).
+Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy, float reach_fringe) {
     Hit hit = Hit(FAR, 1.0, 1.0);
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = circles(s, f);
     float w = max(st.rings.y, st.rings.w);                   // outer radius
-    // As domains.reach, with the fringe this pixel's filter reaches (half its
-    // widest footprint, at most the lists' fringe): near the eye a wider list
-    // costs a block no more than its loads.
-    float reach_fringe = min(fringe, 0.5 * sqrt(dot(jx, jx) + dot(jy, jy)));
-    float reach = bulge_of(c, f.h) + (w + reach_fringe) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);
+    float reach = bulge_of(c, f.h) + (w + reach_fringe) * (st.cap == CAP_SQUARE ? SQRT2 : 1.0);   // as domains.reach
     if (length(vec2(max(abs(q.x) - f.h, 0.0), q.y)) > reach) return hit;
     vec2 jxc = to_chord(f, jx), jyc = to_chord(f, jy);
 
@@ -137,6 +134,14 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy) {
     }
 #endif
     return hit;
+}
+
+// How far beyond a band a pixel's filter reaches: half its widest footprint
+// (footprint is at most the root of |jx|^2 + |jy|^2 across any direction),
+// at most the lists' fringe.  A segment farther covers nothing there, so near
+// the eye a wider list costs a block no more than its loads.
+float pixel_fringe(vec2 jx, vec2 jy) {
+    return min(fringe, 0.5 * sqrt(dot(jx, jx) + dot(jy, jy)));
 }
 
 // What the loop over a cell's list gathers for the polyline (or area) at hand.
@@ -239,6 +244,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     // pixel of the block stays in it, so a test at the top costs one body
     // more than the trip count (llvmpipe), a test at the end none.
     vec4 factors = area_factors(pos + grid_origin, jx, jy);
+    float reach_fringe = pixel_fringe(jx, jy);
     int m = 0;
     uint entry = list_entry(first, 0);
     Segment s = load_segment(entry_segment(entry), cell);
@@ -257,7 +263,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
 #if PAPER_MODE   // (GLSL ES allows no ?: of structures)
                     Hit hit = paper_hit(s, p0, g.st);
 #else
-                    Hit hit = smooth_hit(s, p0, g.st, jx, jy);
+                    Hit hit = smooth_hit(s, p0, g.st, jx, jy, reach_fringe);
 #endif
                     if (hit.dist < g.best.dist) g.best = hit;
                 }
