@@ -129,7 +129,7 @@ def test_the_default_is_no_worse_than_the_plain_trace_from_random_cameras(ctx):
     not use), the parts of the targets that the default meets: it draws no
     more wrong colours than the plain trace (600 of the benchmark's 600
     cameras), and its edge error is within EDGE_RATIO (or EDGE_FLOOR) of the
-    plain trace's (599 of 600, docs/performance.md).  A far field filtered
+    plain trace's (596 of 600, docs/performance.md).  A far field filtered
     4.5 levels too coarse (FAR_LOD_BIAS 3) misses it on 9 of these cameras.
     No wrong colour at all, and the sharpness bound, the default does not
     meet everywhere yet (bench --cameras)."""
