@@ -95,6 +95,6 @@ def _nearest_switch(margin, pix, polyline, dist, slack):
     order = np.lexsort((dist, key))
     k, d = key[order], dist[order]
     second = np.flatnonzero(np.r_[False, k[1:] == k[:-1]] & np.r_[False, True, k[1:-1] != k[:-2]])
-    gap = d[second] - d[second - 1] - slack[order][second] - slack[order][second - 1]
-    finite = np.isfinite(d[second])
-    np.minimum.at(margin, pix[order][second[finite]], gap[finite])
+    second = second[np.isfinite(d[second])]        # the nearest is then finite too (sorted)
+    s = slack[order]
+    np.minimum.at(margin, pix[order][second], d[second] - d[second - 1] - s[second] - s[second - 1])
