@@ -63,11 +63,14 @@ FAR_FIELD_UNIT = len(TEXTURES)     # the far field's first unit
 # window, the fine blocks' residency (gpu/farfield.py)
 FAR_FIELD_SAMPLERS = ("farfield", "farfine", "far_resident")
 FAR_FIELD_UNITS = {name: unit for unit, name in enumerate(FAR_FIELD_SAMPLERS, start=FAR_FIELD_UNIT)}
-# The first unit neither the scene's textures nor the far field's take: the
-# base pass's ground colour in a frame, and the level below in the far
+# The first unit neither the scene's textures nor the far field's take: from
+# it, what the base pass hands a frame's trace and cover passes
+# (shaders/handoff.glsl: the ground colour and the trace's weight, the
+# correction along the footprint's long side), and the level below in the far
 # field's downsample pass, which runs in no frame.
 FREE_UNIT = FAR_FIELD_UNIT + len(FAR_FIELD_SAMPLERS)
-UNDER_UNIT = FREE_UNIT             # base_under: the base pass's ground colour
+HANDOFF_TEXTURES = {"base_under": ("RGBA32F", "f4"), "base_along": ("RGBA32UI", "u4")}   # format, numpy dtype
+HANDOFF_UNITS = {name: unit for unit, name in enumerate(HANDOFF_TEXTURES, start=FREE_UNIT)}
 DOWNSAMPLE_UNIT = FREE_UNIT        # the level below, in downsample.frag
 
 # --- A frame's passes (gpu/passes.py).  The depth the base pass writes routes
@@ -80,14 +83,24 @@ TRACE_CLASSES = [(styled, curved) for curved in (False, True) for styled in (Fal
 TRACE_DEPTHS = [TRACE_DEPTH * (1 + k) for k in range(len(TRACE_CLASSES))]
 # The cover pass's depth, after the trace classes': cells one area covers whole.
 COVER_DEPTH = TRACE_DEPTH * (1 + len(TRACE_CLASSES))
+# A pixel whose traced colour takes the correction along its footprint's long side
+# (shaders/pixel.glsl along_corrected) goes to its pass's corrected variant, ALONG_DEPTH
+# beyond its depth: the other pixels' passes read no more than the ground under them.
+ALONG_DEPTH = TRACE_DEPTH / 2
 # Which tiers of the far field a rectangle's taps read (gpu/farfield.py): either, by
 # each pixel's level and block (farfield.glsl far_lod); the fine window alone; the coarse pyramid alone.
 BOTH_TIERS, FINE_TIER, COARSE_TIER = 0, 1, 2
 
 
-def trace_depth(styled, curved):
-    """The depth of a trace class (the base pass computes it alike from TRACE_DEPTHS)."""
-    return TRACE_DEPTHS[STYLED_CLASS * int(styled) + CURVED_CLASS * int(curved)]
+def trace_depth(styled, curved, corrected=False):
+    """The depth of a trace class, of its corrected variant where corrected
+    (the base pass computes it alike from TRACE_DEPTHS)."""
+    return TRACE_DEPTHS[STYLED_CLASS * int(styled) + CURVED_CLASS * int(curved)] + ALONG_DEPTH * int(corrected)
+
+
+def cover_depth(corrected=False):
+    """The cover pass's depth, of its corrected variant where corrected."""
+    return COVER_DEPTH + ALONG_DEPTH * int(corrected)
 
 
 # --- The shaders: the passes, each an entry file of shaders/ with its main()
@@ -131,6 +144,7 @@ def glsl_defines():
         **{f"SURFACE_{name.upper()}": code for name, code in SURFACE_CODES.items()},
         "STYLED_CLASS": u(STYLED_CLASS), "CURVED_CLASS": u(CURVED_CLASS),
         "TRACE_DEPTHS": f"float[]({', '.join(repr(d) for d in TRACE_DEPTHS)})", "COVER_DEPTH": repr(COVER_DEPTH),
+        "ALONG_DEPTH": repr(ALONG_DEPTH),
         "BOTH_TIERS": BOTH_TIERS, "FINE_TIER": FINE_TIER, "COARSE_TIER": COARSE_TIER,
     }
 
@@ -139,7 +153,8 @@ def page_module():
     """The exported page's contract.js: the formats and names its modules use."""
     constants = {"WEB_FORMAT": WEB_FORMAT, "PATH_FORMAT": PATH_FORMAT, "CAMERA_FORMAT": CAMERA_FORMAT,
                  "SMOOTH": SMOOTH, "PAPER": PAPER, "FULLSCREEN_VERT": FULLSCREEN_VERT,
-                 "PRESENT_FRAG": PRESENT_FRAG, "SCENE_TEXTURES": list(TEXTURES), "UNDER_UNIT": UNDER_UNIT,
+                 "PRESENT_FRAG": PRESENT_FRAG, "SCENE_TEXTURES": list(TEXTURES), "HANDOFF_UNITS": HANDOFF_UNITS,
+                 "HANDOFF_FORMATS": {name: fmt for name, (fmt, _) in HANDOFF_TEXTURES.items()},
                  "FAR_FIELD_UNITS": FAR_FIELD_UNITS, "WRAP_WIDTH": 1 << WRAP_SHIFT}
     return ("// Written by aerotrace export-web from app/contract.py: the facts the page shares with the desktop.\n"
             + "".join(f"export const {name} = {json.dumps(value)};\n" for name, value in constants.items()))

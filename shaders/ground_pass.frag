@@ -8,5 +8,6 @@ void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
     float keep;
-    frag = vec4(finish(px, ground, ground, keep), 0.0);
+    Along along;
+    frag = vec4(finish(px, ground, ground, keep, along), 0.0);
 }

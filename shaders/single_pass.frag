@@ -8,5 +8,6 @@ void main() {
     vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
     vec3 colour = shade_domain(px.cell, px.listed, px.traced, ground, px.p0, px.pos, px.jx, px.jy, tested);
     float keep;
-    frag = vec4(finish(px, colour, ground, keep), float(tested));
+    Along along;
+    frag = vec4(finish(px, colour, ground, keep, along), float(tested));
 }

@@ -5,8 +5,8 @@
 // its own main().
 //
 // Compile-time variants (app/gpu/programs.py defines PAPER_MODE, SHOW_GRID,
-// BRUTE_FORCE, FAR_FIELD, FAR_TAPS, FAR_TIER, TRACE_STYLED and TRACE_CURVED
-// after the entry file's #version, and the scene's GROUND_SURFACE,
+// BRUTE_FORCE, FAR_FIELD, FAR_TAPS, FAR_TIER, TRACE_STYLED, TRACE_CURVED and
+// CORRECTED after the entry file's #version, and the scene's GROUND_SURFACE,
 // AREA_SURFACES and LONG_LISTS), so neither a GPU nor a software rasterizer
 // pays for what a variant does not use.  The includes, in order: the method's
 // geometry and the areas' (method.glsl, fill.glsl), the textures and lists

@@ -244,6 +244,42 @@ def test_far_field_converges_to_the_footprint_average(stripes):
     assert far_flicker <= 1.5 * ref_flicker < plain_flicker
 
 
+# Grey lines on darker flat asphalt: dashed ones close side by side along x,
+# solid ones across them; every pixel's truth lies between the two colours.
+MARKED = {"format": contract.MAP_FORMAT, "background": "#3a3a3a",
+          "polylines": [{"points": [[0, y], [600, y]], "width": 0.3, "dash": [3, 2], "color": "#c8c8c8"}
+                        for y in (-15, -3, 0, 3, 15)]
+          + [{"points": [[x, -40], [x, 40]], "width": 0.6, "color": "#c8c8c8", "cap": "butt"} for x in range(20, 600, 37)]}
+
+
+def _below_the_horizon(eye_height, heading, pitch):
+    """A camera 200 m before the marks' middle along heading (degrees),
+    pitched down by pitch, its field of view ending half a degree under the horizon."""
+    a, p = np.radians(heading), np.radians(pitch)
+    x, y = 300.0 - 200.0 * np.cos(a), -200.0 * np.sin(a)
+    return Camera(eye=(x, y, eye_height), look_at=(x + np.cos(a) * np.cos(p), y + np.sin(a) * np.cos(p),
+                                                   eye_height - np.sin(p)), fov=2.0 * (pitch - 0.5))
+
+
+@pytest.mark.parametrize("eye_height", [3.0, 12.0])
+def test_the_default_never_draws_a_colour_the_map_lacks(ctx, eye_height):
+    """Low cameras along, across and oblique to dashed lines, where a
+    footprint's long side outgrows the lists and the correction along it
+    takes over (finish): every pixel between the asphalt and the lines'
+    colour, channel by channel (within the 8-bit rounding of the pyramid's
+    texels).  Added to the trace unbounded, the taps' difference drew the
+    dashes' neighbours up to 58 levels under the asphalt here."""
+    sc = build.from_map(mapfile.from_dict(MARKED, "marked"))
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
+    dark, light = 0x3a, 0xc8
+    for heading in (0.0, 10.0, 30.0, 90.0):
+        for pitch in (3.0, 12.0):
+            pixels = renderer.render(_below_the_horizon(eye_height, heading, pitch), (240, 135),
+                                     far_field=True).srgb8()[..., :3].astype(int)
+            assert dark - 2 <= pixels.min() and pixels.max() <= light + 2, (heading, pitch)
+    renderer.release()
+
+
 # Views that read the fine window over different parts of the stripes.
 FINE_VIEWS = [Camera(eye=(x, -20.0, 4.0), look_at=(x + 200.0, 10.0, 0.0), fov=40) for x in (-40.0, 150.0, 380.0)]
 

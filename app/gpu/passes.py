@@ -16,7 +16,12 @@ later passes is drawn over the box of the base pass's squares that may
 meet its class (the blocks' classes, visibility.Occupancy) at its depth
 with the depth test EQUAL, so blocks with none of its pixels never run it;
 it reads the base pass's ground colour and weight and adds what the lines
-change, blended additively (TRACE_PASS and COVER_PASS).
+change, blended additively (TRACE_PASS and COVER_PASS).  A pixel whose
+traced colour takes the correction along its footprint's long side goes to
+its pass's *corrected* variant instead (contract.ALONG_DEPTH beyond its
+class's depth, over the rectangles with the far field's taps), which reads
+that correction too (shaders/handoff.glsl): the others pay for no more than
+the ground.
 
 The grid view, the brute-force baseline and the far field's bake run as
 one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
@@ -25,24 +30,31 @@ one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 import moderngl
 
 from aerotrace.gpu import visibility
-from aerotrace.contract import (BASE_PASS, COVER_DEPTH, COVER_PASS, GROUND_PASS, TRACE_CLASSES, TRACE_PASS, UNDER_UNIT,
-                                trace_depth)
+from aerotrace.contract import (BASE_PASS, COVER_PASS, GROUND_PASS, HANDOFF_TEXTURES, HANDOFF_UNITS, TRACE_CLASSES,
+                                TRACE_PASS, cover_depth, trace_depth)
 
 
 class Target:
     """What a frame is drawn into, width x height: the picture (RGBA32F,
-    linear RGB and the segments tested in alpha), the ground under the lines
-    that the base pass leaves for the trace pass, and the depth that routes
-    pixels to it."""
+    linear RGB and the segments tested in alpha), what the base pass leaves
+    the trace passes (``handoff``, contract.HANDOFF_TEXTURES: the ground
+    under the lines, RGBA32F, and the correction along the footprint's long
+    side, RGBA32UI: shaders/handoff.glsl), and the depth that routes pixels to them.  The
+    base pass draws into ``base`` (the ground under the lines alone) or,
+    where the far field's taps may correct a traced colour, into
+    ``base_corrected`` (the correction too): the bytes a pixel writes cost a
+    software rasterizer as much as its shading."""
 
     def __init__(self, ctx, size):
         self.ctx, self.size = ctx, tuple(int(v) for v in size)
         self.picture = ctx.texture(self.size, 4, dtype="f4")
-        self.under = ctx.texture(self.size, 4, dtype="f4")
-        for tex in (self.picture, self.under):
+        self.handoff = [ctx.texture(self.size, 4, dtype=dtype) for _, dtype in HANDOFF_TEXTURES.values()]
+        for tex in (self.picture, *self.handoff):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.depth = ctx.depth_renderbuffer(self.size)
-        self.base = ctx.framebuffer(color_attachments=[self.picture, self.under], depth_attachment=self.depth)
+        self.base = ctx.framebuffer(color_attachments=[self.picture, self.handoff[0]], depth_attachment=self.depth)
+        self.base_corrected = ctx.framebuffer(color_attachments=[self.picture, *self.handoff],
+                                              depth_attachment=self.depth)
         self.fbo = ctx.framebuffer(color_attachments=[self.picture], depth_attachment=self.depth)
 
     @property
@@ -54,24 +66,26 @@ class Target:
         return self.size[1]
 
     def release(self):
-        for obj in (self.base, self.fbo, self.picture, self.under, self.depth):
+        for obj in (self.base, self.base_corrected, self.fbo, self.picture, *self.handoff, self.depth):
             obj.release()
 
 
 class Passes:
     """The variants that draw one frame: a single pass over the whole image,
     or rectangles of it (visibility.Plan) each cleared to the sky's colour
-    (variant None), or drawn by the ground pass or the base pass, and the
-    later passes, each (variant, depth, box): drawn over its box (x0, y0,
-    x1, y1), within trace_box, the box of the base pass's rectangles (where
-    the depth is cleared first)."""
+    (variant None), or drawn by the ground pass or the base pass (rects:
+    (variant, x0, y0, x1, y1, base, corrected: with the far field's taps)),
+    and the later passes, each (variant, depth, box): drawn over its box
+    (x0, y0, x1, y1), within trace_box, the box of the base pass's
+    rectangles (where the depth is cleared first)."""
 
     def __init__(self, ctx, single=None, rects=(), trace_box=None, later=(), sky=(0.0, 0.0, 0.0)):
         self.ctx, self.single, self.rects, self.later, self.sky = ctx, single, list(rects), list(later), sky
         self.trace_box = trace_box
         self.post = None      # drawn over each block after the passes: fbo, x0, y0, width, height
         for variant, *_ in self.later:
-            variant.set("base_under", UNDER_UNIT)
+            for name, unit in HANDOFF_UNITS.items():
+                variant.set(name, unit)
 
     @property
     def variants(self):
@@ -101,11 +115,11 @@ class Passes:
         box = lambda r: _within((r[0] - x0, r[1] - y0, r[2] - x0, r[3] - y0), width, height)
         traced = None if self.trace_box is None else box(self.trace_box)
         if traced is not None:       # depth 1 (no trace) wherever the base pass does not write it
-            target.base.color_mask = ((False,) * 4,) * 2
-            target.base.clear(depth=1.0, viewport=_viewport(traced))
-            target.base.color_mask = ((True,) * 4,) * 2
+            target.fbo.color_mask = (False,) * 4
+            target.fbo.clear(depth=1.0, viewport=_viewport(traced))
+            target.fbo.color_mask = (True,) * 4
         fbo = target if plain else target.fbo
-        for variant, *rect, base in self.rects:
+        for variant, *rect, base, corrected in self.rects:
             rect = box(rect)
             if rect is None:
                 continue
@@ -116,13 +130,14 @@ class Passes:
             elif base:
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.depth_func = "1"                 # the base pass writes every pixel's depth
-                _scissored(variant, target.base, rect, x0, y0, width, height)
+                _scissored(variant, target.base_corrected if corrected else target.base, rect, x0, y0, width, height)
                 ctx.disable(moderngl.DEPTH_TEST)
             else:
                 _scissored(variant, fbo, rect, x0, y0, width, height)
         if traced is None:
             return
-        target.under.use(UNDER_UNIT)
+        for tex, unit in zip(target.handoff, HANDOFF_UNITS.values()):
+            tex.use(unit)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "=="
         target.fbo.depth_mask = False
@@ -145,19 +160,31 @@ def planned(ctx, plan, get, layout, sky):
     passes_of = {visibility.GROUND: GROUND_PASS, visibility.BASE: BASE_PASS}
     rects = [(None if r.kind == visibility.SKY
               else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier, floor=r.floor),
-              r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE) for r in plan.rects]
+              r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE, r.far) for r in plan.rects]
     boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
-    later = [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved), trace_depth(styled, curved), box)
-             for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
-    later.append((get(frame_pass=COVER_PASS), COVER_DEPTH, boxes[len(TRACE_CLASSES)]))
+    corrected = plan.corrected_box
+    later = []
+    for fix in (False, True):       # the corrected variants over the rectangles with taps only
+        later += [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved, corrected=fix),
+                   trace_depth(styled, curved, fix), _overlap(box, corrected) if fix else box)
+                  for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
+        later.append((get(frame_pass=COVER_PASS, corrected=fix), cover_depth(fix),
+                      _overlap(boxes[len(TRACE_CLASSES)], corrected) if fix else boxes[len(TRACE_CLASSES)]))
     later = [(variant, depth, box) for variant, depth, box in later if box is not None and plan.trace_box is not None]
     return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
 
 
+def _overlap(a, b):
+    """The overlap of two boxes (x0, y0, x1, y1), either None, or None."""
+    if a is None or b is None:
+        return None
+    x0, y0, x1, y1 = max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])
+    return (x0, y0, x1, y1) if x0 < x1 and y0 < y1 else None
+
+
 def _within(rect, width, height):
     """(x0, y0, x1, y1) cut to a width x height block, or None if nothing is left."""
-    x0, y0, x1, y1 = max(rect[0], 0), max(rect[1], 0), min(rect[2], width), min(rect[3], height)
-    return (x0, y0, x1, y1) if x0 < x1 and y0 < y1 else None
+    return _overlap(rect, (0, 0, width, height))
 
 
 def _viewport(rect):

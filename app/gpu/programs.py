@@ -122,16 +122,20 @@ def scene_defines(table, packed):
 
 
 def variant_defines(mode=SMOOTH, show_grid=False, brute_force=False, far_field=False, styled=True, taps=True,
-                    curved=True, tier=0, floor=0.0):
+                    curved=True, tier=0, floor=0.0, corrected=False):
     """The #defines that select one variant of a pass (beside the scene's
     shader_defines); taps=False: the far field without its taps, for a
     frame whose taps cannot reach the map; curved=False: a trace for blocks
     whose segments are all straight; tier, the far field's tiers its taps
     read (contract.BOTH_TIERS, FINE_TIER, COARSE_TIER); floor, metres that
-    every footprint of its pixels is at least as long as (visibility.Rect)."""
+    every footprint of its pixels is at least as long as (visibility.Rect);
+    corrected, a trace or cover pass's variant for the pixels whose traced
+    colour takes the correction along the footprint's long side
+    (contract.ALONG_DEPTH)."""
     return {"PAPER_MODE": MODES[mode], "SHOW_GRID": int(show_grid), "BRUTE_FORCE": int(brute_force),
             "FAR_FIELD": int(bool(far_field)), "FAR_TAPS": int(bool(taps)), "TRACE_STYLED": int(bool(styled)),
-            "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier), "FOOTPRINT_FLOOR": repr(float(floor))}
+            "TRACE_CURVED": int(bool(curved)), "FAR_TIER": int(tier), "FOOTPRINT_FLOOR": repr(float(floor)),
+            "CORRECTED": int(bool(corrected))}
 
 
 def far_field_uniforms(layout):
@@ -156,7 +160,7 @@ class Programs:
         self._defines = {**shader_defines(), **footprint.shader_defines(), **scene_defines(table, packed)}
 
     def get(self, mode=SMOOTH, show_grid=False, brute_force=False, far_field=None, frame_pass=SINGLE_PASS,
-            styled=True, taps=True, curved=True, tier=0, floor=0.0):
+            styled=True, taps=True, curved=True, tier=0, floor=0.0, corrected=False):
         """The variant of a pass (PASSES) for a mode and grid view:
         brute_force tests every line segment at every pixel (a baseline),
         far_field (a farfield.Layout) blends in the pyramid (taps=False:
@@ -164,12 +168,13 @@ class Programs:
         the code of dashes and caps (for cells that list none), curved=False
         the curve's (for blocks of straight segments); tier, the far field's
         tiers the taps read; floor, the footprints' least long side (the
-        ground's octaves no longer than it are left out)."""
+        ground's octaves no longer than it are left out); corrected, a later
+        pass's variant for pixels corrected along the footprint's long side."""
         key = (mode, bool(show_grid), bool(brute_force), far_field, frame_pass, bool(styled), bool(taps),
-               bool(curved), int(tier), float(floor))
+               bool(curved), int(tier), float(floor), bool(corrected))
         if key not in self._variants:
             defines = {**self._defines, **variant_defines(mode, show_grid, brute_force, far_field is not None,
-                                                             styled, taps, curved, tier, floor)}
+                                                             styled, taps, curved, tier, floor, corrected)}
             uniforms = dict(self._uniforms)
             if far_field is not None:
                 uniforms.update(far_field_uniforms(far_field))

@@ -67,10 +67,21 @@ class Plan:
     @property
     def trace_box(self):
         """(x0, y0, x1, y1) around the BASE rectangles, or None."""
-        base = [r for r in self.rects if r.kind == BASE]
-        if not base:
-            return None
-        return (min(r.x0 for r in base), min(r.y0 for r in base), max(r.x1 for r in base), max(r.y1 for r in base))
+        return _around([r for r in self.rects if r.kind == BASE])
+
+    @property
+    def corrected_box(self):
+        """(x0, y0, x1, y1) around the BASE rectangles with the far field's
+        taps (where a traced colour may take the correction along its
+        footprint's long side: the later passes' corrected variants), or None."""
+        return _around([r for r in self.rects if r.kind == BASE and r.far])
+
+
+def _around(rects):
+    """(x0, y0, x1, y1) around rectangles, or None for none."""
+    if not rects:
+        return None
+    return (min(r.x0 for r in rects), min(r.y0 for r in rects), max(r.x1 for r in rects), max(r.y1 for r in rects))
 
 
 class Occupancy:

@@ -74,13 +74,19 @@ def variant_file(mode, role, far=False):
     return f"{mode}-{role}{'-far' if far else ''}.frag"
 
 
-def later_passes():
+def later_passes(corrected=False):
     """The passes after the base pass as the page draws them, every one (the
     renderer draws those a frame's blocks hold): (role, depth, the pass, the
-    variant_defines that select it)."""
-    out = [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}", contract.trace_depth(styled, curved),
-            TRACE_PASS, {"styled": styled, "curved": curved}) for styled, curved in contract.TRACE_CLASSES]
-    return out + [("cover", contract.COVER_DEPTH, COVER_PASS, {})]
+    variant_defines that select it); corrected, also each one's variant for
+    pixels corrected along the footprint's long side (the far field's)."""
+    out = []
+    for fix in (False, True) if corrected else (False,):
+        suffix = "-corrected" if fix else ""
+        out += [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}{suffix}",
+                 contract.trace_depth(styled, curved, fix), TRACE_PASS,
+                 {"styled": styled, "curved": curved, "corrected": fix}) for styled, curved in contract.TRACE_CLASSES]
+        out.append((f"cover{suffix}", contract.cover_depth(fix), COVER_PASS, {"corrected": fix}))
+    return out
 
 
 def _roles(far_field):
@@ -92,7 +98,7 @@ def _roles(far_field):
         for far in (False, True) if far_field and mode == contract.SMOOTH else (False,):
             for role, (frame_pass, selection) in FIRST_PASSES.items():
                 yield mode, far, role, frame_pass, programs.variant_defines(mode, far_field=far, **selection), None
-        for role, depth, frame_pass, selection in later_passes():
+        for role, depth, frame_pass, selection in later_passes(far_field and mode == contract.SMOOTH):
             yield mode, False, role, frame_pass, programs.variant_defines(mode, **selection), depth
 
 

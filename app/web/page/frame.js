@@ -5,7 +5,7 @@
 // present pass (sRGB) into the canvas.
 import { cameraUniforms } from "./camera.js";
 import { drawLights } from "./lights.js";
-import { FAR_FIELD_UNITS, PAPER, SCENE_TEXTURES, SMOOTH, UNDER_UNIT } from "./contract.js";
+import { FAR_FIELD_UNITS, HANDOFF_FORMATS, HANDOFF_UNITS, PAPER, SCENE_TEXTURES, SMOOTH } from "./contract.js";
 import { Program } from "./program.js";
 import { sampling } from "./textures.js";
 import { elements, PageError, state } from "./state.js";
@@ -21,20 +21,21 @@ function variant(name) {
   return state.programs[name];
 }
 
-// The frame's float picture, the base pass's ground under it, and a depth buffer.
+// The frame's float picture, what the base pass hands the trace passes
+// (shaders/handoff.glsl, HANDOFF_UNITS' order), and a depth buffer.
 export class Target {
   constructor(width, height) {
     const gl = state.gl;
     this.width = width; this.height = height;
-    const texture = (filter) => {
+    const texture = (filter, format = "RGBA32F") => {
       const tex = gl.createTexture();
       gl.bindTexture(gl.TEXTURE_2D, tex);
-      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, width, height);
+      gl.texStorage2D(gl.TEXTURE_2D, 1, gl[format], width, height);
       sampling(filter);
       return tex;
     };
     this.picture = texture(gl.getExtension("OES_texture_float_linear") ? gl.LINEAR : gl.NEAREST);   // upscaled
-    this.under = texture(gl.NEAREST);
+    this.handoff = Object.keys(HANDOFF_UNITS).map((name) => texture(gl.NEAREST, HANDOFF_FORMATS[name]));
     this.depth = gl.createRenderbuffer();
     gl.bindRenderbuffer(gl.RENDERBUFFER, this.depth);
     gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT32F, width, height);
@@ -49,14 +50,14 @@ export class Target {
       }
       return f;
     };
-    this.base = fbo([this.picture, this.under]);
+    this.base = fbo([this.picture, ...this.handoff]);
     this.fbo = fbo([this.picture]);
   }
 
   release() {
     const gl = state.gl;
     [this.base, this.fbo].forEach((f) => gl.deleteFramebuffer(f));
-    [this.picture, this.under].forEach((t) => gl.deleteTexture(t));
+    [this.picture, ...this.handoff].forEach((t) => gl.deleteTexture(t));
     gl.deleteRenderbuffer(this.depth);
   }
 }
@@ -106,8 +107,10 @@ function classedPasses(first, frames, uniforms, width, height) {
   gl.depthFunc(gl.ALWAYS);
   gl.depthMask(true);
   base.draw(width, height);
-  gl.activeTexture(gl.TEXTURE0 + UNDER_UNIT);
-  gl.bindTexture(gl.TEXTURE_2D, target.under);
+  Object.values(HANDOFF_UNITS).forEach((unit, i) => {
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    gl.bindTexture(gl.TEXTURE_2D, target.handoff[i]);
+  });
   gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
   gl.depthFunc(gl.EQUAL);
   gl.depthMask(false);
@@ -115,7 +118,7 @@ function classedPasses(first, frames, uniforms, width, height) {
   gl.blendFunc(gl.ONE, gl.ONE);
   for (const [name, depth] of frames.later) {
     const p = variant(name);
-    p.setAll({ ...uniforms, base_under: UNDER_UNIT, pass_depth: depth });
+    p.setAll({ ...uniforms, ...HANDOFF_UNITS, pass_depth: depth });
     p.draw(width, height);
   }
   gl.disable(gl.BLEND);
