@@ -57,20 +57,19 @@ vec4 coarse_at(vec2 x, float lod) {
     return on_map(x) ? textureLod(farfield, x / far_extent, lod - far_coarse) : vec4(0.0);
 }
 
-// A tap of the far field's share is a pair, `offset` either side of x
-// (far_mean: across the long axis and, where there are several taps along
-// it, along it by a quarter of their spacing): a level's texel under its
-// bilinear tent peaks at 0.75 / its side, so one tap sharp enough for the
-// lines a far pixel resolves draws a line finer than the pixel at up to
-// twice its share; two finer taps spread that peak over the footprint as
-// the pixel's box does, across it and, their halves evenly spaced, along it.  The correction along the long side
-// takes one (pairs 1: `offset` is 0 there).  `fine` picks the tier; every call names
+// A tap of the far field's share is a pair, `across` either side of x
+// across the long axis (far_mean): a level's texel under its bilinear tent
+// peaks at 0.75 / its side, so one tap sharp enough for the lines a far
+// pixel resolves draws a line finer than the pixel at up to twice its
+// share; two finer taps side by side spread that peak across the footprint
+// as the pixel's box does.  The correction along the long side takes one
+// (pairs 1: `across` is 0 there).  `fine` picks the tier; every call names
 // a constant one, so each compiles to its own tier's fetches alone.
-vec4 tap(vec2 x, vec2 offset, int pairs, float lod, bool fine) {
+vec4 tap(vec2 x, vec2 across, int pairs, float lod, bool fine) {
     vec4 sum = vec4(0.0);
     int j = 0;
     do {
-        vec2 at = x + (j == 0 ? offset : -offset);
+        vec2 at = x + (j == 0 ? across : -across);
         sum += fine ? fine_at(at, lod) : coarse_at(at, lod);
     } while (++j < pairs);
     return sum / float(pairs);
@@ -116,8 +115,8 @@ float far_lod(vec2 pos, float width, float bias, out bool fine) {
 // The footprint's average colour: an odd number of taps along its long
 // axis, each filtered at the short side or the taps' spacing, whichever is
 // wider (anisotropic filtering by hand, the same on every driver), each a
-// pair where the far field takes part (tap), over the pixel's ground where
-// the pyramid's coverage leaves it (app/gpu/farfield.py).
+// pair across the axis (tap), over the
+// pixel's ground where the pyramid's coverage leaves it (app/gpu/farfield.py).
 // `width` is that filter's, `here` the middle tap's colour, at the hit point,
 // `spread` how much their luminance swings back and forth beyond its range
 // (lines across the axis, repeated; 0 for a ramp or a step).  No taps where
@@ -142,15 +141,12 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     float lod = far_lod(pos, width, far_part ? FAR_LOD_BIAS : ALONG_LOD_BIAS, fine);
     vec2 first = pos - a.major * (0.5 - 0.5 / float(taps)), step = a.major / float(taps);
     int pairs = far_part ? 2 : 1;
-    // A lone position's pair lies across alone: spread along too, its taps
-    // read twice the texels (overhead: 16 % more frame time for 5.4 -> 3.8 levels).
-    vec2 offset = far_part ? FAR_ACROSS * width * normalize(vec2(-a.major.y, a.major.x))
-                             + (taps > 1 ? FAR_ALONG : 0.0) * step : vec2(0.0);
+    vec2 across = (far_part ? FAR_ACROSS : 0.0) * width * normalize(vec2(-a.major.y, a.major.x));
     int k = 0;
 #if FAR_TIER == FINE_TIER
-    do add_tap(t, tap(first + float(k) * step, offset, pairs, lod, true), k, taps, ground); while (++k < taps);
+    do add_tap(t, tap(first + float(k) * step, across, pairs, lod, true), k, taps, ground); while (++k < taps);
 #elif FAR_TIER == COARSE_TIER
-    do add_tap(t, tap(first + float(k) * step, offset, pairs, lod, false), k, taps, ground); while (++k < taps);
+    do add_tap(t, tap(first + float(k) * step, across, pairs, lod, false), k, taps, ground); while (++k < taps);
 #else
     // Either tier, by the pixel: each tier's taps in a loop of their own, so a
     // block of pixels that all read one tier runs the other's body once,
@@ -159,11 +155,11 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     // alone: FAR_TIER, app/gpu/visibility.py).
     int fine_taps = fine ? taps : 0, coarse_taps = fine ? 0 : taps;
     do {
-        if (k < fine_taps) add_tap(t, tap(first + float(k) * step, offset, pairs, lod, true), k, taps, ground);
+        if (k < fine_taps) add_tap(t, tap(first + float(k) * step, across, pairs, lod, true), k, taps, ground);
     } while (++k < fine_taps);
     k = 0;
     do {
-        if (k < coarse_taps) add_tap(t, tap(first + float(k) * step, offset, pairs, lod, false), k, taps, ground);
+        if (k < coarse_taps) add_tap(t, tap(first + float(k) * step, across, pairs, lod, false), k, taps, ground);
     } while (++k < coarse_taps);
 #endif
     here = t.here;

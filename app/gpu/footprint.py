@@ -24,17 +24,15 @@ FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5
 # their mean instead of the trace's detail.
 ALIAS_SPREAD = 0.2
 # Mip levels below the filter's own: for the far field's share of a pixel, with the
-# offsets of a tap's pair, across the long axis in filter widths and along it in the
-# taps' spacing where there are several (farfield.glsl tap); for the correction along the long side, of its lone
-# taps.  A level's texels are box averages under a bilinear tent as wide again: sampled
-# 1.5 levels down, a lone tap keeps the lines a far pixel still resolves (high and
-# oblique: edge error 4.4 -> 3.5 levels, sharpness 0.94 -> 0.98 against one level down)
-# but shows a line finer than the pixel at twice its share (a wrong colour, brighter
-# than anything the pixel's box holds); the pair, 1.75 levels down, keeps the sharpness
-# and spreads the peak over the footprint: across it, and along it, where the taps lie
-# a filter width apart, the pair's two halves half a spacing apart.  Chosen by the 600
+# offset of a tap's pair across the long axis in filter widths (farfield.glsl tap);
+# for the correction along the long side, of its lone taps.  A level's texels are box
+# averages under a bilinear tent as wide again: sampled 1.5 levels down, a lone tap keeps
+# the lines a far pixel still resolves (high and oblique: edge error 4.4 -> 3.5 levels,
+# sharpness 0.94 -> 0.98 against one level down) but shows a line finer than the pixel at
+# twice its share (a wrong colour, brighter than anything the pixel's box holds); the
+# pair, 1.75 levels down, keeps the sharpness and spreads the peak.  Chosen by the 600
 # benchmark cameras (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
-FAR_LOD_BIAS, FAR_ACROSS, FAR_ALONG = -1.75, 0.2, 0.25
+FAR_LOD_BIAS, FAR_ACROSS = -1.75, 0.2
 ALONG_LOD_BIAS = -1.5
 
 
@@ -68,6 +66,6 @@ def shader_defines():
     """The far field's constants as #defines for farfield.glsl."""
     return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),
             "ALONG_ALL": repr(ALONG_ALL), "FAR_MAX_TAPS": FAR_MAX_TAPS, "ALONG_MAX_TAPS": ALONG_MAX_TAPS,
-            "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "FAR_ACROSS": repr(FAR_ACROSS), "FAR_ALONG": repr(FAR_ALONG),
+            "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "FAR_ACROSS": repr(FAR_ACROSS),
             "ALONG_LOD_BIAS": repr(ALONG_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD),
             "LUMINANCE": f"vec3{tuple(LUMA)}"}
