@@ -175,7 +175,7 @@ def planned(ctx, plan, get, layout, sky):
 
 
 def _overlap(a, b):
-    """The overlap of two boxes (x0, y0, x1, y1), either None, or None."""
+    """The overlap of two boxes (x0, y0, x1, y1): None where either is None or they do not overlap."""
     if a is None or b is None:
         return None
     x0, y0, x1, y1 = max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])
