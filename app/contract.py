@@ -103,6 +103,15 @@ def cover_depth(corrected=False):
     return COVER_DEPTH + ALONG_DEPTH * int(corrected)
 
 
+def later_passes(corrected=False):
+    """The passes after a frame's base pass, each trace class's in class
+    order and the cover pass's, or their corrected variants: (entry file,
+    the variant_defines that select it, its depth)."""
+    return ([(TRACE_PASS, {"styled": styled, "curved": curved, "corrected": corrected},
+              trace_depth(styled, curved, corrected)) for styled, curved in TRACE_CLASSES]
+            + [(COVER_PASS, {"corrected": corrected}, cover_depth(corrected))])
+
+
 # --- The shaders: the passes, each an entry file of shaders/ with its main()
 # over trace.glsl (one pass; a frame's base, trace and cover passes; the
 # ground alone; the far field's bake), and the rest.

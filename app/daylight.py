@@ -40,11 +40,6 @@ class Conditions:
         """Per metre: 3.912 / V, 0 in clear air."""
         return 0.0 if self.visibility is None else KOSCHMIEDER / self.visibility
 
-    @property
-    def plain(self):
-        """True where the picture is the day's trace, nothing added."""
-        return not self.lit and self.ambient == 1.0 and self.visibility is None
-
 
 DAY = Conditions("day", 1.0, None, 0.0, False)
 DUSK = Conditions("dusk", 0.2, (0.045, 0.055, 0.12), 3000.0, True)

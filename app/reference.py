@@ -231,12 +231,9 @@ def render(table, grid, camera, size, mode=contract.SMOOTH, samples=1, show_grid
     spread = max(abs(ddx[2]) + abs(ddy[2]), 1e-12)
     vz = v[:, 2]
     ground = (vz < 0).astype(np.float64) if mode == contract.PAPER else np.clip(0.5 - vz / spread, 0.0, 1.0)
-    if light.plain:
-        rgb = table.sky + (colour - table.sky) * ground[:, None]
-    else:
-        rgb = conditioned(colour, ground, np.nan_to_num(t0) * np.linalg.norm(v, axis=1), light, table.sky)
-        if light.lit and lights is not None and len(lights):
-            rgb = rgb + lights_image(lights, camera, (fw_, fh_), light, n).reshape(-1, 3)
+    rgb = conditioned(colour, ground, np.nan_to_num(t0) * np.linalg.norm(v, axis=1), light, table.sky)
+    if light.lit and lights is not None and len(lights):
+        rgb = rgb + lights_image(lights, camera, (fw_, fh_), light, n).reshape(-1, 3)
 
     rgb = rgb.reshape(fh_, fw_, 3)[::-1].reshape(height, n, width, n, 3).mean(axis=(1, 3))
     tested = count.reshape(fh_, fw_)[::-1].reshape(height, n, width, n).mean(axis=(1, 3))
@@ -315,7 +312,8 @@ def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):
 
 
 def conditioned(colour, ground, distance, light, map_sky):
-    """The day's colours at dusk or night (daylight.Conditions), rows as
+    """The plane's colours and the sky at a time of day (daylight.Conditions;
+    by day the ground's share of each pixel over the map's sky), rows as
     pixels: the ground scaled by the ambient light and dimmed by the
     visibility's transmittance T towards the condition's sky (the map's by
     day), which fills the rest: ground (ambient T colour + (1 - T) sky) +

@@ -20,7 +20,9 @@ void main() {
     Along along;
     frag = vec4(finish(px, ground, ground, keep, along), 0.0);
     under = vec4(ground, px.ground * keep);
-    along_out = packed_along(along);
+#if FAR_FIELD && FAR_TAPS
+    along_out = packed_along(along);     // only rectangles with taps have the attachment (gpu/passes.py)
+#endif
     bool curved;
     uint head = list_head(px.cell, curved);
     bool listed = px.listed && (head & COUNT_MASK) != 0u;

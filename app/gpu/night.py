@@ -76,29 +76,28 @@ class Night:
                     found[name].value = value
 
     def prepared(self, camera, width, height, samples, light):
-        """Its draw, the frame's uniforms set (a camera's image of width x
-        height samples, `samples` to a pixel's side, at daylight.Conditions light)."""
+        """The frame's uniforms set for ``draw``: a camera's image of width x
+        height samples, `samples` to a pixel's side, at daylight.Conditions light."""
         dir00, ddx, ddy = (np.asarray(v, float) for v in camera.rays(width, height))
         eye = np.asarray(camera.eye, float)
         basis = np.column_stack([ddx, ddy, dir00])
-        self._frame = (light.lit and self.count > 0, self._guard(samples))
+        self._lit, self._guard_px = light.lit and self.count > 0, self._guard(samples)
         self._set({"dir00": tuple(dir00), "ddx": tuple(ddx), "ddy": tuple(ddy), "extinction": light.extinction,
-                   "eye": (*(eye[:2] - self.origin), eye[2]), "guard": float(self._frame[1]),
+                   "eye": (*(eye[:2] - self.origin), eye[2]), "guard": float(self._guard_px),
                    "det_rays": abs(float(np.linalg.det(basis))), "to_pixel": tuple(np.linalg.inv(basis).T.ravel()),
                    "samples": float(samples), "time": float(light.time), "exposure": light_model.EXPOSURE,
                    "white": light.white})
-        return self.draw
 
     def draw(self, fbo, x0, y0, width, height):
         """The lights over a width x height block whose lower-left pixel is (x0, y0) of the image."""
-        if self._frame[0]:
+        if self._lit:
             self.draw_lights(fbo, x0, y0, width, height)
 
     def draw_lights(self, fbo, x0, y0, width, height, only=-1, counting=False):
         """The lights' images alone, added to a block: every light, or the
         one of index `only`; counting, each light's weights in alpha (they
         sum to 1 a light wholly in the picture) instead of its colour."""
-        ctx, guard = self.ctx, self._frame[1]
+        ctx, guard = self.ctx, self._guard_px
         fbo.use()
         ctx.viewport = (-guard, -guard, width + 2 * guard, height + 2 * guard)
         ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)

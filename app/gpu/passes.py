@@ -30,8 +30,7 @@ one pass (SINGLE_PASS), and so does a draw into a plain framebuffer.
 import moderngl
 
 from aerotrace.gpu import visibility
-from aerotrace.contract import (BASE_PASS, COVER_PASS, GROUND_PASS, HANDOFF_TEXTURES, HANDOFF_UNITS, TRACE_CLASSES,
-                                TRACE_PASS, cover_depth, trace_depth)
+from aerotrace.contract import BASE_PASS, GROUND_PASS, HANDOFF_TEXTURES, HANDOFF_UNITS, TRACE_CLASSES, later_passes
 
 
 class Target:
@@ -162,15 +161,12 @@ def planned(ctx, plan, get, layout, sky):
               else get(far_field=layout, frame_pass=passes_of[r.kind], taps=r.far, tier=r.tier, floor=r.floor),
               r.x0, r.y0, r.x1, r.y1, r.kind == visibility.BASE, r.far) for r in plan.rects]
     boxes = plan.layers if plan.layers is not None else (plan.trace_box,) * (len(TRACE_CLASSES) + 1)
-    corrected = plan.corrected_box
     later = []
     for fix in (False, True):       # the corrected variants over the rectangles with taps only
-        later += [(get(frame_pass=TRACE_PASS, styled=styled, curved=curved, corrected=fix),
-                   trace_depth(styled, curved, fix), _overlap(box, corrected) if fix else box)
-                  for (styled, curved), box in zip(TRACE_CLASSES, boxes)]
-        later.append((get(frame_pass=COVER_PASS, corrected=fix), cover_depth(fix),
-                      _overlap(boxes[len(TRACE_CLASSES)], corrected) if fix else boxes[len(TRACE_CLASSES)]))
-    later = [(variant, depth, box) for variant, depth, box in later if box is not None and plan.trace_box is not None]
+        for (frame_pass, selection, depth), box in zip(later_passes(fix), boxes):
+            box = _overlap(box, plan.corrected_box) if fix else box
+            if box is not None and plan.trace_box is not None:      # compiled only where drawn
+                later.append((get(frame_pass=frame_pass, **selection), depth, box))
     return Passes(ctx, rects=rects, trace_box=plan.trace_box, later=later, sky=sky)
 
 

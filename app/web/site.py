@@ -35,7 +35,7 @@ from aerotrace.output import image, staged, terminal
 from aerotrace.errors import UserError
 from aerotrace.gpu import farfield, night, packing, programs
 from aerotrace.scene import lights as light_model
-from aerotrace.contract import BASE_PASS, COVER_PASS, FAR_FIELD_SAMPLERS, SINGLE_PASS, TEXTURES, TRACE_PASS
+from aerotrace.contract import BASE_PASS, COVER_PASS, FAR_FIELD_SAMPLERS, SINGLE_PASS, TEXTURES
 from aerotrace.flight import controls as flight, display, flightpath, resolution, viewpoints
 
 # The page: index.html and its ES modules (app/web/page), copied to the site's
@@ -79,14 +79,12 @@ def later_passes(corrected=False):
     renderer draws those a frame's blocks hold): (role, depth, the pass, the
     variant_defines that select it); corrected, also each one's variant for
     pixels corrected along the footprint's long side (the far field's)."""
-    out = []
-    for fix in (False, True) if corrected else (False,):
-        suffix = "-corrected" if fix else ""
-        out += [(f"trace{'-styled' if styled else ''}{'-curved' if curved else ''}{suffix}",
-                 contract.trace_depth(styled, curved, fix), TRACE_PASS,
-                 {"styled": styled, "curved": curved, "corrected": fix}) for styled, curved in contract.TRACE_CLASSES]
-        out.append((f"cover{suffix}", contract.cover_depth(fix), COVER_PASS, {"corrected": fix}))
-    return out
+    def role(frame_pass, selection):
+        return ("cover" if frame_pass == COVER_PASS else "trace" + "-styled" * selection["styled"]
+                + "-curved" * selection["curved"]) + "-corrected" * selection["corrected"]
+    return [(role(frame_pass, selection), depth, frame_pass, selection)
+            for fix in ((False, True) if corrected else (False,))
+            for frame_pass, selection, depth in contract.later_passes(fix)]
 
 
 def _roles(far_field):
