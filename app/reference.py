@@ -13,13 +13,15 @@ import numpy as np
 from aerotrace.scene import domains
 from aerotrace.method import geometry, surfaces, winding
 from aerotrace.scene.domains import GRID_COLOR
-from aerotrace.method.coverage import band_coverage, dash_coverage, dash_on, footprint, ring_coverage
+from aerotrace.method.coverage import (band_coverage, box_filter, cut_filter, dash_coverage, dash_on, filter_below,
+                                       footprint, footprint_profile, ring_coverage)
 from aerotrace.frame import Frame
 from aerotrace import contract, daylight
 from aerotrace.scene import lights as light_model
 from aerotrace.contract import CAPS, END_IS_END, LINE, START_IS_END
 
 CHUNK = 100_000   # pairs per vectorised block
+NO_HIT = np.r_[np.inf, box_filter(np.ones(1))[0], 1.0]    # a pair's (dist, filter, factor) where it covers nothing
 
 
 def hit_points(camera, width, height):
@@ -64,13 +66,13 @@ def paper_hit(table, seg, p0):
         u, _, _ = geometry.chord_frame(p1[dashed], p2[dashed])
         x = geometry.dot(p0[dashed] - (p1[dashed] + p2[dashed]) / 2, u)   # the foot point (15)-(16)
         factor[dashed] = dash_on(arc_position(table, seg[dashed], x), table.dash[pl[dashed]])
-    return np.stack([dist, np.ones(len(seg)), factor], axis=1)
+    return np.column_stack([dist, box_filter(np.ones(len(seg))), factor])
 
 
 def smooth_hit(table, seg, p0, jx, jy, fringe):
-    """True distance to the curve piece (round ends) and the footprint across
-    it (clamped to 2 fringe: a pixel's is the grid's aa_margin); butt or square free ends and dashes (box
-    filtered along the curve) go into the factor.  Returns (dist, fw, factor)."""
+    """True distance to the curve piece (round ends) and the footprint's
+    profile across it (cut at fringe: a pixel's is the grid's aa_margin); butt or square free ends and
+    dashes (box filtered along the curve) go into the factor.  Returns (dist, filter (4), factor)."""
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     pl = table.polyline[seg]
     w, cap, flags = table.w[seg], table.cap[pl], table.flags[seg]
@@ -84,7 +86,6 @@ def smooth_hit(table, seg, p0, jx, jy, fringe):
     across = np.where((dist > 1e-7)[:, None], (p0 - near) / np.maximum(dist, 1e-300)[:, None],
                       geometry.perp(tangent))
     factor = np.ones(len(p0))
-    limit_fw = 2 * fringe
     for side, end, flag in ((-1.0, p1, START_IS_END), (1.0, p2, END_IS_END)):
         free = ((flags & flag) != 0) & (cap != CAPS["round"])
         if not free.any():
@@ -99,17 +100,17 @@ def smooth_hit(table, seg, p0, jx, jy, fringe):
         use_ext = square & (d_ext < dist)
         dist = np.where(use_ext, d_ext, dist)
         across = np.where(use_ext[:, None], geometry.perp(out_dir), across)
-        fw_t = np.clip(footprint(jx, jy, out_dir), 1e-6, limit_fw)
         limit = np.where(square, w, 0.0)
-        cut = np.clip(0.5 - (geometry.dot(a, out_dir) - limit) / fw_t, 0.0, 1.0)
-        factor = np.where(free, factor * cut, factor)
-    fw = np.clip(footprint(jx, jy, across), 1e-6, limit_fw)
+        end_filter = cut_filter(footprint_profile(jx, jy, out_dir), fringe)
+        kept = filter_below(limit - geometry.dot(a, out_dir), end_filter)
+        factor = np.where(free, factor * kept, factor)
+    f = cut_filter(footprint_profile(jx, jy, across), fringe)
     dashed = np.flatnonzero(table.dash[pl, 0] > 0)
     if len(dashed):
         fw_s = np.maximum(footprint(jx[dashed], jy[dashed], tangent[dashed]), 1e-6)
         factor[dashed] *= dash_coverage(arc_position(table, seg[dashed], x_near[dashed]),
                                         table.dash[pl[dashed]], fw_s)
-    return np.stack([dist, fw, factor], axis=1)
+    return np.column_stack([dist, f, factor])
 
 
 def candidate_pairs(grid, t0, p0):
@@ -154,7 +155,7 @@ def shade(table, grid, t0, p0, jx, jy, mode, fringe=None):
     marker, seg, polyline, wind, r_left, r_lens = decode(table, entry)
     edge = ~marker & (table.kind[polyline] != LINE)
     line = np.flatnonzero(~marker & ~edge)
-    hits = np.tile([np.inf, 1.0, 1.0], (len(pix), 1))
+    hits = np.tile(NO_HIT, (len(pix), 1))
     fringe = grid.aa_margin if fringe is None else fringe
     reach = domains.reach(table, fringe)
     for lo in range(0, len(line), CHUNK):
@@ -182,11 +183,11 @@ def fill_edge(table, fringe, seg, r, r_left, r_lens, p0, jx, jy, mode):
     across it."""
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
-    hits = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
+    hits = np.tile(NO_HIT, (len(seg), 1))
     if mode == contract.SMOOTH:
         dist, across = edge_distance(p0, p1, p2, v1, v2)
         hits[:, 0] = dist
-        hits[:, 1] = np.clip(footprint(jx, jy, across), 1e-6, 2 * fringe)
+        hits[:, 1:5] = cut_filter(footprint_profile(jx, jy, across), fringe)
     return delta, hits
 
 
@@ -241,7 +242,7 @@ def render(table, grid, camera, size, mode=contract.SMOOTH, samples=1, show_grid
 
 
 def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
-    """(dist, fw, factor) of each (pixel, segment) pair; dist inf where the
+    """(dist, filter (4), factor) of each (pixel, segment) pair; dist inf where the
     segment cannot colour the pixel."""
     if mode == contract.PAPER:
         return paper_hit(table, seg, p0)
@@ -252,7 +253,7 @@ def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
     q = p0 - (p1 + p2) / 2
     along = np.maximum(np.abs(geometry.dot(q, u)) - length / 2, 0.0)
     near = np.hypot(along, geometry.dot(q, n)) <= reach[seg]
-    out = np.tile([np.inf, 1.0, 1.0], (len(seg), 1))
+    out = np.tile(NO_HIT, (len(seg), 1))
     if near.any():
         k = np.flatnonzero(near)
         out[k] = smooth_hit(table, seg[k], p0[k], jx[k], jy[k], fringe)
@@ -273,13 +274,14 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
     order = np.lexsort((np.arange(len(pix)), hits[:, 0], group))
     first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
     g_pix, g_pl = pix[starts], polyline[starts]
-    dist, fw, factor = hits[first].T
+    dist, factor = hits[first, 0], hits[first, 5]
+    f = hits[first, 1:5]
     finite = np.where(np.isfinite(dist), dist, 1e30)
     rings = table.rings[g_pl]
     if mode == contract.PAPER:
         cover = [((dist >= rings[:, a]) & (dist < rings[:, b])).astype(np.float64) for a, b in ((2, 3), (0, 1))]
     else:
-        cover = [ring_coverage(finite, rings[:, a], rings[:, b], fw) for a, b in ((2, 3), (0, 1))]
+        cover = [ring_coverage(finite, rings[:, a], rings[:, b], f) for a, b in ((2, 3), (0, 1))]
     cover = np.stack(cover, axis=1) * factor[:, None]
     paint = table.color[g_pl].copy()
     fill = np.flatnonzero(table.kind[g_pl] != LINE)
@@ -287,7 +289,7 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
         inside = winding.inside(np.add.reduceat(wind, starts)[fill], table.kind[g_pl[fill]])
         cover[fill, 0] = 0.0
         cover[fill, 1] = (inside.astype(np.float64) if mode == contract.PAPER
-                          else np.clip(0.5 + np.where(inside, finite[fill], -finite[fill]) / fw[fill], 0.0, 1.0))
+                          else filter_below(np.where(inside, finite[fill], -finite[fill]), f[fill]))
         at = g_pix[fill]
         paint[fill, :3] *= surfaces.variation(table.surface[g_pl[fill]], pos[at], jx[at], jy[at])[:, None]
     pix_start = np.r_[True, g_pix[1:] != g_pix[:-1]]
@@ -306,7 +308,8 @@ def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):
     border = np.minimum(local, grid.cell_size - local)
     fx = np.abs(jx[:, 0]) + np.abs(jy[:, 0])
     fy = np.abs(jx[:, 1]) + np.abs(jy[:, 1])
-    line = np.maximum(band_coverage(border[:, 0], 0.75 * fx, fx), band_coverage(border[:, 1], 0.75 * fy, fy))
+    line = np.maximum(band_coverage(border[:, 0], 0.75 * fx, box_filter(fx)),
+                      band_coverage(border[:, 1], 0.75 * fy, box_filter(fy)))
     a = np.where(on_grid, GRID_COLOR[3] * line, 0.0)[:, None]
     colour[:] = colour * (1 - a) + np.asarray(GRID_COLOR[:3]) * a
 

@@ -16,8 +16,9 @@ void main() {
     bool on_grid = all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, grid_shape));
     vec2 pos = vec2(cell) * cell_size + p0, jx = vec2(step, 0.0), jy = vec2(0.0, step);
     int tested;
+    float seen;
     vec3 colour = shade_domain(clamp(cell, ivec2(0), grid_shape - 1), on_grid, on_grid,
-                               ground_colour(on_grid, pos, jx, jy), p0, pos, jx, jy, tested);
+                               ground_colour(on_grid, pos, jx, jy), p0, pos, jx, jy, tested, seen);
     float listed = float(tested > 0);
     frag = vec4(colour * listed, listed);
 }

@@ -18,7 +18,7 @@ void main() {
     vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
     float keep;
     Along along;
-    frag = vec4(finish(px, ground, ground, keep, along), 0.0);
+    frag = vec4(finish(px, ground, ground, 1.0, keep, along), 0.0);
     under = vec4(ground, px.ground * keep);
 #if FAR_FIELD && FAR_TAPS
     along_out = packed_along(along);     // only rectangles with taps have the attachment (gpu/passes.py)

@@ -16,5 +16,5 @@ void main() {
     vec4 line = texelFetch(styles, texel(first + STYLE_LINE, shift_styles), 0);
     int surface = int(texelFetch(styles, texel(first + STYLE_REST, shift_styles), 0).w);
     vec3 colour = mix(base.ground, line.rgb * area_factors(px.pos + grid_origin, px.jx, px.jy)[surface], line.a);
-    frag = vec4(added(px, base, colour), 1.0);
+    frag = vec4(added(px, base, colour, 1.0), 1.0);
 }

@@ -49,9 +49,9 @@ bool inside_fill(int winding, int fill_rule) {
 }
 
 // Coverage of the filled side at distance dist from the nearest edge, for a
-// footprint fw across that edge (a box filter, as band_coverage).
-float fill_coverage(bool inside, float dist, float fw) {
-    return clamp(0.5 + (inside ? dist : -dist) / fw, 0.0, 1.0);
+// footprint filtered by g across that edge (as band_coverage).
+float fill_coverage(bool inside, float dist, vec4 g) {
+    return filter_below(inside ? dist : -dist, g);
 }
 
 // ---------------------------------------------------------------- surfaces
@@ -99,7 +99,8 @@ float octave(vec2 pos, float wave, float amplitude, float fp, int seed) {
 float slab_joints(vec2 pos, vec2 jx, vec2 jy) {
     vec2 to_joint = abs(pos - SLAB * floor(pos / SLAB + 0.5));
     vec2 fw = vec2(abs(jx.x) + abs(jy.x), abs(jx.y) + abs(jy.y)) + 1e-6;
-    return max(band_coverage(to_joint.x, 0.5 * JOINT, fw.x), band_coverage(to_joint.y, 0.5 * JOINT, fw.y));
+    return max(band_coverage(to_joint.x, 0.5 * JOINT, box_filter(fw.x)),
+               band_coverage(to_joint.y, 0.5 * JOINT, box_filter(fw.y)));
 }
 
 // Brightness factors at pos (map metres) for a footprint

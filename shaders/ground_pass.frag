@@ -9,5 +9,5 @@ void main() {
     vec3 ground = ground_colour(px.hits, px.pos, px.jx, px.jy);
     float keep;
     Along along;
-    frag = vec4(finish(px, ground, ground, keep, along), 0.0);
+    frag = vec4(finish(px, ground, ground, 1.0, keep, along), 0.0);
 }

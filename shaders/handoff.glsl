@@ -28,9 +28,9 @@ Handoff handoff() {
 // What a pass adds to the base pass's picture for the traced colour: its
 // weight times the corrected colour minus the corrected ground (the base
 // pass drew that), in the condition's light.
-vec3 added(Pixel px, Handoff base, vec3 colour) {
+vec3 added(Pixel px, Handoff base, vec3 colour, float seen) {
 #if CORRECTED
-    colour = along_corrected(colour, base.along) - along_corrected(base.ground, base.along);
+    colour = along_corrected(colour, base.along, seen) - along_corrected(base.ground, base.along, 1.0);
 #else
     colour -= base.ground;
 #endif

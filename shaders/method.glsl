@@ -114,15 +114,47 @@ vec3 closest_on_curve(vec2 c, float h, vec2 q, float reach) {
     return vec3(x, y.xy);
 }
 
-// (24)-(25) smooth: the fraction of a pixel's footprint, of width fw across
-// the band, that the band [-w, w] covers at distance dist (a box filter).
-float band_coverage(float dist, float w, float fw) {
-    return clamp(min(dist + 0.5 * fw, w) - max(dist - 0.5 * fw, -w), 0.0, fw) / fw;
+// The share of a profile f = (a, b) (footprint_profile) that lies below x
+// from its centre: the trapezoid's cumulative distribution, quadratic over
+// its slopes (b wide), linear over its top; a box of a for b = 0.
+float profile_below(float x, vec2 f) {
+    float support = 0.5 * (f.x + f.y);
+    float e = support - min(abs(x), support);              // from the support's end
+    float ramp = e < f.y ? e * e / (2.0 * max(f.y, 1e-30)) : e - 0.5 * f.y;
+    float upper = 1.0 - ramp / f.x;
+    return x >= 0.0 ? upper : 1.0 - upper;
+}
+
+// A profile f as the trace filters it: cut at +-reach from its centre (a
+// pixel's lists reach no farther beyond a band) and renormalised, as (a, b,
+// reach, mass): mass, the share of the whole profile inside the cut (1 where
+// it cuts nothing).  So the filter is continuous where a band leaves the
+// lists' reach, and its mass says how much of the footprint it holds.
+vec4 cut_filter(vec2 f, float reach) {
+    f.x = max(f.x, 1e-6);
+    float r = min(reach, 0.5 * (f.x + f.y));
+    return vec4(f, r, profile_below(r, f) - profile_below(-r, f));
+}
+
+// The share of a cut filter g that lies below x from its centre.
+float filter_below(float x, vec4 g) {
+    return (profile_below(clamp(x, -g.z, g.z), g.xy) - profile_below(-g.z, g.xy)) / g.w;
+}
+
+// (24)-(25) smooth: the share of a pixel's footprint, filter g across the
+// band, that the band [-w, w] covers at distance dist.
+float band_coverage(float dist, float w, vec4 g) {
+    return filter_below(dist + w, g) - filter_below(dist - w, g);
 }
 
 // Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0).
-float ring_coverage(float dist, vec2 ring, float fw) {
-    return band_coverage(dist, ring.y, fw) - (ring.x > 0.0 ? band_coverage(dist, ring.x, fw) : 0.0);
+float ring_coverage(float dist, vec2 ring, vec4 g) {
+    return band_coverage(dist, ring.y, g) - (ring.x > 0.0 ? band_coverage(dist, ring.x, g) : 0.0);
+}
+
+// The filter of a box fw wide, uncut.
+vec4 box_filter(float fw) {
+    return vec4(fw, 0.0, 0.5 * fw, 1.0);
 }
 
 // Measure of the dash pattern's "on" part in [0, s] (pattern: on, off, on, off).
@@ -139,12 +171,18 @@ float dash_coverage(float s, vec4 dash, float fw) {
     return (dash_on_measure(s + 0.5 * fw, dash) - dash_on_measure(s - 0.5 * fw, dash)) / fw;
 }
 
-// Width of the box filter for the pixel's footprint (steps jx, jy) across
-// direction g.  The pixel's square seen along g is the sum of two boxes,
-// |jx.g| and |jy.g| wide (a trapezoid); the box of the same variance is the
-// root of their squares wide.  Their sum, the trapezoid's whole support,
-// would blur a line at 45 degrees to the pixel grid by up to sqrt(2) more
-// than the pixel's own box does.
+// The pixel's footprint (steps jx, jy) seen across direction g: the sum of
+// two boxes, |jx.g| and |jy.g| wide, a trapezoid (its profile: the exact
+// filter of a straight edge by the pixel's square), as (wider, narrower).  A
+// box of the same variance, narrower than the trapezoid's support, would
+// show a pixel that reaches just past a line's edge as wholly inside it.
+vec2 footprint_profile(vec2 jx, vec2 jy, vec2 g) {
+    vec2 w = abs(vec2(dot(jx, g), dot(jy, g)));
+    return vec2(max(w.x, w.y), min(w.x, w.y));
+}
+
+// Length of the box filter of the dash pattern along direction g (the
+// curve's tangent): the box of the profile's variance.
 float footprint(vec2 jx, vec2 jy, vec2 g) {
     return length(vec2(dot(jx, g), dot(jy, g)));
 }

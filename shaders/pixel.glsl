@@ -113,10 +113,17 @@ Along unpacked_along(uvec4 w) {
 // line the trace does not (one beside the hit point) and the difference then
 // draws a ghost of it darker or brighter than anything there; the result is
 // held between the trace and the taps' mean, where the footprint's average
-// lies, so it never shows a colour neither of them has.  Without a correction
-// (share and damp 0) the trace's colour exactly.
-vec3 along_corrected(vec3 trace, Along al) {
-    vec3 t = trace + al.share * (al.mean - al.here) - al.damp * (trace - al.here);
+// lies, so it never shows a colour neither of them has.  Lines whose filter
+// the trace cuts to part of the footprint across them (seen: that part,
+// shade.glsl trace_filter) it draws at more than their share, as if the part
+// were the whole: their detail counts for that part alone, and the taps'
+// mean for the rest (taken in from the start of the correction's ramp,
+// SEEN_GATE).  Without a correction (share and damp 0) the trace's colour
+// exactly.
+vec3 along_corrected(vec3 trace, Along al, float seen) {
+    float kept = 1.0 - min(1.0, SEEN_GATE * al.share) * (1.0 - seen);   // of the detail, by seen
+    float damp = 1.0 - kept * (1.0 - al.damp);
+    vec3 t = trace + al.share * (al.mean - al.here) - damp * (trace - al.here);
     return clamp(t, min(trace, al.mean), max(trace, al.mean));
 }
 
@@ -124,7 +131,7 @@ vec3 along_corrected(vec3 trace, Along al) {
 // and the averaging along the footprint's long side, the sky above the horizon.
 // keep: the traced colour's weight in the picture; along: its correction
 // (the trace passes add theirs with both).
-vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep, out Along along) {
+vec3 finish(Pixel px, vec3 colour, vec3 ground, float seen, out float keep, out Along along) {
     keep = 1.0;
     along = Along(ground, 0.0, ground, 0.0);
 #if FAR_FIELD
@@ -149,7 +156,7 @@ vec3 finish(Pixel px, vec3 colour, vec3 ground, out float keep, out Along along)
     // As the trace passes read it back from the base pass, in every pass alike.
     float damp = px.along * clamp(spread / ALIAS_SPREAD, 0.0, 1.0);
     along = unpacked_along(packed_along(Along(mean, px.along, here, damp)));
-    colour = mix(along_corrected(colour, along), mean, px.far);
+    colour = mix(along_corrected(colour, along, seen), mean, px.far);
 #else
     // Pixels whose taps can reach no listed cell (app/gpu/visibility.py): the ground.
     colour = mix(colour, ground, px.far);

@@ -50,8 +50,9 @@ vec3 closest_point(vec2 c, float h, vec2 q, float reach) { return vec3(clamp(q.x
 // (double lines) and dashes stay continuous through its vertices.
 struct Hit {
     float dist;
-    float fw;
+    vec2 f;          // the footprint's profile across the line (footprint_profile)
     float factor;
+    float seen;      // of the footprint at a free end within the filter, the share its filter holds
 };
 
 const float FAR = 1e30;
@@ -61,7 +62,7 @@ const float FAR = 1e30;
 // distance is that minimum inside its interpolation region and FAR outside;
 // a dashed line is cut where the foot point's arc length is off.
 Hit paper_hit(Segment s, vec2 p0, Style st) {
-    Hit hit = Hit(FAR, 1.0, 1.0);
+    Hit hit = Hit(FAR, vec2(1.0, 0.0), 1.0, 1.0);
     if (!interpolation_region(p0, s.p1, s.p2)) return hit;   // pr1 (2), (6)-(9)
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);                        // foot point at x = q.x (15)-(16)
@@ -78,6 +79,16 @@ Hit paper_hit(Segment s, vec2 p0, Style st) {
     return hit;
 }
 
+// The trace's filter of a profile: cut at the lists' fringe (cut_filter).
+// A footprint longer than that across a line is seen through its middle
+// alone, and the line drawn at more than its share where it lies there: the
+// cut's mass tells the correction along the long side how much of the
+// traced detail to keep (pixel.glsl along_corrected).  Made for a group's
+// nearest segment alone (lay), not for every segment a list holds.
+vec4 trace_filter(vec2 f) {
+    return cut_filter(f, fringe);
+}
+
 // Distance from q to the segment from a to b (chord frame).
 float to_piece(vec2 q, vec2 a, vec2 b) {
     vec2 d = b - a;
@@ -90,7 +101,7 @@ float to_piece(vec2 q, vec2 a, vec2 b) {
 // filtered along the curve, both into the factor.  reach_fringe: how far
 // beyond a band the pixel's filter reaches (pixel_fringe).
 Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy, float reach_fringe) {
-    Hit hit = Hit(FAR, 1.0, 1.0);
+    Hit hit = Hit(FAR, vec2(1.0, 0.0), 1.0, 1.0);
     Chord f = chord_of(s);
     vec2 q = to_chord(f, p0 - f.mid);
     vec2 c = circles(s, f);
@@ -121,12 +132,14 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy, float reach_fring
                 across = vec2(-out_dir.y, out_dir.x);
             }
         }
-        float fw_t = clamp(footprint(jxc, jyc, out_dir), 1e-6, 2.0 * fringe);
-        hit.factor *= clamp(0.5 - (dot(q - end, out_dir) - limit) / fw_t, 0.0, 1.0);
+        vec4 g_t = trace_filter(footprint_profile(jxc, jyc, out_dir));
+        float cut = filter_below(limit - dot(q - end, out_dir), g_t);
+        hit.factor *= cut;
+        if (cut > 0.0 && cut < 1.0) hit.seen = min(hit.seen, g_t.w);    // the end within the filter
     }
 #endif
     hit.dist = dist;
-    hit.fw = clamp(footprint(jxc, jyc, across), 1e-6, 2.0 * fringe);
+    hit.f = footprint_profile(jxc, jyc, across);
 #if TRACE_STYLED
     if (st.dash.x > 0.0) {
         float fw_s = max(footprint(jxc, jyc, tangent), 1e-6);
@@ -136,19 +149,19 @@ Hit smooth_hit(Segment s, vec2 p0, Style st, vec2 jx, vec2 jy, float reach_fring
     return hit;
 }
 
-// How far beyond a band a pixel's filter reaches: half its widest footprint
-// (footprint is at most the root of |jx|^2 + |jy|^2 across any direction),
-// at most the lists' fringe.  A segment farther covers nothing there, so near
+// How far beyond a band a pixel's filter reaches: half its widest profile's
+// support (across any direction at most |jx| + |jy|), at most the lists'
+// fringe.  A segment farther covers nothing there, so near
 // the eye a wider list costs a block no more than its loads.
 float pixel_fringe(vec2 jx, vec2 jy) {
-    return min(fringe, 0.5 * sqrt(dot(jx, jx) + dot(jy, jy)));
+    return min(fringe, 0.5 * (length(jx) + length(jy)));
 }
 
 // What the loop over a cell's list gathers for the polyline (or area) at hand.
 struct Group {
     int polyline;    // -1: none yet
     Style st;
-    Hit best;        // a line's nearest segment; an area's nearest edge (dist, fw)
+    Hit best;        // a line's nearest segment; an area's nearest edge (dist, f)
     int winding;     // an area's winding number at the pixel
 };
 
@@ -156,7 +169,7 @@ Group start_group(int polyline) {
     Group g;
     g.polyline = polyline;
     g.st = load_style(polyline);
-    g.best = Hit(FAR, 1.0, 0.0);
+    g.best = Hit(FAR, vec2(1.0, 0.0), 0.0, 1.0);
     g.winding = 0;
     return g;
 }
@@ -176,40 +189,42 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
         vec3 d = edge_distance(q, ys, f.h);
         if (d.x < g.best.dist) {
             g.best.dist = d.x;
-            g.best.fw = clamp(footprint(to_chord(f, jx), to_chord(f, jy), d.yz), 1e-6, 2.0 * fringe);
+            g.best.f = footprint_profile(to_chord(f, jx), to_chord(f, jy), d.yz);
         }
     }
 }
 
 // Lay a group over what is below it: an area's fill (with its surface
 // variation), or a line's border then line, each with the coverage of its
-// ring at the nearest segment's distance.
-vec3 lay(vec3 colour, Group g, vec4 factors) {
+// ring at the nearest segment's distance.  unseen gathers what each group's
+// filter decides (a line's coverage, an area edge's partial cover) times the
+// part of the footprint its filter misses (1 less the cut's mass), and that
+// weight (shade_domain's seen).
+vec3 lay(vec3 colour, Group g, vec4 factors, inout vec2 unseen) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
     if (st.kind != LINE) {
         bool inside = inside_fill(g.winding, st.kind);
-        float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, g.best.fw);
+        vec4 edge = trace_filter(g.best.f);
+        float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, edge);
+        unseen += vec2(1.0 - edge.w, 1.0) * 2.0 * min(cover, 1.0 - cover) * st.line.a;
         return mix(colour, st.line.rgb * factors[st.surface], cover * st.line.a);
     }
     Hit hit = g.best;
+    vec4 across = trace_filter(hit.f);
     vec2 cover;
     if (paper_mode) {
         cover = vec2(hit.dist >= st.rings.z && hit.dist < st.rings.w,
                      hit.dist >= st.rings.x && hit.dist < st.rings.y);
     } else {
-        cover = vec2(ring_coverage(hit.dist, st.rings.zw, hit.fw), ring_coverage(hit.dist, st.rings.xy, hit.fw));
+        cover = vec2(ring_coverage(hit.dist, st.rings.zw, across), ring_coverage(hit.dist, st.rings.xy, across));
     }
     cover *= hit.factor;
+    unseen += vec2(1.0 - min(hit.seen, across.w), 1.0) * max(cover.x * st.border.a, cover.y * st.line.a);
     colour = mix(colour, st.border.rgb, cover.x * st.border.a);
     return mix(colour, st.line.rgb, cover.y * st.line.a);
 }
 
-// Draw-order compositing over the cell's list, from the ground colour up.
-// `listed` is false for pixels off the grid: their list is empty, so a SIMD
-// rasterizer running them alongside others never enters the loop for them.
-// pos is p0 from the grid's origin (for surface variations, at pos + grid_origin); traced is false
-// where the pixel misses the plane or the far field replaces the trace.
 // The entries a pixel's cell lists: how many, and where the first is.
 int list_range(ivec2 cell, bool listed, bool traced, out int first) {
     bool curved;
@@ -232,8 +247,20 @@ int list_range(ivec2 cell, bool listed, bool traced, out int first) {
     return count;
 }
 
+// How much of the footprint the trace's filters hold, over what they drew
+// (pixel.glsl along_corrected): 1 less the weighted mean of what they miss
+// (lay's unseen), a first faint line (weights under SEEN_WEIGHT) moving it
+// only in part, so the correction changes smoothly where a line enters the
+// filter; 1 without lines.
+const float SEEN_WEIGHT = 0.02;
+
+// Draw-order compositing over the cell's list, from the ground colour up.
+// `listed` is false for pixels off the grid: their list is empty, so a SIMD
+// rasterizer running them alongside others never enters the loop for them.
+// pos is p0 from the grid's origin (for surface variations, at pos + grid_origin); traced is false
+// where the pixel misses the plane or the far field replaces the trace.  seen: as SEEN_WEIGHT says.
 vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, vec2 pos, vec2 jx, vec2 jy,
-                  out int tested) {
+                  out int tested, out float seen) {
     int first;
     int count = list_range(cell, listed, traced, first);
     // One group (a polyline, or an area from its marker) per outer trip, its
@@ -245,6 +272,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     // more than the trip count (llvmpipe), a test at the end none.
     vec4 factors = area_factors(pos + grid_origin, jx, jy);
     float reach_fringe = pixel_fringe(jx, jy);
+    vec2 unseen = vec2(0.0);
     int m = 0;
     uint entry = list_entry(first, 0);
     Segment s = load_segment(entry_segment(entry), cell);
@@ -270,9 +298,10 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
                 more = next_entry(first, ++m, count, cell, g.polyline, entry, s);
             }
         } while (more);
-        colour = lay(colour, g, factors);
+        colour = lay(colour, g, factors, unseen);
     } while (m < count);
     tested = count;
+    seen = 1.0 - unseen.x / (unseen.y + SEEN_WEIGHT);
     return colour;
 }
 
@@ -289,5 +318,5 @@ vec3 ground_colour(bool traced, vec2 pos, vec2 jx, vec2 jy) {
 float grid_lines(vec2 p0, vec2 jx, vec2 jy) {
     vec2 border = min(p0, vec2(cell_size) - p0);
     float fx = abs(jx.x) + abs(jy.x), fy = abs(jx.y) + abs(jy.y);
-    return max(band_coverage(border.x, 0.75 * fx, fx), band_coverage(border.y, 0.75 * fy, fy));
+    return max(band_coverage(border.x, 0.75 * fx, box_filter(fx)), band_coverage(border.y, 0.75 * fy, box_filter(fy)));
 }

@@ -13,6 +13,8 @@ void main() {
     Pixel px = pixel_of(tile_origin + gl_FragCoord.xy);
     Handoff base = handoff();
     int tested;
-    vec3 colour = shade_domain(px.cell, px.listed, px.traced, base.ground, px.p0, px.pos, px.jx, px.jy, tested);
-    frag = vec4(added(px, base, colour), float(tested));
+    float seen;
+    vec3 colour = shade_domain(px.cell, px.listed, px.traced, base.ground, px.p0, px.pos, px.jx, px.jy, tested,
+                               seen);
+    frag = vec4(added(px, base, colour, seen), float(tested));
 }

@@ -7,13 +7,14 @@ import json
 import math
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from aerotrace.bench import cameras, fidelity
 from aerotrace.map import mapfile
 from aerotrace.scene import build
 from aerotrace import gpu
-from helpers import FILLED
+from helpers import FILLED, SHARED_DATA
 
 BOUNDS = ((-300.0, -200.0), (500.0, 100.0))
 
@@ -142,3 +143,24 @@ def test_the_default_draws_no_wrong_colour_and_errs_no_more_than_the_plain_trace
         assert d["wrong"] == 0, r
         if d["edge_mean"] is not None:
             assert d["edge_mean"] <= max(cameras.EDGE_RATIO * p["edge_mean"], cameras.EDGE_FLOOR), r
+
+
+def test_markings_across_a_long_footprint_take_their_share_of_it(ctx):
+    """The benchmark's LFPG camera 176 (seed 1): 8 m over the grass, looking
+    across runway markings 60-110 m off, where a pixel's footprint is 3-10 m
+    long across them and the trace's filter is cut at 2 m (shade.glsl
+    trace_filter).  The trace draws the markings at up to 1.6 times their
+    share there (185 wrong colours); the default's correction gives them
+    their share (pixel.glsl along_corrected, by the cut's mass): at most one
+    wrong pixel, where a correction that kept the trace's detail whole drew 21."""
+    path = SHARED_DATA / "xplane" / "LFPG.apt.dat"
+    if not path.exists():
+        pytest.skip(f"{path} is absent (real aerodrome data lives beside the checkout)")
+    sc = build.load(str(path))
+    cam = cameras.draw(sc.table.bounds(), 200, 1)[176]
+    renderer = gpu.Tracer(ctx, sc.table, sc.grid)
+    truth = fidelity.luminance(renderer.render(cam, cameras.SIZE, samples=fidelity.REFERENCE_SAMPLES, far_field=False))
+    plain, default = (fidelity.luminance(renderer.render(cam, cameras.SIZE, far_field=far)) for far in (False, True))
+    renderer.release()
+    assert cameras.wrong_colours(plain, truth) > 100
+    assert cameras.wrong_colours(default, truth) <= 1

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from aerotrace import data
-from aerotrace.method import geometry as g
+from aerotrace.method import coverage, geometry as g
 from aerotrace.map import mapfile, polylines
 
 rng = np.random.default_rng(20261213)
@@ -183,3 +183,51 @@ def test_first_order_distance_where_the_shader_skips_newton():
     first = np.abs(y - g.curve_offset(c1, c2, h, xc)) / np.sqrt(1 + g.curve_slope(c1, c2, h, xc) ** 2)
     true, _ = g.true_distance(p0, p1, p2, v1, v2)
     assert np.abs(first - true).max() <= 1e-5
+
+
+def _clipped_area(poly, n, c):
+    """Area of the convex polygon poly (k, 2) where n . p <= c (Sutherland-Hodgman, one plane)."""
+    out = []
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        da, db = a @ n - c, b @ n - c
+        if da <= 0:
+            out.append(a)
+        if da * db < 0:
+            out.append(a + (b - a) * da / (da - db))
+    if len(out) < 3:
+        return 0.0
+    p = np.array(out)
+    return 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1)))
+
+
+def test_a_bands_coverage_is_the_share_of_the_pixels_footprint_inside_it():
+    """The smooth mode's filter is the pixel's own square: for any footprint
+    (steps jx, jy) and band [-w, w] across a direction, band_coverage of the
+    footprint's profile is the area of the parallelogram inside the band over
+    its whole area, exactly (clipped as a polygon); cut at a reach from the
+    pixel's centre, the same within that strip, and the cut's mass the
+    strip's share of the parallelogram.  The box of the same variance errs
+    by more than 5 % of it here."""
+    worst_box = 0.0
+    for _ in range(400):
+        jx, jy = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
+        area = abs(jx[0] * jy[1] - jx[1] * jy[0])
+        if area < 0.05:
+            continue
+        angle = rng.uniform(0, np.pi)
+        n = np.array([np.cos(angle), np.sin(angle)])
+        dist, w, reach = rng.uniform(-3, 3), rng.uniform(0.01, 2), rng.uniform(0.2, 2)
+        centre = dist * n            # the band about the origin, the pixel's centre dist from it
+        corners = centre + np.array([-jx - jy, jx - jy, jx + jy, -jx + jy]) / 2
+        between = lambda lo, hi: _clipped_area(corners, n, hi) - _clipped_area(corners, n, lo)
+        profile = coverage.footprint_profile(jx, jy, n)
+        whole = coverage.band_coverage(np.array(dist), w, coverage.cut_filter(profile, np.inf))
+        assert whole == pytest.approx(between(-w, w) / area, abs=1e-9)
+        g = coverage.cut_filter(profile, reach)
+        strip = between(dist - reach, dist + reach)
+        assert g[3] == pytest.approx(strip / area, abs=1e-9)
+        inside = between(max(-w, dist - reach), min(w, dist + reach)) if abs(dist) < w + reach else 0.0
+        assert coverage.band_coverage(np.array(dist), w, g) == pytest.approx(inside / strip, abs=1e-9)
+        box = coverage.box_filter(np.array(coverage.footprint(jx, jy, n)))
+        worst_box = max(worst_box, abs(coverage.band_coverage(np.array(dist), w, box) - between(-w, w) / area))
+    assert worst_box > 0.05

@@ -64,7 +64,7 @@ def test_dashes_run_through_vertices_with_their_lengths():
     _, _, h = geometry.circle_curvatures(t.p1[seg], t.p2[seg], t.v1[seg], t.v2[seg])
     s = reference.arc_position(sc.table, seg, (tt - 0.5) * 2 * h)
     assert np.all(np.diff(s) > 0)                          # continuous and increasing through vertices
-    is_on = reference.paper_hit(sc.table, seg, pts + 1e-9)[:, 2] > 0
+    is_on = reference.paper_hit(sc.table, seg, pts + 1e-9)[:, -1] > 0
     edges = np.flatnonzero(np.diff(is_on.astype(int)))
     runs = np.diff(s[edges])
     assert np.allclose(runs[0::2], runs[0], atol=0.01) and np.allclose(runs[1::2], runs[1], atol=0.01)

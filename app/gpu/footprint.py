@@ -23,6 +23,11 @@ FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5
 # range (lines across the footprint, repeated, that the trace samples) give the pixel
 # their mean instead of the trace's detail.
 ALIAS_SPREAD = 0.2
+# How soon the correction along the long side cuts the traced detail of lines whose
+# filter the trace holds to 2 aa_margin (pixel.glsl along_corrected, seen): in full from
+# this share of the correction's ramp on, so that it starts without a step where the base
+# pass routes pixels to the corrected variants (share above 0).
+SEEN_GATE = 4.0
 # Mip levels below the filter's own: for the far field's share of a pixel, with the
 # offset of a tap's pair across the long axis in filter widths (farfield.glsl tap);
 # for the correction along the long side, of its lone taps.  A level's texels are box
@@ -67,5 +72,5 @@ def shader_defines():
     return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),
             "ALONG_ALL": repr(ALONG_ALL), "FAR_MAX_TAPS": FAR_MAX_TAPS, "ALONG_MAX_TAPS": ALONG_MAX_TAPS,
             "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "FAR_ACROSS": repr(FAR_ACROSS),
-            "ALONG_LOD_BIAS": repr(ALONG_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD),
+            "ALONG_LOD_BIAS": repr(ALONG_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD), "SEEN_GATE": repr(SEEN_GATE),
             "LUMINANCE": f"vec3{tuple(LUMA)}"}

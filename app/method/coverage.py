@@ -1,7 +1,17 @@
 """Coverage: how much of a pixel's footprint on the plane a band, ring or
-dash pattern covers, by a box filter over the footprint (the smooth mode's
+dash pattern covers, filtered by the pixel's own square (the smooth mode's
 anti-aliasing, beyond the paper's binary predicates (24)-(25)).  The shader
 has the same functions (shaders/method.glsl).
+
+Seen across a direction g, the footprint of a pixel with steps jx, jy on the
+plane is the sum of two boxes, |jx.g| and |jy.g| wide: a trapezoid (its
+profile), the exact filter of a straight edge by the pixel's square.  A
+box filter of the same variance, narrower than the trapezoid's support, would
+show a pixel that reaches just past a line's edge as wholly inside it, and a
+box as wide as that support would blur it.  The lists reach a fringe beyond
+each band, so the trace cuts the profile there and renormalises it (cut_filter):
+the filter is then continuous where a band leaves the lists' reach, and the
+cut's mass says how much of the footprint it holds.
 """
 
 import numpy as np
@@ -9,23 +19,62 @@ import numpy as np
 from aerotrace.method import geometry
 
 
-def band_coverage(dist, w, fw):
-    """(24)-(25) smooth: box filter of the band [-w, w] by a footprint of
-    width fw at distance dist (the fraction of the footprint inside)."""
-    return np.clip(np.minimum(dist + fw / 2, w) - np.maximum(dist - fw / 2, -w), 0.0, fw) / fw
+def footprint_profile(jx, jy, g):
+    """The footprint's profile across the unit direction g: (a, b), the
+    widths of its two boxes, the wider first."""
+    x, y = np.abs(geometry.dot(jx, g)), np.abs(geometry.dot(jy, g))
+    return np.stack([np.maximum(x, y), np.minimum(x, y)], axis=-1)
+
+
+def cut_filter(f, reach):
+    """A profile f as the trace filters it: cut at +-reach from its centre (a
+    pixel's lists reach no farther beyond a band) and renormalised, as
+    (a, b, reach, mass): mass, the share of the whole profile inside the cut
+    (1 where it cuts nothing)."""
+    a, b = np.maximum(f[..., 0], 1e-6), f[..., 1]
+    r = np.minimum(reach, (a + b) / 2)
+    whole = np.stack([a, b], axis=-1)
+    return np.stack([a, b, r, profile_below(r, whole) - profile_below(-r, whole)], axis=-1)
+
+
+def box_filter(fw):
+    """The filter of a box fw wide, uncut."""
+    return cut_filter(np.stack([fw, np.zeros_like(fw)], axis=-1), np.inf)
+
+
+def profile_below(x, f):
+    """The share of profile f = (a, b) that lies below x from its centre: the
+    trapezoid's cumulative distribution, quadratic over its slopes (b wide),
+    linear over its top."""
+    a, b = f[..., 0], f[..., 1]
+    support = (a + b) / 2
+    e = support - np.minimum(np.abs(x), support)          # from the support's end
+    ramp = np.where(e < b, e * e / (2 * np.maximum(b, 1e-30)), e - b / 2)
+    upper = 1 - ramp / a
+    return np.where(x >= 0, upper, 1 - upper)
+
+
+def filter_below(x, g):
+    """The share of a cut filter g (cut_filter) that lies below x from its centre."""
+    r = g[..., 2]
+    return (profile_below(np.clip(x, -r, r), g[..., :2]) - profile_below(-r, g[..., :2])) / g[..., 3]
+
+
+def band_coverage(dist, w, g):
+    """(24)-(25) smooth: the share of a filter g (cut_filter) at distance dist that
+    the band [-w, w] covers."""
+    return filter_below(dist + w, g) - filter_below(dist - w, g)
 
 
 def footprint(jx, jy, g):
-    """Width of the box filter for a pixel's footprint (steps jx, jy on the
-    plane) across the unit direction g: the box with the variance of the
-    footprint's profile along g, the sum of boxes |jx.g| and |jy.g| wide
-    (shaders/method.glsl says why not their sum)."""
+    """Length of the box filter for the dash pattern along the unit
+    direction g (the curve's tangent): the box of the profile's variance."""
     return np.hypot(geometry.dot(jx, g), geometry.dot(jy, g))
 
 
-def ring_coverage(dist, r0, r1, fw):
+def ring_coverage(dist, r0, r1, g):
     """Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0)."""
-    return band_coverage(dist, r1, fw) - np.where(r0 > 0, band_coverage(dist, r0, fw), 0.0)
+    return band_coverage(dist, r1, g) - np.where(r0 > 0, band_coverage(dist, r0, g), 0.0)
 
 
 def dash_on_measure(s, dash):

@@ -8,7 +8,7 @@ wavelength, so a far pixel gets the average instead of an alias.
 import numpy as np
 
 from aerotrace.contract import SURFACE_CODES
-from aerotrace.method.coverage import band_coverage
+from aerotrace.method.coverage import band_coverage, box_filter
 
 PLAIN, ASPHALT, CONCRETE, GRASS = (SURFACE_CODES[n] for n in ("plain", "asphalt", "concrete", "grass"))
 # (wavelength m, amplitude, seed) per octave.
@@ -70,8 +70,8 @@ def variation(surface, pos, jx, jy):
         if kind == CONCRETE:
             to_joint = np.abs(pos[k] - SLAB * np.floor(pos[k] / SLAB + 0.5))
             fw = np.abs(jx[k]) + np.abs(jy[k]) + 1e-6
-            joint = np.maximum(band_coverage(to_joint[:, 0], JOINT / 2, fw[:, 0]),
-                               band_coverage(to_joint[:, 1], JOINT / 2, fw[:, 1]))
+            joint = np.maximum(band_coverage(to_joint[:, 0], JOINT / 2, box_filter(fw[:, 0])),
+                               band_coverage(to_joint[:, 1], JOINT / 2, box_filter(fw[:, 1])))
             total -= JOINT_DARKEN * joint
         v[k] = total
     return 1 + v
