@@ -133,18 +133,19 @@ float profile_below(float x, vec2 f) {
 vec4 cut_filter(vec2 f, float reach) {
     f.x = max(f.x, 1e-6);
     float r = min(reach, 0.5 * (f.x + f.y));
-    return vec4(f, r, profile_below(r, f) - profile_below(-r, f));
+    return vec4(f, r, 2.0 * profile_below(r, f) - 1.0);     // the profile is symmetric
 }
 
-// The share of a cut filter g that lies below x from its centre.
+// The share of a cut filter g that lies below x from its centre (the cut's
+// lower part, below -reach, is (1 - mass) / 2 of the profile).
 float filter_below(float x, vec4 g) {
-    return (profile_below(clamp(x, -g.z, g.z), g.xy) - profile_below(-g.z, g.xy)) / g.w;
+    return (profile_below(clamp(x, -g.z, g.z), g.xy) - 0.5 * (1.0 - g.w)) / g.w;
 }
 
 // (24)-(25) smooth: the share of a pixel's footprint, filter g across the
 // band, that the band [-w, w] covers at distance dist.
 float band_coverage(float dist, float w, vec4 g) {
-    return filter_below(dist + w, g) - filter_below(dist - w, g);
+    return (profile_below(clamp(dist + w, -g.z, g.z), g.xy) - profile_below(clamp(dist - w, -g.z, g.z), g.xy)) / g.w;
 }
 
 // Coverage of the ring r0 <= |d| < r1 (a plain line has r0 = 0).

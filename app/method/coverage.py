@@ -33,8 +33,7 @@ def cut_filter(f, reach):
     (1 where it cuts nothing)."""
     a, b = np.maximum(f[..., 0], 1e-6), f[..., 1]
     r = np.minimum(reach, (a + b) / 2)
-    whole = np.stack([a, b], axis=-1)
-    return np.stack([a, b, r, profile_below(r, whole) - profile_below(-r, whole)], axis=-1)
+    return np.stack([a, b, r, 2 * profile_below(r, np.stack([a, b], axis=-1)) - 1], axis=-1)   # symmetric
 
 
 def box_filter(fw):
@@ -55,15 +54,18 @@ def profile_below(x, f):
 
 
 def filter_below(x, g):
-    """The share of a cut filter g (cut_filter) that lies below x from its centre."""
-    r = g[..., 2]
-    return (profile_below(np.clip(x, -r, r), g[..., :2]) - profile_below(-r, g[..., :2])) / g[..., 3]
+    """The share of a cut filter g (cut_filter) that lies below x from its
+    centre (the cut's lower part, below -reach, is (1 - mass) / 2 of the profile)."""
+    r, mass = g[..., 2], g[..., 3]
+    return (profile_below(np.clip(x, -r, r), g[..., :2]) - (1 - mass) / 2) / mass
 
 
 def band_coverage(dist, w, g):
     """(24)-(25) smooth: the share of a filter g (cut_filter) at distance dist that
     the band [-w, w] covers."""
-    return filter_below(dist + w, g) - filter_below(dist - w, g)
+    r = g[..., 2]
+    inside = profile_below(np.clip(dist + w, -r, r), g[..., :2]) - profile_below(np.clip(dist - w, -r, r), g[..., :2])
+    return inside / g[..., 3]
 
 
 def footprint(jx, jy, g):
