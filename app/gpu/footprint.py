@@ -17,8 +17,13 @@ from aerotrace.color import LUMA
 FAR_FROM, FAR_ALL = 2.0, 4.0
 ALONG_FROM, ALONG_ALL = 2.0, 4.0
 # Taps along the long side, at most (odd: the middle one lies at the hit point): for a
-# pixel the far field takes part of, and for one that takes the correction alone.
-FAR_MAX_TAPS, ALONG_MAX_TAPS = 3, 5
+# pixel the far field takes part of, and for one that takes the correction alone.  A tap's
+# texels are a fraction of the spacing of taps along a long footprint, so fewer taps leave
+# gaps between them: a line across the footprint falls into one, or under a tap at twice
+# its share, and the middle tap (the correction's `here`) is wider than the trace's view
+# of the hit point.  From 3 and 5 (600 benchmark cameras: wrong pixels 27 -> 5 on 90 of
+# them; docs/performance.md).
+FAR_MAX_TAPS, ALONG_MAX_TAPS = 5, 7
 # Linear luminance: taps whose path along the long side swings this much beyond their
 # range (lines across the footprint, repeated, that the trace samples) give the pixel
 # their mean instead of the trace's detail.
@@ -35,9 +40,12 @@ SEEN_GATE = 4.0
 # the lines a far pixel still resolves (high and oblique: edge error 4.4 -> 3.5 levels,
 # sharpness 0.94 -> 0.98 against one level down) but shows a line finer than the pixel at
 # twice its share (a wrong colour, brighter than anything the pixel's box holds); the
-# pair, 1.75 levels down, keeps the sharpness and spreads the peak.  Chosen by the 600
-# benchmark cameras (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
-FAR_LOD_BIAS, FAR_ACROSS = -1.75, 0.2
+# pair, 1.75 levels down, keeps the sharpness and spreads the peak.  The pair lies on a
+# diagonal: FAR_ALONG of the taps' spacing along the axis too, so that the taps' positions
+# along it are twice as many as the taps, and a line across the footprint is not caught
+# by one tap or missed between two.  Chosen by the 600 benchmark cameras
+# (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
+FAR_LOD_BIAS, FAR_ACROSS, FAR_ALONG = -1.75, 0.2, 0.2
 ALONG_LOD_BIAS = -1.5
 
 
@@ -71,6 +79,6 @@ def shader_defines():
     """The far field's constants as #defines for farfield.glsl."""
     return {"FAR_FROM": repr(FAR_FROM), "FAR_ALL": repr(FAR_ALL), "ALONG_FROM": repr(ALONG_FROM),
             "ALONG_ALL": repr(ALONG_ALL), "FAR_MAX_TAPS": FAR_MAX_TAPS, "ALONG_MAX_TAPS": ALONG_MAX_TAPS,
-            "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "FAR_ACROSS": repr(FAR_ACROSS),
+            "FAR_LOD_BIAS": repr(FAR_LOD_BIAS), "FAR_ACROSS": repr(FAR_ACROSS), "FAR_ALONG": repr(FAR_ALONG),
             "ALONG_LOD_BIAS": repr(ALONG_LOD_BIAS), "ALIAS_SPREAD": repr(ALIAS_SPREAD), "SEEN_GATE": repr(SEEN_GATE),
             "LUMINANCE": f"vec3{tuple(LUMA)}"}
