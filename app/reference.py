@@ -14,7 +14,7 @@ from aerotrace.scene import domains
 from aerotrace.method import geometry, surfaces, winding
 from aerotrace.scene.domains import GRID_COLOR
 from aerotrace.method.coverage import (band_coverage, box_filter, cut_filter, dash_coverage, dash_on, filter_below,
-                                       footprint, footprint_profile, ring_coverage)
+                                       footprint, footprint_profile, overlap, ring_coverage)
 from aerotrace.frame import Frame
 from aerotrace import contract, daylight
 from aerotrace.scene import lights as light_model
@@ -162,33 +162,35 @@ def shade(table, grid, t0, p0, jx, jy, mode, fringe=None):
         k = line[lo:lo + CHUNK]
         hits[k] = _hits(table, reach, fringe, mode, p0[pix[k]], seg[k], jx[pix[k]], jy[pix[k]])
     edges = np.flatnonzero(edge)
+    across = np.zeros((len(pix), 2))
     for lo in range(0, len(edges), CHUNK):
         k = edges[lo:lo + CHUNK]
         r = grid.reference_point(cell[pix[k]])
-        wind[k], hits[k] = fill_edge(table, fringe, seg[k], r, r_left[k], r_lens[k], p0[pix[k]], jx[pix[k]],
-                                     jy[pix[k]], mode)
+        wind[k], hits[k], across[k] = fill_edge(table, fringe, seg[k], r, r_left[k], r_lens[k], p0[pix[k]],
+                                                jx[pix[k]], jy[pix[k]], mode)
     hit = np.isfinite(p0)
     pos, jx, jy = (np.where(hit, a, 0.0) for a in (p0, jx, jy))     # surfaces in map metres
     # A pixel whose centre misses the plane (at the horizon) shows the ground's mean.
     ground = np.where(np.isfinite(t0), surfaces.variation(table.ground, pos, jx, jy), 1.0)
     colour = table.background[None, :] * ground[:, None]
-    _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy)
+    _composite(colour, pix, polyline, hits, wind, across, table, mode, pos, jx, jy)
     return colour, count, cell, on_grid
 
 
 def fill_edge(table, fringe, seg, r, r_left, r_lens, p0, jx, jy, mode):
     """An area's edge seen from p0 (aerotrace.method.winding): the change of the winding
     number along the path from the cell's reference point r, and for smooth
-    mode the distance to the edge's curve (edge_distance) and the footprint
-    across it."""
+    mode the distance to the edge's curve (edge_distance), the footprint
+    across it and the unit vector across it towards p0 (0 in paper mode)."""
     p1, p2, v1, v2 = table.p1[seg], table.p2[seg], table.v1[seg], table.v2[seg]
     delta = winding.path_crossing(r, r_left, p0, p1, p2) + winding.lens(p0, p1, p2, v1, v2) - r_lens
     hits = np.tile(NO_HIT, (len(seg), 1))
+    across = np.zeros((len(seg), 2))
     if mode == contract.SMOOTH:
         dist, across = edge_distance(p0, p1, p2, v1, v2)
         hits[:, 0] = dist
         hits[:, 1:5] = cut_filter(footprint_profile(jx, jy, across), fringe)
-    return delta, hits
+    return delta, hits, across
 
 
 def edge_distance(p0, p1, p2, v1, v2):
@@ -260,12 +262,14 @@ def _hits(table, reach, fringe, mode, p0, seg, jx, jy):
     return out
 
 
-def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
+def _composite(colour, pix, polyline, hits, wind, across, table, mode, pos, jx, jy):
     """Per pixel, entries group by polyline, in list order.  A line takes its
     segment nearest the pixel (the first of equals, as the shader) and lays
     border then line with their rings' coverage at that distance; an area
     sums its winding number (marker plus edges), applies its fill rule, and
-    anti-aliases by its nearest edge.  Groups are laid in draw order."""
+    anti-aliases by its nearest edge (across: from it towards the pixel).
+    Groups are laid in draw order; an area laid right over another shares
+    the pixel with it by their edges (coverage.overlap, _lay_area)."""
     if len(pix) == 0:
         return
     new = np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])]
@@ -285,8 +289,10 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
     cover = np.stack(cover, axis=1) * factor[:, None]
     paint = table.color[g_pl].copy()
     fill = np.flatnonzero(table.kind[g_pl] != LINE)
+    normal = across[first]
     if len(fill):
         inside = winding.inside(np.add.reduceat(wind, starts)[fill], table.kind[g_pl[fill]])
+        normal[fill] *= np.where(inside, 1.0, -1.0)[:, None]
         cover[fill, 0] = 0.0
         cover[fill, 1] = (inside.astype(np.float64) if mode == contract.PAPER
                           else filter_below(np.where(inside, finite[fill], -finite[fill]), f[fill]))
@@ -296,11 +302,45 @@ def _composite(colour, pix, polyline, hits, wind, table, mode, pos, jx, jy):
     first_of_pix = np.maximum.accumulate(np.where(pix_start, np.arange(len(g_pix)), 0))
     rank = np.arange(len(g_pix)) - first_of_pix
     borders = table.border[g_pl]
+    is_line = table.kind[g_pl] == LINE
+    under = _Under(colour)
     for r in range(rank.max() + 1):
-        k = np.flatnonzero(rank == r)
+        k = np.flatnonzero((rank == r) & is_line)
         for layer, colours in ((0, borders), (1, paint)):
             a = (cover[k, layer] * colours[k, 3])[:, None]
             colour[g_pix[k]] = colour[g_pix[k]] * (1 - a) + colours[k, :3] * a
+        drawn = k[np.maximum(cover[k, 0] * borders[k, 3], cover[k, 1] * paint[k, 3]) > 0]
+        under.reset(g_pix[drawn], colour)
+        k = np.flatnonzero((rank == r) & ~is_line)
+        b = cover[k, 1] * paint[k, 3]
+        k, b = k[b > 0], b[b > 0]
+        under.lay(colour, g_pix[k], paint[k, :3], b, normal[k])
+
+
+class _Under:
+    """Per pixel, the last area laid where nothing has been laid over it
+    since (shade.glsl Under): the colour under it, its paint, cover and its
+    nearest edge's normal into it (0: none)."""
+
+    def __init__(self, colour):
+        self.below = colour.copy()
+        self.paint = np.zeros_like(colour)
+        self.cover = np.zeros(len(colour))
+        self.normal = np.zeros((len(colour), 2))
+
+    def reset(self, at, colour):
+        """A line laid at pixels `at`: the next area lies over it."""
+        self.below[at], self.paint[at], self.cover[at], self.normal[at] = colour[at], 0.0, 0.0, 0.0
+
+    def lay(self, colour, at, paint, b, normal):
+        """An area of paint, cover b and normal laid at pixels `at`: of the
+        colour c = mix(below, A, a) the last one left, c - below (b - o) -
+        A o + paint b, o their overlap."""
+        o = overlap(self.cover[at], b, geometry.dot(self.normal[at], normal))
+        laid = colour[at] - self.below[at] * (b - o)[:, None] - self.paint[at] * o[:, None] + paint * b[:, None]
+        colour[at] = laid
+        self.below[at] = (laid - paint * b[:, None]) / np.maximum(1.0 - b, 1e-6)[:, None]
+        self.paint[at], self.cover[at], self.normal[at] = paint, b, normal
 
 
 def _grid_overlay(colour, on_grid, p0, cell, grid, jx, jy):

@@ -54,6 +54,22 @@ float fill_coverage(bool inside, float dist, vec4 g) {
     return filter_below(inside ? dist : -dist, g);
 }
 
+// The part of a pixel two areas share, of their covers a and b, by their
+// nearest edges' normals into them (facing: the normals' dot product).  Two
+// half-planes with parallel edges under one filter share exactly max(0, a +
+// b - 1) when they face apart (areas beside each other, or overlapping
+// across an edge) and min(a, b) when they face the same way (one inside the
+// other): laid one over the other as if independent (a b), two areas that
+// meet at an edge leave a seam of what lies under them along it, at any
+// distance.  Edges that cross share about a b; between, by the angle
+// (PARALLEL_FROM: the cosine from which the edges count as parallel;
+// app/method/coverage.py overlap).
+
+float overlap(float a, float b, float facing) {
+    float parallel = facing < 0.0 ? max(0.0, a + b - 1.0) : min(a, b);
+    return mix(a * b, parallel, smoothstep(PARALLEL_FROM, 1.0, abs(facing)));
+}
+
 // ---------------------------------------------------------------- surfaces
 // Concrete slabs of SLAB metres, joints JOINT wide darkening by JOINT_DARKEN.
 

@@ -162,7 +162,19 @@ struct Group {
     int polyline;    // -1: none yet
     Style st;
     Hit best;        // a line's nearest segment; an area's nearest edge (dist, f)
+    vec2 across;     // an area's: the unit vector from its nearest edge towards the pixel (0: no edge)
     int winding;     // an area's winding number at the pixel
+};
+
+// The last area laid, where nothing has been laid over it since: the colour
+// under it, its paint and cover, and its nearest edge's normal into it (0:
+// none), so that the next area shares with it the part of the pixel their
+// edges leave them (overlap) instead of the product.
+struct Under {
+    vec3 below;
+    vec3 paint;
+    float cover;
+    vec2 normal;
 };
 
 Group start_group(int polyline) {
@@ -170,6 +182,7 @@ Group start_group(int polyline) {
     g.polyline = polyline;
     g.st = load_style(polyline);
     g.best = Hit(FAR, vec2(1.0, 0.0), 0.0, 1.0);
+    g.across = vec2(0.0);
     g.winding = 0;
     return g;
 }
@@ -190,17 +203,22 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
         if (d.x < g.best.dist) {
             g.best.dist = d.x;
             g.best.f = footprint_profile(to_chord(f, jx), to_chord(f, jy), d.yz);
+            g.across = d.y * f.u + d.z * f.n;
         }
     }
 }
 
 // Lay a group over what is below it: an area's fill (with its surface
 // variation), or a line's border then line, each with the coverage of its
-// ring at the nearest segment's distance.  unseen gathers what each group's
+// ring at the nearest segment's distance.  An area laid right over another
+// shares the pixel with it as their edges say (overlap): of the colour c =
+// mix(below, A, a) that the last one left, its paint A and the colour below
+// it keep what the two leave, c - below (b - o) - A o + B b, which is mix(c,
+// B, b) where o = a b.  unseen gathers what each group's
 // filter decides (a line's coverage, an area edge's partial cover) times the
 // part of the footprint its filter misses (1 less the cut's mass), and that
 // weight (shade_domain's seen).
-vec3 lay(vec3 colour, Group g, vec4 factors, inout vec2 unseen) {
+vec3 lay(vec3 colour, Group g, vec4 factors, inout vec2 unseen, inout Under under) {
     if (g.polyline < 0) return colour;
     Style st = g.st;
     if (st.kind != LINE) {
@@ -208,7 +226,14 @@ vec3 lay(vec3 colour, Group g, vec4 factors, inout vec2 unseen) {
         vec4 edge = trace_filter(g.best.f);
         float cover = paper_mode ? float(inside) : fill_coverage(inside, g.best.dist, edge);
         unseen += vec2(1.0 - edge.w, 1.0) * 2.0 * min(cover, 1.0 - cover) * st.line.a;
-        return mix(colour, st.line.rgb * factors[st.surface], cover * st.line.a);
+        float b = cover * st.line.a;
+        if (b <= 0.0) return colour;
+        vec3 paint = st.line.rgb * factors[st.surface];
+        vec2 normal = inside ? g.across : -g.across;
+        float o = overlap(under.cover, b, dot(under.normal, normal));
+        vec3 laid = colour - under.below * (b - o) - under.paint * o + paint * b;
+        under = Under((laid - b * paint) / max(1.0 - b, 1e-6), paint, b, normal);
+        return laid;
     }
     Hit hit = g.best;
     vec4 across = trace_filter(hit.f);
@@ -222,7 +247,9 @@ vec3 lay(vec3 colour, Group g, vec4 factors, inout vec2 unseen) {
     cover *= hit.factor;
     unseen += vec2(1.0 - min(hit.seen, across.w), 1.0) * max(cover.x * st.border.a, cover.y * st.line.a);
     colour = mix(colour, st.border.rgb, cover.x * st.border.a);
-    return mix(colour, st.line.rgb, cover.y * st.line.a);
+    colour = mix(colour, st.line.rgb, cover.y * st.line.a);
+    if (max(cover.x * st.border.a, cover.y * st.line.a) > 0.0) under = Under(colour, vec3(0.0), 0.0, vec2(0.0));
+    return colour;
 }
 
 // The entries a pixel's cell lists: how many, and where the first is.
@@ -273,6 +300,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
     vec4 factors = area_factors(pos + grid_origin, jx, jy);
     float reach_fringe = pixel_fringe(jx, jy);
     vec2 unseen = vec2(0.0);
+    Under under = Under(colour, vec3(0.0), 0.0, vec2(0.0));
     int m = 0;
     uint entry = list_entry(first, 0);
     Segment s = load_segment(entry_segment(entry), cell);
@@ -298,7 +326,7 @@ vec3 shade_domain(ivec2 cell, bool listed, bool traced, vec3 colour, vec2 p0, ve
                 more = next_entry(first, ++m, count, cell, g.polyline, entry, s);
             }
         } while (more);
-        colour = lay(colour, g, factors, unseen);
+        colour = lay(colour, g, factors, unseen, under);
     } while (m < count);
     tested = count;
     seen = 1.0 - unseen.x / (unseen.y + SEEN_WEIGHT);

@@ -29,6 +29,12 @@ CASES = {
     "smoothed": [{"rings": [[p.tolist() for p in np.array(OCTAGON)], HOLE], "corner_angle": 60}],
     "overlapping areas": [{"rings": [SQUARE], "corner_angle": 0},
                           {"rings": [[[8, -2], [14, 4], [8, 10]]], "corner_angle": 0, "color": BLUE}],
+    # Two halves of the square meeting at x = 6.1 (through a pixel of TOP, off its centre), and a
+    # rectangle inside the square sharing its lower edge.
+    "meeting areas": [{"rings": [[[0, 0], [6.1, 0], [6.1, 9], [0, 9]]], "corner_angle": 0},
+                      {"rings": [[[6.1, 0], [12, 0], [12, 9], [6.1, 9]]], "corner_angle": 0, "color": BLUE}],
+    "nested areas": [{"rings": [SQUARE], "corner_angle": 0},
+                     {"rings": [[[3, 0], [9, 0], [9, 5], [3, 5]]], "corner_angle": 0, "color": BLUE}],
 }
 
 
@@ -130,7 +136,8 @@ TOP = Camera(eye=(6, 4.5, 30), look_at=(6, 4.5, 0), up=(0, 1, 0), fov=45)
 OBLIQUE = Camera(eye=(-4, -8, 6), look_at=(6, 4, 0), fov=60)
 
 
-@pytest.mark.parametrize("case", ["evenodd hole", "self-touching", "smoothed", "overlapping areas"])
+@pytest.mark.parametrize("case", ["evenodd hole", "self-touching", "smoothed", "overlapping areas", "meeting areas",
+                                  "nested areas"])
 @pytest.mark.parametrize("cam", [TOP, OBLIQUE], ids=["top", "oblique"])
 def test_shader_fills_like_the_reference(ctx, case, cam):
     sc = build.from_map(fill_map(CASES[case]), cell_size=1.5)
@@ -144,6 +151,27 @@ def test_shader_fills_like_the_reference(ctx, case, cam):
     smooth, smooth_ref = r.render(cam, size, far_field=False), reference.render(sc.table, sc.grid, cam, size)
     assert np.abs(smooth.rgb - smooth_ref.rgb).max() < 1e-2
     assert np.abs(smooth.rgb - smooth_ref.rgb).mean() < 1e-5
+
+
+@pytest.mark.parametrize("renderer", ["gpu", "reference"])
+def test_areas_that_meet_at_an_edge_leave_no_seam(ctx, renderer):
+    """Laid one over the other as if independent, two areas that meet show
+    a quarter of the ground between them along their shared edge, at any
+    distance; an area inside another shows the outer one's colour along
+    the edge they share.  Their edges are parallel, so the pixel is
+    exactly shared."""
+    size = (120, 90)
+    render = ((lambda sc: gpu.Tracer(ctx, sc.table, sc.grid).render(TOP, size, far_field=False).rgb)
+              if renderer == "gpu" else (lambda sc: reference.render(sc.table, sc.grid, TOP, size).rgb))
+    p0 = reference.hit_points(TOP, *size)[2][::-1]                       # image rows top-down
+    x, y = p0[..., 0], p0[..., 1]
+    meeting = render(build.from_map(fill_map(CASES["meeting areas"]), cell_size=1.5))
+    inner = (x > 1) & (x < 11) & (y > 1) & (y < 8)
+    assert np.abs(meeting[..., 0] + meeting[..., 2] - 1.0)[inner].max() < 2e-3   # red and blue share every pixel
+    assert ((meeting[..., 0] > 0.2) & (meeting[..., 0] < 0.8) & inner).any()    # and the edge halves some
+    nested = render(build.from_map(fill_map(CASES["nested areas"]), cell_size=1.5))
+    shared = (x > 4) & (x < 8) & (nested[..., 2] > 0.02) & (nested[..., 2] < 0.98) & (y < 2.5)
+    assert shared.any() and nested[..., 0][shared].max() < 2e-3            # no red along the shared edge
 
 
 def test_smooth_fill_edges_are_antialiased(ctx):

@@ -11,7 +11,7 @@ from aerotrace.contract import (ANCHOR_BITS, BLOCK, COUNT_BITS, COUNT_MASK, COVE
                                 FLAG_BITS, LONG_LIST, MARKER, MAX_ENTRIES, SEGMENT_MASK, STYLE_BORDER, STYLE_DASH,
                                 STYLE_LINE, STYLE_REST, STYLE_RINGS, STYLE_TEXELS, STYLED_SHIFT, TEXTURES, WRAP_SHIFT)
 from aerotrace import contract
-from aerotrace.method import surfaces
+from aerotrace.method import coverage, surfaces
 from aerotrace.errors import UserError
 
 
@@ -188,7 +188,8 @@ def pack_scene(table, grid, max_size=16384):
 
 
 def shader_defines():
-    """The contract's #defines and the surfaces' octaves (method/surfaces.py)."""
+    """The contract's #defines, the surfaces' octaves (method/surfaces.py) and the
+    areas' overlap (method/coverage.py)."""
     octaves = {code: " + ".join(f"octave(pos, {wave!r}, {amp!r}, fp, {seed})" for wave, amp, seed in table)
                for code, table in surfaces.OCTAVES.items()}
     return {
@@ -196,4 +197,5 @@ def shader_defines():
         **{f"{name.upper()}_OCTAVES": f"({octaves[code]})" for name, code in contract.SURFACE_CODES.items()
            if code in octaves},
         "SLAB": repr(surfaces.SLAB), "JOINT": repr(surfaces.JOINT), "JOINT_DARKEN": repr(surfaces.JOINT_DARKEN),
+        "PARALLEL_FROM": repr(coverage.PARALLEL_FROM),
     }

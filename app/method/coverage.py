@@ -68,6 +68,22 @@ def band_coverage(dist, w, g):
     return inside / g[..., 3]
 
 
+# The cosine from which two areas' edges count as parallel (overlap).
+PARALLEL_FROM = 0.9
+
+
+def overlap(a, b, facing):
+    """The part of a pixel two areas share, of their covers a and b, by the
+    dot product of their nearest edges' normals into them: exact for two
+    half-planes with parallel edges under one filter (max(0, a + b - 1) facing
+    apart, min(a, b) facing the same way), a b for edges that cross, between
+    by the angle (smoothstep from PARALLEL_FROM).  Laid one over the other
+    as if independent, areas that meet at an edge leave a seam along it."""
+    parallel = np.where(facing < 0, np.maximum(0.0, a + b - 1.0), np.minimum(a, b))
+    t = np.clip((np.abs(facing) - PARALLEL_FROM) / (1.0 - PARALLEL_FROM), 0.0, 1.0)
+    return a * b + (parallel - a * b) * (t * t * (3.0 - 2.0 * t))
+
+
 def footprint(jx, jy, g):
     """Length of the box filter for the dash pattern along the unit
     direction g (the curve's tangent): the box of the profile's variance."""
