@@ -58,12 +58,14 @@ vec4 coarse_at(vec2 x, float lod) {
 }
 
 // A tap of the far field's share is a pair, `across` either side of x
-// (far_mean: across the long axis, and a little along it): a level's texel
+// (far_mean: across the long axis, and along it between several): a level's texel
 // under its bilinear tent peaks at 0.75 / its side, so one tap sharp enough
 // for the lines a far pixel resolves draws a line finer than the pixel at up
 // to twice its share; two finer taps side by side spread that peak across
 // the footprint as the pixel's box does, and along it, between the taps'
-// positions.  The correction along the long side takes one (pairs 1:
+// positions.  A lone tap's pair lies across alone: there is nothing to
+// fill between (slanted, it cost the overhead view 13 % on llvmpipe and
+// changed no benchmark camera).  The correction along the long side takes one (pairs 1:
 // `across` is 0 there).  `fine` picks the tier; every call names
 // a constant one, so each compiles to its own tier's fetches alone.
 vec4 tap(vec2 x, vec2 across, int pairs, float lod, bool fine) {
@@ -142,7 +144,8 @@ vec3 far_mean(vec2 pos, vec2 jx, vec2 jy, vec3 ground, bool wanted, bool far_par
     float lod = far_lod(pos, width, far_part ? FAR_LOD_BIAS : ALONG_LOD_BIAS, fine);
     vec2 first = pos - a.major * (0.5 - 0.5 / float(taps)), step = a.major / float(taps);
     int pairs = far_part ? 2 : 1;
-    vec2 across = far_part ? FAR_ACROSS * width * normalize(vec2(-a.major.y, a.major.x)) + FAR_ALONG * step
+    vec2 across = far_part ? FAR_ACROSS * width * normalize(vec2(-a.major.y, a.major.x))
+                               + (taps > 1 ? FAR_ALONG : 0.0) * step
                            : vec2(0.0);
     int k = 0;
 #if FAR_TIER == FINE_TIER

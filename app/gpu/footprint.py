@@ -41,9 +41,9 @@ SEEN_GATE = 4.0
 # sharpness 0.94 -> 0.98 against one level down) but shows a line finer than the pixel at
 # twice its share (a wrong colour, brighter than anything the pixel's box holds); the
 # pair, 1.75 levels down, keeps the sharpness and spreads the peak.  The pair lies on a
-# diagonal: FAR_ALONG of the taps' spacing along the axis too, so that the taps' positions
-# along it are twice as many as the taps, and a line across the footprint is not caught
-# by one tap or missed between two.  Chosen by the 600 benchmark cameras
+# diagonal where there are several taps: FAR_ALONG of their spacing along the axis too, so
+# that the taps' positions along it are twice as many as the taps, and a line across the
+# footprint is not caught by one tap or missed between two.  Chosen by the 600 benchmark cameras
 # (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
 FAR_LOD_BIAS, FAR_ACROSS, FAR_ALONG = -1.75, 0.2, 0.2
 ALONG_LOD_BIAS = -1.5
