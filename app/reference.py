@@ -269,7 +269,7 @@ def _composite(colour, pix, polyline, hits, wind, across, table, mode, pos, jx, 
     sums its winding number (marker plus edges), applies its fill rule, and
     anti-aliases by its nearest edge (across: from it towards the pixel).
     Groups are laid in draw order; an area laid right over another shares
-    the pixel with it by their edges (coverage.overlap, _lay_area)."""
+    the pixel with it by their edges (coverage.overlap, _Under)."""
     if len(pix) == 0:
         return
     new = np.r_[True, (pix[1:] != pix[:-1]) | (polyline[1:] != polyline[:-1])]

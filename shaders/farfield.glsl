@@ -58,16 +58,17 @@ vec4 coarse_at(vec2 x, float lod) {
 }
 
 // A tap of the far field's share is a pair, `across` either side of x
-// (far_mean: across the long axis, and along it between several): a level's texel
-// under its bilinear tent peaks at 0.75 / its side, so one tap sharp enough
-// for the lines a far pixel resolves draws a line finer than the pixel at up
-// to twice its share; two finer taps side by side spread that peak across
-// the footprint as the pixel's box does, and along it, between the taps'
-// positions.  A lone tap's pair lies across alone: there is nothing to
-// fill between (slanted, it cost the overhead view 13 % on llvmpipe and
-// changed no benchmark camera).  The correction along the long side takes one (pairs 1:
-// `across` is 0 there).  `fine` picks the tier; every call names
-// a constant one, so each compiles to its own tier's fetches alone.
+// (far_mean: across the long axis, and along it between several taps): a
+// level's texel under its bilinear tent peaks at 0.75 / its side, so one
+// tap sharp enough for the lines a far pixel resolves draws a line finer
+// than the pixel at up to twice its share; two finer taps side by side
+// spread that peak across the footprint as the pixel's box does, and
+// along it, between the taps' positions.  A lone tap's pair lies across
+// alone: there is nothing to fill between (slanted, it cost the overhead
+// view 13 % on llvmpipe and changed no benchmark camera).  The correction
+// along the long side takes one (pairs 1: `across` is 0 there).  `fine`
+// picks the tier; every call names a constant one, so each compiles to its
+// own tier's fetches alone.
 vec4 tap(vec2 x, vec2 across, int pairs, float lod, bool fine) {
     vec4 sum = vec4(0.0);
     int j = 0;

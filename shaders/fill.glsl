@@ -64,7 +64,6 @@ float fill_coverage(bool inside, float dist, vec4 g) {
 // distance.  Edges that cross share about a b; between, by the angle
 // (PARALLEL_FROM: the cosine from which the edges count as parallel;
 // app/method/coverage.py overlap).
-
 float overlap(float a, float b, float facing) {
     float parallel = facing < 0.0 ? max(0.0, a + b - 1.0) : min(a, b);
     return mix(a * b, parallel, smoothstep(PARALLEL_FROM, 1.0, abs(facing)));

@@ -211,10 +211,10 @@ void fill_edge(inout Group g, Segment s, uint entry, vec2 p0, vec2 jx, vec2 jy) 
 // Lay a group over what is below it: an area's fill (with its surface
 // variation), or a line's border then line, each with the coverage of its
 // ring at the nearest segment's distance.  An area laid right over another
-// shares the pixel with it as their edges say (overlap): of the colour c =
-// mix(below, A, a) that the last one left, its paint A and the colour below
-// it keep what the two leave, c - below (b - o) - A o + B b, which is mix(c,
-// B, b) where o = a b.  unseen gathers what each group's
+// shares the pixel with it as their edges say (overlap o): the last one left
+// c = mix(below, A, a), and paint B with cover b then gives
+// c - below (b - o) - A o + B b, which is mix(c, B, b) where o = a b.
+// unseen gathers what each group's
 // filter decides (a line's coverage, an area edge's partial cover) times the
 // part of the footprint its filter misses (1 less the cut's mass), and that
 // weight (shade_domain's seen).

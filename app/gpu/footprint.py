@@ -21,8 +21,9 @@ ALONG_FROM, ALONG_ALL = 2.0, 4.0
 # texels are a fraction of the spacing of taps along a long footprint, so fewer taps leave
 # gaps between them: a line across the footprint falls into one, or under a tap at twice
 # its share, and the middle tap (the correction's `here`) is wider than the trace's view
-# of the hit point.  From 3 and 5 (600 benchmark cameras: wrong pixels 27 -> 5 on 90 of
-# them; docs/performance.md).
+# of the hit point.  From 3 and 5: with the pair on a slant (below) and areas that meet
+# sharing the pixel, the 600 benchmark cameras' wrong pixels went from 27 to 5
+# (docs/performance.md).
 FAR_MAX_TAPS, ALONG_MAX_TAPS = 5, 7
 # Linear luminance: taps whose path along the long side swings this much beyond their
 # range (lines across the footprint, repeated, that the trace samples) give the pixel
@@ -43,8 +44,8 @@ SEEN_GATE = 4.0
 # pair, 1.75 levels down, keeps the sharpness and spreads the peak.  The pair lies on a
 # diagonal where there are several taps: FAR_ALONG of their spacing along the axis too, so
 # that the taps' positions along it are twice as many as the taps, and a line across the
-# footprint is not caught by one tap or missed between two.  Chosen by the 600 benchmark cameras
-# (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
+# footprint is not caught by one tap or missed between two.  Chosen by the 600 benchmark
+# cameras (aerotrace.bench.cameras; docs/performance.md) and the fixed views.
 FAR_LOD_BIAS, FAR_ACROSS, FAR_ALONG = -1.75, 0.2, 0.2
 ALONG_LOD_BIAS = -1.5
 
