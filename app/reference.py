@@ -298,11 +298,15 @@ def _composite(colour, pix, polyline, hits, wind, across, table, mode, pos, jx, 
                           else filter_below(np.where(inside, finite[fill], -finite[fill]), f[fill]))
         at = g_pix[fill]
         paint[fill, :3] *= surfaces.variation(table.surface[g_pl[fill]], pos[at], jx[at], jy[at])[:, None]
+    _lay_in_order(colour, g_pix, table.kind[g_pl] == LINE, cover, table.border[g_pl], paint, normal)
+
+
+def _lay_in_order(colour, g_pix, is_line, cover, borders, paint, normal):
+    """The groups of each pixel (g_pix, in list order) laid in turn: a line's
+    border then line over what lies below, an area as _Under says."""
     pix_start = np.r_[True, g_pix[1:] != g_pix[:-1]]
     first_of_pix = np.maximum.accumulate(np.where(pix_start, np.arange(len(g_pix)), 0))
     rank = np.arange(len(g_pix)) - first_of_pix
-    borders = table.border[g_pl]
-    is_line = table.kind[g_pl] == LINE
     under = _Under(colour)
     for r in range(rank.max() + 1):
         k = np.flatnonzero((rank == r) & is_line)
