@@ -130,10 +130,10 @@ def test_the_default_draws_no_wrong_colour_and_errs_no_more_than_the_plain_trace
     not use), the parts of the targets that the default meets there: no
     wrong colour at all, and an edge error within EDGE_RATIO (or EDGE_FLOOR)
     of the plain trace's (over the benchmark's 600 cameras: no wrong colour
-    on 587, the edge bound on 599, docs/performance.md).  A far field
-    filtered 4.75 levels too coarse (FAR_LOD_BIAS 3) misses it on 6 of these
+    on 596, the edge bound on 599, docs/performance.md).  A far field
+    filtered 4.75 levels too coarse (FAR_LOD_BIAS 3) misses it on 5 of these
     cameras.  The sharpness bound the default does not meet everywhere yet
-    (one of these reads 0.942 against 0.95; bench --cameras)."""
+    (one of these reads 0.933 against 0.95; bench --cameras)."""
     sc = build.load()
     report = cameras.run({"bundled": sc}, lambda s: gpu.Tracer(ctx, s.table, s.grid), 24, seed=7,
                          out=lambda line: None)
